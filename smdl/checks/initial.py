@@ -1,0 +1,57 @@
+"""Checks on the initial state."""
+
+from __future__ import annotations
+
+from smdl.diagnostics import HEADER, KEY, name
+from smdl.model import DESCRIPTIONS, INITIAL
+from smdl.rules import check
+
+
+@check("SM102", "no-initial-state", summary="No state has `initial_state = true`", needs=(DESCRIPTIONS, INITIAL))
+def no_initial_state(spec):
+    """
+    No state is marked as the initial state, so the machine has nowhere to start.
+    (The original ROPOD loader silently started in the first state it read.)
+
+    Bad:
+        [state_descriptions.DOCK]
+        state_module_name = "ropod_experiment_executor.commands.dock"
+        state_class_name = "Dock"
+
+    Good:
+        [state_descriptions.DOCK]
+        state_module_name = "ropod_experiment_executor.commands.dock"
+        state_class_name = "Dock"
+        initial_state = true
+    """
+    if spec.initial_state is not None:
+        return
+    if spec.descriptions:
+        first = name(next(iter(spec.descriptions)))
+        message = f"No state has `initial_state = true`; mark the state the machine starts in (the first described is {first})"
+    else:
+        message = "No state has `initial_state = true`: the machine describes no states"
+    yield no_initial_state.rule(message, ("state_descriptions",), HEADER)
+
+
+@check("SM103", "several-initial-states", summary="More than one initial state", needs=(DESCRIPTIONS, INITIAL))
+def several_initial_states(spec):
+    """
+    More than one state has `initial_state = true`; a machine starts in exactly one
+    state. Each extra one is reported, pointing at its `initial_state`.
+
+    Bad:
+        [state_descriptions.NAVIGATE]
+        initial_state = true
+        [state_descriptions.DOCK]
+        initial_state = true
+
+    Good:
+        [state_descriptions.NAVIGATE]
+        initial_state = true
+        [state_descriptions.DOCK]
+    """
+    initial = spec.initial_states
+    for state in initial[1:]:
+        message = f"State {name(state)} is marked initial, but {name(initial[0])} already is; a machine has one initial state"
+        yield several_initial_states.rule(message, ("state_descriptions", state, "initial_state"), KEY)

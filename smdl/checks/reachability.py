@@ -1,0 +1,176 @@
+"""Checks on the shape of the whole machine: what can be reached, and what can end."""
+
+from __future__ import annotations
+
+from smdl.checks.graph import predecessors, reachable, start_states, successors, undefined_targets
+from smdl.diagnostics import TABLE, VALUE, WARNING, name
+from smdl.model import DESCRIPTIONS, GRAPH, INITIAL, NAMES
+from smdl.rules import check
+
+_SHOWN = 5
+
+
+def _reachable_states(spec):
+    """States reachable from the initial state(s), or None when there is no initial state."""
+    start = start_states(spec)
+    if not start:
+        return None
+    return reachable(start, successors(spec))
+
+
+def _cause(spec) -> str:
+    """A hint naming undefined targets, which make states unreachable as a consequence."""
+    broken = undefined_targets(spec)
+    if not broken:
+        return ""
+    state, _, target = broken[0]
+    return f" (the undefined target {name(target)} of {name(state)} may be why)"
+
+
+def _listed(spec, state) -> bool:
+    # A state described but not listed is already SM105; it gets no graph findings of its own.
+    return state in spec.states
+
+
+@check(
+    "SM106",
+    "unreachable-state",
+    WARNING,
+    "State unreachable from the initial state",
+    needs=(NAMES, DESCRIPTIONS, INITIAL, GRAPH),
+)
+def unreachable_state(spec):
+    """
+    No sequence of transitions leads from the initial state to this state, so it can
+    never run. Usually a transition that should lead to it has a typo or was removed.
+
+    Bad:
+        [state_descriptions.DOCK.transitions]
+        done = "DONE"          # UNDOCK is never entered
+        [state_descriptions.UNDOCK.transitions]
+        done = "DONE"
+
+    Good:
+        [state_descriptions.DOCK.transitions]
+        done = "UNDOCK"
+        [state_descriptions.UNDOCK.transitions]
+        done = "DONE"
+    """
+    seen = _reachable_states(spec)
+    if seen is None:
+        return
+    cause = None
+    initial = name(spec.initial_state)
+    for state in spec.descriptions:
+        if state not in seen and _listed(spec, state):
+            cause = _cause(spec) if cause is None else cause
+            message = f"State {name(state)} is unreachable from the initial state {initial}{cause}"
+            yield unreachable_state.rule(message, ("state_descriptions", state), TABLE)
+
+
+@check(
+    "SM107",
+    "unreachable-outcome",
+    WARNING,
+    "Declared outcome that no reachable state leads to",
+    needs=(NAMES, DESCRIPTIONS, INITIAL, GRAPH),
+)
+def unreachable_outcome(spec):
+    """
+    An outcome is declared in `outcomes`, but no transition of a reachable state leads
+    to it, so the machine can never end with it.
+
+    Bad:
+        outcomes = ["DONE", "FAILED", "TIMEOUT"]   # nothing leads to TIMEOUT
+
+    Good:
+        outcomes = ["DONE", "FAILED"]
+    """
+    seen = _reachable_states(spec)
+    if seen is None:
+        return
+    reached = {t for s in seen for t in spec.descriptions[s].transitions.values()}
+    states = set(spec.states) | set(spec.descriptions)
+    done = set()
+    cause = None
+    for index, outcome in enumerate(spec.outcomes):
+        if outcome in done or outcome in states:  # duplicates and state names are SM110 / SM109
+            continue
+        done.add(outcome)
+        if outcome not in reached:
+            if any(outcome == t for _, _, t in spec.transitions()):
+                cause = _cause(spec) if cause is None else cause
+                why = f"only unreachable states lead to it{cause}"
+            else:
+                why = "no transition leads to it"
+            message = f"Outcome {name(outcome)} can never be reached: {why}"
+            yield unreachable_outcome.rule(message, ("outcomes", index), VALUE)
+
+
+@check(
+    "SM108",
+    "trap-state",
+    summary="State from which no outcome can be reached",
+    needs=(NAMES, DESCRIPTIONS, GRAPH),
+)
+def trap_state(spec):
+    """
+    Once the machine enters this state, no sequence of transitions leads to any of
+    its outcomes: it loops forever (livelock) or stops with nowhere to go. A machine
+    that is endless by design declares `outcomes = []` instead (see SM111).
+
+    Bad:
+        [state_descriptions.WAIT.transitions]
+        timeout = "WAIT"
+        succeeded = "WAIT"
+
+    Good:
+        [state_descriptions.WAIT.transitions]
+        timeout = "WAIT"
+        succeeded = "DONE"
+    """
+    if not spec.outcomes:
+        return
+    succ = successors(spec)
+    described = spec.descriptions
+    # Exits: a transition to an outcome, or (optimistically, as those are other
+    # findings) to an undefined name or to a listed state without a description.
+    exits = [
+        s
+        for s, state in described.items()
+        if any(t not in described for t in state.transitions.values())
+    ]
+    alive = reachable(exits, predecessors(succ))
+    seen = _reachable_states(spec)
+    for state in described:
+        if state in alive or not _listed(spec, state) or (seen is not None and state not in seen):
+            continue
+        yield trap_state.rule(_trap_message(state, succ), ("state_descriptions", state), TABLE)
+
+
+def _trap_message(state, succ) -> str:
+    if not succ.get(state):
+        return f"State {name(state)} has no transitions, so no outcome can be reached from it"
+    loop = sorted(reachable([state], succ) - {state})
+    if not loop:
+        return f"No outcome can be reached from state {name(state)}: every transition leads back to it"
+    shown = ", ".join(name(s) for s in loop[:_SHOWN]) + (", …" if len(loop) > _SHOWN else "")
+    return f"No outcome can be reached from state {name(state)}: its transitions only lead to {shown}"
+
+
+@check("SM111", "endless-machine", WARNING, "Machine declares no outcomes", needs=(NAMES,))
+def endless_machine(spec):
+    """
+    `outcomes` is empty, so the machine can never end: it runs until it is stopped
+    from outside. That is right for a patrol or a demo that loops forever; smdl says
+    so once instead of reporting every state as a trap (SM108). Suppress it with
+    `--ignore SM111` or an inline `# smdl: ignore[SM111]` when it is intended.
+
+    Bad:
+        outcomes = []   # by accident
+
+    Good:
+        outcomes = ["DONE", "FAILED"]
+    """
+    if not spec.outcomes:
+        yield endless_machine.rule("The machine declares no outcomes, so it can never end", ("outcomes",), VALUE)

@@ -1,0 +1,41 @@
+"""Helpers shared by the commands that need a valid spec (run, render, generate)."""
+
+from __future__ import annotations
+
+import sys
+
+import click
+
+EXIT_INVALID_SPEC = 2
+
+
+def validate_spec(path: str):
+    """Validate ``path``; returns the :class:`smdl.pipeline.FileResult`."""
+    from smdl.pipeline import validate_path
+
+    return validate_path(path)
+
+
+def print_diagnostics(result, stream=None) -> None:
+    """Print a result's diagnostics in the text format (coloured on a terminal)."""
+    from smdl.lint import use_color
+    from smdl.report import Summary, formatter
+
+    stream = stream or sys.stderr
+    color = use_color("auto", stream)
+    stream.write(formatter("text")([result], Summary([result], []), color))
+
+
+def load_valid_spec(path: str):
+    """The :class:`smdl.model.MachineSpec` of ``path``, or print its errors and exit 2.
+
+    Warnings are printed but do not stop the command.
+    """
+    result = validate_spec(path)
+    if result.errors or result.spec is None:
+        print_diagnostics(result)
+        click.echo(f"smdl: {path} has errors; fix them first (`smdl validate {path}`)", err=True)
+        sys.exit(EXIT_INVALID_SPEC)
+    if result.diagnostics:
+        print_diagnostics(result)
+    return result.spec

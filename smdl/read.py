@@ -1,0 +1,91 @@
+"""Stage 1: read a spec's bytes and decode them to text.
+
+A file that cannot be read or decoded becomes an SM001 diagnostic, never an
+exception; ``io_error`` tells the CLI that the exit code must be 2 (missing file,
+permission denied) rather than 1 (a finding about the content).
+"""
+
+from __future__ import annotations
+
+import os
+
+from smdl.diagnostics import ERROR, FILE
+from smdl.rules import define
+
+UNREADABLE = define(
+    "SM001",
+    "unreadable-file",
+    ERROR,
+    "File cannot be read or is not UTF-8 text",
+    """
+    The file could not be opened, or its bytes are not UTF-8. TOML files must be
+    UTF-8; a UTF-8 byte order mark at the start is accepted and ignored.
+
+    Bad:
+        (a file saved as Latin-1: `sm_id = "d\\xe9mo"`)
+
+    Good:
+        sm_id = "démo"   # saved as UTF-8
+    """,
+)
+
+_BOM = "\ufeff"
+
+
+class Source:
+    """A decoded spec: the name to report it under and its text."""
+
+    __slots__ = ("path", "text")
+
+    def __init__(self, path: str, text: str):
+        self.path = path
+        self.text = text
+
+
+def read_path(path: str):
+    """Read a file: ``(Source | None, diagnostics, io_error)``."""
+    try:
+        with open(path, "rb") as handle:
+            data = handle.read()
+    except OSError as exc:
+        reason = exc.strerror or exc.__class__.__name__
+        return None, [UNREADABLE(f"Cannot read file: {reason}", anchor=FILE, position=(1, 1, 1, 1))], True
+    return (*decode(path, data), False)
+
+
+def read_stdin(name: str, stream):
+    """Read a spec from a binary stream (stdin): ``(Source | None, diagnostics, io_error)``."""
+    try:
+        data = stream.read()
+    except OSError as exc:
+        return None, [UNREADABLE(f"Cannot read standard input: {exc}", anchor=FILE, position=(1, 1, 1, 1))], True
+    return (*decode(name, data), False)
+
+
+def decode(path: str, data: bytes):
+    """Decode UTF-8 (a leading BOM dropped): ``(Source | None, diagnostics)``."""
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line, column = _byte_position(data, exc.start)
+        message = f"File is not UTF-8 text: byte 0x{data[exc.start]:02X} at offset {exc.start} cannot be decoded"
+        return None, [UNREADABLE(message, anchor=FILE, position=(line, column, line, column + 1))]
+    if text.startswith(_BOM):
+        text = text[1:]
+    return Source(path, text), []
+
+
+def _byte_position(data: bytes, offset: int):
+    """1-based line and character column of byte ``offset`` (the valid prefix decodes)."""
+    prefix = data[:offset]
+    line = prefix.count(b"\n") + 1
+    last_line = prefix[prefix.rfind(b"\n") + 1 :]
+    if last_line.startswith(b"\xef\xbb\xbf") and line == 1:
+        last_line = last_line[3:]
+    return line, len(last_line.decode("utf-8", errors="replace")) + 1
+
+
+def is_spec_candidate(filename: str) -> bool:
+    """Whether a file found in a directory may be a spec: ``*.toml`` or a ``*.toml.<site>`` variant."""
+    base = os.path.basename(filename)
+    return base.endswith(".toml") or ".toml." in base

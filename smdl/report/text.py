@@ -1,0 +1,29 @@
+"""``--format text``: ``path:line:col: CODE message``, one line a finding."""
+
+from __future__ import annotations
+
+from smdl.report import ordered
+
+
+def format_text(results, summary, color=False) -> str:
+    style = _styler() if color else None
+    lines = []
+    for result, d in ordered(results):
+        where = f"{result.path}:{d.line}:{d.column}:"
+        if style:
+            where = style(where, bold=True)
+            code = style(d.code, fg="red" if d.severity == "error" else "yellow", bold=True)
+        else:
+            code = d.code
+        lines.append(f"{where} {code} {_one_line(d.message)}")
+    return "\n".join(lines) + ("\n" if lines else "")
+
+
+def _one_line(message: str) -> str:
+    return message.replace("\r", "\\r").replace("\n", "\\n")
+
+
+def _styler():
+    import click  # only on a terminal, where its import time does not matter
+
+    return click.style

@@ -1,0 +1,99 @@
+"""The registry of diagnostic codes.
+
+Every code smdl can emit is a :class:`Rule` registered here, by the stage that emits
+it (read, parse, schema) or by the ``@check`` decorator on a graph check. The same
+metadata feeds ``smdl rules``, the SARIF ``rules[]`` array and the docs.
+"""
+
+from __future__ import annotations
+
+from smdl.diagnostics import ERROR, KEY, SEVERITIES, Diagnostic
+
+RULES: dict = {}
+
+
+class Rule:
+    """A diagnostic code: its slug, default severity, summary and explanation.
+
+    The explanation is prose followed by ``Bad:`` and ``Good:`` example sections
+    (see :func:`explanation_sections`).
+    """
+
+    __slots__ = ("code", "name", "severity", "summary", "explanation", "check", "needs")
+
+    def __init__(self, code, name, severity, summary, explanation, check=None, needs=()):
+        if severity not in SEVERITIES:
+            raise ValueError(f"unknown severity {severity!r}")
+        self.code = code
+        self.name = name
+        self.severity = severity
+        self.summary = summary
+        self.explanation = _dedent(explanation or "")
+        self.check = check
+        self.needs = tuple(needs)
+
+    def __repr__(self) -> str:
+        return f"Rule({self.code} {self.name})"
+
+    def __call__(self, message, key=(), anchor=KEY, position=None) -> Diagnostic:
+        """Make a diagnostic of this rule."""
+        return Diagnostic.make(self.code, self.severity, message, key, anchor, position)
+
+
+def define(code, name, severity, summary, explanation="", check=None, needs=()) -> Rule:
+    if code in RULES:
+        raise ValueError(f"rule {code} is defined twice")
+    rule = Rule(code, name, severity, summary, explanation, check, needs)
+    RULES[code] = rule
+    return rule
+
+
+def check(code, name, severity=ERROR, summary="", needs=()):
+    """Register a graph check: ``fn(spec) -> iterable of Diagnostic``.
+
+    ``needs`` names the parts of the model the check relies on (see
+    :meth:`smdl.model.MachineSpec.sound`); when any is unsound because of an earlier
+    finding the check is skipped, so one root cause gives one diagnostic.
+    The function's docstring is the rule's explanation.
+    """
+
+    def register(fn):
+        rule = define(code, name, severity, summary, fn.__doc__ or "", fn, needs)
+        fn.rule = rule
+        return fn
+
+    return register
+
+
+def all_rules() -> list:
+    """Every registered rule, sorted by code (imports every stage that defines rules)."""
+    import smdl.checks  # noqa: F401  (registers the graph checks)
+    import smdl.parse  # noqa: F401
+    import smdl.read  # noqa: F401
+    import smdl.schema  # noqa: F401
+
+    return [RULES[code] for code in sorted(RULES)]
+
+
+def explanation_sections(rule: Rule) -> dict:
+    """Split an explanation into ``{"text": ..., "bad": ..., "good": ...}``."""
+    sections = {"text": [], "bad": [], "good": []}
+    current = "text"
+    for line in rule.explanation.splitlines():
+        marker = line.strip().lower()
+        if marker in ("bad:", "good:"):
+            current = marker[:-1]
+            continue
+        sections[current].append(line)
+    return {k: _dedent("\n".join(v)).strip("\n") for k, v in sections.items()}
+
+
+def _dedent(text: str) -> str:
+    lines = text.splitlines()
+    if not lines:
+        return ""
+    first, rest = lines[0].strip(), lines[1:]
+    indents = [len(line) - len(line.lstrip()) for line in rest if line.strip()]
+    cut = min(indents) if indents else 0
+    body = [line[cut:] for line in rest]
+    return "\n".join([first, *body]).strip("\n") if first else "\n".join(body).strip("\n")

@@ -1,0 +1,247 @@
+"""Stage 4: check the parsed document against the JSON Schema in ``schemas/``.
+
+Two validators read the same schema file. A compiled one (fastjsonschema) answers
+"valid or not" fast, which is all a clean file needs; only when it says no does the
+full jsonschema validator run to list every problem, which is translated here into
+SM003 (missing key), SM004 (wrong type or form) and SM005 (unknown key), worded in
+TOML terms (table, key, array) rather than JSON Schema terms.
+"""
+
+from __future__ import annotations
+
+import json
+
+from smdl.diagnostics import ERROR, TABLE, VALUE, did_you_mean, format_key, name
+from smdl.resources import schema_path
+from smdl.rules import define
+
+MISSING_KEY = define(
+    "SM003",
+    "missing-key",
+    ERROR,
+    "Required key missing",
+    """
+    A key the language requires is not there. At the top level these are `sm_id`,
+    `states`, `outcomes` and `state_descriptions`; every state description needs
+    `state_module_name`, `state_class_name` and `transitions`.
+
+    Bad:
+        [state_descriptions.PICK]
+        state_module_name = "mdr_manipulation_behaviours.pick"
+        [state_descriptions.PICK.transitions]
+        succeeded = "DONE"
+
+    Good:
+        [state_descriptions.PICK]
+        state_module_name = "mdr_manipulation_behaviours.pick"
+        state_class_name = "Pick"
+        [state_descriptions.PICK.transitions]
+        succeeded = "DONE"
+    """,
+)
+
+WRONG_TYPE = define(
+    "SM004",
+    "wrong-type",
+    ERROR,
+    "Value of the wrong type or form",
+    """
+    A value has the wrong TOML type (a string where a boolean is expected, a table
+    where an array is expected) or the wrong form (an empty name, a module path that
+    is not a dotted Python name).
+
+    Bad:
+        initial_state = "yes"
+        state_module_name = "mdr_perception_behaviours. perceive_planes"
+
+    Good:
+        initial_state = true
+        state_module_name = "mdr_perception_behaviours.perceive_planes"
+    """,
+)
+
+UNKNOWN_KEY = define(
+    "SM005",
+    "unknown-key",
+    ERROR,
+    "Unknown key",
+    """
+    A key the language does not know. It is usually a typo, and the state machine
+    loader would silently ignore it: a misspelt `initial_state` leaves the machine
+    without its initial state. Arguments of a state belong in its `arguments` table.
+
+    Bad:
+        [state_descriptions.GO_TO_TABLE]
+        initial_sate = true
+
+    Good:
+        [state_descriptions.GO_TO_TABLE]
+        initial_state = true
+    """,
+)
+
+_TYPE_NAMES = {
+    "string": "a string",
+    "boolean": "a boolean (`true` or `false`)",
+    "array": "an array",
+    "object": "a table",
+    "integer": "an integer",
+    "number": "a number",
+}
+
+# Forms the schema's `pattern`s stand for, by the key they apply to.
+_FORMS = {
+    "state_module_name": "a dotted Python module name such as `pkg.module` (no spaces or line breaks)",
+    "state_class_name": "a Python class name such as `MoveBase`",
+}
+
+_schema_cache: dict = {}
+
+
+def load_schema() -> dict:
+    """The spec schema as a dict (read once per process)."""
+    if "schema" not in _schema_cache:
+        with open(schema_path(), encoding="utf-8") as handle:
+            _schema_cache["schema"] = json.load(handle)
+    return _schema_cache["schema"]
+
+
+def _fast_validator():
+    if "fast" not in _schema_cache:
+        import fastjsonschema
+
+        _schema_cache["fast"] = (fastjsonschema.compile(load_schema()), fastjsonschema.JsonSchemaException)
+    return _schema_cache["fast"]
+
+
+def is_valid(document) -> bool:
+    """Whether ``document`` satisfies the schema (fast path, no details)."""
+    validate, failure = _fast_validator()
+    try:
+        validate(document)
+    except failure:
+        return False
+    except (RecursionError, TypeError, ValueError):
+        return False
+    return True
+
+
+def check(document) -> list:
+    """Schema diagnostics for a parsed document (``[]`` when it is valid)."""
+    if is_valid(document):
+        return []
+    return explain(document)
+
+
+def explain(document) -> list:
+    """Every schema problem of ``document``, as diagnostics (the slow, complete path)."""
+    import jsonschema
+
+    validator = jsonschema.Draft7Validator(load_schema())
+    diagnostics = []
+    for error in validator.iter_errors(document):
+        diagnostics.extend(_translate(error))
+    return _merge_typos(_unique(diagnostics))
+
+
+def _translate(error):
+    path = tuple(error.absolute_path)
+    kind = error.validator
+    if kind == "additionalProperties":
+        allowed = sorted(error.schema.get("properties", {}))
+        for key in sorted(set(error.instance) - set(allowed)):
+            yield _unknown_key(path, key, allowed)
+    elif kind == "required":
+        for key in error.validator_value:
+            if key not in error.instance:
+                # The key path names the missing key; its TABLE anchor falls back to the table.
+                yield MISSING_KEY(_missing_message(path, key), path + (key,), TABLE)
+    elif kind == "type":
+        expected = error.validator_value
+        expected = expected if isinstance(expected, str) else expected[0]
+        message = f"{_where(path)} must be {_TYPE_NAMES.get(expected, expected)}, not {_describe(error.instance)}"
+        yield WRONG_TYPE(message, path, VALUE)
+    elif kind == "minLength":
+        yield WRONG_TYPE(f"{_where(path)} must not be empty", path, VALUE)
+    elif kind == "pattern":
+        field = next((part for part in reversed(path) if isinstance(part, str)), "")
+        form = _FORMS.get(field, f"of the form `{error.validator_value}`")
+        yield WRONG_TYPE(f"{_where(path)} must be {form}, not {name(error.instance)}", path, VALUE)
+    else:  # a keyword this translation does not know yet: still a finding, worded by jsonschema
+        yield WRONG_TYPE(f"{_where(path)}: {error.message}", path, VALUE)
+
+
+def _unknown_key(path, key, allowed):
+    where = f"in table `{format_key(path)}`" if path else "at the top level"
+    hint = did_you_mean(key, allowed)
+    message = f"Unknown key {name(key)} {where}{hint}"
+    if not hint and path and path[0] == "state_descriptions" and len(path) == 2:
+        message += f"; arguments of a state go in `[{format_key(path + ('arguments',))}]`"
+    return UNKNOWN_KEY(message, path + (key,))
+
+
+def _missing_message(path, key):
+    where = f"table `{format_key(path)}`" if path else "the top level of the file"
+    return f"Missing required key `{key}` in {where}"
+
+
+def _merge_typos(diagnostics):
+    """Drop "missing `transitions`" where the same table has the unknown key `trasitions`.
+
+    One typo is one finding: the SM005 message already says what was meant.
+    """
+    unknown = {(d.key[:-1], _guess(d.message)) for d in diagnostics if d.code == UNKNOWN_KEY.code}
+    kept = []
+    for diagnostic in diagnostics:
+        if diagnostic.code == MISSING_KEY.code and (diagnostic.key[:-1], diagnostic.key[-1]) in unknown:
+            continue
+        kept.append(diagnostic)
+    return kept
+
+
+def _guess(message: str):
+    marker = "did you mean `"
+    at = message.find(marker)
+    return message[at + len(marker) : message.find("`", at + len(marker))] if at >= 0 else None
+
+
+def _unique(diagnostics):
+    seen = set()
+    out = []
+    for diagnostic in diagnostics:
+        marker = (diagnostic.code, diagnostic.key, diagnostic.message)
+        if marker not in seen:
+            seen.add(marker)
+            out.append(diagnostic)
+    return out
+
+
+def _where(path) -> str:
+    return f"`{format_key(path)}`" if path else "The file"
+
+
+def _describe(value) -> str:
+    if isinstance(value, bool):
+        return "a boolean"
+    if isinstance(value, str):
+        return f"the string {name(value)}" if len(value) <= 40 else "a string"
+    if isinstance(value, int):
+        return "an integer"
+    if isinstance(value, float):
+        return "a float"
+    if isinstance(value, dict):
+        return "a table"
+    if isinstance(value, list):
+        return "an array"
+    return f"a {type(value).__name__.replace('datetime', 'date-time')}"
+
+
+# Keys each table of the language accepts, for the loader and the sync test.
+def allowed_keys() -> dict:
+    """``{"top": [...], "state": [...]}``: the keys the schema allows."""
+    schema = load_schema()
+    return {
+        "top": sorted(schema["properties"]),
+        "state": sorted(schema["definitions"]["state"]["properties"]),
+    }
+
