@@ -11,11 +11,20 @@ _SHOWN = 5
 
 
 def _reachable_states(spec):
-    """States reachable from the initial state(s), or None when there is no initial state."""
+    """States reachable from the initial state(s), or None when that cannot be known.
+
+    Unknown without an initial state (SM102), and when a reachable state leads to a
+    listed state that has no description (SM104): where that state would lead is
+    unknown, so claiming states or outcomes unreachable would be a cascade.
+    """
     start = start_states(spec)
     if not start:
         return None
-    return reachable(start, successors(spec))
+    seen = reachable(start, successors(spec))
+    undescribed = set(spec.states).difference(spec.descriptions)
+    if undescribed and any(t in undescribed for s in seen for t in spec.descriptions[s].transitions.values()):
+        return None
+    return seen
 
 
 def _cause(spec) -> str:
