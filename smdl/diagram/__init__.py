@@ -1,0 +1,45 @@
+"""State diagrams: model -> intermediate graph -> one small renderer per format.
+
+:mod:`smdl.diagram.graph` extracts the picture once (states, outcomes, merged edges,
+lint marks); :mod:`smdl.diagram.dot` and :mod:`smdl.diagram.mermaid` only draw it, and
+:mod:`smdl.diagram.graphviz` turns DOT into SVG, PNG or PDF with the `dot` program.
+"""
+
+from __future__ import annotations
+
+TEXT_FORMATS = ("dot", "mermaid", "markdown")
+GRAPHVIZ_FORMATS = ("svg", "png", "pdf")
+FORMATS = TEXT_FORMATS + GRAPHVIZ_FORMATS
+
+# File extension -> format, for `-o FILE` without `--format`.
+EXTENSIONS = {
+    ".dot": "dot",
+    ".gv": "dot",
+    ".svg": "svg",
+    ".png": "png",
+    ".pdf": "pdf",
+    ".mmd": "mermaid",
+    ".mermaid": "mermaid",
+    ".md": "markdown",
+}
+
+
+def render_text(graph, fmt: str) -> str:
+    """The diagram of ``graph`` as DOT, Mermaid or Markdown text."""
+    if fmt == "dot":
+        from smdl.diagram.dot import render_dot
+
+        return render_dot(graph)
+    from smdl.diagram.mermaid import render_markdown, render_mermaid
+
+    return render_mermaid(graph) if fmt == "mermaid" else render_markdown(graph)
+
+
+def render(graph, fmt: str) -> bytes:
+    """The diagram of ``graph`` in ``fmt``, as the bytes of the file to write."""
+    if fmt in GRAPHVIZ_FORMATS:
+        from smdl.diagram.dot import render_dot
+        from smdl.diagram.graphviz import run_dot
+
+        return run_dot(render_dot(graph), fmt)
+    return render_text(graph, fmt).encode("utf-8")

@@ -1,0 +1,121 @@
+"""Graphviz DOT from the intermediate graph, through ``templates/diagram.dot.j2``.
+
+Styles live in one table here (colours stay consistent across node kinds and marks);
+the template only lays out the statements.
+"""
+
+from __future__ import annotations
+
+from smdl.diagram import graph as g
+from smdl.diagram.text import dot_html, dot_string
+
+COLORS = {
+    "state_fill": "#eaf1fb",
+    "state_line": "#3d6a9e",
+    "text": "#1c2733",
+    "edge": "#5b6775",
+    "edge_text": "#2f3a45",
+    "success_fill": "#e2f3df",
+    "success_line": "#2e7d32",
+    "outcome_fill": "#fbeedd",
+    "outcome_line": "#b26a00",
+    "grey_fill": "#f3f3f3",
+    "grey": "#9a9a9a",
+    "red_fill": "#fde4e2",
+    "red": "#c62828",
+    "dark_red": "#8e1b1b",
+}
+
+_LEGEND_STYLE = {
+    g.UNREACHABLE: ("grey", "dashed grey"),
+    g.TRAP: ("red", "red"),
+    g.UNDEFINED: ("red", "red dangling edge"),
+    g.UNDESCRIBED: ("red", "dashed red"),
+}
+
+
+def render_dot(graph) -> str:
+    """The DOT text of ``graph`` (deterministic: same graph, same text)."""
+    from smdl.templating import render
+
+    nodes = [{"id": node.id, "attrs": _node_attrs(node)} for node in graph.nodes]
+    edges = [{"source": e.source, "target": e.target, "attrs": _edge_attrs(e)} for e in graph.edges]
+    return render(
+        "diagram.dot.j2",
+        name=dot_string(graph.sm_id or "machine"),
+        rankdir=graph.rankdir,
+        label=_label(graph),
+        colors=COLORS,
+        nodes=nodes,
+        sinks=[node.id for node in graph.nodes if node.kind == g.OUTCOME],
+        edges=edges,
+    )
+
+
+def _attrs(pairs) -> str:
+    return ", ".join(f"{key}={value}" for key, value in pairs)
+
+
+def _q(text: str) -> str:
+    return f'"{text}"'
+
+
+def _node_attrs(node) -> str:
+    c = COLORS
+    marks = node.marks
+    if node.kind == g.START:
+        return _attrs([("shape", "point"), ("width", "0.16"), ("style", "filled"), ("fillcolor", _q(c["state_line"])), ("color", _q(c["state_line"])), ("label", '""')])
+    label = node.name
+    if node.kind == g.MISSING:
+        label += "\n(undefined)"
+    elif g.UNDESCRIBED in marks:
+        label += "\n(not described)"
+    pairs = [("label", dot_string(label))]
+    if node.kind == g.OUTCOME:
+        fill, line = ("success_fill", "success_line") if g.SUCCESS in marks else ("outcome_fill", "outcome_line")
+        pairs += [("shape", "ellipse"), ("peripheries", "2"), ("style", "filled"), ("fillcolor", _q(c[fill])), ("color", _q(c[line]))]
+    if g.INITIAL in marks:
+        pairs.append(("penwidth", "2.4"))
+    if g.TRAP in marks:
+        pairs += [("fillcolor", _q(c["red_fill"])), ("color", _q(c["red"])), ("fontcolor", _q(c["dark_red"])), ("penwidth", "2")]
+    elif g.UNREACHABLE in marks:
+        style = "dashed,filled" if node.kind == g.OUTCOME else "rounded,dashed,filled"
+        pairs += [("style", _q(style)), ("fillcolor", _q(c["grey_fill"])), ("color", _q(c["grey"])), ("fontcolor", _q(c["grey"]))]
+    if node.kind == g.MISSING or g.UNDESCRIBED in marks:
+        red = bool(marks & {g.UNDEFINED, g.UNDESCRIBED})
+        pairs += [("style", _q("rounded,dashed,filled")), ("fillcolor", _q("#ffffff"))]
+        if red:
+            pairs += [("color", _q(c["red"])), ("fontcolor", _q(c["red"]))]
+    return _attrs(_last_wins(pairs))
+
+
+def _last_wins(pairs):
+    merged = {}
+    for key, value in pairs:
+        merged[key] = value
+    return list(merged.items())
+
+
+def _edge_attrs(edge) -> str:
+    c = COLORS
+    pairs = []
+    if edge.labels:
+        pairs.append(("label", dot_string("\n".join(edge.labels))))
+    if edge.source == "start":
+        pairs += [("color", _q(c["state_line"])), ("penwidth", "1.4")]
+    if g.UNDEFINED in edge.marks:
+        pairs += [("color", _q(c["red"])), ("fontcolor", _q(c["red"])), ("penwidth", "1.6")]
+    elif g.UNREACHABLE in edge.marks:
+        pairs += [("color", _q(c["grey"])), ("fontcolor", _q(c["grey"])), ("style", "dashed")]
+    return _attrs(_last_wins(pairs))
+
+
+def _label(graph) -> str:
+    """The graph's HTML-like label: the machine's name, then the legend of lint marks."""
+    rows = [f'<TR><TD ALIGN="LEFT"><B>{dot_html(graph.sm_id or "machine")}</B></TD></TR>']
+    for mark, text in graph.legend:
+        color, how = _LEGEND_STYLE[mark]
+        rows.append(
+            f'<TR><TD ALIGN="LEFT"><FONT COLOR="{COLORS[color]}" POINT-SIZE="10">{dot_html(how)}: {dot_html(text)}</FONT></TD></TR>'
+        )
+    return '<TABLE BORDER="0" CELLBORDER="0" CELLSPACING="1" CELLPADDING="1">' + "".join(rows) + "</TABLE>"

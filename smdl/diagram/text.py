@@ -1,0 +1,56 @@
+"""Making users' names safe inside DOT and Mermaid text.
+
+A name may hold quotes, backslashes, ``<>{}|``, newlines, control characters or any
+unicode; none of them may end a string early or be read as markup.
+"""
+
+from __future__ import annotations
+
+import html
+
+
+def visible(text: str) -> str:
+    """``text`` with control characters other than newline written out as ``\\uXXXX``."""
+    if text.isprintable():
+        return text
+    out = []
+    for ch in text:
+        if ch == "\n" or ch.isprintable():
+            out.append(ch)
+        elif ch == "\t":
+            out.append(" ")
+        else:
+            out.append(f"\\u{ord(ch):04X}")
+    return "".join(out)
+
+
+def dot_string(text: str) -> str:
+    """A DOT double-quoted string showing ``text`` literally (newlines as line breaks).
+
+    Backslashes are doubled so that escape sequences such as ``\\N`` or ``\\l`` in
+    a name are shown, not interpreted by Graphviz.
+    """
+    text = visible(text).replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n")
+    return f'"{text}"'
+
+
+def dot_html(text: str) -> str:
+    """Text for inside a Graphviz HTML-like label."""
+    return html.escape(visible(text), quote=True).replace("\n", "<BR/>")
+
+
+# Characters Mermaid might read as syntax; written as numeric entity codes (#35;).
+_MERMAID_SPECIAL = frozenset('"#%&<>{}|:;[]()\\`=~*^$@!?+/\'')
+
+
+def mermaid_text(text: str) -> str:
+    """A label for Mermaid: syntax characters as entity codes, newlines as ``\\n``."""
+    out = []
+    for ch in visible(text):
+        if ch == "\n":
+            out.append("#92;n")
+        elif ch in _MERMAID_SPECIAL:
+            out.append(f"#{ord(ch)};")
+        else:
+            out.append(ch)
+    return "".join(out)
