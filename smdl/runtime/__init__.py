@@ -1,0 +1,40 @@
+"""Running machines: load a spec, import its state classes, run it, watch its events.
+
+>>> import smdl
+>>> machine = smdl.load("examples/demo/pick_and_place.toml")   # doctest: +SKIP
+>>> machine.run().result                                          # doctest: +SKIP
+'FINISHED'
+
+See ``docs/runtime.md``.
+"""
+
+from smdl.runtime.engine import (
+    ERROR,
+    FAILED,
+    FINISHED,
+    PREEMPTED,
+    EventWriter,
+    Result,
+    Userdata,
+    event_json,
+)
+from smdl.runtime.errors import SpecError
+from smdl.runtime.machine import Machine, load, loads, table_of
+from smdl.runtime.state import State
+
+__all__ = [
+    "ERROR",
+    "FAILED",
+    "FINISHED",
+    "PREEMPTED",
+    "EventWriter",
+    "Machine",
+    "Result",
+    "SpecError",
+    "State",
+    "Userdata",
+    "event_json",
+    "load",
+    "loads",
+    "table_of",
+]

@@ -1,0 +1,89 @@
+"""A runnable machine built from a validated :class:`smdl.model.MachineSpec`."""
+
+from __future__ import annotations
+
+from typing import Any, Callable, Iterable, Mapping
+
+from smdl.runtime import engine
+from smdl.runtime.engine import Result, Table
+from smdl.runtime.errors import SpecError
+
+
+def table_of(spec) -> Table:
+    """The engine's view of ``spec``: every described state, its transitions and arguments."""
+    transitions = {name: dict(state.transitions) for name, state in spec.descriptions.items()}
+    plan = {
+        name: (state.module, state.class_name, spec.state_arguments(name))
+        for name, state in spec.descriptions.items()
+    }
+    return Table(spec.sm_id, spec.initial_state, spec.outcomes, transitions, plan, spec.default_success_outcomes())
+
+
+class Machine:
+    """A machine ready to run, any number of times.
+
+    ``states`` maps state names to ready objects with ``execute(userdata) -> str``;
+    those states are neither imported nor constructed. ``arguments`` maps state names
+    to constructor arguments that override the spec's.
+    """
+
+    def __init__(
+        self,
+        spec,
+        states: Mapping[str, Any] | None = None,
+        arguments: Mapping[str, Mapping[str, Any]] | None = None,
+    ) -> None:
+        self.spec = spec
+        self.states = dict(states or {})
+        table = table_of(spec)
+        self.table = table.with_arguments(arguments) if arguments else table
+        self.preemption = engine.Preemption()
+
+    @property
+    def sm_id(self) -> str:
+        return self.spec.sm_id
+
+    def check(self) -> list[str]:
+        """Import every state class now; the problems a run would report (empty when none)."""
+        return engine.load_classes(self.table.plan, self.states)[1]
+
+    def run(
+        self,
+        userdata: Any = None,
+        on_event: Callable[[dict], Any] | None = None,
+        success: Iterable[str] | None = None,
+    ) -> Result:
+        """Run once from the initial state; a fault of a state ends it with an ERROR result.
+
+        ``userdata`` is a mapping (copied into a fresh blackboard) or a
+        :class:`~smdl.runtime.Userdata` (used as is). ``success`` overrides the spec's
+        success outcomes (ValueError for an undeclared one).
+        """
+        return engine.run_machine(self.table, userdata, on_event, success, self.states, self.preemption)
+
+    def request_preempt(self) -> None:
+        """Ask the running state to stop; the run then ends as PREEMPTED. Thread-safe."""
+        self.preemption.request()
+
+    def __repr__(self) -> str:
+        return f"Machine({self.sm_id!r}, {len(self.table.plan)} states)"
+
+
+def load(path) -> Machine:
+    """Validate the spec at ``path`` and build its machine; :class:`SpecError` when it has errors."""
+    from smdl.pipeline import validate_path
+
+    return _machine(validate_path(str(path)), str(path))
+
+
+def loads(text: str, filename: str = "<string>") -> Machine:
+    """Like :func:`load`, from spec text; ``filename`` names it in diagnostics."""
+    from smdl.pipeline import validate_text
+
+    return _machine(validate_text(text, filename), filename)
+
+
+def _machine(result, path: str) -> Machine:
+    if result.errors or result.spec is None:
+        raise SpecError(path, [d for d in result.diagnostics if d.severity == "error"] or result.diagnostics)
+    return Machine(result.spec)
