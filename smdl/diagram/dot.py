@@ -81,11 +81,8 @@ def _node_attrs(node) -> str:
     elif g.UNREACHABLE in marks:
         style = "dashed,filled" if node.kind == g.OUTCOME else "rounded,dashed,filled"
         pairs += [("style", _q(style)), ("fillcolor", _q(c["grey_fill"])), ("color", _q(c["grey"])), ("fontcolor", _q(c["grey"]))]
-    if node.kind == g.MISSING or g.UNDESCRIBED in marks:
-        red = bool(marks & {g.UNDEFINED, g.UNDESCRIBED})
-        pairs += [("style", _q("rounded,dashed,filled")), ("fillcolor", _q("#ffffff"))]
-        if red:
-            pairs += [("color", _q(c["red"])), ("fontcolor", _q(c["red"]))]
+    if marks & {g.UNDEFINED, g.UNDESCRIBED}:
+        pairs += [("style", _q("rounded,dashed,filled")), ("fillcolor", _q("#ffffff")), ("color", _q(c["red"])), ("fontcolor", _q(c["red"]))]
     return _attrs(_last_wins(pairs))
 
 

@@ -1,0 +1,137 @@
+"""``smdl render diagram``: option parsing; the work is :func:`execute`."""
+
+from __future__ import annotations
+
+import os
+import sys
+from typing import NamedTuple
+
+import click
+
+from smdl.diagram import EXTENSIONS, FORMATS
+
+EXIT_OK, EXIT_DRIFT, EXIT_ERROR = 0, 1, 2
+
+
+class Options(NamedTuple):
+    spec: str
+    output: str = "-"
+    format: str | None = None
+    rankdir: str = "LR"
+    lint: bool = True
+    check: bool = False
+
+
+@click.command()
+@click.argument("spec", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", default="-", show_default=True, metavar="FILE|-", help="Where to write the diagram; - is standard output.")
+@click.option("--format", "-f", "format_", type=click.Choice([*FORMATS]), help="Output format; default: from the extension of -o (.dot .gv .svg .png .pdf .mmd .md), else dot.")
+@click.option("--rankdir", type=click.Choice(["LR", "TB"]), default="LR", show_default=True, help="Layout direction: left to right or top to bottom.")
+@click.option("--lint/--no-lint", default=True, show_default=True, help="Mark unreachable, trapped and undefined states and edges, with a legend.")
+@click.option("--check", is_flag=True, help="Write nothing; exit 1 when FILE differs from what would be drawn now.")
+def diagram(spec, output, format_, rankdir, lint, check):
+    """Draw the state diagram of SPEC.
+
+    A spec with errors is drawn with its problems marked (its findings are printed on
+    stderr); a spec that is not TOML cannot be drawn. SVG, PNG and PDF need the
+    Graphviz `dot` program.
+
+    Exit codes: 0 written (or, with --check, up to date), 1 --check found FILE out of
+    date, 2 usage, IO, unreadable spec or missing Graphviz.
+    """
+    sys.exit(execute(Options(spec, output, format_, rankdir, lint, check)))
+
+
+def output_format(options: Options):
+    """The format to write: ``--format``, else the output's extension, else DOT; or an error text."""
+    if options.format:
+        return options.format, None
+    if options.output == "-":
+        return "dot", None
+    extension = os.path.splitext(options.output)[1].lower()
+    if extension in EXTENSIONS:
+        return EXTENSIONS[extension], None
+    known = " ".join(sorted(EXTENSIONS))
+    return None, f"cannot tell the format from `{options.output}`: use --format, or one of the extensions {known}"
+
+
+def execute(options: Options) -> int:
+    """Draw (or check) one diagram; returns the exit code."""
+    fmt, problem = output_format(options)
+    if problem:
+        return _fail(problem)
+    if options.check and options.output == "-":
+        return _fail("--check needs the file to compare with: -o FILE")
+    from smdl.cli.common import print_diagnostics, validate_spec
+
+    result = validate_spec(options.spec)
+    if result.spec is None:
+        print_diagnostics(result)
+        return _fail(f"{options.spec} cannot be drawn: it could not be read as a spec")
+    if result.diagnostics:
+        print_diagnostics(result)
+    from smdl.diagram import render
+    from smdl.diagram.graph import build
+    from smdl.diagram.graphviz import GraphvizError
+
+    graph = build(result.spec, result.diagnostics, lint=options.lint, rankdir=options.rankdir)
+    try:
+        data = render(graph, fmt)
+    except GraphvizError as error:
+        return _fail(str(error))
+    if options.check:
+        return _check(options.output, data)
+    return _write(options.output, data)
+
+
+def _check(path: str, data: bytes) -> int:
+    try:
+        with open(path, "rb") as handle:
+            current = handle.read()
+    except OSError as error:
+        click.echo(f"smdl: {path}: would be created ({error.strerror.lower()}); run without --check to write it", err=True)
+        return EXIT_DRIFT
+    if current != data:
+        click.echo(f"smdl: {path}: out of date with its spec; run the same command without --check to redraw it", err=True)
+        click.echo(_difference(current, data), err=True, nl=False)
+        return EXIT_DRIFT
+    click.echo(f"smdl: {path}: up to date", err=True)
+    return EXIT_OK
+
+
+def _difference(current: bytes, wanted: bytes, limit: int = 20) -> str:
+    """The first lines of a unified diff (text files), or a size note (binary files)."""
+    try:
+        old, new = current.decode("utf-8"), wanted.decode("utf-8")
+    except UnicodeDecodeError:
+        return f"  (binary files differ: {len(current)} bytes on disk, {len(wanted)} bytes now)\n"
+    import difflib
+
+    lines = list(difflib.unified_diff(old.splitlines(), new.splitlines(), "on disk", "now", lineterm="", n=1))
+    shown = lines[:limit] + ([f"... {len(lines) - limit} more diff lines"] if len(lines) > limit else [])
+    return "".join(f"  {line}\n" for line in shown)
+
+
+def _write(path: str, data: bytes) -> int:
+    if path == "-":
+        stream = sys.stdout.buffer if hasattr(sys.stdout, "buffer") else None
+        if stream is None:  # a text-only stream (tests): text formats only reach here decoded
+            sys.stdout.write(data.decode("utf-8", "replace"))
+        else:
+            stream.write(data)
+            stream.flush()
+        return EXIT_OK
+    from smdl.fileio import write_atomic
+
+    try:
+        # latin-1 maps each byte to one character and back: byte-exact for PNG and PDF too.
+        write_atomic(path, data.decode("latin-1"), encoding="latin-1")
+    except OSError as error:
+        return _fail(f"cannot write {path}: {error.strerror}")
+    click.echo(f"smdl: wrote {path}", err=True)
+    return EXIT_OK
+
+
+def _fail(message: str) -> int:
+    click.echo(f"smdl: {message}", err=True)
+    return EXIT_ERROR

@@ -1,0 +1,1 @@
+"""Helpers shared by the diagram and test-generator tests."""
