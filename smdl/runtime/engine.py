@@ -17,7 +17,8 @@ import threading
 import time
 import traceback
 import uuid
-from typing import Any, Callable, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from typing import Any
 
 FINISHED = "FINISHED"
 FAILED = "FAILED"
@@ -30,16 +31,16 @@ EXIT_USAGE = 2
 EXIT_RUN_ERROR = 3
 EXIT_INTERRUPTED = 130
 
-Event = Dict[str, Any]
-OnEvent = Optional[Callable[[Event], Any]]
+Event = dict[str, Any]
+OnEvent = Callable[[Event], Any] | None
 # state name -> (module, class, constructor arguments)
-Plan = Mapping[str, Tuple[str, str, Mapping[str, Any]]]
+Plan = Mapping[str, tuple[str, str, Mapping[str, Any]]]
 
 
 class Userdata:
     """The blackboard the states of one run share: ``ud.key`` and ``ud["key"]`` are one entry."""
 
-    def __init__(self, initial: Optional[Mapping[str, Any]] = None, **entries: Any) -> None:
+    def __init__(self, initial: Mapping[str, Any] | None = None, **entries: Any) -> None:
         if initial:
             self.__dict__.update(initial)
         self.__dict__.update(entries)
@@ -72,7 +73,7 @@ class Userdata:
     def get(self, key: str, default: Any = None) -> Any:
         return self.__dict__.get(key, default)
 
-    def as_dict(self) -> Dict[str, Any]:
+    def as_dict(self) -> dict[str, Any]:
         """A shallow copy of every entry (what the ``finished`` event reports)."""
         return dict(self.__dict__)
 
@@ -83,16 +84,16 @@ class Userdata:
 class Result:
     """How a run ended: ``result`` is FINISHED, FAILED, PREEMPTED or ERROR."""
 
-    __slots__ = ("outcome", "result", "trace", "duration_s", "message", "userdata", "run_id")
+    __slots__ = ("duration_s", "message", "outcome", "result", "run_id", "trace", "userdata")
 
     def __init__(
         self,
-        outcome: Optional[str],
+        outcome: str | None,
         result: str,
-        trace: List[str],
+        trace: list[str],
         duration_s: float,
-        message: Optional[str] = None,
-        userdata: Optional[Userdata] = None,
+        message: str | None = None,
+        userdata: Userdata | None = None,
         run_id: str = "",
     ) -> None:
         self.outcome = outcome
@@ -117,7 +118,7 @@ class Result:
 class Table:
     """A machine as the engine sees it: names, transitions and how to build each state."""
 
-    __slots__ = ("sm_id", "initial", "outcomes", "transitions", "plan", "success")
+    __slots__ = ("initial", "outcomes", "plan", "sm_id", "success", "transitions")
 
     def __init__(
         self,
@@ -135,7 +136,7 @@ class Table:
         self.plan = plan
         self.success = tuple(success)
 
-    def structure(self) -> List[Dict[str, str]]:
+    def structure(self) -> list[dict[str, str]]:
         """Every transition as ``{source, target, name}``, in document order."""
         return [
             {"source": source, "target": target, "name": outcome}
@@ -165,7 +166,7 @@ class Preemption:
 
     def __init__(self) -> None:
         self.requested = False
-        self.running: Optional[Tuple[List[str], Dict[str, Any]]] = None
+        self.running: tuple[list[str], dict[str, Any]] | None = None
 
     def request(self) -> None:
         self.requested = True
@@ -179,7 +180,7 @@ class Preemption:
                 ask()
 
 
-def check_success(success: Iterable[str], outcomes: Sequence[str]) -> Tuple[str, ...]:
+def check_success(success: Iterable[str], outcomes: Sequence[str]) -> tuple[str, ...]:
     """The success outcomes as a tuple; raises ValueError for one that is not declared."""
     chosen = tuple(success)
     unknown = [name for name in chosen if name not in outcomes]
@@ -189,18 +190,18 @@ def check_success(success: Iterable[str], outcomes: Sequence[str]) -> Tuple[str,
     return chosen
 
 
-def load_classes(plan: Plan, ready: Mapping[str, Any]) -> Tuple[Dict[str, Any], List[str]]:
+def load_classes(plan: Plan, ready: Mapping[str, Any]) -> tuple[dict[str, Any], list[str]]:
     """Import every state class before any state runs; all problems are reported at once."""
-    modules: Dict[str, Any] = {}
-    classes: Dict[str, Any] = {}
-    problems: List[str] = []
+    modules: dict[str, Any] = {}
+    classes: dict[str, Any] = {}
+    problems: list[str] = []
     for name, (module_name, class_name, arguments) in plan.items():
         if name in ready:
             continue
         if module_name not in modules:
             try:
                 modules[module_name] = importlib.import_module(module_name)
-            except Exception as exc:  # a module's own import error is the user's to see
+            except Exception as exc:  # noqa: BLE001 -- any import error is reported as data
                 modules[module_name] = exc
         module = modules[module_name]
         if isinstance(module, BaseException):
@@ -219,7 +220,7 @@ def load_classes(plan: Plan, ready: Mapping[str, Any]) -> Tuple[Dict[str, Any], 
     return classes, problems
 
 
-def constructor_arguments(cls: Any, arguments: Mapping[str, Any], sm_id: str, state_name: str) -> Dict[str, Any]:
+def constructor_arguments(cls: Any, arguments: Mapping[str, Any], sm_id: str, state_name: str) -> dict[str, Any]:
     """The state's arguments plus ``sm_id`` and ``state_name`` where the constructor accepts them."""
     kwargs = dict(arguments)
     parameters = _parameters(cls)
@@ -236,14 +237,14 @@ def constructor_arguments(cls: Any, arguments: Mapping[str, Any], sm_id: str, st
     return kwargs
 
 
-def _parameters(cls: Any) -> Optional[Mapping[str, inspect.Parameter]]:
+def _parameters(cls: Any) -> Mapping[str, inspect.Parameter] | None:
     try:
         return inspect.signature(cls).parameters
     except (TypeError, ValueError):  # builtins and C types may have no signature
         return None
 
 
-def _arguments_mismatch(cls: Any, arguments: Mapping[str, Any]) -> Optional[str]:
+def _arguments_mismatch(cls: Any, arguments: Mapping[str, Any]) -> str | None:
     try:
         signature = inspect.signature(cls)
     except (TypeError, ValueError):
@@ -271,9 +272,9 @@ def run_machine(
     table: Table,
     userdata: Any = None,
     on_event: OnEvent = None,
-    success: Optional[Iterable[str]] = None,
-    states: Optional[Mapping[str, Any]] = None,
-    preemption: Optional[Preemption] = None,
+    success: Iterable[str] | None = None,
+    states: Mapping[str, Any] | None = None,
+    preemption: Preemption | None = None,
 ) -> Result:
     """Run ``table`` once from its initial state; never raises for a fault of a state.
 
@@ -287,11 +288,11 @@ def run_machine(
     board = userdata if isinstance(userdata, Userdata) else Userdata(userdata)
     successes = frozenset(check_success(table.success if success is None else success, table.outcomes))
     control = preemption if preemption is not None else Preemption()
-    trace: List[str] = []
-    instances: Dict[str, Any] = dict(states) if states else {}
+    trace: list[str] = []
+    instances: dict[str, Any] = dict(states) if states else {}
     started = time.perf_counter()
 
-    def end(outcome: Optional[str], result: str, message: Optional[str] = None, state: Optional[str] = None) -> Result:
+    def end(outcome: str | None, result: str, message: str | None = None, state: str | None = None) -> Result:
         duration = time.perf_counter() - started
         if emit is not None:
             emit({
@@ -301,7 +302,7 @@ def run_machine(
             })
         return Result(outcome, result, trace, duration, message, board, run_id)
 
-    def fail(state: Optional[str], message: str, details: Optional[str]) -> Result:
+    def fail(state: str | None, message: str, details: str | None) -> Result:
         if emit is not None:
             emit({
                 "event": "error", "run_id": run_id, "stamp": time.time(), "sm_id": sm_id,
@@ -309,7 +310,7 @@ def run_machine(
             })
         return end(None, ERROR, message, state)
 
-    def exited(state: str, outcome: Optional[str], target: Optional[str], entered: float) -> None:
+    def exited(state: str, outcome: str | None, target: str | None, entered: float) -> None:
         if emit is not None:
             left = time.time()
             emit({
@@ -353,7 +354,7 @@ def run_machine(
                 cls = classes[name]
                 try:
                     state = instances[name] = cls(**constructor_arguments(cls, arguments, sm_id, name))
-                except Exception as exc:
+                except Exception as exc:  # noqa: BLE001 -- a state's fault ends the run as data
                     why = f"{type(exc).__name__}: {exc}"
                     message = f"state `{name}`: constructing `{module_name}.{class_name}` raised {why}"
                     return fail(name, message, traceback.format_exc())
@@ -361,7 +362,7 @@ def run_machine(
                 return preempted(name, None, entered, False)
             try:
                 returned = state.execute(board)
-            except Exception as exc:
+            except Exception as exc:  # noqa: BLE001 -- a state's fault ends the run as data
                 message = f"state `{name}` raised {type(exc).__name__}: {exc}"
                 return fail(name, message, traceback.format_exc())
             if control.requested:
@@ -425,7 +426,7 @@ def fan_out(*callbacks: OnEvent) -> OnEvent:
     return emit
 
 
-def parse_userdata(text: Optional[str]) -> Dict[str, Any]:
+def parse_userdata(text: str | None) -> dict[str, Any]:
     """``--userdata JSON``: a JSON object; raises ValueError with a readable message."""
     if text is None:
         return {}
@@ -434,14 +435,14 @@ def parse_userdata(text: Optional[str]) -> Dict[str, Any]:
     except json.JSONDecodeError as exc:
         raise ValueError(f"--userdata is not valid JSON ({exc})") from None
     if not isinstance(value, dict):
-        raise ValueError("--userdata must be a JSON object, for example '{\"count\": 1}'")
+        raise TypeError("--userdata must be a JSON object, for example '{\"count\": 1}'")
     return value
 
 
-def parse_assignments(items: Iterable[str], states: Iterable[str]) -> Dict[str, Dict[str, Any]]:
+def parse_assignments(items: Iterable[str], states: Iterable[str]) -> dict[str, dict[str, Any]]:
     """``--set STATE.ARGUMENT=VALUE`` options; VALUE is JSON when it parses, else a string."""
     known = list(states)
-    overrides: Dict[str, Dict[str, Any]] = {}
+    overrides: dict[str, dict[str, Any]] = {}
     for item in items:
         key, equals, raw = item.partition("=")
         state, dot, argument = key.rpartition(".")
@@ -483,7 +484,7 @@ class Progress:
     def __init__(self, stream: Any, interval: float = 0.2) -> None:
         self.stream = stream
         self.interval = interval
-        self.state: Optional[str] = None
+        self.state: str | None = None
         self.since = time.monotonic()
         self.transitions = 0
         self.done = threading.Event()
@@ -531,12 +532,11 @@ class CtrlC:
         self.count = 0
         self.previous: Any = None
 
-    def __enter__(self) -> "CtrlC":
+    def __enter__(self) -> None:
         if threading.current_thread() is threading.main_thread():
             self.previous = signal.signal(signal.SIGINT, self._handle)
-        return self
 
-    def __exit__(self, *exc_info: Any) -> None:
+    def __exit__(self, *exc_info: object) -> None:
         if self.previous is not None:
             signal.signal(signal.SIGINT, self.previous)
 
@@ -553,9 +553,9 @@ def drive(
     table: Table,
     runner: Callable[..., Result],
     preemption: Preemption,
-    userdata: Optional[str] = None,
+    userdata: str | None = None,
     assignments: Sequence[str] = (),
-    events: Optional[str] = None,
+    events: str | None = None,
     success: Sequence[str] = (),
     quiet: bool = False,
     paths: Sequence[str] = (),
@@ -573,7 +573,7 @@ def drive(
         board = parse_userdata(userdata)
         overrides = parse_assignments(assignments, table.plan)
         chosen = check_success(success, table.outcomes) if success else None
-    except ValueError as exc:
+    except (ValueError, TypeError) as exc:
         err.write(f"smdl: {exc}\n")
         return EXIT_USAGE
     if overrides:
@@ -587,13 +587,13 @@ def drive(
         writer = EventWriter(out)
     elif events:
         try:
-            handle = open(events, "w", encoding="utf-8")
+            handle = open(events, "w", encoding="utf-8")  # noqa: SIM115 -- closed below, after the run
         except OSError as exc:
             err.write(f"smdl: cannot write events to {events!r}: {exc.strerror or exc}\n")
             return EXIT_USAGE
         writer = EventWriter(handle)
     progress = Progress(err) if not quiet and _is_terminal(err) else None
-    result: Optional[Result] = None
+    result: Result | None = None
     try:
         with CtrlC(preemption, err):
             result = runner(table, board, fan_out(writer, progress), chosen)
@@ -625,7 +625,7 @@ def _is_terminal(stream: Any) -> bool:
         return False
 
 
-def argument_parser(prog: str, description: str) -> argparse.ArgumentParser:
+def argument_parser(prog: str | None, description: str) -> argparse.ArgumentParser:
     """The options of ``smdl run`` that make sense without a spec (for the executors)."""
     parser = argparse.ArgumentParser(prog=prog, description=description)
     parser.add_argument("--userdata", metavar="JSON", help="initial userdata, a JSON object")

@@ -1,0 +1,36 @@
+"""``smdl generate executor SPEC -o FILE.py``: a standalone Python executor of a spec."""
+
+from __future__ import annotations
+
+import click
+
+from smdl.cli import CONTEXT
+
+
+@click.command(context_settings=CONTEXT)
+@click.argument("spec", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", default="-", show_default=True, metavar="FILE.py",
+              help="Where to write the executor (`-` for stdout); an existing file is replaced atomically.")
+def executor(spec, output):
+    """Compile SPEC into a standalone Python module that runs the machine.
+
+    The module imports only the standard library and the state modules the spec
+    names (no smdl needed where it runs); it exposes run(), execute(), request_preempt()
+    and main(), and `python FILE.py` runs the machine with the options of `smdl run`.
+    A spec with errors is not compiled: its diagnostics are printed (exit 2).
+    """
+    from smdl.cli.common import load_valid_spec
+    from smdl.codegen.executor import generate_executor
+
+    text = generate_executor(load_valid_spec(spec), spec)
+    if output == "-":
+        click.get_text_stream("stdout").write(text)
+        return
+    from smdl.fileio import write_atomic
+
+    try:
+        write_atomic(output, text)
+    except OSError as exc:
+        click.echo(f"smdl: cannot write {output}: {exc.strerror or exc}", err=True)
+        raise SystemExit(2) from None
+    click.echo(f"smdl: wrote {output}", err=True)

@@ -1,0 +1,1 @@
+"""View-models for code generation: specs turned into the values templates place."""

@@ -1,0 +1,68 @@
+"""The view-model of ``smdl generate executor``: a spec as the literals the template places.
+
+Every value from the spec is turned into Python source here, by
+:func:`smdl.codegen.literal.python_literal`; the template only arranges them. The
+engine's source is embedded as it is, so the executor runs the runtime's own loop.
+"""
+
+from __future__ import annotations
+
+import ast
+import os
+from pathlib import Path
+
+from smdl import __version__
+from smdl.codegen.literal import needs_datetime, python_literal
+
+TEMPLATE = "executor.py.j2"
+
+
+def engine_source() -> str:
+    """The engine module's source without its docstring (the executor has its own)."""
+    from smdl.runtime import engine
+
+    text = Path(engine.__file__).read_text(encoding="utf-8")
+    tree = ast.parse(text)
+    first = tree.body[0]
+    lines = text.splitlines(keepends=True)
+    if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant) and isinstance(first.value.value, str):
+        lines = lines[first.end_lineno:]
+    return "".join(lines).strip("\n") + "\n"
+
+
+def executor_context(spec, spec_name: str) -> dict:
+    """Everything the template needs, as Python source strings."""
+    plan = [
+        (
+            python_literal(name),
+            python_literal(state.module),
+            python_literal(state.class_name),
+            python_literal(spec.state_arguments(name)),
+        )
+        for name, state in spec.descriptions.items()
+    ]
+    transitions = [
+        (python_literal(name), [(python_literal(o), python_literal(t)) for o, t in state.transitions.items()])
+        for name, state in spec.descriptions.items()
+    ]
+    arguments = [spec.state_arguments(name) for name in spec.descriptions]
+    return {
+        "version": __version__,
+        "version_literal": python_literal(__version__),
+        "spec_name": python_literal(os.path.basename(spec_name)),
+        "engine": engine_source(),
+        "needs_datetime": any(needs_datetime(value) for value in arguments),
+        "sm_id": python_literal(spec.sm_id),
+        "initial": python_literal(spec.initial_state),
+        "outcomes": [python_literal(name) for name in spec.outcomes],
+        "success": [python_literal(name) for name in spec.default_success_outcomes()],
+        "transitions": transitions,
+        "plan": plan,
+    }
+
+
+def generate_executor(spec, spec_name: str) -> str:
+    """The executor module's text: same spec, same bytes."""
+    from smdl.templating import render
+
+    return render(TEMPLATE, **executor_context(spec, spec_name))
