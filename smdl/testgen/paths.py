@@ -1,0 +1,178 @@
+"""Runs through a machine that together take every transition, and a shortest run per outcome.
+
+A run starts in the initial state and ends with the first transition to an outcome,
+so a suite needs at least one run per transition into an outcome. The cover is greedy:
+take an untaken transition between states where there is one (retry self-loops first),
+else walk to the nearest state that has one; when none is left within reach, end with
+the nearest untaken transition into an outcome, else the shortest way out. networkx
+does the searches.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+
+class Step(NamedTuple):
+    state: str
+    outcome: str  # what the state returns
+    target: str
+
+
+class Run(NamedTuple):
+    steps: tuple
+
+    @property
+    def trace(self) -> list:
+        """The states entered, in order."""
+        return [step.state for step in self.steps]
+
+    @property
+    def outcome(self) -> str:
+        """The machine outcome the run ends with."""
+        return self.steps[-1].target
+
+    def script(self) -> dict:
+        """State -> the outcomes it must return, one per visit (first visit first)."""
+        script: dict = {}
+        for step in self.steps:
+            script.setdefault(step.state, []).append(step.outcome)
+        return script
+
+
+class Cover(NamedTuple):
+    runs: tuple  # of Run
+    transitions: tuple  # every transition of the spec, as Step
+    uncoverable: tuple  # transitions of states the initial state cannot reach
+
+    @property
+    def length(self) -> int:
+        return sum(len(run.steps) for run in self.runs)
+
+
+class _Machine:
+    """The spec as networkx sees it: a DiGraph of states, and transitions by state."""
+
+    def __init__(self, spec):
+        import networkx as nx
+
+        self.initial = spec.initial_state
+        self.outcomes = set(spec.outcomes)
+        self.rows = {name: list(state.transitions.items()) for name, state in spec.descriptions.items()}
+        self.graph = nx.DiGraph()
+        self.graph.add_nodes_from(self.rows)
+        for state, row in self.rows.items():
+            for _, target in row:
+                if target in self.rows:
+                    self.graph.add_edge(state, target)
+        self.reachable = set(nx.descendants(self.graph, self.initial)) | {self.initial} if self.initial else set()
+
+    def outcome_of(self, source: str, target: str) -> str:
+        """The first outcome (document order) leading from ``source`` to ``target``."""
+        return next(o for o, t in self.rows[source] if t == target)
+
+    def walk(self, path) -> list:
+        return [Step(a, self.outcome_of(a, b), b) for a, b in zip(path, path[1:])]
+
+    def nearest(self, start: str, wanted) -> list | None:
+        """The shortest path from ``start`` to a state for which ``wanted(state)``, or None."""
+        import networkx as nx
+
+        if wanted(start):
+            return [start]
+        parent = {}
+        for source, target in nx.bfs_edges(self.graph, start):
+            parent[target] = source
+            if wanted(target):
+                path = [target]
+                while path[-1] != start:
+                    path.append(parent[path[-1]])
+                return path[::-1]
+        return None
+
+
+def cover(spec) -> Cover:
+    """Runs that together take every transition of the states the initial state reaches."""
+    machine = _Machine(spec)
+    everything = tuple(Step(s, o, t) for s, o, t in spec.transitions())
+    todo = {s: [(o, t) for o, t in machine.rows[s]] for s in machine.rows if s in machine.reachable}
+    inner = {s: [(o, t) for o, t in row if t in machine.rows] for s, row in todo.items()}
+    exits = {s: [(o, t) for o, t in row if t not in machine.rows] for s, row in todo.items()}
+    left = {"inner": sum(map(len, inner.values())), "exits": sum(map(len, exits.values()))}
+    runs = []
+    while left["inner"] or left["exits"]:
+        runs.append(Run(tuple(_one_run(machine, inner, exits, left))))
+    uncoverable = tuple(step for step in everything if step.state not in machine.reachable)
+    return Cover(tuple(runs), everything, uncoverable)
+
+
+def _one_run(machine, inner, exits, left) -> list:
+    steps = []
+    here = machine.initial
+    while True:
+        if inner.get(here):
+            row = inner[here]
+            pick = next((i for i, (_, t) in enumerate(row) if t == here), 0)  # retries first
+            outcome, target = row.pop(pick)
+            left["inner"] -= 1
+            steps.append(Step(here, outcome, target))
+            here = target
+            continue
+        path = machine.nearest(here, lambda s: bool(inner.get(s))) if left["inner"] else None
+        if path is None:
+            return steps + _finish(machine, here, exits, left)
+        steps += machine.walk(path)
+        here = path[-1]
+
+
+def _finish(machine, here, exits, left) -> list:
+    """End the run: the nearest untaken transition into an outcome, else the shortest way out."""
+    path = machine.nearest(here, lambda s: bool(exits.get(s))) if left["exits"] else None
+    if path is None:
+        path = machine.nearest(here, lambda s: any(t not in machine.rows for _, t in machine.rows[s]))
+        last = path[-1]
+        outcome, target = next((o, t) for o, t in machine.rows[last] if t not in machine.rows)
+    else:
+        last = path[-1]
+        outcome, target = exits[last].pop(0)
+        left["exits"] -= 1
+    return machine.walk(path) + [Step(last, outcome, target)]
+
+
+def outcome_runs(spec) -> dict:
+    """Declared outcome -> a shortest run ending with it (outcomes no reachable state leads to are left out)."""
+    import networkx as nx
+
+    machine = _Machine(spec)
+    if machine.initial is None:
+        return {}
+    paths = nx.single_source_shortest_path(machine.graph, machine.initial)
+    best: dict = {}
+    for state, outcome, target in spec.transitions():
+        if target in machine.outcomes and target not in machine.rows and state in paths:
+            path = paths[state]
+            if target not in best or len(path) < len(best[target][0]):
+                best[target] = (path, Step(state, outcome, target))
+    return {
+        outcome: Run(tuple(machine.walk(best[outcome][0]) + [best[outcome][1]]))
+        for outcome in dict.fromkeys(spec.outcomes)
+        if outcome in best
+    }
+
+
+def lower_bounds(spec) -> dict:
+    """Lower bounds on the total length of any covering suite.
+
+    ``transitions``: each coverable transition is one step at least. ``exits``: each
+    run ends with exactly one transition into an outcome, so each of those needs its
+    own run, at least as long as the shortest way to its state plus one.
+    """
+    import networkx as nx
+
+    machine = _Machine(spec)
+    if machine.initial is None:
+        return {"transitions": 0, "exits": 0}
+    dist = nx.single_source_shortest_path_length(machine.graph, machine.initial)
+    coverable = [(s, t) for s, _, t in spec.transitions() if s in dist]
+    exits = sum(dist[s] + 1 for s, t in coverable if t not in machine.rows)
+    return {"transitions": len(coverable), "exits": exits}
