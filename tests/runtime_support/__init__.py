@@ -1,0 +1,1 @@
+"""Helpers for the runtime and executor tests: fake state modules, spec builders, strategies."""

@@ -1,0 +1,113 @@
+"""State classes that misbehave in each of the ways a run must survive."""
+
+import threading
+
+
+class Returns:
+    """Returns ``outcome`` and records the constructor arguments it was given."""
+
+    def __init__(self, outcome="done", **kwargs):
+        self.outcome = outcome
+        self.kwargs = dict(kwargs)
+        self.entries = 0
+
+    def execute(self, userdata):
+        self.entries += 1
+        userdata["seen"] = userdata.get("seen", []) + [self.kwargs.get("state_name")]
+        return self.outcome
+
+
+class NoKeywords:
+    """A constructor that takes nothing: it must not be given ``sm_id`` or ``state_name``."""
+
+    def __init__(self):
+        self.made = True
+
+    def execute(self, userdata):
+        return "done"
+
+
+class Raises:
+    def __init__(self, **kwargs):
+        pass
+
+    def execute(self, userdata):
+        raise RuntimeError("gripper jammed")
+
+
+class UnknownOutcome:
+    def __init__(self, **kwargs):
+        pass
+
+    def execute(self, userdata):
+        return "no_such_outcome"
+
+
+class NonString:
+    def __init__(self, **kwargs):
+        pass
+
+    def execute(self, userdata):
+        return 42
+
+
+class ReturnsNone:
+    def __init__(self, **kwargs):
+        pass
+
+    def execute(self, userdata):
+        return None
+
+
+class ConstructorRaises:
+    def __init__(self, **kwargs):
+        raise ValueError("no robot connected")
+
+    def execute(self, userdata):  # pragma: no cover - never constructed
+        return "done"
+
+
+class SleepsUntilPreempted:
+    """Waits (up to ``limit_s``) until asked to stop, then returns ``done``."""
+
+    def __init__(self, limit_s=30.0, **kwargs):
+        self.limit_s = limit_s
+        self.stop = threading.Event()
+        self.started = threading.Event()
+
+    def execute(self, userdata):
+        self.started.set()
+        userdata["was_preempted"] = self.stop.wait(self.limit_s)
+        return "done"
+
+    def request_preempt(self):
+        self.stop.set()
+
+    def preempt_requested(self):
+        return self.stop.is_set()
+
+
+class IgnoresPreemption:
+    """Sleeps ``duration_s`` whatever happens (no ``request_preempt``)."""
+
+    def __init__(self, duration_s=0.3, **kwargs):
+        self.duration_s = duration_s
+        self.started = threading.Event()
+
+    def execute(self, userdata):
+        self.started.set()
+        threading.Event().wait(self.duration_s)
+        return "done"
+
+
+class StoresUnserialisable:
+    """Puts values JSON cannot hold into userdata."""
+
+    def __init__(self, **kwargs):
+        pass
+
+    def execute(self, userdata):
+        userdata["lock"] = threading.Lock()
+        userdata["tags"] = {"a"}
+        userdata.pose = object()
+        return "done"
