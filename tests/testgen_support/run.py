@@ -1,0 +1,47 @@
+"""Running generated suites: in a pytest subprocess, or test by test in this process."""
+
+from __future__ import annotations
+
+import importlib.util
+import re
+import subprocess
+import sys
+
+
+def pytest_in(folder, *args, timeout=300):
+    """Run pytest on ``folder`` in a subprocess: ``(exit code, output)``."""
+    command = [sys.executable, "-m", "pytest", "-q", "-rfE", "-p", "no:cacheprovider", "--import-mode=importlib", *args, str(folder)]
+    done = subprocess.run(command, capture_output=True, text=True, timeout=timeout, cwd=folder)
+    return done.returncode, done.stdout + done.stderr
+
+
+def counts(output: str) -> dict:
+    """``{"passed": n, "failed": n, ...}`` from pytest's summary line."""
+    return {word: int(n) for n, word in re.findall(r"(\d+) (passed|failed|skipped|errors?|xfailed)", output.splitlines()[-1])}
+
+
+def import_module(path):
+    loader = importlib.util.spec_from_file_location(f"generated_{abs(hash(str(path)))}", path)
+    module = importlib.util.module_from_spec(loader)
+    loader.loader.exec_module(module)
+    return module
+
+
+def taken_transitions(module_path, folder):
+    """Call every test of a generated machine module here; the transitions its runs took."""
+    module = import_module(module_path)
+    machine = module._runtime(folder)
+    taken = set()
+
+    def recording(states, on_event):
+        def both(event):
+            if event["event"] == "state_exited" and event.get("target") is not None:
+                taken.add((event["state"], event["outcome"], event["target"]))
+            on_event(event)
+
+        machine(states, both)
+
+    names = [name for name in dir(module) if name.startswith("test_")]
+    for name in names:
+        getattr(module, name)(recording)
+    return taken, names
