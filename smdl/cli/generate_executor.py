@@ -24,7 +24,7 @@ def executor(spec, output):
 
     text = generate_executor(load_valid_spec(spec), spec)
     if output == "-":
-        click.get_text_stream("stdout").write(text)
+        click.echo(text, nl=False)
         return
     from smdl.fileio import write_atomic
 

@@ -52,7 +52,7 @@ def run(spec, paths, userdata, assignments, events, success, quiet):
         success=success,
         quiet=quiet,
         paths=[*paths, folder],
-        stdout=click.get_text_stream("stdout"),
-        stderr=click.get_text_stream("stderr"),
+        stdout=sys.stdout,
+        stderr=sys.stderr,
     )
     sys.exit(code)

@@ -17,17 +17,24 @@ from smdl.codegen.literal import needs_datetime, python_literal
 TEMPLATE = "executor.py.j2"
 
 
-def engine_source() -> str:
-    """The engine module's source without its docstring (the executor has its own)."""
+def engine_source(extra_imports=()) -> str:
+    """The engine module's source without its docstring (the executor has its own).
+
+    ``extra_imports`` (module names) join the engine's own import block, in the
+    order a linter expects: plain imports sorted, then the ``from`` imports.
+    """
     from smdl.runtime import engine
 
     text = Path(engine.__file__).read_text(encoding="utf-8")
     tree = ast.parse(text)
-    first = tree.body[0]
     lines = text.splitlines(keepends=True)
-    if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant) and isinstance(first.value.value, str):
-        lines = lines[first.end_lineno:]
-    return "".join(lines).strip("\n") + "\n"
+    imports = [node for node in tree.body if isinstance(node, (ast.Import, ast.ImportFrom))]
+    start, end = imports[0].lineno - 1, imports[-1].end_lineno
+    plain = [line for line in lines[start:end] if line.startswith("import ")]
+    plain += [f"import {name}\n" for name in extra_imports]
+    froms = [line for line in lines[start:end] if line.startswith("from ")]
+    body = "".join(sorted(set(plain)) + froms) + "".join(lines[end:])
+    return body.strip("\n") + "\n"
 
 
 def executor_context(spec, spec_name: str) -> dict:
@@ -46,12 +53,12 @@ def executor_context(spec, spec_name: str) -> dict:
         for name, state in spec.descriptions.items()
     ]
     arguments = [spec.state_arguments(name) for name in spec.descriptions]
+    extra = ("datetime",) if any(needs_datetime(value) for value in arguments) else ()
     return {
         "version": __version__,
         "version_literal": python_literal(__version__),
         "spec_name": python_literal(os.path.basename(spec_name)),
-        "engine": engine_source(),
-        "needs_datetime": any(needs_datetime(value) for value in arguments),
+        "engine": engine_source(extra),
         "sm_id": python_literal(spec.sm_id),
         "initial": python_literal(spec.initial_state),
         "outcomes": [python_literal(name) for name in spec.outcomes],
