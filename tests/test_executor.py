@@ -80,11 +80,11 @@ def test_generated_file_passes_py_compile_ruff_and_mypy(path, tmp_path):
 
 
 def check(target):
-    ruff = subprocess.run(
+    ruff = subprocess.run(  # noqa: PLW1510 -- the return code is the assertion
         [tool("ruff"), "check", "--isolated", "--no-cache", str(target)], capture_output=True, text=True
     )
     assert ruff.returncode == 0, ruff.stdout + ruff.stderr
-    mypy = subprocess.run(
+    mypy = subprocess.run(  # noqa: PLW1510 -- the return code is the assertion
         [tool("mypy"), "--no-incremental", "--cache-dir", os.devnull, str(target)],
         capture_output=True, text=True, cwd=target.parent,
     )
@@ -143,7 +143,7 @@ def test_python_file_runs_the_demo(tmp_path):
     target = tmp_path / "demo_executor.py"
     target.write_text(generate_executor(spec_of(demo / "pick_and_place.toml"), "pick_and_place.toml"))
     events = tmp_path / "events.jsonl"
-    proc = subprocess.run(
+    proc = subprocess.run(  # noqa: PLW1510 -- the return code is the assertion
         [sys.executable, str(target), "--path", str(demo), "--events", str(events),
          "--set", "PICK.failures=0", "--set", "SCAN_TABLE.failures=0"],
         capture_output=True, text=True, timeout=60, env={**os.environ, "PYTHONPATH": ""},
@@ -151,13 +151,13 @@ def test_python_file_runs_the_demo(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert "FINISHED with outcome `DONE` after 4 state(s)" in proc.stderr
     assert len(events.read_text().splitlines()) == 1 + 2 * 4 + 1
-    unlucky = subprocess.run(
+    unlucky = subprocess.run(  # noqa: PLW1510 -- the return code is the assertion
         [sys.executable, str(target), "--path", str(demo), "--quiet", "--set", "PICK.failures=9",
          "--set", "SCAN_TABLE.failures=0"],
         capture_output=True, text=True, timeout=60,
     )
     assert unlucky.returncode == 1 and unlucky.stderr == "" and unlucky.stdout == ""
-    usage = subprocess.run([sys.executable, str(target), "--set", "NOPE.x=1"], capture_output=True, text=True)
+    usage = subprocess.run([sys.executable, str(target), "--set", "NOPE.x=1"], capture_output=True, text=True, check=False)
     assert usage.returncode == 2 and "no state `NOPE`" in usage.stderr
 
 
@@ -236,12 +236,12 @@ def test_hostile_executor_passes_ruff_and_mypy(tmp_path):
 
 
 @given(st.recursive(
-    st.none().filter(lambda _: False) | st.booleans() | st.integers() | st.floats() | st.text(),
+    st.booleans() | st.integers() | st.floats() | st.text(),
     lambda children: st.lists(children, max_size=3) | st.dictionaries(st.text(), children, max_size=3),
     max_leaves=8,
 ))
 def test_python_literal_round_trips(value):
-    rebuilt = eval(python_literal(value), {"__builtins__": {"float": float}})  # noqa: S307 -- our own literal
+    rebuilt = eval(python_literal(value), {"__builtins__": {"float": float}})
     assert repr(rebuilt) == repr(value)
 
 
