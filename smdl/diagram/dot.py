@@ -66,7 +66,7 @@ def _node_attrs(node) -> str:
     if node.kind == g.START:
         return _attrs([("shape", "point"), ("width", "0.16"), ("style", "filled"), ("fillcolor", _q(c["state_line"])), ("color", _q(c["state_line"])), ("label", '""')])
     label = node.name
-    if node.kind == g.MISSING:
+    if g.UNDEFINED in marks:
         label += "\n(undefined)"
     elif g.UNDESCRIBED in marks:
         label += "\n(not described)"

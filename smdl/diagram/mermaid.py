@@ -29,7 +29,7 @@ def _class_of(node):
 
 
 def _label(node) -> str:
-    if node.kind == g.MISSING:
+    if g.UNDEFINED in node.marks:
         return node.name + " (undefined)"
     if g.UNDESCRIBED in node.marks:
         return node.name + " (not described)"

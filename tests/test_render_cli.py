@@ -1,0 +1,125 @@
+"""`smdl render diagram` through click: formats, output files, --check, missing Graphviz."""
+
+from __future__ import annotations
+
+import shutil
+
+import pytest
+from click.testing import CliRunner
+
+from smdl.cli import cli
+from tests.testgen_support.specs import POSTERS, ROOT, spec_toml
+
+GOLDEN = ROOT / "tests" / "golden" / "diagrams"
+PICK = str(POSTERS[0])
+needs_dot = pytest.mark.skipif(shutil.which("dot") is None, reason="Graphviz `dot` is not installed (apt-get install graphviz)")
+
+
+def invoke(*args, **kwargs):
+    return CliRunner().invoke(cli, ["render", "diagram", *args], catch_exceptions=False, **kwargs)
+
+
+def test_dot_to_stdout_by_default():
+    result = invoke(PICK)
+    assert result.exit_code == 0
+    assert result.stdout == (GOLDEN / "pick_and_place.dot").read_text()
+    assert result.stderr == ""
+
+
+@pytest.mark.parametrize(("suffix", "golden"), [(".dot", "pick_and_place.dot"), (".gv", "pick_and_place.dot"), (".mmd", "pick_and_place.mmd"), (".md", "pick_and_place.md")])
+def test_format_follows_the_extension(tmp_path, suffix, golden):
+    out = tmp_path / f"diagram{suffix}"
+    result = invoke(PICK, "-o", str(out))
+    assert result.exit_code == 0, result.stderr
+    assert out.read_text() == (GOLDEN / golden).read_text()
+    assert result.stdout == "" and f"wrote {out}" in result.stderr
+
+
+def test_format_option_wins_over_extension(tmp_path):
+    out = tmp_path / "diagram.txt"
+    assert invoke(PICK, "-o", str(out), "--format", "mermaid").exit_code == 0
+    assert out.read_text() == (GOLDEN / "pick_and_place.mmd").read_text()
+
+
+def test_rankdir_and_markdown_to_stdout():
+    assert invoke(PICK, "--rankdir", "TB").stdout == (GOLDEN / "pick_and_place.tb.dot").read_text()
+    assert invoke(PICK, "-f", "markdown", "-o", "-").stdout == (GOLDEN / "pick_and_place.md").read_text()
+
+
+def test_unknown_extension_is_a_usage_error(tmp_path):
+    result = invoke(PICK, "-o", str(tmp_path / "d.txt"))
+    assert result.exit_code == 2
+    assert "cannot tell the format" in result.stderr and "--format" in result.stderr
+    assert not (tmp_path / "d.txt").exists()
+
+
+@needs_dot
+@pytest.mark.parametrize(("fmt", "magic"), [("svg", b"<?xml"), ("png", b"\x89PNG"), ("pdf", b"%PDF")])
+def test_graphviz_formats(tmp_path, fmt, magic):
+    out = tmp_path / f"d.{fmt}"
+    result = invoke(PICK, "-o", str(out))
+    assert result.exit_code == 0, result.stderr
+    assert out.read_bytes().startswith(magic)
+    assert invoke(PICK, "-o", str(out), "--check").exit_code == 0  # same spec, same bytes
+
+
+@needs_dot
+def test_svg_to_stdout():
+    result = invoke(PICK, "-f", "svg")
+    assert result.exit_code == 0 and "</svg>" in result.stdout
+
+
+def test_missing_dot_says_how_to_install_it(tmp_path):
+    out = tmp_path / "d.svg"
+    result = invoke(PICK, "-o", str(out), env={"PATH": str(tmp_path)})
+    assert result.exit_code == 2
+    assert "Graphviz `dot` program is needed" in result.stderr and "apt-get install graphviz" in result.stderr
+    assert "Traceback" not in result.stderr and result.stdout == ""
+    assert not out.exists()
+    assert invoke(PICK, "-o", str(tmp_path / "d.dot"), env={"PATH": str(tmp_path)}).exit_code == 0  # DOT needs no Graphviz
+
+
+def test_check_reports_drift_and_writes_nothing(tmp_path):
+    out = tmp_path / "d.dot"
+    missing = invoke(PICK, "-o", str(out), "--check")
+    assert missing.exit_code == 1 and "would be created" in missing.stderr and not out.exists()
+    invoke(PICK, "-o", str(out))
+    up_to_date = invoke(PICK, "-o", str(out), "--check")
+    assert up_to_date.exit_code == 0 and "up to date" in up_to_date.stderr
+    out.write_text(out.read_text().replace("PICK", "PIKC"))
+    before = out.read_text()
+    drift = invoke(PICK, "-o", str(out), "--check")
+    assert drift.exit_code == 1
+    assert f"{out}: out of date" in drift.stderr and '+  s2 [label="PICK"];' in drift.stderr
+    assert out.read_text() == before
+    assert invoke(PICK, "-o", str(out), "--check", "--rankdir", "TB").exit_code == 1
+
+
+def test_check_needs_a_file():
+    result = invoke(PICK, "--check")
+    assert result.exit_code == 2 and "-o FILE" in result.stderr
+
+
+def test_spec_with_errors_is_drawn_with_its_problems(tmp_path):
+    spec = tmp_path / "bad.toml"
+    spec.write_text(spec_toml("bad", ["A"], ["DONE"], {"A": {"done": "DONNE"}}))
+    result = invoke(str(spec))
+    assert result.exit_code == 0
+    assert "SM101" in result.stderr and "did you mean `DONE`" in result.stderr
+    assert 'label="DONNE\\n(undefined)"' in result.stdout and "undefined target (SM101)" in result.stdout
+    plain = invoke(str(spec), "--no-lint")
+    assert "SM101" not in plain.stdout and "(undefined)" not in plain.stdout
+
+
+def test_unparsable_spec_cannot_be_drawn(tmp_path):
+    spec = tmp_path / "bad.toml"
+    spec.write_text("this is = = not toml\n")
+    result = invoke(str(spec))
+    assert result.exit_code == 2
+    assert "SM002" in result.stderr and "cannot be drawn" in result.stderr and result.stdout == ""
+    assert invoke(str(tmp_path / "nope.toml")).exit_code == 2
+
+
+def test_unwritable_output_is_reported(tmp_path):
+    result = invoke(PICK, "-o", str(tmp_path / "no" / "such" / "d.dot"))
+    assert result.exit_code == 2 and "cannot write" in result.stderr
