@@ -6,6 +6,8 @@ the template only lays out the statements.
 
 from __future__ import annotations
 
+import functools
+
 from smdl.diagram import graph as g
 from smdl.diagram.text import dot_html, dot_string
 
@@ -38,8 +40,8 @@ def render_dot(graph) -> str:
     """The DOT text of ``graph`` (deterministic: same graph, same text)."""
     from smdl.templating import render
 
-    nodes = [{"id": node.id, "attrs": _node_attrs(node)} for node in graph.nodes]
-    edges = [{"source": e.source, "target": e.target, "attrs": _edge_attrs(e)} for e in graph.edges]
+    nodes = [f"{node.id} [{_node_attrs(node)}];" for node in graph.nodes]
+    edges = [_edge_line(e) for e in graph.edges]
     return render(
         "diagram.dot.j2",
         name=dot_string(graph.sm_id or "machine"),
@@ -63,6 +65,8 @@ def _q(text: str) -> str:
 def _node_attrs(node) -> str:
     c = COLORS
     marks = node.marks
+    if node.kind == g.STATE and not marks:
+        return f"label={dot_string(node.name)}"
     if node.kind == g.START:
         return _attrs([("shape", "point"), ("width", "0.16"), ("style", "filled"), ("fillcolor", _q(c["state_line"])), ("color", _q(c["state_line"])), ("label", '""')])
     label = node.name
@@ -93,16 +97,23 @@ def _last_wins(pairs):
     return list(merged.items())
 
 
-def _edge_attrs(edge) -> str:
+def _edge_line(edge) -> str:
+    attrs = _edge_attrs(edge.source == "start", edge.labels, edge.marks)
+    return f"{edge.source} -> {edge.target} [{attrs}];" if attrs else f"{edge.source} -> {edge.target};"
+
+
+@functools.lru_cache(maxsize=4096)
+def _edge_attrs(start: bool, labels: tuple, marks: frozenset) -> str:
+    """Attributes of an edge; cached, as the same outcome names label many edges."""
     c = COLORS
     pairs = []
-    if edge.labels:
-        pairs.append(("label", dot_string("\n".join(edge.labels))))
-    if edge.source == "start":
+    if labels:
+        pairs.append(("label", dot_string("\n".join(labels))))
+    if start:
         pairs += [("color", _q(c["state_line"])), ("penwidth", "1.4")]
-    if g.UNDEFINED in edge.marks:
+    if g.UNDEFINED in marks:
         pairs += [("color", _q(c["red"])), ("fontcolor", _q(c["red"])), ("penwidth", "1.6")]
-    elif g.UNREACHABLE in edge.marks:
+    elif g.UNREACHABLE in marks:
         pairs += [("color", _q(c["grey"])), ("fontcolor", _q(c["grey"])), ("style", "dashed")]
     return _attrs(_last_wins(pairs))
 

@@ -95,18 +95,28 @@ def _edges(spec, names, nodes, found, lint) -> list:
     """One edge per (source, target) pair, labelled with every outcome leading there."""
     merged: dict = {}
     marks: dict = {}
+    states = names.states
     for source, outcome, target in spec.transitions():
         target_id = names.target(target)
         if target_id is None:
             target_id = names.missing(target)
-            nodes.append(Node(target_id, target, MISSING, frozenset([UNDEFINED]) if lint else frozenset()))
-        key = (names.states[source], target_id)
-        merged.setdefault(key, []).append(outcome)
-        edge_marks = marks.setdefault(key, set())
-        edge_marks.update(found.get(("edge", source, outcome), ()))
-        if UNREACHABLE in found.get(("state", source), ()):
-            edge_marks.add(UNREACHABLE)
-    return [Edge(s, t, tuple(labels), frozenset(marks[(s, t)])) for (s, t), labels in merged.items()]
+            nodes.append(Node(target_id, target, MISSING, frozenset([UNDEFINED]) if lint else _NONE))
+        key = (states[source], target_id)
+        labels = merged.get(key)
+        if labels is None:
+            merged[key] = [outcome]
+        else:
+            labels.append(outcome)
+        if found:
+            edge_marks = set(found.get(("edge", source, outcome), ()))
+            if UNREACHABLE in found.get(("state", source), ()):
+                edge_marks.add(UNREACHABLE)
+            if edge_marks:
+                marks.setdefault(key, set()).update(edge_marks)
+    return [Edge(s, t, tuple(labels), frozenset(marks[(s, t)]) if (s, t) in marks else _NONE) for (s, t), labels in merged.items()]
+
+
+_NONE = frozenset()
 
 
 def _legend(nodes, edges) -> tuple:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+
 from smdl.diagram import graph as g
 from smdl.diagram.text import mermaid_text
 
@@ -36,19 +38,22 @@ def _label(node) -> str:
     return node.name
 
 
+@functools.lru_cache(maxsize=4096)
+def _edge_label(labels: tuple) -> str:
+    return f" : {mermaid_text(', '.join(labels))}" if labels else ""
+
+
+def _edge_line(edge) -> str:
+    source = "[*]" if edge.source == "start" else edge.source
+    return f"{source} --> {edge.target}{_edge_label(edge.labels)}"
+
+
 def render_mermaid(graph) -> str:
     """The Mermaid text of ``graph``."""
     from smdl.templating import render
 
-    nodes = [{"id": n.id, "label": mermaid_text(_label(n))} for n in graph.nodes if n.kind != g.START]
-    edges = [
-        {
-            "source": "[*]" if e.source == "start" else e.source,
-            "target": e.target,
-            "label": mermaid_text(", ".join(e.labels)),
-        }
-        for e in graph.edges
-    ]
+    nodes = [f'state "{mermaid_text(_label(n))}" as {n.id}' for n in graph.nodes if n.kind != g.START]
+    edges = [_edge_line(e) for e in graph.edges]
     members: dict = {}
     for node in graph.nodes:
         name = _class_of(node)

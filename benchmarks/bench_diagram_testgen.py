@@ -1,0 +1,120 @@
+"""Benchmark: DOT text vs parsing the same spec, and the size of generated covering suites.
+
+Run: python benchmarks/bench_diagram_testgen.py [--states 10000] [--testgen-states 1000]
+
+1. DOT text of a 10,000-state spec (intermediate graph + template), timed against
+   ``tomli.loads`` of the same spec text in the same run (target: ratio <= 1).
+2. Test generation for 1,000-state specs: number of covering runs and their total
+   length against the number of transitions (a lower bound on any covering suite;
+   target <= 3x), and against the tighter bound that every run ends with exactly
+   one transition into an outcome (so each of those needs a run of its own).
+"""
+
+from __future__ import annotations
+
+import argparse
+import random
+import tempfile
+import time
+
+
+def chain_spec(n: int) -> str:
+    """ROPOD-shaped: states in a row, each with a retry, a back edge and a failure exit."""
+    lines = ['sm_id = "chain"', "states = [" + ", ".join(f'"S{i}"' for i in range(n)) + "]", 'outcomes = ["DONE", "FAILED"]', "[state_descriptions]"]
+    for i in range(n):
+        nxt = f"S{i + 1}" if i + 1 < n else "DONE"
+        lines += [f"[state_descriptions.S{i}]", 'state_module_name = "pkg.states"', f'state_class_name = "State{i % 7}"']
+        if i == 0:
+            lines.append("initial_state = true")
+        lines += [f"[state_descriptions.S{i}.transitions]", f'succeeded = "{nxt}"', f'failed = "S{i}"', 'failed_after_retrying = "FAILED"']
+        if i:
+            lines.append(f'back = "S{i - 1}"')
+        lines += [f"[state_descriptions.S{i}.arguments]", f"timeout_s = {i % 50}.0", f'topic = "/robot/s{i}"']
+    return "\n".join(lines) + "\n"
+
+
+def sparse_exit_spec(n: int, seed: int = 7) -> str:
+    """A random machine: three transitions between states each, exits from 2% of the states."""
+    rng = random.Random(seed)
+    lines = ['sm_id = "sparse"', "states = [" + ", ".join(f'"S{i}"' for i in range(n)) + "]", 'outcomes = ["DONE", "FAILED"]', "[state_descriptions]"]
+    for i in range(n):
+        lines += [f"[state_descriptions.S{i}]", 'state_module_name = "pkg.states"', 'state_class_name = "State"']
+        if i == 0:
+            lines.append("initial_state = true")
+        lines += [f"[state_descriptions.S{i}.transitions]", f'next = "S{(i + 1) % n}"', f'jump = "S{rng.randrange(n)}"', f'retry = "S{i}"']
+        if i % 50 == 49:
+            lines.append(f'exit = "{rng.choice(["DONE", "FAILED"])}"')
+    return "\n".join(lines) + "\n"
+
+
+def best_of(repeat: int, fn) -> float:
+    times = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return min(times)
+
+
+def bench_dot(states: int, repeat: int) -> None:
+    import tomli
+
+    from smdl.diagram import render_text
+    from smdl.diagram.graph import build
+    from smdl.pipeline import validate_text
+
+    text = chain_spec(states)
+    result = validate_text(text)
+    assert result.errors == 0, result.diagnostics[:3]
+    spec, diagnostics = result.spec, result.diagnostics
+    render_text(build(spec, diagnostics), "dot")  # warm the template cache
+    floor = best_of(repeat, lambda: tomli.loads(text))
+    dot = best_of(repeat, lambda: render_text(build(spec, diagnostics), "dot"))
+    mermaid = best_of(repeat, lambda: render_text(build(spec, diagnostics), "mermaid"))
+    edges = len({(s, t) for s, _, t in spec.transitions()})
+    print(f"DOT for {states} states, {edges} edges ({len(text) / 1e6:.1f} MB of TOML):")
+    print(f"  tomli.loads (floor)   {floor * 1e3:8.1f} ms")
+    print(f"  DOT text              {dot * 1e3:8.1f} ms   ratio {dot / floor:.2f}x (target <= 1x)")
+    print(f"  Mermaid text          {mermaid * 1e3:8.1f} ms   ratio {mermaid / floor:.2f}x")
+
+
+def bench_testgen(name: str, text: str) -> None:
+    from smdl.pipeline import validate_text
+    from smdl.testgen.files import plan
+    from smdl.testgen.paths import cover, lower_bounds
+
+    result = validate_text(text)
+    assert result.errors == 0, result.diagnostics[:3]
+    spec = result.spec
+    start = time.perf_counter()
+    runs = cover(spec)
+    cover_s = time.perf_counter() - start
+    with tempfile.TemporaryDirectory() as folder:
+        start = time.perf_counter()
+        files = plan(spec, folder + "/spec.toml", folder)
+        plan_s = time.perf_counter() - start
+    bounds = lower_bounds(spec)
+    tight = max(bounds.values())
+    size = sum(len(f.text) for f in files) / 1e6
+    print(f"Test generation, {name}: {len(spec.descriptions)} states, {bounds['transitions']} transitions:")
+    print(f"  covering runs         {len(runs.runs):8d}   total length {runs.length} steps")
+    print(f"  vs transitions        {runs.length / bounds['transitions']:8.2f}x  (bound: {bounds['transitions']} steps; target <= 3x)")
+    print(f"  vs one-run-per-exit   {runs.length / tight:8.2f}x  (bound: {tight} steps)")
+    print(f"  time                  {cover_s * 1e3:8.1f} ms cover, {plan_s * 1e3:.1f} ms all {len(files)} files ({size:.1f} MB)")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--states", type=int, default=10_000)
+    parser.add_argument("--testgen-states", type=int, default=1_000)
+    parser.add_argument("--repeat", type=int, default=5)
+    args = parser.parse_args()
+    bench_dot(args.states, args.repeat)
+    print()
+    bench_testgen("ROPOD-shaped chain (retry, back edge, failure exit per state)", chain_spec(args.testgen_states))
+    print()
+    bench_testgen("random, exits from 2% of states", sparse_exit_spec(args.testgen_states))
+
+
+if __name__ == "__main__":
+    main()
