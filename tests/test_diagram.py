@@ -27,7 +27,7 @@ def draw(result, fmt="dot", **options):
 
 
 def dot_json(text: str) -> dict:
-    done = subprocess.run(["dot", "-Tjson"], input=text.encode(), capture_output=True, timeout=60)
+    done = subprocess.run(["dot", "-Tjson"], input=text.encode(), capture_output=True, timeout=60, check=False)
     assert done.returncode == 0, done.stderr.decode()
     assert not done.stderr, done.stderr.decode()  # no syntax warnings either
     return json.loads(done.stdout)

@@ -139,7 +139,7 @@ def mutants(text):
         for other in names:
             if other == target:
                 continue
-            pattern = re.compile(rf'(\[state_descriptions\.{state}\.transitions\][^\[]*?\b{outcome}\s*=\s*)"{target}"', re.S)
+            pattern = re.compile(rf'(\[state_descriptions\.{state}\.transitions\][^\[]*?\b{outcome}\s*=\s*)"{target}"', re.DOTALL)
             mutated, n = pattern.subn(rf'\1"{other}"', text, count=1)
             if n and validate_text(mutated).errors == 0:
                 yield f"{state}.{outcome}->{other}", mutated

@@ -89,7 +89,7 @@ def _check(path: str, data: bytes) -> int:
         with open(path, "rb") as handle:
             current = handle.read()
     except OSError as error:
-        click.echo(f"smdl: {path}: would be created ({error.strerror.lower()}); run without --check to write it", err=True)
+        click.echo(f"smdl: {path}: would be created ({(error.strerror or str(error)).lower()}); run without --check to write it", err=True)
         return EXIT_DRIFT
     if current != data:
         click.echo(f"smdl: {path}: out of date with its spec; run the same command without --check to redraw it", err=True)

@@ -116,7 +116,7 @@ def _edges(spec, names, nodes, found, lint) -> list:
     return [Edge(s, t, tuple(labels), frozenset(marks[(s, t)]) if (s, t) in marks else _NONE) for (s, t), labels in merged.items()]
 
 
-_NONE = frozenset()
+_NONE: frozenset = frozenset()
 
 
 def _legend(nodes, edges) -> tuple:

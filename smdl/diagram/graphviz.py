@@ -27,7 +27,7 @@ def run_dot(dot_text: str, fmt: str) -> bytes:
     if program is None:
         raise GraphvizError(f"the Graphviz `dot` program is needed for {fmt} output but was not found on PATH; {INSTALL_HINT}")
     try:
-        done = subprocess.run([program, f"-T{fmt}"], input=dot_text.encode("utf-8"), capture_output=True, timeout=300)
+        done = subprocess.run([program, f"-T{fmt}"], input=dot_text.encode("utf-8"), capture_output=True, timeout=300, check=False)
     except (OSError, subprocess.TimeoutExpired) as error:
         raise GraphvizError(f"running `{program}` failed: {error}") from None
     if done.returncode != 0:

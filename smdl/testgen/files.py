@@ -55,7 +55,7 @@ def shown(name: str) -> str:
 def literal(value) -> str:
     """Python source for a TOML value (``repr``, except floats that have no literal)."""
     if isinstance(value, float) and not math.isfinite(value):
-        return f"float({repr(str(value))})"
+        return f"float({str(value)!r})"
     if isinstance(value, dict):
         return "{" + ", ".join(f"{k!r}: {literal(v)}" for k, v in value.items()) + "}"
     if isinstance(value, list):

@@ -10,6 +10,7 @@ does the searches.
 
 from __future__ import annotations
 
+from itertools import pairwise
 from typing import NamedTuple
 
 
@@ -54,7 +55,7 @@ class _Machine:
     """The spec as networkx sees it: a DiGraph of states, and transitions by state."""
 
     def __init__(self, spec):
-        import networkx as nx
+        import networkx as nx  # type: ignore[import-untyped]
 
         self.initial = spec.initial_state
         self.outcomes = set(spec.outcomes)
@@ -72,11 +73,11 @@ class _Machine:
         return next(o for o, t in self.rows[source] if t == target)
 
     def walk(self, path) -> list:
-        return [Step(a, self.outcome_of(a, b), b) for a, b in zip(path, path[1:])]
+        return [Step(a, self.outcome_of(a, b), b) for a, b in pairwise(path)]
 
     def nearest(self, start: str, wanted) -> list | None:
         """The shortest path from ``start`` to a state for which ``wanted(state)``, or None."""
-        import networkx as nx
+        import networkx as nx  # type: ignore[import-untyped]
 
         if wanted(start):
             return [start]
@@ -141,7 +142,7 @@ def _finish(machine, here, exits, left) -> list:
 
 def outcome_runs(spec) -> dict:
     """Declared outcome -> a shortest run ending with it (outcomes no reachable state leads to are left out)."""
-    import networkx as nx
+    import networkx as nx  # type: ignore[import-untyped]
 
     machine = _Machine(spec)
     if machine.initial is None:
@@ -167,7 +168,7 @@ def lower_bounds(spec) -> dict:
     run ends with exactly one transition into an outcome, so each of those needs its
     own run, at least as long as the shortest way to its state plus one.
     """
-    import networkx as nx
+    import networkx as nx  # type: ignore[import-untyped]
 
     machine = _Machine(spec)
     if machine.initial is None:

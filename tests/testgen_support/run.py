@@ -11,7 +11,7 @@ import sys
 def pytest_in(folder, *args, timeout=300):
     """Run pytest on ``folder`` in a subprocess: ``(exit code, output)``."""
     command = [sys.executable, "-m", "pytest", "-q", "-rfE", "-p", "no:cacheprovider", "--import-mode=importlib", *args, str(folder)]
-    done = subprocess.run(command, capture_output=True, text=True, timeout=timeout, cwd=folder)
+    done = subprocess.run(command, capture_output=True, text=True, timeout=timeout, cwd=folder, check=False)
     return done.returncode, done.stdout + done.stderr
 
 
