@@ -339,14 +339,15 @@ def run_machine(
     ends = frozenset(table.outcomes)
     plan = table.plan
     append = trace.append
+    clock = time.time
     name = table.initial
-    entered = 0.0
+    entered = clock()
     control.running = (trace, instances)
     try:
         while True:
             append(name)
             if emit is not None:
-                entered = time.time()
+                # One clock reading per transition: a state is entered when the previous one left.
                 emit({"event": "state_entered", "run_id": run_id, "stamp": entered, "sm_id": sm_id, "state": name})
             state = instances.get(name)
             if state is None:
@@ -373,11 +374,12 @@ def run_machine(
                 exited(name, returned if isinstance(returned, str) else None, None, entered)
                 return fail(name, _bad_outcome_message(name, returned, rows[name]), None)
             if emit is not None:
-                left = time.time()
+                left = clock()
                 emit({
                     "event": "state_exited", "run_id": run_id, "stamp": left, "sm_id": sm_id,
                     "state": name, "outcome": returned, "target": target, "duration_s": left - entered,
                 })
+                entered = left
             if target in ends:
                 return end(target, FINISHED if target in successes else FAILED, None, name)
             name = target

@@ -1,0 +1,258 @@
+"""Benchmark: transitions per second of the runtime and the generated executor.
+
+Run: python benchmarks/bench_runtime.py [--transitions 1000000] [--peer-transitions 100000]
+     python benchmarks/bench_runtime.py --setup   # first: install the peer libraries
+
+All variants run the same machine shape in the same process: two no-op states that
+hand control back and forth (``A --go--> B --go--> A``), one shared counter that says
+``stop`` (-> ``DONE``) after N transitions. The floor is the hand-written loop
+``state = table[state][instances[state].execute(ud)]`` over those same states, and
+every figure is printed as a ratio to the floor measured in the same run.
+Targets: executor >= 0.5x the floor, runtime >= 0.3x, events on <= 2x events off.
+
+The peers a user would otherwise pick (python-statemachine, transitions, sismic) are
+installed by ``--setup`` into ``benchmarks/out/peers`` (git-ignored) with this
+interpreter's pip, never into the project's dependencies; a peer that cannot be
+imported is skipped with a message.
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+OUT = HERE / "out"
+PEERS = OUT / "peers"
+PEER_PACKAGES = ["python-statemachine", "transitions", "sismic"]
+sys.path.insert(0, str(HERE.parent))
+if PEERS.is_dir():
+    sys.path.append(str(PEERS))
+
+SPEC = """
+sm_id = "ping_pong"
+states = ["A", "B"]
+outcomes = ["DONE"]
+[state_descriptions.A]
+state_module_name = "bench.noop"
+state_class_name = "Noop"
+initial_state = true
+[state_descriptions.A.transitions]
+go = "B"
+stop = "DONE"
+[state_descriptions.B]
+state_module_name = "bench.noop"
+state_class_name = "Noop"
+[state_descriptions.B.transitions]
+go = "A"
+stop = "DONE"
+"""
+
+
+class Countdown:
+    """The no-op state: returns ``go`` until the shared budget of transitions is spent."""
+
+    __slots__ = ("left",)
+
+    def __init__(self, left: int) -> None:
+        self.left = left
+
+    def execute(self, userdata) -> str:
+        self.left -= 1
+        return "go" if self.left else "stop"
+
+
+def noop_event(event) -> None:
+    pass
+
+
+def best_of(repeats: int, n: int, once) -> float:
+    """Transitions per second: the best of ``repeats`` runs of ``once(n)``."""
+    best = float("inf")
+    for _ in range(repeats):
+        began = time.perf_counter()
+        once(n)
+        best = min(best, time.perf_counter() - began)
+    return n / best
+
+
+def floor_loop(n: int) -> None:
+    counter = Countdown(n)
+    instances = {"A": counter, "B": counter}
+    table = {"A": {"go": "B", "stop": "DONE"}, "B": {"go": "A", "stop": "DONE"}}
+    ud = {}
+    state = "A"
+    for _ in range(n):
+        state = table[state][instances[state].execute(ud)]
+    assert state == "DONE"
+
+
+def runtime_variant(spec, on_event):
+    from smdl.runtime import Machine
+
+    def once(n: int) -> None:
+        counter = Countdown(n)
+        result = Machine(spec, states={"A": counter, "B": counter}).run(on_event=on_event)
+        assert result.outcome == "DONE" and len(result.trace) == n
+
+    return once
+
+
+def executor_variant(module, on_event):
+    def once(n: int) -> None:
+        counter = Countdown(n)
+        assert module.run(on_event=on_event, states={"A": counter, "B": counter}) == "DONE"
+
+    return once
+
+
+def load_executor(spec):
+    from smdl.codegen.executor import generate_executor
+    from smdl.fileio import write_atomic
+
+    OUT.mkdir(exist_ok=True)
+    path = OUT / "bench_executor.py"
+    write_atomic(path, generate_executor(spec, "ping_pong.toml"))
+    import importlib.util
+
+    loader = importlib.util.spec_from_file_location("bench_executor", path)
+    module = importlib.util.module_from_spec(loader)
+    loader.loader.exec_module(module)
+    return module
+
+
+def transitions_variant():
+    from transitions import Machine
+
+    class Model:
+        pass
+
+    def once(n: int) -> None:
+        model = Model()
+        Machine(model, states=["A", "B", "DONE"], initial="A", auto_transitions=False, transitions=[
+            ["go", "A", "B"], ["go", "B", "A"], ["stop", "A", "DONE"], ["stop", "B", "DONE"],
+        ])
+        counter = Countdown(n)
+        for _ in range(n):
+            model.trigger(counter.execute(None))
+        assert model.state == "DONE"
+
+    return once
+
+
+def statemachine_variant():
+    from statemachine import State, StateMachine
+
+    class PingPong(StateMachine):
+        a = State(initial=True)
+        b = State()
+        done = State(final=True)
+        go = a.to(b) | b.to(a)
+        stop = a.to(done) | b.to(done)
+
+    def once(n: int) -> None:
+        machine = PingPong()
+        counter = Countdown(n)
+        for _ in range(n):
+            machine.send(counter.execute(None))
+        assert machine.current_state_value == "done"
+
+    return once
+
+
+def sismic_variant():
+    from sismic.interpreter import Interpreter
+    from sismic.io import import_from_yaml
+
+    chart = import_from_yaml("""
+statechart:
+  name: ping_pong
+  root state:
+    name: root
+    initial: A
+    states:
+      - name: A
+        transitions:
+          - {event: go, target: B}
+          - {event: stop, target: DONE}
+      - name: B
+        transitions:
+          - {event: go, target: A}
+          - {event: stop, target: DONE}
+      - name: DONE
+        type: final
+""")
+
+    def once(n: int) -> None:
+        interpreter = Interpreter(chart)
+        interpreter.execute_once()
+        counter = Countdown(n)
+        for _ in range(n):
+            interpreter.queue(counter.execute(None))
+            interpreter.execute_once()
+        assert interpreter.final
+
+    return once
+
+
+PEER_VARIANTS = [
+    ("transitions", transitions_variant),
+    ("python-statemachine", statemachine_variant),
+    ("sismic", sismic_variant),
+]
+
+
+def setup() -> int:
+    OUT.mkdir(exist_ok=True)
+    command = [sys.executable, "-m", "pip", "install", "--upgrade", "--target", str(PEERS), *PEER_PACKAGES]
+    print("$", " ".join(command))
+    return subprocess.call(command)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--transitions", type=int, default=1_000_000)
+    parser.add_argument("--peer-transitions", type=int, default=100_000)
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--setup", action="store_true", help="install the peer libraries into benchmarks/out/peers")
+    options = parser.parse_args(argv)
+    if options.setup:
+        return setup()
+
+    import smdl
+
+    spec = smdl.loads(SPEC, "ping_pong.toml").spec
+    module = load_executor(spec)
+    n = options.transitions
+    print(f"Python {sys.version.split()[0]}, {n:,} transitions, best of {options.repeats}")
+    rows = [("hand-written loop (floor)", best_of(options.repeats, n, floor_loop))]
+    rows.append(("runtime, events off", best_of(options.repeats, n, runtime_variant(spec, None))))
+    rows.append(("runtime, no-op on_event", best_of(options.repeats, n, runtime_variant(spec, noop_event))))
+    rows.append(("executor, events off", best_of(options.repeats, n, executor_variant(module, None))))
+    rows.append(("executor, no-op on_event", best_of(options.repeats, n, executor_variant(module, noop_event))))
+    for name, make in PEER_VARIANTS:
+        try:
+            once = make()
+        except ImportError as exc:
+            print(f"skipped {name}: {exc} (run with --setup to install it)")
+            continue
+        rows.append((f"{name} (peer)", best_of(options.repeats, options.peer_transitions, once)))
+    floor = rows[0][1]
+    print(f"{'variant':32} {'transitions/s':>15} {'x floor':>8}")
+    for name, rate in rows:
+        print(f"{name:32} {rate:15,.0f} {rate / floor:8.3f}")
+    rate = dict(rows)
+    print()
+    for kind in ("runtime", "executor"):
+        off, on = rate[f"{kind}, events off"], rate[f"{kind}, no-op on_event"]
+        print(f"{kind}: events on cost {off / on:.2f}x events off (target <= 2)")
+    print(f"executor: {rate['executor, events off'] / floor:.3f}x floor (target >= 0.5)")
+    print(f"runtime:  {rate['runtime, events off'] / floor:.3f}x floor (target >= 0.3)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
