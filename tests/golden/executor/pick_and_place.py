@@ -336,6 +336,8 @@ def run_machine(
         return fail(None, "; ".join(problems), None)
 
     rows = table.transitions
+    for described in rows:
+        instances.setdefault(described, None)  # None until constructed on first entry
     ends = frozenset(table.outcomes)
     plan = table.plan
     append = trace.append
@@ -349,8 +351,8 @@ def run_machine(
             if emit is not None:
                 # One clock reading per transition: a state is entered when the previous one left.
                 emit({"event": "state_entered", "run_id": run_id, "stamp": entered, "sm_id": sm_id, "state": name})
-            state = instances.get(name)
-            if state is None:
+            state = instances[name]
+            if state is None:  # first entry: construct it
                 module_name, class_name, arguments = plan[name]
                 cls = classes[name]
                 try:
