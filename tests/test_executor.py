@@ -164,7 +164,7 @@ def test_python_file_runs_the_demo(tmp_path):
 # -- no injection ---------------------------------------------------------------------------------
 
 HOSTILE = [
-    "'", '"', "\\", "\\'", "a\nb", '"""', "'''", "{{ sm_id }}", "{% if x %}", "# comment",
+    "%(prog)s %", "'", '"', "\\", "\\'", "a\nb", '"""', "'''", "{{ sm_id }}", "{% if x %}", "# comment",
     "x'); import os; os.system('echo pwned'); ('", '"""\nimport os\nos._exit(7)\n"""',
     "\r", "\u2028", "\x00", "__import__('os')._exit(9)", "}}{{", "\\N{BULLET}",
 ]
@@ -225,6 +225,9 @@ def test_hostile_names_and_values_stay_data(index, benign_shape, tmp_path, monke
     events = []
     assert module.run(on_event=events.append) == f"END{token}"
     assert events[1]["state"] == name
+    with pytest.raises(SystemExit) as stopped:
+        module.main(["--help"])
+    assert stopped.value.code == 0
 
 
 def test_hostile_executor_passes_ruff_and_mypy(tmp_path):
