@@ -15,7 +15,7 @@ _LAZY = {
     "SpecError": "smdl.runtime",
 }
 
-__all__ = ["__version__", *_LAZY]
+__all__ = ["Machine", "Result", "SpecError", "State", "__version__", "load", "loads"]
 
 
 def __getattr__(name: str):

@@ -45,7 +45,7 @@ class Diagnostic(_Diagnostic):
     def located(self) -> bool:
         return self.line > 0
 
-    def at(self, position) -> "Diagnostic":
+    def at(self, position) -> Diagnostic:
         """Return a copy placed at ``(line, column, end_line, end_column)``."""
         line, column, end_line, end_column = position
         return self._replace(line=line, column=column, end_line=end_line, end_column=end_column)
@@ -110,7 +110,10 @@ def did_you_mean(word, candidates, what: str = "") -> str:
         return ""
     import difflib
 
-    match = difflib.get_close_matches(word, list(candidates), n=1, cutoff=0.6)
+    # A similarity ratio of 0.6 needs lengths within a factor of 0.43: skip the rest cheaply.
+    low, high = len(word) * 0.42, len(word) / 0.42
+    near = [c for c in candidates if isinstance(c, str) and low <= len(c) <= high]
+    match = difflib.get_close_matches(word, near[:5000] if len(near) > 5000 else near, n=1, cutoff=0.6)
     if not match:
         return ""
     return f"; did you mean the {what} {name(match[0])}?" if what else f"; did you mean {name(match[0])}?"

@@ -43,11 +43,12 @@ class StateSpec:
 class MachineSpec:
     """A whole machine: names, state descriptions and global arguments."""
 
-    __slots__ = ("sm_id", "states", "outcomes", "success_outcomes", "descriptions", "arguments", "unsound")
+    __slots__ = ("sm_id", "states", "listed", "outcomes", "success_outcomes", "descriptions", "arguments", "unsound")
 
     def __init__(self, sm_id, states, outcomes, descriptions, arguments=None, success_outcomes=None, unsound=()):
         self.sm_id = sm_id
         self.states = tuple(states)
+        self.listed = frozenset(self.states)  # for membership tests: `states` may be long
         self.outcomes = tuple(outcomes)
         self.descriptions = descriptions
         self.arguments = arguments if arguments is not None else {}

@@ -39,11 +39,32 @@ def validate_path(path: str) -> FileResult:
 
 def validate_text(text: str, path: str = "<string>") -> FileResult:
     """Validate spec text; the result's diagnostics are located and sorted."""
-    document, diagnostics = parse.parse(text)
-    spec = None
-    if document is not None:
-        spec, diagnostics = analyse(document)
+    with _no_gc():
+        document, diagnostics = parse.parse(text)
+        spec = None
+        if document is not None:
+            spec, diagnostics = analyse(document)
     return FileResult(path, locate(diagnostics, text), spec, text=text)
+
+
+class _no_gc:
+    """Pause the cyclic garbage collector while a spec is parsed and analysed.
+
+    A parsed spec is millions of small acyclic objects; the collector's repeated full
+    passes over them made large specs superlinear (100,000 states: 2x slower).
+    """
+
+    def __enter__(self):
+        import gc
+
+        self.was_enabled = gc.isenabled()
+        gc.disable()
+
+    def __exit__(self, *exc):
+        import gc
+
+        if self.was_enabled:
+            gc.enable()
 
 
 def analyse(document):

@@ -49,7 +49,10 @@ def define(code, name, severity, summary, explanation="", check=None, needs=()) 
 
 
 def check(code, name, severity=ERROR, summary="", needs=()):
-    """Register a graph check: ``fn(spec) -> iterable of Diagnostic``.
+    """Register a graph check: ``fn(spec, facts) -> iterable of Diagnostic``.
+
+    ``facts`` is a :class:`smdl.checks.graph.GraphFacts`: successors, reachable states
+    and undefined targets, computed once for all checks.
 
     ``needs`` names the parts of the model the check relies on (see
     :meth:`smdl.model.MachineSpec.sound`); when any is unsound because of an earlier

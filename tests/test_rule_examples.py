@@ -9,8 +9,8 @@ from __future__ import annotations
 import re
 
 import pytest
-
 from conftest import invalid_examples, valid_examples
+
 from smdl.pipeline import validate_path
 from smdl.rules import all_rules
 

@@ -7,8 +7,8 @@ import shutil
 
 import pytest
 from click.testing import CliRunner
-
 from conftest import EXAMPLES, SARIF_SCHEMA
+
 from smdl.cli import cli
 from smdl.entry import main as entry_main
 

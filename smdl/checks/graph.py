@@ -11,13 +11,63 @@ from __future__ import annotations
 from collections import deque
 
 
-def successors(spec) -> dict:
-    """State -> the described states its transitions lead to."""
-    described = spec.descriptions
-    return {
-        name: [t for t in state.transitions.values() if t in described]
-        for name, state in described.items()
-    }
+class GraphFacts:
+    """Facts about one machine's graph, computed in one pass and shared by all checks.
+
+    Each transition target is a described state (an edge), a machine outcome, a listed
+    state without a description (SM104) or an undefined name (SM101).
+    """
+
+    def __init__(self, spec):
+        self.spec = spec
+        described = spec.descriptions
+        outcomes = set(spec.outcomes)
+        listed = spec.listed
+        self.successors = succ = {}
+        self.predecessors = pred = {}
+        self.outcome_targets = {}  # state -> outcomes its transitions lead to
+        self.exits = []  # states with a transition leaving the described graph
+        self.undefined = []  # (state, outcome, target) of undefined targets
+        self.leads_to_undescribed = set()  # states with a transition to an SM104 state
+        for name, state in described.items():
+            edges = []
+            leaves = False
+            for outcome, target in state.transitions.items():
+                if target in described:
+                    edges.append(target)
+                    pred.setdefault(target, []).append(name)
+                    continue
+                leaves = True
+                if target in outcomes:
+                    self.outcome_targets.setdefault(name, []).append(target)
+                elif target in listed:
+                    self.leads_to_undescribed.add(name)
+                else:
+                    self.undefined.append((name, outcome, target))
+            succ[name] = edges
+            if leaves:
+                self.exits.append(name)
+        self._reachable = False
+
+    @property
+    def reachable(self):
+        """States reachable from the initial state(s), or None when that cannot be known.
+
+        Unknown without an initial state (SM102), and when a reachable state leads to a
+        listed state that has no description (SM104): where that state would lead is
+        unknown, so claiming states or outcomes unreachable would be a cascade.
+        """
+        if self._reachable is False:
+            start = start_states(self.spec)
+            seen = reachable(start, self.successors) if start else None
+            if seen is not None and not self.leads_to_undescribed.isdisjoint(seen):
+                seen = None
+            self._reachable = seen
+        return self._reachable
+
+    def can_end(self) -> set:
+        """States from which a transition out of the described graph can be reached."""
+        return reachable(self.exits, self.predecessors)
 
 
 def reachable(start, succ) -> set:
@@ -30,22 +80,6 @@ def reachable(start, succ) -> set:
                 seen.add(nxt)
                 queue.append(nxt)
     return seen
-
-
-def predecessors(succ) -> dict:
-    pred: dict = {}
-    for source, targets in succ.items():
-        for target in targets:
-            pred.setdefault(target, []).append(source)
-    return pred
-
-
-def undefined_targets(spec) -> list:
-    """``(state, outcome, target)`` of transitions to a name that is neither a state nor an outcome."""
-    known = set(spec.states)
-    known.update(spec.descriptions)
-    known.update(spec.outcomes)
-    return [(s, o, t) for s, o, t in spec.transitions() if t not in known]
 
 
 def start_states(spec) -> list:

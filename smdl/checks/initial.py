@@ -8,7 +8,7 @@ from smdl.rules import check
 
 
 @check("SM102", "no-initial-state", summary="No state has `initial_state = true`", needs=(DESCRIPTIONS, INITIAL))
-def no_initial_state(spec):
+def no_initial_state(spec, facts):
     """
     No state is marked as the initial state, so the machine has nowhere to start.
     (The original ROPOD loader silently started in the first state it read.)
@@ -35,7 +35,7 @@ def no_initial_state(spec):
 
 
 @check("SM103", "several-initial-states", summary="More than one initial state", needs=(DESCRIPTIONS, INITIAL))
-def several_initial_states(spec):
+def several_initial_states(spec, facts):
     """
     More than one state has `initial_state = true`; a machine starts in exactly one
     state. Each extra one is reported, pointing at its `initial_state`.

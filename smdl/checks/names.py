@@ -8,7 +8,7 @@ from smdl.rules import check
 
 
 @check("SM104", "state-not-described", summary="State listed in `states` has no description", needs=(NAMES, DESCRIPTIONS))
-def listed_without_description(spec):
+def listed_without_description(spec, facts):
     """
     A name in `states` has no `[state_descriptions.NAME]` table, so the machine cannot
     build that state; a transition into it would fail at run time. Often the table's
@@ -24,7 +24,7 @@ def listed_without_description(spec):
         [state_descriptions.GO_TO_TABLE]
         [state_descriptions.PICK]
     """
-    unlisted = [n for n in spec.descriptions if n not in set(spec.states)]
+    unlisted = [n for n in spec.descriptions if n not in spec.listed]
     seen = set()
     for index, state in enumerate(spec.states):
         if state in seen:
@@ -36,7 +36,7 @@ def listed_without_description(spec):
 
 
 @check("SM105", "state-not-listed", summary="State described but not listed in `states`", needs=(NAMES, DESCRIPTIONS))
-def described_not_listed(spec):
+def described_not_listed(spec, facts):
     """
     A `[state_descriptions.NAME]` table describes a state that `states` does not list.
     Either the list is incomplete or the table is left over from an older machine.
@@ -51,16 +51,15 @@ def described_not_listed(spec):
         [state_descriptions.DOCK]
         [state_descriptions.UNDOCK]
     """
-    listed = set(spec.states)
     undescribed = [n for n in spec.states if n not in spec.descriptions]
     for state in spec.descriptions:
-        if state not in listed:
+        if state not in spec.listed:
             message = f"State {name(state)} is described but not listed in `states`"
             yield described_not_listed.rule(message + did_you_mean(state, undescribed, "listed state"), ("state_descriptions", state), TABLE)
 
 
 @check("SM109", "state-and-outcome", summary="A name is both a state and an outcome", needs=(NAMES,))
-def state_and_outcome(spec):
+def state_and_outcome(spec, facts):
     """
     The same name is used for a state and for an outcome of the machine, so a
     transition to it is ambiguous: does it enter the state or end the machine?
@@ -73,7 +72,7 @@ def state_and_outcome(spec):
         states = ["DOCK", "REPORT_DONE"]
         outcomes = ["DONE", "FAILED"]
     """
-    states = set(spec.states)
+    states = set(spec.listed)
     states.update(spec.descriptions)
     seen = set()
     for index, outcome in enumerate(spec.outcomes):
@@ -84,7 +83,7 @@ def state_and_outcome(spec):
 
 
 @check("SM110", "duplicate-name", summary="A name listed twice in `states` or `outcomes`", needs=(NAMES,))
-def duplicate_name(spec):
+def duplicate_name(spec, facts):
     """
     A name appears twice in `states` or in `outcomes`. The copy has no effect but
     hides mistakes (often one of them was meant to be another name).
@@ -106,7 +105,7 @@ def duplicate_name(spec):
 
 
 @check("SM112", "unknown-success-outcome", summary="`success_outcomes` names an undeclared outcome", needs=(NAMES, SUCCESS))
-def unknown_success_outcome(spec):
+def unknown_success_outcome(spec, facts):
     """
     Every entry of `success_outcomes` must be one of the machine's `outcomes`;
     otherwise `smdl run` could never report success for it.

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from smdl.checks.graph import predecessors, reachable, start_states, successors, undefined_targets
+from smdl.checks.graph import reachable
 from smdl.diagnostics import TABLE, VALUE, WARNING, name
 from smdl.model import DESCRIPTIONS, GRAPH, INITIAL, NAMES
 from smdl.rules import check
@@ -10,26 +10,9 @@ from smdl.rules import check
 _SHOWN = 5
 
 
-def _reachable_states(spec):
-    """States reachable from the initial state(s), or None when that cannot be known.
-
-    Unknown without an initial state (SM102), and when a reachable state leads to a
-    listed state that has no description (SM104): where that state would lead is
-    unknown, so claiming states or outcomes unreachable would be a cascade.
-    """
-    start = start_states(spec)
-    if not start:
-        return None
-    seen = reachable(start, successors(spec))
-    undescribed = set(spec.states).difference(spec.descriptions)
-    if undescribed and any(t in undescribed for s in seen for t in spec.descriptions[s].transitions.values()):
-        return None
-    return seen
-
-
-def _cause(spec) -> str:
+def _cause(facts) -> str:
     """A hint naming undefined targets, which make states unreachable as a consequence."""
-    broken = undefined_targets(spec)
+    broken = facts.undefined
     if not broken:
         return ""
     state, _, target = broken[0]
@@ -38,7 +21,7 @@ def _cause(spec) -> str:
 
 def _listed(spec, state) -> bool:
     # A state described but not listed is already SM105; it gets no graph findings of its own.
-    return state in spec.states
+    return state in spec.listed
 
 
 @check(
@@ -48,7 +31,7 @@ def _listed(spec, state) -> bool:
     "State unreachable from the initial state",
     needs=(NAMES, DESCRIPTIONS, INITIAL, GRAPH),
 )
-def unreachable_state(spec):
+def unreachable_state(spec, facts):
     """
     No sequence of transitions leads from the initial state to this state, so it can
     never run. Usually a transition that should lead to it has a typo or was removed.
@@ -65,14 +48,14 @@ def unreachable_state(spec):
         [state_descriptions.UNDOCK.transitions]
         done = "DONE"
     """
-    seen = _reachable_states(spec)
+    seen = facts.reachable
     if seen is None:
         return
     cause = None
     initial = name(spec.initial_state)
     for state in spec.descriptions:
         if state not in seen and _listed(spec, state):
-            cause = _cause(spec) if cause is None else cause
+            cause = _cause(facts) if cause is None else cause
             message = f"State {name(state)} is unreachable from the initial state {initial}{cause}"
             yield unreachable_state.rule(message, ("state_descriptions", state), TABLE)
 
@@ -84,7 +67,7 @@ def unreachable_state(spec):
     "Declared outcome that no reachable state leads to",
     needs=(NAMES, DESCRIPTIONS, INITIAL, GRAPH),
 )
-def unreachable_outcome(spec):
+def unreachable_outcome(spec, facts):
     """
     An outcome is declared in `outcomes`, but no transition of a reachable state leads
     to it, so the machine can never end with it.
@@ -95,11 +78,12 @@ def unreachable_outcome(spec):
     Good:
         outcomes = ["DONE", "FAILED"]
     """
-    seen = _reachable_states(spec)
+    seen = facts.reachable
     if seen is None:
         return
-    reached = {t for s in seen for t in spec.descriptions[s].transitions.values()}
-    states = set(spec.states) | set(spec.descriptions)
+    targets = facts.outcome_targets
+    reached = {t for s in targets if s in seen for t in targets[s]}
+    states = spec.listed | set(spec.descriptions)
     done = set()
     cause = None
     for index, outcome in enumerate(spec.outcomes):
@@ -107,8 +91,8 @@ def unreachable_outcome(spec):
             continue
         done.add(outcome)
         if outcome not in reached:
-            if any(outcome == t for _, _, t in spec.transitions()):
-                cause = _cause(spec) if cause is None else cause
+            if any(outcome in ts for ts in targets.values()):
+                cause = _cause(facts) if cause is None else cause
                 why = f"only unreachable states lead to it{cause}"
             else:
                 why = "no transition leads to it"
@@ -122,7 +106,7 @@ def unreachable_outcome(spec):
     summary="State from which no outcome can be reached",
     needs=(NAMES, DESCRIPTIONS, GRAPH),
 )
-def trap_state(spec):
+def trap_state(spec, facts):
     """
     Once the machine enters this state, no sequence of transitions leads to any of
     its outcomes: it loops forever (livelock) or stops with nowhere to go. A machine
@@ -140,18 +124,12 @@ def trap_state(spec):
     """
     if not spec.outcomes:
         return
-    succ = successors(spec)
-    described = spec.descriptions
+    succ = facts.successors
     # Exits: a transition to an outcome, or (optimistically, as those are other
     # findings) to an undefined name or to a listed state without a description.
-    exits = [
-        s
-        for s, state in described.items()
-        if any(t not in described for t in state.transitions.values())
-    ]
-    alive = reachable(exits, predecessors(succ))
-    seen = _reachable_states(spec)
-    for state in described:
+    alive = facts.can_end()
+    seen = facts.reachable
+    for state in spec.descriptions:
         if state in alive or not _listed(spec, state) or (seen is not None and state not in seen):
             continue
         yield trap_state.rule(_trap_message(state, succ), ("state_descriptions", state), TABLE)
@@ -168,7 +146,7 @@ def _trap_message(state, succ) -> str:
 
 
 @check("SM111", "endless-machine", WARNING, "Machine declares no outcomes", needs=(NAMES,))
-def endless_machine(spec):
+def endless_machine(spec, facts):
     """
     `outcomes` is empty, so the machine can never end: it runs until it is stopped
     from outside. That is right for a patrol or a demo that loops forever; smdl says

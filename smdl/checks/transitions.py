@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-from smdl.checks.graph import undefined_targets
 from smdl.diagnostics import VALUE, did_you_mean, name
 from smdl.model import NAMES
 from smdl.rules import check
 
 
 @check("SM101", "undefined-target", summary="Transition target is neither a state nor an outcome", needs=(NAMES,))
-def undefined_target(spec):
+def undefined_target(spec, facts):
     """
     A transition leads to a name that is neither a state of the machine nor one of
     its outcomes. When the state returns that outcome, the machine cannot go on.
@@ -26,7 +25,7 @@ def undefined_target(spec):
         done = "GO_TO_HOME"
     """
     candidates = list(dict.fromkeys([*spec.states, *spec.descriptions, *spec.outcomes]))
-    for state, outcome, target in undefined_targets(spec):
+    for state, outcome, target in facts.undefined:
         message = (
             f"Transition {name(outcome)} of state {name(state)} leads to {name(target)}, "
             f"which is neither a state nor an outcome{did_you_mean(target, candidates)}"
