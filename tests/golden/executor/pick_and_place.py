@@ -331,7 +331,11 @@ def run_machine(
             "event": "started", "run_id": run_id, "stamp": time.time(), "sm_id": sm_id,
             "initial": table.initial, "transitions": table.structure(),
         })
-    classes, problems = load_classes(table.plan, instances)
+    try:
+        classes, problems = load_classes(table.plan, instances)
+    except KeyboardInterrupt:
+        end(None, PREEMPTED, "interrupted while importing the state classes", None)
+        raise
     if problems:
         return fail(None, "; ".join(problems), None)
 
