@@ -385,3 +385,15 @@ def test_executor_preempts_like_the_runtime(tmp_path):
     thread.join(5)
     assert out["o"] == "PREEMPTED" and events[-1]["result"] == "PREEMPTED"
     assert import_file  # the helper is shared with other tests
+
+
+def test_differential_valid_corpus_specs(corpus_dir, tmp_path):
+    """The real ROPOD specs that validate run the same through both (scripted states)."""
+    compared = 0
+    for path in sorted((corpus_dir / "ropod_experiment_executor").rglob("*.toml*")):
+        result = validate_text(path.read_text(encoding="utf-8"), path.name)
+        if result.errors or result.spec is None:
+            continue
+        run_both(result.spec, tmp_path, {}, {"seed": 1})
+        compared += 1
+    assert compared >= 10
