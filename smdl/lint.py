@@ -77,8 +77,9 @@ def execute(options: Options, stdin=None, stdout=None, stderr=None) -> int:
     stdout.flush()
     if options.format == "text":
         stderr.write(summary.sentence() + "\n")
-        if not results and not internal:
-            stderr.write("smdl validate: no spec files found (a spec is a TOML file with `state_descriptions`)\n")
+    if not results and not internal:
+        stderr.write("smdl validate: error: no spec files found (a spec is a TOML file with `state_descriptions`)\n")
+        return EXIT_USAGE
     for message in internal:
         stderr.write(message + "\n")
     return exit_code(results, options, internal)

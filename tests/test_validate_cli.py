@@ -109,7 +109,7 @@ def test_directory_is_searched_and_other_toml_skipped(tmp_path):
 def test_directory_without_specs(tmp_path):
     (tmp_path / "pyproject.toml").write_text('[project]\nname = "x"\n')
     result = invoke("validate", str(tmp_path))
-    assert result.exit_code == 0
+    assert result.exit_code == 2
     assert "no spec files found" in result.stderr
 
 

@@ -1,0 +1,56 @@
+"""The wheel carries the schema and templates: install it in a fresh venv and validate from elsewhere."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import venv
+
+import pytest
+
+from conftest import EXAMPLES, ROOT
+
+
+@pytest.fixture(scope="module")
+def installed(tmp_path_factory):
+    work = tmp_path_factory.mktemp("wheel")
+    wheels = work / "dist"
+    build = subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(wheels), str(ROOT)],
+        capture_output=True,
+        text=True,
+    )
+    if build.returncode != 0:
+        pytest.fail(f"building the wheel failed:\n{build.stdout}\n{build.stderr}")
+    (wheel,) = wheels.glob("smdl-*.whl")
+    env_dir = work / "venv"
+    venv.create(env_dir, with_pip=True)
+    python = env_dir / ("Scripts" if os.name == "nt" else "bin") / "python"
+    install = subprocess.run([str(python), "-m", "pip", "install", "-q", str(wheel)], capture_output=True, text=True)
+    if install.returncode != 0:
+        pytest.fail(f"installing the wheel failed:\n{install.stdout}\n{install.stderr}")
+    return python, work
+
+
+def test_wheel_contains_schema_and_templates(installed):
+    python, work = installed
+    code = "from smdl.resources import data_dir; import sys; print(data_dir('schemas')); print(data_dir('templates'))"
+    out = subprocess.run([str(python), "-c", code], cwd=work, capture_output=True, text=True, check=True).stdout.split()
+    assert all("site-packages" in line for line in out)
+
+
+def test_installed_smdl_validates_from_outside_the_source_tree(installed):
+    python, work = installed
+    smdl = python.parent / "smdl"
+    ok = subprocess.run([str(smdl), "validate", str(EXAMPLES / "pick_and_place.toml")], cwd=work, capture_output=True, text=True)
+    assert ok.returncode == 0, ok.stderr
+    bad = subprocess.run(
+        [str(smdl), "validate", "--format", "sarif", str(EXAMPLES / "invalid" / "sm101_undefined_target.toml")],
+        cwd=work,
+        capture_output=True,
+        text=True,
+    )
+    assert bad.returncode == 1 and '"ruleId": "SM101"' in bad.stdout
+    schema = subprocess.run([str(smdl), "schema"], cwd=work, capture_output=True, text=True)
+    assert schema.returncode == 0 and '"$id"' in schema.stdout
