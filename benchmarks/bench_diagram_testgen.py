@@ -17,6 +17,8 @@ import random
 import tempfile
 import time
 
+from timing import best_of
+
 
 def chain_spec(n: int) -> str:
     """ROPOD-shaped: states in a row, each with a retry, a back edge and a failure exit."""
@@ -45,15 +47,6 @@ def sparse_exit_spec(n: int, seed: int = 7) -> str:
         if i % 50 == 49:
             lines.append(f'exit = "{rng.choice(["DONE", "FAILED"])}"')
     return "\n".join(lines) + "\n"
-
-
-def best_of(repeat: int, fn) -> float:
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return min(times)
 
 
 def bench_dot(states: int, repeat: int) -> None:

@@ -24,6 +24,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import tomli  # noqa: E402
+from timing import best_of  # noqa: E402
 
 from smdl import checks, model, parse, schema  # noqa: E402
 from smdl.index import build as build_index  # noqa: E402
@@ -54,12 +55,7 @@ def make_spec(n: int, seed: int = 7, defect: bool = False) -> str:
 
 
 def best(fn, repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return min(times)
+    return best_of(repeat, fn)
 
 
 def cold(args, repeat: int) -> float:
@@ -120,6 +116,7 @@ def main(argv=None) -> int:
         print(f"python -c 'import {module}'{'':{max(0, 12 - len(module))}}          {t * 1000:8.1f} ms   {t / floor:5.2f}x")
 
     timings = {}
+    floors = {}
     with tempfile.TemporaryDirectory() as tmp:
         for n in SIZES if not quick else SIZES[:3]:
             text = make_spec(n)
@@ -129,6 +126,7 @@ def main(argv=None) -> int:
             floor_tomli = best(lambda text=text: tomli.loads(text), reps)
             result = stages(text, reps)
             timings[n] = result["whole validate"]
+            floors[n] = floor_tomli
             print(f"\n== {n:,} states ({len(text) / 1e6:.2f} MB), tomli.loads {floor_tomli * 1000:.1f} ms")
             for stage, seconds in result.items():
                 print(f"  {stage:<26}{seconds * 1000:10.1f} ms   {seconds / floor_tomli:6.2f}x tomli")
@@ -141,6 +139,7 @@ def main(argv=None) -> int:
                 print(f"  with one finding (index built): {bad_time * 1000:.1f} ms   {bad_time / floor_tomli:.2f}x tomli")
     if 100_000 in timings:
         print(f"\nRATIO 100,000 vs 10,000 states: {timings[100_000] / timings[10_000]:.2f}x   target <= 12x (linear = 10x)")
+        print(f"      (the floor, tomli.loads, scales {floors[100_000] / floors[10_000]:.2f}x over the same sizes)")
     print(f"(max RSS of this benchmark process: {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB)")
     return 0
 
