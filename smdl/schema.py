@@ -141,7 +141,7 @@ def explain(document) -> list:
     diagnostics = []
     for error in validator.iter_errors(document):
         diagnostics.extend(_translate(error))
-    return _merge_typos(_unique(diagnostics))
+    return _unique(diagnostics)
 
 
 def _translate(error):
@@ -152,8 +152,10 @@ def _translate(error):
         for key in sorted(set(error.instance) - set(allowed)):
             yield _unknown_key(path, key, allowed)
     elif kind == "required":
+        unknown = set(error.instance) - set(error.schema.get("properties", {}))
         for key in error.validator_value:
-            if key not in error.instance:
+            # A misspelt required key (`trasitions`) is one finding: SM005 says what was meant.
+            if key not in error.instance and not _misspelt(key, unknown):
                 # The key path names the missing key; its TABLE anchor falls back to the table.
                 yield MISSING_KEY(_missing_message(path, key), path + (key,), TABLE)
     elif kind == "type":
@@ -185,24 +187,11 @@ def _missing_message(path, key):
     return f"Missing required key `{key}` in {where}"
 
 
-def _merge_typos(diagnostics):
-    """Drop "missing `transitions`" where the same table has the unknown key `trasitions`.
+def _misspelt(key, unknown) -> bool:
+    """Whether one of the ``unknown`` keys of a table is a close misspelling of ``key``."""
+    import difflib
 
-    One typo is one finding: the SM005 message already says what was meant.
-    """
-    unknown = {(d.key[:-1], _guess(d.message)) for d in diagnostics if d.code == UNKNOWN_KEY.code}
-    kept = []
-    for diagnostic in diagnostics:
-        if diagnostic.code == MISSING_KEY.code and (diagnostic.key[:-1], diagnostic.key[-1]) in unknown:
-            continue
-        kept.append(diagnostic)
-    return kept
-
-
-def _guess(message: str):
-    marker = "did you mean `"
-    at = message.find(marker)
-    return message[at + len(marker) : message.find("`", at + len(marker))] if at >= 0 else None
+    return any(difflib.get_close_matches(candidate, [key], n=1, cutoff=0.6) for candidate in unknown)
 
 
 def _unique(diagnostics):

@@ -89,3 +89,13 @@ def test_schema_ships_as_json():
     from smdl.resources import schema_path
 
     assert json.loads(schema_path().read_text())["title"]
+
+
+def test_a_misspelt_required_key_is_one_finding():
+    from smdl.pipeline import validate_text
+
+    text = 'sm_id = "a"\nstates = ["A"]\noutcomes = ["DONE"]\n[state_descriptions.A]\nstate_module_name = "m"\n'
+    text += 'state_class_name = "C"\ninitial_state = true\ntrasitions = { a = "DONE" }\n'
+    (finding,) = validate_text(text).diagnostics
+    assert (finding.code, finding.line, finding.column) == ("SM005", 8, 1)
+    assert "did you mean `transitions`?" in finding.message
