@@ -11,7 +11,9 @@ from smdl.cli import CONTEXT
 @click.argument("spec", type=click.Path(dir_okay=False))
 @click.option("-o", "--output", default="-", show_default=True, metavar="FILE.py",
               help="Where to write the executor (`-` for stdout); an existing file is replaced atomically.")
-def executor(spec, output):
+@click.option("--check", is_flag=True,
+              help="Write nothing; exit 1 (and say how) when FILE.py is not what would be generated now.")
+def executor(spec, output, check):
     """Compile SPEC into a standalone Python module that runs the machine.
 
     The module imports only the standard library and the state modules the spec
@@ -23,6 +25,12 @@ def executor(spec, output):
     from smdl.codegen.executor import generate_executor
 
     text = generate_executor(load_valid_spec(spec), spec)
+    if check:
+        if output == "-":
+            raise click.UsageError("--check needs -o FILE.py: the file to compare with")
+        from smdl.cli.drift import check_file
+
+        raise SystemExit(check_file(output, text.encode("utf-8"), "regenerate it"))
     if output == "-":
         click.echo(text, nl=False)
         return

@@ -8,9 +8,10 @@ from typing import NamedTuple
 
 import click
 
+from smdl.cli.drift import check_file
 from smdl.diagram import EXTENSIONS, FORMATS
 
-EXIT_OK, EXIT_DRIFT, EXIT_ERROR = 0, 1, 2
+EXIT_OK, EXIT_ERROR = 0, 2
 
 
 class Options(NamedTuple):
@@ -80,36 +81,8 @@ def execute(options: Options) -> int:
     except GraphvizError as error:
         return _fail(str(error))
     if options.check:
-        return _check(options.output, data)
+        return check_file(options.output, data, "redraw it")
     return _write(options.output, data)
-
-
-def _check(path: str, data: bytes) -> int:
-    try:
-        with open(path, "rb") as handle:
-            current = handle.read()
-    except OSError as error:
-        click.echo(f"smdl: {path}: would be created ({(error.strerror or str(error)).lower()}); run without --check to write it", err=True)
-        return EXIT_DRIFT
-    if current != data:
-        click.echo(f"smdl: {path}: out of date with its spec; run the same command without --check to redraw it", err=True)
-        click.echo(_difference(current, data), err=True, nl=False)
-        return EXIT_DRIFT
-    click.echo(f"smdl: {path}: up to date", err=True)
-    return EXIT_OK
-
-
-def _difference(current: bytes, wanted: bytes, limit: int = 20) -> str:
-    """The first lines of a unified diff (text files), or a size note (binary files)."""
-    try:
-        old, new = current.decode("utf-8"), wanted.decode("utf-8")
-    except UnicodeDecodeError:
-        return f"  (binary files differ: {len(current)} bytes on disk, {len(wanted)} bytes now)\n"
-    import difflib
-
-    lines = list(difflib.unified_diff(old.splitlines(), new.splitlines(), "on disk", "now", lineterm="", n=1))
-    shown = lines[:limit] + ([f"... {len(lines) - limit} more diff lines"] if len(lines) > limit else [])
-    return "".join(f"  {line}\n" for line in shown)
 
 
 def _write(path: str, data: bytes) -> int:
