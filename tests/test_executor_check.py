@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 from click.testing import CliRunner
-
 from conftest import EXAMPLES
+
 from smdl.cli import cli
 
 SPEC = str(EXAMPLES / "pick_and_place.toml")
