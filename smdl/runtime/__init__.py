@@ -16,6 +16,7 @@ from smdl.runtime.engine import (
     EventWriter,
     Result,
     Userdata,
+    constructor_arguments,
     event_json,
 )
 from smdl.runtime.errors import SpecError
@@ -33,6 +34,7 @@ __all__ = [
     "SpecError",
     "State",
     "Userdata",
+    "constructor_arguments",
     "event_json",
     "load",
     "loads",
