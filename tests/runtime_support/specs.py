@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import json
+from smdl.diagnostics import quote
 
 
 def toml_string(value: str) -> str:
-    """A TOML basic string for any text (JSON string escapes are valid TOML escapes)."""
-    return json.dumps(value, ensure_ascii=False)
+    """A TOML basic string for any text (control characters and DEL escaped)."""
+    return quote(value)
 
 
 def toml_value(value) -> str:

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from runtime_support.specs import toml_value as _value
+
 from smdl.diagnostics import quote
 
 ROOT = Path(__file__).resolve().parent.parent.parent
@@ -17,20 +19,6 @@ def corpus_files():
     if not CORPUS.is_dir():
         return []
     return sorted(p for p in CORPUS.rglob("*") if p.is_file() and ".toml" in p.name)
-
-
-def _value(value) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, (int, float)):
-        return repr(value)
-    if isinstance(value, str):
-        return quote(value)
-    if isinstance(value, list):
-        return "[" + ", ".join(_value(v) for v in value) + "]"
-    if isinstance(value, dict):
-        return "{" + ", ".join(f"{quote(k)} = {_value(v)}" for k, v in value.items()) + "}"
-    raise TypeError(value)
 
 
 def spec_toml(sm_id, states, outcomes, transitions, initial=None, arguments=None, module="no_such_pkg.states", success=None) -> str:
