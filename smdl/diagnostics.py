@@ -22,8 +22,16 @@ FILE = "file"  # the start of the file
 
 _Diagnostic = namedtuple(
     "_Diagnostic",
-    "line column end_line end_column code severity message key anchor",
+    "line column end_line end_column code severity message key anchor subject related",
+    defaults=((), ()),
 )
+
+# What a finding is about, for consumers that must not decode key paths or codes
+# (diagrams, editors): ``subject`` is a tuple of strings whose first item is the kind.
+STATE = "state"  # ("state", NAME): a state description (unreachable, trap, not listed...)
+TRANSITION = "transition"  # ("transition", STATE, OUTCOME, TARGET)
+OUTCOME = "outcome"  # ("outcome", NAME): a machine outcome
+INITIAL = "initial"  # ("initial", NAME, ...): the states marked initial (SM103), or ("initial",) for none (SM102)
 
 
 class Diagnostic(_Diagnostic):
@@ -32,14 +40,20 @@ class Diagnostic(_Diagnostic):
     ``line``/``column`` are 1-based, counted in characters (code points);
     ``end_column`` is exclusive. They are 0 until the diagnostic is located.
     ``key`` is the key path at fault as a tuple of keys and array indices.
+    ``subject`` says what the finding is about (see ``STATE`` ... ``INITIAL``), ``()``
+    when nothing more than the key path can be said. ``related`` holds other places
+    that explain it, as ``(path, line, column, message)`` tuples (for example the
+    class a spec names; SARIF ``relatedLocations``, a second text line).
     """
 
     __slots__ = ()
 
     @classmethod
-    def make(cls, code, severity, message, key=(), anchor=KEY, position=None):
+    def make(cls, code, severity, message, key=(), anchor=KEY, position=None, subject=(), related=()):
         line, column, end_line, end_column = position or (0, 0, 0, 0)
-        return cls(line, column, end_line, end_column, code, severity, message, tuple(key), anchor)
+        return cls(
+            line, column, end_line, end_column, code, severity, message, tuple(key), anchor, tuple(subject), tuple(related)
+        )
 
     @property
     def located(self) -> bool:

@@ -35,9 +35,9 @@ class Rule:
     def __repr__(self) -> str:
         return f"Rule({self.code} {self.name})"
 
-    def __call__(self, message, key=(), anchor=KEY, position=None) -> Diagnostic:
+    def __call__(self, message, key=(), anchor=KEY, position=None, subject=(), related=()) -> Diagnostic:
         """Make a diagnostic of this rule."""
-        return Diagnostic.make(self.code, self.severity, message, key, anchor, position)
+        return Diagnostic.make(self.code, self.severity, message, key, anchor, position, subject, related)
 
 
 def define(code, name, severity, summary, explanation="", check=None, needs=()) -> Rule:
