@@ -31,7 +31,7 @@ _Diagnostic = namedtuple(
 STATE = "state"  # ("state", NAME): a state description (unreachable, trap, not listed...)
 TRANSITION = "transition"  # ("transition", STATE, OUTCOME, TARGET)
 OUTCOME = "outcome"  # ("outcome", NAME): a machine outcome
-INITIAL = "initial"  # ("initial", NAME, ...): the states marked initial (SM103), or ("initial",) for none (SM102)
+INITIALS = "initial"  # ("initial", NAME, ...): the states marked initial (SM103), or ("initial",) for none (SM102)
 
 
 class Diagnostic(_Diagnostic):
@@ -40,7 +40,7 @@ class Diagnostic(_Diagnostic):
     ``line``/``column`` are 1-based, counted in characters (code points);
     ``end_column`` is exclusive. They are 0 until the diagnostic is located.
     ``key`` is the key path at fault as a tuple of keys and array indices.
-    ``subject`` says what the finding is about (see ``STATE`` ... ``INITIAL``), ``()``
+    ``subject`` says what the finding is about (see ``STATE`` ... ``INITIALS``), ``()``
     when nothing more than the key path can be said. ``related`` holds other places
     that explain it, as ``(path, line, column, message)`` tuples (for example the
     class a spec names; SARIF ``relatedLocations``, a second text line).

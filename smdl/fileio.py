@@ -34,3 +34,24 @@ def write_atomic(path, text: str, encoding: str = "utf-8") -> None:
         except FileNotFoundError:
             pass
         raise
+
+
+def same_file(output, inputs) -> str | None:
+    """The first of ``inputs`` that ``output`` would overwrite (same file, links followed), else None.
+
+    Commands refuse such an output: writing a diagram or an executor over the spec it
+    came from would destroy the user's source.
+    """
+    output = os.fspath(output)
+    for source in inputs:
+        source = os.fspath(source)
+        if source == "-" or output == "-":
+            continue
+        try:
+            if os.path.samefile(output, source):
+                return source
+        except OSError:
+            # The output does not exist yet (nothing to overwrite) or cannot be examined.
+            if os.path.realpath(output) == os.path.realpath(source):
+                return source
+    return None

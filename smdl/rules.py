@@ -80,7 +80,7 @@ def all_rules() -> list:
 
 def explanation_sections(rule: Rule) -> dict:
     """Split an explanation into ``{"text": ..., "bad": ..., "good": ...}``."""
-    sections = {"text": [], "bad": [], "good": []}
+    sections: dict[str, list[str]] = {"text": [], "bad": [], "good": []}
     current = "text"
     for line in rule.explanation.splitlines():
         marker = line.strip().lower()

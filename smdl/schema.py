@@ -135,7 +135,7 @@ def check(document) -> list:
 
 def explain(document) -> list:
     """Every schema problem of ``document``, as diagnostics (the slow, complete path)."""
-    import jsonschema
+    import jsonschema  # type: ignore[import-untyped]
 
     validator = jsonschema.Draft7Validator(load_schema())
     diagnostics = []

@@ -7,10 +7,10 @@ import json
 import jsonschema
 import pytest
 import tomli
+from conftest import valid_examples
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from conftest import valid_examples
 from smdl import model, schema
 
 

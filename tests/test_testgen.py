@@ -35,7 +35,7 @@ def check_runs(spec, result):
     """Every run is a real path from the initial state that ends at its first outcome."""
     for run in result.runs:
         assert run.steps[0].state == spec.initial_state
-        for step, nxt in zip(run.steps, run.steps[1:]):
+        for step, nxt in zip(run.steps, run.steps[1:], strict=False):
             assert step.target == nxt.state
         for step in run.steps:
             assert spec.descriptions[step.state].transitions[step.outcome] == step.target
@@ -151,7 +151,7 @@ def test_generated_suite_fails_for_every_changed_transition(tmp_path, path):
     text = path.read_text()
     made = list(mutants(text))
     assert len(made) == len(list(validate_text(text).spec.transitions()))
-    for i, (name, mutated) in enumerate(made):
+    for i, (_name, mutated) in enumerate(made):
         folder = tmp_path / f"m{i}"
         (folder / "tests").mkdir(parents=True)
         (folder / "spec.toml").write_text(text)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from smdl.diagnostics import HEADER, KEY, name
+from smdl.diagnostics import HEADER, INITIALS, KEY, name
 from smdl.model import DESCRIPTIONS, INITIAL
 from smdl.rules import check
 
@@ -31,7 +31,7 @@ def no_initial_state(spec, facts):
         message = f"No state has `initial_state = true`; mark the state the machine starts in (the first described is {first})"
     else:
         message = "No state has `initial_state = true`: the machine describes no states"
-    yield no_initial_state.rule(message, ("state_descriptions",), HEADER)
+    yield no_initial_state.rule(message, ("state_descriptions",), HEADER, subject=(INITIALS,))
 
 
 @check("SM103", "several-initial-states", summary="More than one initial state", needs=(DESCRIPTIONS, INITIAL))
@@ -54,4 +54,6 @@ def several_initial_states(spec, facts):
     initial = spec.initial_states
     for state in initial[1:]:
         message = f"State {name(state)} is marked initial, but {name(initial[0])} already is; a machine has one initial state"
-        yield several_initial_states.rule(message, ("state_descriptions", state, "initial_state"), KEY)
+        yield several_initial_states.rule(
+            message, ("state_descriptions", state, "initial_state"), KEY, subject=(INITIALS, *initial)
+        )

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from smdl.diagnostics import TABLE, VALUE, did_you_mean, name
+from smdl.diagnostics import OUTCOME, STATE, TABLE, VALUE, did_you_mean, name
 from smdl.model import DESCRIPTIONS, NAMES, SUCCESS
 from smdl.rules import check
 
@@ -32,7 +32,8 @@ def listed_without_description(spec, facts):
         seen.add(state)
         if state not in spec.descriptions:
             message = f"State {name(state)} is listed in `states` but has no `[state_descriptions.{state}]` table"
-            yield listed_without_description.rule(message + did_you_mean(state, unlisted, "described state"), ("states", index), VALUE)
+            hint = did_you_mean(state, unlisted, "described state")
+            yield listed_without_description.rule(message + hint, ("states", index), VALUE, subject=(STATE, state))
 
 
 @check("SM105", "state-not-listed", summary="State described but not listed in `states`", needs=(NAMES, DESCRIPTIONS))
@@ -55,7 +56,8 @@ def described_not_listed(spec, facts):
     for state in spec.descriptions:
         if state not in spec.listed:
             message = f"State {name(state)} is described but not listed in `states`"
-            yield described_not_listed.rule(message + did_you_mean(state, undescribed, "listed state"), ("state_descriptions", state), TABLE)
+            hint = did_you_mean(state, undescribed, "listed state")
+            yield described_not_listed.rule(message + hint, ("state_descriptions", state), TABLE, subject=(STATE, state))
 
 
 @check("SM109", "state-and-outcome", summary="A name is both a state and an outcome", needs=(NAMES,))
@@ -78,7 +80,7 @@ def state_and_outcome(spec, facts):
     for index, outcome in enumerate(spec.outcomes):
         if outcome in states and outcome not in seen:
             message = f"{name(outcome)} is both a state and an outcome; a transition to it is ambiguous"
-            yield state_and_outcome.rule(message, ("outcomes", index), VALUE)
+            yield state_and_outcome.rule(message, ("outcomes", index), VALUE, subject=(OUTCOME, outcome))
         seen.add(outcome)
 
 
@@ -99,7 +101,8 @@ def duplicate_name(spec, facts):
         for index, item in enumerate(names):
             if item in first:
                 message = f"{name(item)} is listed twice in `{key}` (first at entry {first[item] + 1})"
-                yield duplicate_name.rule(message, (key, index), VALUE)
+                kind = STATE if key == "states" else OUTCOME
+                yield duplicate_name.rule(message, (key, index), VALUE, subject=(kind, item))
             else:
                 first[item] = index
 
@@ -122,5 +125,6 @@ def unknown_success_outcome(spec, facts):
     for index, outcome in enumerate(spec.success_outcomes or ()):
         if outcome not in declared:
             message = f"Success outcome {name(outcome)} is not one of the machine's `outcomes`"
-            yield unknown_success_outcome.rule(message + did_you_mean(outcome, spec.outcomes, "outcome"), ("success_outcomes", index), VALUE)
+            hint = did_you_mean(outcome, spec.outcomes, "outcome")
+            yield unknown_success_outcome.rule(message + hint, ("success_outcomes", index), VALUE, subject=(OUTCOME, outcome))
 

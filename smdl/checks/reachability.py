@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from smdl.checks.graph import reachable
-from smdl.diagnostics import TABLE, VALUE, WARNING, name
+from smdl.diagnostics import OUTCOME, STATE, TABLE, VALUE, WARNING, name
 from smdl.model import DESCRIPTIONS, GRAPH, INITIAL, NAMES
 from smdl.rules import check
 
@@ -57,7 +57,7 @@ def unreachable_state(spec, facts):
         if state not in seen and _listed(spec, state):
             cause = _cause(facts) if cause is None else cause
             message = f"State {name(state)} is unreachable from the initial state {initial}{cause}"
-            yield unreachable_state.rule(message, ("state_descriptions", state), TABLE)
+            yield unreachable_state.rule(message, ("state_descriptions", state), TABLE, subject=(STATE, state))
 
 
 @check(
@@ -97,7 +97,7 @@ def unreachable_outcome(spec, facts):
             else:
                 why = "no transition leads to it"
             message = f"Outcome {name(outcome)} can never be reached: {why}"
-            yield unreachable_outcome.rule(message, ("outcomes", index), VALUE)
+            yield unreachable_outcome.rule(message, ("outcomes", index), VALUE, subject=(OUTCOME, outcome))
 
 
 @check(
@@ -132,7 +132,7 @@ def trap_state(spec, facts):
     for state in spec.descriptions:
         if state in alive or not _listed(spec, state) or (seen is not None and state not in seen):
             continue
-        yield trap_state.rule(_trap_message(state, succ), ("state_descriptions", state), TABLE)
+        yield trap_state.rule(_trap_message(state, succ), ("state_descriptions", state), TABLE, subject=(STATE, state))
 
 
 def _trap_message(state, succ) -> str:
@@ -160,4 +160,4 @@ def endless_machine(spec, facts):
         outcomes = ["DONE", "FAILED"]
     """
     if not spec.outcomes:
-        yield endless_machine.rule("The machine declares no outcomes, so it can never end", ("outcomes",), VALUE)
+        yield endless_machine.rule("The machine declares no outcomes, so it can never end", ("outcomes",), VALUE, subject=(OUTCOME,))

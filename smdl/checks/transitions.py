@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from smdl.diagnostics import VALUE, did_you_mean, name
+from smdl.diagnostics import TRANSITION, VALUE, did_you_mean, name
 from smdl.model import NAMES
 from smdl.rules import check
 
@@ -30,4 +30,6 @@ def undefined_target(spec, facts):
             f"Transition {name(outcome)} of state {name(state)} leads to {name(target)}, "
             f"which is neither a state nor an outcome{did_you_mean(target, candidates)}"
         )
-        yield undefined_target.rule(message, ("state_descriptions", state, "transitions", outcome), VALUE)
+        yield undefined_target.rule(
+            message, ("state_descriptions", state, "transitions", outcome), VALUE, subject=(TRANSITION, state, outcome, target)
+        )
