@@ -1,0 +1,137 @@
+"""How a function uses one of its names: the keys read from ``**kwargs`` or from userdata.
+
+Both readers walk a function body with each node's parent at hand and sort every use
+of the name into a few patterns they understand; any other use makes the answer
+unknown rather than guessed.
+"""
+
+from __future__ import annotations
+
+import ast
+
+_NESTED = (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda, ast.ClassDef)
+
+
+def walk(node, skip_nested=True):
+    """Every node below ``node`` as ``(node, parent)``; nested functions and classes are skipped."""
+    stack = [(child, node) for child in ast.iter_child_nodes(node)]
+    while stack:
+        child, parent = stack.pop()
+        yield child, parent
+        if skip_nested and isinstance(child, _NESTED):
+            continue
+        stack.extend((grandchild, child) for grandchild in ast.iter_child_nodes(child))
+
+
+def parents(fn):
+    """``{id(node): parent}`` for every node of ``fn`` (nested functions included)."""
+    table = {}
+    for child, parent in walk(fn, skip_nested=False):
+        table[id(child)] = parent
+    return table
+
+
+def text(node):
+    """A string constant's value, else None."""
+    return node.value if isinstance(node, ast.Constant) and isinstance(node.value, str) else None
+
+
+def self_attribute(node, self_name):
+    """``attr`` when ``node`` is ``self.attr``, else None."""
+    if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and node.value.id == self_name:
+        return node.attr
+    return None
+
+
+def self_name(fn):
+    args = [*fn.args.posonlyargs, *fn.args.args]
+    return args[0].arg if args else None
+
+
+class Mapping:
+    """Keys read from a mapping name (``kwargs``): ``get``/``pop``/``setdefault``, ``[k]``, ``k in``."""
+
+    _READS = ("get", "pop", "setdefault", "__getitem__", "__contains__")
+    _HARMLESS = ("keys", "items", "values", "copy")
+
+    def __init__(self):
+        self.reads: set = set()
+        self.known = True
+        self.aliases: set = set()  # self attributes the mapping is stored in
+        self.forwards: list = []  # Call nodes that get the mapping as **name
+
+    def use(self, node, parent, table):
+        """Classify one load of the name (``node``, whose parent is ``parent``)."""
+        if isinstance(parent, ast.Attribute) and parent.value is node:
+            call = table.get(id(parent))
+            if isinstance(call, ast.Call) and call.func is parent and parent.attr in self._READS:
+                key = text(call.args[0]) if call.args else None
+                if key is None:
+                    self.known = False
+                else:
+                    self.reads.add(key)
+                return
+            self.known = False
+        elif isinstance(parent, ast.Subscript) and parent.value is node:
+            key = text(parent.slice)
+            if key is None or not isinstance(parent.ctx, ast.Load):
+                self.known = False
+            else:
+                self.reads.add(key)
+        elif isinstance(parent, ast.Compare) and node in parent.comparators and len(parent.ops) == 1:
+            key = text(parent.left)
+            if key is None or not isinstance(parent.ops[0], (ast.In, ast.NotIn)):
+                self.known = False
+            else:
+                self.reads.add(key)
+        elif isinstance(parent, ast.keyword) and parent.arg is None:
+            self.forwards.append(table.get(id(parent)))
+        else:
+            self.known = False
+
+
+def mapping_uses(fn, name, parent_calls, table=None):
+    """How ``fn`` uses its ``**name``: a :class:`Mapping` (``forwards`` outside ``parent_calls`` make it unknown)."""
+    table = table if table is not None else parents(fn)
+    found = Mapping()
+    names = {name}
+    me = self_name(fn)
+    for node, parent in walk(fn, skip_nested=False):
+        if isinstance(node, ast.Assign) and isinstance(node.value, ast.Name) and node.value.id in names:
+            for target in node.targets:
+                attr = self_attribute(target, me)
+                if attr is not None:
+                    found.aliases.add(attr)
+                elif isinstance(target, ast.Name):
+                    names.add(target.id)
+                else:
+                    found.known = False
+    for node, parent in walk(fn, skip_nested=False):
+        if isinstance(node, ast.Name) and node.id in names:
+            if isinstance(node.ctx, ast.Store):
+                if not isinstance(parent, ast.Assign) or parent.value is node:
+                    found.known = False
+                continue
+            if isinstance(parent, ast.Assign) and parent.value is node:
+                continue  # an alias, followed above
+            found.use(node, parent, table)
+    if any(call not in parent_calls for call in found.forwards):
+        found.known = False
+    return found
+
+
+def alias_uses(methods, attr, found: Mapping):
+    """Add the uses of ``self.<attr>`` (a stored ``**kwargs``) in ``methods`` to ``found``."""
+    for fn in methods:
+        me = self_name(fn)
+        table = parents(fn)
+        for node, parent in walk(fn, skip_nested=False):
+            if self_attribute(node, me) == attr and isinstance(node, ast.Attribute):
+                if isinstance(node.ctx, ast.Store):
+                    if not (isinstance(parent, ast.Assign) and isinstance(parent.value, ast.Name)):
+                        found.known = False
+                    continue
+                if isinstance(parent, ast.keyword) and parent.arg is None:
+                    found.known = False
+                    continue
+                found.use(node, parent, table)
