@@ -38,6 +38,7 @@ class Options:
         exit_zero=False,
         color="auto",
         stdin_filename=None,
+        source_roots=(),
     ):
         self.paths = list(paths)
         self.format = format
@@ -47,6 +48,7 @@ class Options:
         self.exit_zero = exit_zero
         self.color = color
         self.stdin_filename = stdin_filename
+        self.source_roots = list(source_roots)  # --source: check specs against the classes they name
 
 
 def execute(options: Options, stdin=None, stdout=None, stderr=None) -> int:
@@ -98,12 +100,21 @@ def exit_code(results, options: Options, internal=()) -> int:
 def collect(options: Options, stdin=None):
     """Validate every spec the paths name: ``(results, skipped paths, internal error messages)``."""
     results, skipped, internal = [], [], []
+    project = None
+    if options.source_roots:
+        from smdl.source import Project
+
+        project = Project(options.source_roots)  # one per run: each module is parsed once
     for path, explicit in discover(options.paths):
         try:
             if path == "-":
                 result = _validate_stdin(options, stdin)
             else:
                 result = _validate_file(path, explicit)
+            if project is not None and result is not None:
+                from smdl.checks.code import add_findings
+
+                add_findings(result, project)
         except Exception as exc:  # a bug in smdl: report it, go on with the next file
             internal.append(f"smdl: internal error while checking {path}: {exc.__class__.__name__}: {exc} (please report it)")
             continue

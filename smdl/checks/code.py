@@ -215,18 +215,26 @@ def unread_argument(spec, states):
     read = set().union(*everything)
     for key in spec.arguments:
         if key not in read:
-            message = f"Global argument {name(key)} is read by no state's class{did_you_mean(key, sorted(read))}"
+            message = f"Global argument {name(key)} is read by no state's class{_nearest(key, read - CONTEXT, 'they read')}"
             yield unread_argument.rule(message, ("arguments", key))
 
 
 def _reads_hint(key, accepted, found) -> str:
-    reads = sorted(accepted - CONTEXT)
-    hint = did_you_mean(key, reads)
-    if not hint:
-        hint = f" (it reads {_listing(reads)})"
+    hint = _nearest(key, accepted - CONTEXT, "it reads")
     if found.facts.signature is not None and found.facts.signature.varkw is None:
         hint += "; its constructor does not accept it"
     return hint
+
+
+def _nearest(key, reads, what) -> str:
+    """``; did you mean one of the keys it reads: ...?`` with the most similar keys first."""
+    if not reads:
+        return f" ({what} no arguments)"
+    import difflib
+
+    ranked = sorted(reads, key=lambda r: (-difflib.SequenceMatcher(None, key, r).ratio(), r))
+    shown = ", ".join(name(r) for r in ranked[:_SHOWN]) + (", …" if len(ranked) > _SHOWN else "")
+    return f"; did you mean one of the keys {what}: {shown}?"
 
 
 @rule("SM206", "missing-constructor-argument", "Required constructor parameter that nothing supplies")
@@ -346,3 +354,14 @@ unparsed = define(
     """,
 )
 
+
+
+def add_findings(result, project) -> None:
+    """Add the source findings for one validated file to its result, located and sorted."""
+    if result.spec is None:
+        return
+    found = run(result.spec, project)
+    if found:
+        from smdl.pipeline import locate
+
+        result.diagnostics = locate([*result.diagnostics, *found], result.text)

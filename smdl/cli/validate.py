@@ -22,7 +22,8 @@ def _codes(values):
 @click.option("--exit-zero", is_flag=True, help="Exit 0 even when there are findings.")
 @click.option("--color", type=click.Choice(["auto", "always", "never"]), default="auto", show_default=True, help="Colour the text report (auto: on a terminal, unless NO_COLOR is set).")
 @click.option("--stdin-filename", metavar="NAME", help="Name to report a spec read from - (stdin) under.")
-def validate(paths, format_, select, ignore, strict, exit_zero, color, stdin_filename):
+@click.option("--source", "sources", multiple=True, metavar="DIR", help="Check specs against the state classes under DIR (read, never imported); repeatable. Default: `[tool.smdl] source` in pyproject.toml.")
+def validate(paths, format_, select, ignore, strict, exit_zero, color, stdin_filename, sources):
     """Check state machine specs: schema, names and graph.
 
     PATHS are spec files, directories (searched recursively for TOML files with
@@ -31,6 +32,7 @@ def validate(paths, format_, select, ignore, strict, exit_zero, color, stdin_fil
     Exit codes: 0 no errors, 1 errors (or warnings with --strict), 2 usage, IO or internal error.
     """
     from smdl.lint import Options, execute
+    from smdl.source.config import source_roots
 
     options = Options(
         paths=paths,
@@ -41,5 +43,6 @@ def validate(paths, format_, select, ignore, strict, exit_zero, color, stdin_fil
         exit_zero=exit_zero,
         color=color,
         stdin_filename=stdin_filename,
+        source_roots=source_roots(sources, paths),
     )
     sys.exit(execute(options))
