@@ -77,9 +77,9 @@ def module_not_found(spec, states):
             yield module_not_found.rule(message, (*_header(state), "state_module_name"), VALUE, subject=(STATE, state))
         elif found.status == Lookup.UNPARSED:
             module = found.module
-            message = f"Module {name(module.name)} of state {name(state)} {module.error}; its class is not checked"
+            message = f"Module {name(module.name)} of state {name(state)} {module.error}, so its class is not checked"
             related = ((module.file.path, module.error_line or 1, 1, "the module is here"),)
-            yield unparsed.rule(message, (*_header(state), "state_module_name"), VALUE, subject=(STATE, state), related=related)
+            yield unparsed(message, (*_header(state), "state_module_name"), VALUE, subject=(STATE, state), related=related)
 
 
 @rule("SM202", "class-not-found", "State class not defined in its module")
@@ -328,11 +328,11 @@ def userdata_not_written(spec, states):
     for state, keys in unwritten_reads(spec, facts).items():
         found = states[state]
         cls = found.facts.ref.name
-        message = (
-            f"State {name(state)} reads userdata {_listing(keys)} (in class {name(cls)}), "
-            f"but on some path from {name(spec.initial_state)} no state before it writes "
-            + ("it" if len(keys) == 1 else "them")
-        )
+        if state == spec.initial_state:
+            where = "nothing writes before it: it is the initial state"
+        else:
+            where = f"no state before it writes on some path from the initial state {name(spec.initial_state)}"
+        message = f"State {name(state)} reads userdata {_listing(keys)} (in class {name(cls)}), which {where}"
         yield userdata_not_written.rule(message, _header(state), TABLE, subject=(STATE, state), related=_related(found))
 
 

@@ -168,6 +168,7 @@ def _run_init(project, classes, end, init, env, depth) -> _Init:
         return _Init(_UNSET if not calls else None, frozenset() if not calls else None, accepted)
     call, target = calls[0]
     base_init = _effective_init(classes, end, target) if target is not UNKNOWN else UNKNOWN
+    explicit: set = set()
     if base_init is UNKNOWN:
         base = _Init()
     else:
@@ -176,8 +177,9 @@ def _run_init(project, classes, end, init, env, depth) -> _Init:
             base = _Init()
         else:
             base = _run_init(project, classes, end, base_init, bound[0], depth + 1)
+            explicit = bound[2]
     if kwargs is not None and kwargs.forwards and accepted is not None:
-        accepted = None if base.accepted is None else accepted | base.accepted
+        accepted = None if base.accepted is None else accepted | (base.accepted - explicit)
     return _Init(base.outcomes, base.outputs, accepted)
 
 

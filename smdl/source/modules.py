@@ -52,11 +52,11 @@ def read_module(file: ModuleFile) -> Module:
     try:
         tree = ast.parse(data, filename=file.path)
     except SyntaxError as exc:
-        module.error = f"cannot be parsed: {exc.msg}"
+        module.error = f"cannot be parsed (line {exc.lineno or 0}: {str(exc.msg).rstrip('.')})"
         module.error_line = exc.lineno or 0
         return module
     except (ValueError, UnicodeDecodeError, RecursionError, MemoryError) as exc:
-        module.error = f"cannot be parsed: {exc.__class__.__name__}"
+        module.error = f"cannot be parsed ({exc.__class__.__name__})"
         return module
     module.tree = tree
     module.lines = data.decode("utf-8", "replace").splitlines()

@@ -107,7 +107,9 @@ def strings(value):
 
 
 def bind(signature: Signature, args, keywords, env: dict, forward: set):
-    """Bind a call's arguments: ``(values by parameter, forwards **kwargs)``, or None when impossible.
+    """Bind a call's arguments: ``(values by parameter, forwards **kwargs, names bound explicitly)``.
+
+    None when the call cannot bind.
 
     ``forward`` holds the caller's names for its own ``**kwargs`` (a ``**kwargs`` of
     any other mapping makes the unbound parameters unknown, as does ``*args``).
@@ -135,7 +137,8 @@ def bind(signature: Signature, args, keywords, env: dict, forward: set):
         if keyword.arg not in signature.named() and signature.varkw is None:
             return None
         values[keyword.arg] = evaluate(keyword.value, env)
+    explicit = set(values)
     for param in signature.params:
         if param.name not in values:
             values[param.name] = UNKNOWN if loose or not param.has_default else param.default
-    return values, forwarded
+    return values, forwarded, explicit
