@@ -9,7 +9,7 @@ from __future__ import annotations
 import re
 
 import pytest
-from conftest import invalid_examples, valid_examples
+from conftest import EXAMPLES, invalid_examples, valid_examples
 
 from smdl.pipeline import validate_path
 from smdl.rules import all_rules
@@ -37,7 +37,8 @@ def test_valid_example_has_no_finding(path):
 
 
 def test_every_code_has_an_example():
-    covered = {code for path in invalid_examples() for code, _, _ in expected(path)}
+    source_examples = sorted((EXAMPLES / "source" / "invalid").glob("*.toml"))  # checked with --source in test_source_examples
+    covered = {code for path in [*invalid_examples(), *source_examples] for code, _, _ in expected(path)}
     assert {rule.code for rule in all_rules()} <= covered
 
 

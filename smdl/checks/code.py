@@ -304,8 +304,9 @@ def undeclared_return(spec, states):
 @rule("SM208", "userdata-not-written", "Userdata key read before any state writes it", WARNING)
 def userdata_not_written(spec, states):
     """
-    The class's `execute` reads a userdata key (`userdata.k`, `userdata['k']`, not
-    guarded by `'k' in userdata` or `userdata.get`), but on some path from the initial
+    The class's `execute` certainly reads a userdata key (`userdata.k`, `userdata['k']`
+    outside any branch or loop, before any `return`, and not guarded by
+    `'k' in userdata` or `userdata.get`), but on some path from the initial
     state no earlier state writes it (`userdata.k = ...`, or declares it in
     `output_keys`). The read fails unless the key is given as initial userdata
     (`smdl run --userdata`). States whose code cannot be read count as writing

@@ -40,7 +40,7 @@ def unwritten_reads(spec, userdata) -> dict:
         own = facts.writes if facts.writes is not None else set()
         if facts.writes is None:
             continue
-        missing = set(facts.reads) - set(facts.guarded) - set(own) - set(known)
+        missing = set(facts.certain) - set(facts.guarded) - set(own) - set(known)
         if missing:
             found[state] = sorted(missing)
     return found

@@ -18,10 +18,11 @@ _DEPTH = 4  # helper methods followed at most this deep
 
 
 class UserdataFacts:
-    __slots__ = ("reads", "guarded", "writes")
+    __slots__ = ("reads", "certain", "guarded", "writes")
 
     def __init__(self):
         self.reads: set = set()
+        self.certain: set = set()  # reads that happen on every run of execute that gets that far (not in a branch)
         self.guarded: set = set()
         self.writes: set | None = set()  # None: may write any key
 
@@ -54,7 +55,62 @@ def userdata_facts(method, methods, depth=0, found=None):
     for node, parent in walk(method, skip_nested=False):
         if isinstance(node, ast.Name) and node.id in names and isinstance(node.ctx, ast.Load):
             _use(node, parent, table, found, methods, me, depth)
+    if depth == 0:
+        found.certain.update(_certain_reads(method.body, names, table) & found.reads)
     return found
+
+
+def _certain_reads(body, names, table) -> set:
+    """Keys read outside any branch, loop body or handler, before the first statement that may return."""
+    keys: set = set()
+    for statement in body:
+        if isinstance(statement, ast.With):
+            for item in statement.items:
+                keys |= _expression_reads(item.context_expr, names, table)
+            keys |= _certain_reads(statement.body, names, table)
+            if _leaves(statement):
+                break
+            continue
+        if isinstance(statement, (ast.If, ast.While)):
+            keys |= _expression_reads(statement.test, names, table)
+        elif isinstance(statement, (ast.For, ast.AsyncFor)):
+            keys |= _expression_reads(statement.iter, names, table)
+        elif not isinstance(statement, (ast.Try, ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef, ast.Match)):
+            keys |= _expression_reads(statement, names, table)
+        if _leaves(statement):
+            break
+    return keys
+
+
+def _leaves(statement) -> bool:
+    return any(isinstance(n, (ast.Return, ast.Raise)) for n in ast.walk(statement))
+
+
+_BRANCHING = (ast.BoolOp, ast.IfExp, ast.Lambda, ast.ListComp, ast.SetComp, ast.DictComp, ast.GeneratorExp)
+
+
+def _expression_reads(node, names, table) -> set:
+    keys = set()
+    stack = [node]
+    while stack:
+        current = stack.pop()
+        if isinstance(current, ast.BoolOp):
+            stack.append(current.values[0])
+            continue
+        if isinstance(current, ast.IfExp):
+            stack.append(current.test)
+            continue
+        if isinstance(current, _BRANCHING):
+            continue
+        if isinstance(current, ast.Attribute) and isinstance(current.value, ast.Name) and current.value.id in names:
+            parent = table.get(id(current))
+            if isinstance(current.ctx, ast.Load) and not (isinstance(parent, ast.Call) and parent.func is current):
+                keys.add(current.attr)
+        elif isinstance(current, ast.Subscript) and isinstance(current.value, ast.Name) and current.value.id in names:
+            if isinstance(current.ctx, ast.Load) and text(current.slice) is not None:
+                keys.add(text(current.slice))
+        stack.extend(ast.iter_child_nodes(current))
+    return keys
 
 
 def _use(node, parent, table, found, methods, me, depth):
