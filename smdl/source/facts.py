@@ -112,6 +112,8 @@ def _targets(item):
 
 def _compute(project, ref: ClassRef) -> ClassFacts:
     facts = ClassFacts(ref)
+    if ref.node.decorator_list or ref.node.keywords:
+        return facts  # a decorator or metaclass may replace anything
     classes, end = chain(project, ref)
     init = _effective_init(classes, end, 0)
     if init is not UNKNOWN:
