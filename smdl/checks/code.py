@@ -7,6 +7,8 @@ point into the spec; those about a class carry the class's location as ``related
 
 from __future__ import annotations
 
+import functools
+
 from smdl.diagnostics import STATE, TABLE, TRANSITION, VALUE, WARNING, did_you_mean, name
 from smdl.model import DESCRIPTIONS, GRAPH, INITIAL, NAMES
 from smdl.rules import define
@@ -16,7 +18,7 @@ from smdl.source import Lookup, lookup
 # mas' `Cls(save_sm_state=False, **kwargs)`, smdl's `sm_id` and `state_name`).
 CONTEXT = frozenset({"name", "state_name", "sm_id", "experiment_server", "save_sm_state"})
 _SHOWN = 6
-_CHECKS = []
+_CHECKS: list = []
 
 
 def rule(code, slug, summary, severity="error"):
@@ -53,6 +55,7 @@ def _header(state):
 
 def _related(found: Lookup):
     facts = found.facts
+    assert facts is not None  # only asked of classes that were found
     return ((facts.path, facts.line, facts.column, f"class `{facts.ref.name}` is defined here"),)
 
 
@@ -228,11 +231,22 @@ def _reads_hint(key, accepted, found) -> str:
 
 def _nearest(key, reads, what) -> str:
     """``; did you mean one of the keys it reads: ...?`` with the most similar keys first."""
+    return _ranked(key, tuple(sorted(reads)), what)
+
+
+@functools.lru_cache(maxsize=1024)
+def _ranked(key, reads, what) -> str:
+    """The hint of :func:`_nearest`, cached: the same mistakes recur across a team's specs."""
     if not reads:
         return f" ({what} no arguments)"
     import difflib
 
-    ranked = sorted(reads, key=lambda r: (-difflib.SequenceMatcher(None, key, r).ratio(), r))
+    matcher = difflib.SequenceMatcher(None, "", key)  # the key is seq2: analysed once
+    scores = {}
+    for read in reads:
+        matcher.set_seq1(read)
+        scores[read] = matcher.ratio()
+    ranked = sorted(reads, key=lambda r: (-scores[r], r))
     shown = ", ".join(name(r) for r in ranked[:_SHOWN]) + (", …" if len(ranked) > _SHOWN else "")
     return f"; did you mean one of the keys {what}: {shown}?"
 
@@ -361,7 +375,10 @@ def add_findings(result, project) -> None:
     """Add the source findings for one validated file to its result, located and sorted."""
     if result.spec is None:
         return
-    found = run(result.spec, project)
+    from smdl.pipeline import _no_gc
+
+    with _no_gc():  # the parsed modules are many small objects, as a parsed spec is
+        found = run(result.spec, project)
     if found:
         from smdl.pipeline import locate
 

@@ -152,7 +152,6 @@ def _run_init(project, classes, end, init, env, depth) -> _Init:
         return _known_init(end, env)
     if depth > _DEPTH:
         return _Init()
-    cls = classes[index]
     calls = _parent_calls(project, classes, end, index, fn)
     table = parents(fn)
     accepted = signature.named()

@@ -34,7 +34,7 @@ class Module:
     def name(self) -> str:
         return self.file.name
 
-    def column(self, node: ast.AST) -> int:
+    def column(self, node: ast.stmt) -> int:
         """1-based character column of ``node`` (ast gives UTF-8 byte offsets)."""
         line = self.lines[node.lineno - 1] if 0 < node.lineno <= len(self.lines) else ""
         return len(line.encode("utf-8")[: node.col_offset].decode("utf-8", "replace")) + 1

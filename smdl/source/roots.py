@@ -69,17 +69,22 @@ def _walk(top: str, order: int, index: dict) -> None:
         parts = () if rel == "." else tuple(rel.split(os.sep))
         if "__init__.py" in files:
             packages.add(parts)
+        valid = [p.isidentifier() for p in parts]
+        # the first index from which every folder name is an identifier
+        first = len(parts)
+        while first > 0 and valid[first - 1]:
+            first -= 1
         for filename in sorted(files):
             if not filename.endswith(".py"):
                 continue
             stem = filename[:-3]
+            if not stem.isidentifier():
+                continue
             names = parts if stem == "__init__" else (*parts, stem)
             path = os.path.join(folder, filename)
-            for start in range(len(parts) + 1):
+            for start in range(first, len(parts) + 1):
                 module_parts = names[start:]
                 if not module_parts or (start > 0 and parts[:start] in packages):
-                    continue
-                if not all(p.isidentifier() for p in module_parts):
                     continue
                 root = os.path.join(top, *parts[:start]) if start else top
                 rank = (order, start, path)

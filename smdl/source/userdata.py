@@ -45,7 +45,7 @@ def userdata_facts(method, methods, depth=0, found=None):
     names = {args[1].arg}
     table = parents(method)
     me = self_name(method)
-    for node, parent in walk(method, skip_nested=False):
+    for node, _ in walk(method, skip_nested=False):
         if isinstance(node, ast.Assign) and isinstance(node.value, ast.Name) and node.value.id in names:
             for target in node.targets:
                 if isinstance(target, ast.Name):
@@ -56,61 +56,70 @@ def userdata_facts(method, methods, depth=0, found=None):
         if isinstance(node, ast.Name) and node.id in names and isinstance(node.ctx, ast.Load):
             _use(node, parent, table, found, methods, me, depth)
     if depth == 0:
-        found.certain.update(_certain_reads(method.body, names, table) & found.reads)
+        found.certain.update(_certain_reads(method, names, table))
     return found
 
 
-def _certain_reads(body, names, table) -> set:
+def _certain_reads(method, names, table) -> set:
     """Keys read outside any branch, loop body or handler, before the first statement that may return."""
-    keys: set = set()
-    for statement in body:
-        if isinstance(statement, ast.With):
-            for item in statement.items:
-                keys |= _expression_reads(item.context_expr, names, table)
-            keys |= _certain_reads(statement.body, names, table)
-            if _leaves(statement):
-                break
-            continue
-        if isinstance(statement, (ast.If, ast.While)):
-            keys |= _expression_reads(statement.test, names, table)
-        elif isinstance(statement, (ast.For, ast.AsyncFor)):
-            keys |= _expression_reads(statement.iter, names, table)
-        elif not isinstance(statement, (ast.Try, ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef, ast.Match)):
-            keys |= _expression_reads(statement, names, table)
-        if _leaves(statement):
-            break
-    return keys
-
-
-def _leaves(statement) -> bool:
-    return any(isinstance(n, (ast.Return, ast.Raise)) for n in ast.walk(statement))
-
-
-_BRANCHING = (ast.BoolOp, ast.IfExp, ast.Lambda, ast.ListComp, ast.SetComp, ast.DictComp, ast.GeneratorExp)
-
-
-def _expression_reads(node, names, table) -> set:
+    body = method.body
+    index = {id(statement): position for position, statement in enumerate(body)}
+    limit = len(body)
+    for node, _ in walk(method):
+        if isinstance(node, (ast.Return, ast.Raise)):
+            limit = min(limit, _top(node, table, index, method))
     keys = set()
-    stack = [node]
-    while stack:
-        current = stack.pop()
-        if isinstance(current, ast.BoolOp):
-            stack.append(current.values[0])
-            continue
-        if isinstance(current, ast.IfExp):
-            stack.append(current.test)
-            continue
-        if isinstance(current, _BRANCHING):
-            continue
-        if isinstance(current, ast.Attribute) and isinstance(current.value, ast.Name) and current.value.id in names:
-            parent = table.get(id(current))
-            if isinstance(current.ctx, ast.Load) and not (isinstance(parent, ast.Call) and parent.func is current):
-                keys.add(current.attr)
-        elif isinstance(current, ast.Subscript) and isinstance(current.value, ast.Name) and current.value.id in names:
-            if isinstance(current.ctx, ast.Load) and text(current.slice) is not None:
-                keys.add(text(current.slice))
-        stack.extend(ast.iter_child_nodes(current))
+    for node, parent in walk(method):
+        key = _read_key(node, parent, names)
+        if key is not None and _certain(node, table, index, method, limit):
+            keys.add(key)
     return keys
+
+
+def _read_key(node, parent, names):
+    """The key when ``node`` is a plain read ``userdata.k`` / ``userdata['k']`` (not a method call)."""
+    if not (isinstance(node, (ast.Attribute, ast.Subscript)) and isinstance(node.value, ast.Name)):
+        return None
+    if node.value.id not in names or not isinstance(node.ctx, ast.Load):
+        return None
+    if isinstance(node, ast.Subscript):
+        return text(node.slice)
+    if isinstance(parent, ast.Call) and parent.func is node:
+        return None
+    return node.attr
+
+
+def _top(node, table, index, method) -> int:
+    while True:
+        parent = table.get(id(node))
+        if parent is method or parent is None:
+            return index.get(id(node), len(index))
+        node = parent
+
+
+def _certain(node, table, index, method, limit) -> bool:
+    """Whether ``node`` is evaluated on every run that reaches statement ``limit``."""
+    while True:
+        parent = table.get(id(node))
+        if parent is None:
+            return False
+        if parent is method:
+            return index.get(id(node), limit + 1) <= limit and not isinstance(node, ast.Try)
+        if isinstance(parent, (ast.If, ast.While, ast.IfExp)) and node is not parent.test:
+            return False
+        if isinstance(parent, (ast.For, ast.AsyncFor)) and node is not parent.iter:
+            return False
+        if isinstance(parent, ast.BoolOp) and node is not parent.values[0]:
+            return False
+        if isinstance(parent, _BRANCHING) and not isinstance(parent, (ast.BoolOp, ast.IfExp)):
+            return False
+        node = parent
+
+
+_BRANCHING = (
+    ast.BoolOp, ast.IfExp, ast.Lambda, ast.ListComp, ast.SetComp, ast.DictComp, ast.GeneratorExp,
+    ast.Try, ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef, ast.ExceptHandler, ast.Match,
+)
 
 
 def _use(node, parent, table, found, methods, me, depth):

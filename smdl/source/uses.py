@@ -13,21 +13,32 @@ _NESTED = (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda, ast.ClassDef)
 
 
 def walk(node, skip_nested=True):
-    """Every node below ``node`` as ``(node, parent)``; nested functions and classes are skipped."""
-    stack = [(child, node) for child in ast.iter_child_nodes(node)]
-    while stack:
-        child, parent = stack.pop()
-        yield child, parent
-        if skip_nested and isinstance(child, _NESTED):
-            continue
-        stack.extend((grandchild, child) for grandchild in ast.iter_child_nodes(child))
+    """Every node below ``node`` as ``(node, parent)``; nested functions and classes are skipped.
+
+    One traversal per node, kept on it: the readers walk the same methods many times
+    (each state class of a run walks its base classes too).
+    """
+    cached = getattr(node, "_smdl_walk", None)
+    if cached is None:
+        cached = []
+        stack = [(child, node, False) for child in ast.iter_child_nodes(node)]
+        while stack:
+            child, parent, nested = stack.pop()
+            cached.append((child, parent, nested))
+            inner = nested or isinstance(child, _NESTED)
+            stack.extend((grandchild, child, inner) for grandchild in ast.iter_child_nodes(child))
+        node._smdl_walk = cached
+        node._smdl_walk_outer = [(c, p) for c, p, n in cached if not n]
+        node._smdl_walk_all = [(c, p) for c, p, _ in cached]
+    return node._smdl_walk_outer if skip_nested else node._smdl_walk_all
 
 
 def parents(fn):
-    """``{id(node): parent}`` for every node of ``fn`` (nested functions included)."""
-    table = {}
-    for child, parent in walk(fn, skip_nested=False):
-        table[id(child)] = parent
+    """``{id(node): parent}`` for every node of ``fn`` (nested functions included), kept on ``fn``."""
+    table = getattr(fn, "_smdl_parents", None)
+    if table is None:
+        table = {id(child): parent for child, parent in walk(fn, skip_nested=False)}
+        fn._smdl_parents = table
     return table
 
 
@@ -96,7 +107,7 @@ def mapping_uses(fn, name, parent_calls, table=None):
     found = Mapping()
     names = {name}
     me = self_name(fn)
-    for node, parent in walk(fn, skip_nested=False):
+    for node, _ in walk(fn, skip_nested=False):
         if isinstance(node, ast.Assign) and isinstance(node.value, ast.Name) and node.value.id in names:
             for target in node.targets:
                 attr = self_attribute(target, me)

@@ -16,7 +16,7 @@ POSITIONAL_ONLY = "positional-only"
 POSITIONAL = "positional-or-keyword"
 KEYWORD_ONLY = "keyword-only"
 
-_EMPTY = {"list": [], "tuple": (), "set": set(), "dict": {}, "frozenset": frozenset()}
+_EMPTY: dict = {"list": [], "tuple": (), "set": set(), "dict": {}, "frozenset": frozenset()}
 
 
 class Param:
@@ -49,8 +49,8 @@ class Signature:
         positional = positional[1:]  # self
         defaults = [None] * (len(positional) + 1 - len(args.defaults)) + list(args.defaults)
         defaults = defaults[1:]
-        params = [_param(a.arg, kind, d) for (a, kind), d in zip(positional, defaults)]
-        params += [_param(a.arg, KEYWORD_ONLY, d) for a, d in zip(args.kwonlyargs, args.kw_defaults)]
+        params = [_param(a.arg, kind, d) for (a, kind), d in zip(positional, defaults, strict=True)]
+        params += [_param(a.arg, KEYWORD_ONLY, d) for a, d in zip(args.kwonlyargs, args.kw_defaults, strict=True)]
         return cls(params, args.vararg.arg if args.vararg else None, args.kwarg.arg if args.kwarg else None)
 
     def named(self) -> set:
