@@ -2,7 +2,8 @@
 
 :func:`execute` takes an :class:`Options` and returns the exit code, so it can be
 called from the click command, from the start-up fast path in :mod:`smdl.entry`, and
-from tests, without click.
+from tests, without click. Which files are looked at is :mod:`smdl.discover`; which
+of them are specs is :mod:`smdl.detect`.
 """
 
 from __future__ import annotations
@@ -10,15 +11,10 @@ from __future__ import annotations
 import os
 import sys
 
-from smdl.pipeline import FileResult, validate_path, validate_text
-
-EXIT_OK = 0
-EXIT_FINDINGS = 1
-EXIT_USAGE = 2
-
-# Folders never searched when a directory is given.
-_SKIP_DIRS = frozenset({".git", ".hg", ".svn", ".tox", ".nox", ".venv", "venv", "node_modules", "__pycache__", "build", "dist"})
-_SPEC_MARKER = "state_descriptions"
+from smdl import exit_codes
+from smdl.detect import SPEC_KEYS, is_spec_document, mentions_spec_key
+from smdl.discover import STDIN, discover
+from smdl.pipeline import FileResult
 
 
 class UsageError(Exception):
@@ -38,6 +34,7 @@ class Options:
         exit_zero=False,
         color="auto",
         stdin_filename=None,
+        specs_only=False,
     ):
         self.paths = list(paths)
         self.format = format
@@ -47,6 +44,7 @@ class Options:
         self.exit_zero = exit_zero
         self.color = color
         self.stdin_filename = stdin_filename
+        self.specs_only = specs_only
 
 
 def execute(options: Options, stdin=None, stdout=None, stderr=None) -> int:
@@ -54,78 +52,118 @@ def execute(options: Options, stdin=None, stdout=None, stderr=None) -> int:
     stdout = stdout or sys.stdout
     stderr = stderr or sys.stderr
     try:
-        _check_selectors(options)
-        from smdl.report import FORMATTERS
+        return _execute(options, stdin, stdout, stderr)
+    except KeyboardInterrupt:
+        stderr.write("smdl validate: interrupted\n")
+        return exit_codes.INTERRUPTED
 
-        if options.format not in FORMATTERS:
-            raise UsageError(f"unknown format {options.format!r}; choose from {', '.join(FORMATTERS)}")
-        if not options.paths:
-            raise UsageError("no paths given; pass spec files, directories, or - for standard input")
+
+def _execute(options: Options, stdin, stdout, stderr) -> int:
+    try:
+        _check_options(options)
     except UsageError as exc:
         stderr.write(f"smdl validate: error: {exc}\n")
-        return EXIT_USAGE
+        return exit_codes.USAGE
 
     results, skipped, internal = collect(options, stdin)
     for result in results:
-        result.diagnostics = [d for d in result.diagnostics if enabled(d.code, options)]
+        result.diagnostics = [d for d in result.diagnostics if reported(d.code, options)]
 
     from smdl.report import Summary, formatter
 
     summary = Summary(results, skipped)
     color = use_color(options.color, stdout) and options.format == "text"
-    stdout.write(formatter(options.format)(results, summary, color))
-    stdout.flush()
-    if options.format == "text":
-        stderr.write(summary.sentence() + "\n")
-    if not results and not internal:
-        stderr.write("smdl validate: error: no spec files found (a spec is a TOML file with `state_descriptions`)\n")
-        return EXIT_USAGE
+    if results or options.format != "text":
+        stdout.write(formatter(options.format)(results, summary, color))
+        stdout.flush()
     for message in internal:
         stderr.write(message + "\n")
+    if not results and not internal:
+        return _no_spec(summary, options, stderr)
+    if options.format == "text":
+        stderr.write(summary.sentence() + "\n")
     return exit_code(results, options, internal)
+
+
+def _no_spec(summary, options: Options, stderr) -> int:
+    """One line when nothing was a spec: fine with ``--specs-only``, else a usage error."""
+    skipped = f" ({summary.skipped_phrase()})" if summary.skipped else ""
+    if options.specs_only:
+        if options.format == "text":
+            stderr.write(f"No spec files to check{skipped}\n")
+        return exit_codes.OK
+    keys = ", ".join(f"`{k}`" for k in SPEC_KEYS)
+    stderr.write(f"smdl validate: error: no spec files found{skipped}; a spec is a TOML file with any of {keys}\n")
+    return exit_codes.USAGE
 
 
 def exit_code(results, options: Options, internal=()) -> int:
     if internal or any(r.io_error for r in results):
-        return EXIT_USAGE
+        return exit_codes.USAGE
     if options.exit_zero:
-        return EXIT_OK
+        return exit_codes.OK
     errors = any(r.errors for r in results)
     warnings = any(r.warnings for r in results)
-    return EXIT_FINDINGS if errors or (options.strict and warnings) else EXIT_OK
+    return exit_codes.FINDINGS if errors or (options.strict and warnings) else exit_codes.OK
 
 
 def collect(options: Options, stdin=None):
     """Validate every spec the paths name: ``(results, skipped paths, internal error messages)``."""
-    results, skipped, internal = [], [], []
-    for path, explicit in discover(options.paths):
+    from smdl.report import display_path
+
+    results: list = []
+    skipped: list = []
+    internal: list = []
+    for found in discover(options.paths, skipped):
         try:
-            if path == "-":
+            if found.path == STDIN:
                 result = _validate_stdin(options, stdin)
             else:
-                result = _validate_file(path, explicit)
+                result = validate_file(found.path, found.explicit and not options.specs_only)
         except Exception as exc:  # a bug in smdl: report it, go on with the next file
-            internal.append(f"smdl: internal error while checking {path}: {exc.__class__.__name__}: {exc} (please report it)")
+            where = display_path(found.path)
+            internal.append(f"smdl: internal error while checking {where}: {exc.__class__.__name__}: {exc} (please report it)")
             continue
         if result is None:
-            skipped.append(path)
+            skipped.append(found.path)
         else:
             results.append(result)
     return results, skipped, internal
 
 
-def _validate_file(path: str, explicit: bool):
-    """Validate a file; None when it was found in a directory and is not a spec."""
-    if explicit:
-        return validate_path(path)
-    from smdl.read import read_path
+def validate_file(path: str, must_check: bool):
+    """Validate a file; ``None`` when it need not be a spec (found in a walk, or ``--specs-only``) and is not one."""
+    from smdl.legacy_yaml import is_yaml_name, not_read_yet
+    from smdl.read import decode, read_bytes
 
-    source, diagnostics, io_error = read_path(path)
-    if source is None:
+    if is_yaml_name(path):
+        return not_read_yet(path) if must_check else None
+    data, diagnostics, io_error = read_bytes(path)
+    if data is None:
         return FileResult(path, diagnostics, io_error=io_error)
-    if _SPEC_MARKER not in source.text:
+    source, diagnostics = decode(path, data)
+    if source is None:
+        if must_check or mentions_spec_key(data.decode("utf-8", errors="replace")):
+            return FileResult(path, diagnostics)
         return None
-    return validate_text(source.text, path)
+    return validate_source(source.text, path, None if must_check else is_spec_document, mentions_spec_key)
+
+
+def validate_source(text: str, path: str, accept=None, accept_broken=None):
+    """Parse once and validate; ``None`` when ``accept`` (of the document) or ``accept_broken`` (of broken text) says no."""
+    from smdl.parse import parse
+    from smdl.pipeline import _no_gc, analyse, locate
+
+    with _no_gc():
+        document, diagnostics = parse(text)
+        if document is None:
+            if accept is not None and not accept_broken(text):
+                return None
+            return FileResult(path, locate(diagnostics, text), text=text)
+        if accept is not None and not accept(document):
+            return None
+        spec, diagnostics = analyse(document)
+    return FileResult(path, locate(diagnostics, text), spec, text=text)
 
 
 def _validate_stdin(options: Options, stdin):
@@ -136,22 +174,21 @@ def _validate_stdin(options: Options, stdin):
     source, diagnostics, io_error = read_stdin(name, stream)
     if source is None:
         return FileResult(name, diagnostics, io_error=io_error)
-    return validate_text(source.text, name)
+    return validate_source(source.text, name)
 
 
-def discover(paths):
-    """``(path, explicit)`` for each file to check; directories are searched recursively."""
-    from smdl.read import is_spec_candidate
+def is_gate(code: str) -> bool:
+    """Findings that make later checks skip: the file cannot be read, is not TOML or breaks the schema.
 
-    for path in paths:
-        if path != "-" and os.path.isdir(path):
-            for root, dirs, files in os.walk(path):
-                dirs[:] = sorted(d for d in dirs if d not in _SKIP_DIRS and not d.startswith("."))
-                for filename in sorted(files):
-                    if is_spec_candidate(filename):
-                        yield os.path.join(root, filename), False
-        else:
-            yield path, True
+    These are SM001-SM099; hiding one by ``--select``/``--ignore`` would turn a file whose graph
+    was never checked into "All checks passed", so they are always reported.
+    """
+    return code.startswith("SM0")
+
+
+def reported(code: str, options: Options) -> bool:
+    """Whether a finding is shown: always for gate findings, else by ``--select`` / ``--ignore``."""
+    return is_gate(code) or enabled(code, options)
 
 
 def enabled(code: str, options: Options) -> bool:
@@ -161,15 +198,24 @@ def enabled(code: str, options: Options) -> bool:
     return not any(code.startswith(i) or i == "ALL" for i in options.ignore)
 
 
+def _check_options(options: Options):
+    from smdl.report import FORMATTERS
+
+    if options.format not in FORMATTERS:
+        raise UsageError(f"unknown format `{options.format}`; choose from {', '.join(FORMATTERS)}")
+    if not options.paths:
+        raise UsageError("no paths given; pass spec files, directories, or - for standard input")
+    if options.select or options.ignore:
+        _check_selectors(options)
+
+
 def _check_selectors(options: Options):
-    if not options.select and not options.ignore:
-        return
     from smdl.rules import all_rules
 
     codes = [rule.code for rule in all_rules()]
     for selector in (*options.select, *options.ignore):
         if selector != "ALL" and not any(code.startswith(selector) for code in codes):
-            raise UsageError(f"unknown rule selector {selector!r}; see `smdl rules`")
+            raise UsageError(f"unknown rule selector `{selector}`; see `smdl rules`")
 
 
 def use_color(choice: str, stream) -> bool:

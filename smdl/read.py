@@ -8,6 +8,7 @@ permission denied) rather than 1 (a finding about the content).
 from __future__ import annotations
 
 import os
+import stat
 
 from smdl.diagnostics import ERROR, FILE
 from smdl.rules import define
@@ -44,13 +45,59 @@ class Source:
 
 def read_path(path: str):
     """Read a file: ``(Source | None, diagnostics, io_error)``."""
-    try:
-        with open(path, "rb") as handle:
-            data = handle.read()
-    except OSError as exc:
-        reason = exc.strerror or exc.__class__.__name__
-        return None, [UNREADABLE(f"Cannot read file: {reason}", anchor=FILE, position=(1, 1, 1, 1))], True
+    data, diagnostics, io_error = read_bytes(path)
+    if data is None:
+        return None, diagnostics, io_error
     return (*decode(path, data), False)
+
+
+def read_bytes(path: str):
+    """A regular file's bytes: ``(bytes | None, diagnostics, io_error)``.
+
+    Anything else (a FIFO, a device, a socket) is refused before it is read: opening
+    a FIFO with no writer would block forever. The file is opened non-blocking and
+    checked again, so a FIFO swapped in after the first check cannot block either.
+    """
+    try:
+        kind = _not_regular(os.stat(path).st_mode)
+        if kind is None:
+            flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_BINARY", 0)
+            with os.fdopen(os.open(path, flags), "rb") as handle:
+                kind = _not_regular(os.fstat(handle.fileno()).st_mode)
+                if kind is None:
+                    return handle.read(), [], False
+    except (OSError, ValueError) as exc:  # ValueError: a NUL character in the name
+        reason = getattr(exc, "strerror", None) or str(exc) or exc.__class__.__name__
+        return None, [UNREADABLE(f"Cannot read file: {reason}", anchor=FILE, position=(1, 1, 1, 1))], True
+    message = f"Cannot read file: not a regular file but {kind} (use - to read standard input)"
+    return None, [UNREADABLE(message, anchor=FILE, position=(1, 1, 1, 1))], True
+
+
+def is_regular_file(path: str) -> bool:
+    """Whether ``path`` is a regular file (symbolic links followed), without opening it."""
+    try:
+        return _not_regular(os.stat(path).st_mode) is None
+    except (OSError, ValueError):
+        return False
+
+
+def _not_regular(mode: int):
+    """``None`` for a regular file, else what it is, for the message."""
+    if stat.S_ISREG(mode):
+        return None
+    for test, kind in _KINDS:
+        if test(mode):
+            return kind
+    return "a special file"
+
+
+_KINDS = (
+    (stat.S_ISDIR, "a directory"),
+    (stat.S_ISFIFO, "a named pipe (FIFO)"),
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+    (stat.S_ISSOCK, "a socket"),
+)
 
 
 def read_stdin(name: str, stream):
@@ -83,9 +130,3 @@ def _byte_position(data: bytes, offset: int):
     if last_line.startswith(b"\xef\xbb\xbf") and line == 1:
         last_line = last_line[3:]
     return line, len(last_line.decode("utf-8", errors="replace")) + 1
-
-
-def is_spec_candidate(filename: str) -> bool:
-    """Whether a file found in a directory may be a spec: ``*.toml`` or a ``*.toml.<site>`` variant."""
-    base = os.path.basename(filename)
-    return base.endswith(".toml") or ".toml." in base

@@ -120,7 +120,8 @@ def test_json_document_shape():
     by_path = {f["path"]: f["diagnostics"] for f in document["files"]}
     assert by_path[POSTER] == []
     diagnostic = by_path[UNDEFINED][0]
-    assert set(diagnostic) == {"code", "severity", "message", "line", "column", "end_line", "end_column", "key"}
+    assert set(diagnostic) == {"code", "severity", "message", "line", "column", "end_line", "end_column", "key", "related"}
+    assert diagnostic["related"] == []
     assert diagnostic["key"] == "state_descriptions.UNDOCK.transitions.done"
     assert (diagnostic["line"], diagnostic["column"], diagnostic["end_line"], diagnostic["end_column"]) == (16, 24, 16, 33)
     assert document["summary"]["errors"] == 1

@@ -6,7 +6,7 @@ import sys
 
 import click
 
-EXIT_INVALID_SPEC = 2
+from smdl import exit_codes
 
 
 def validate_spec(path: str):
@@ -35,7 +35,7 @@ def load_valid_spec(path: str):
     if result.errors or result.spec is None:
         print_diagnostics(result)
         click.echo(f"smdl: {path} has errors; fix them first (`smdl validate {path}`)", err=True)
-        sys.exit(EXIT_INVALID_SPEC)
+        sys.exit(exit_codes.USAGE)
     if result.diagnostics:
         print_diagnostics(result)
     return result.spec

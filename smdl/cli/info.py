@@ -6,8 +6,10 @@ import json
 
 import click
 
+from smdl.cli import CONTEXT
 
-@click.command()
+
+@click.command(context_settings=CONTEXT)
 def schema():
     """Print the JSON Schema of the spec language (draft-07)."""
     from smdl.resources import schema_path
@@ -15,9 +17,10 @@ def schema():
     click.echo(schema_path().read_text(encoding="utf-8"), nl=False)
 
 
-@click.command()
+@click.command(context_settings=CONTEXT)
 @click.argument("code", required=False)
-@click.option("--format", "-f", "format_", type=click.Choice(["text", "json"]), default="text", show_default=True)
+@click.option("-f", "--format", "format_", type=click.Choice(["text", "json"]), default="text", show_default=True,
+              help="text: a table, or one rule explained; json: the same as a list of objects.")
 def rules(code, format_):
     """List every diagnostic code, or explain one (`smdl rules SM108`)."""
     from smdl.rules import all_rules, explanation_sections

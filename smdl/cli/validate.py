@@ -6,6 +6,7 @@ import sys
 
 import click
 
+from smdl.cli import CONTEXT
 from smdl.report import FORMATTERS
 
 
@@ -13,22 +14,33 @@ def _codes(values):
     return [code for value in values for code in value.split(",")]
 
 
-@click.command()
+@click.command(context_settings=CONTEXT)
 @click.argument("paths", nargs=-1, type=click.Path(allow_dash=True))
-@click.option("--format", "-f", "format_", type=click.Choice(sorted(FORMATTERS)), default="text", show_default=True, help="Report format.")
-@click.option("--select", multiple=True, metavar="CODES", help="Only these codes or prefixes (SM1, SM106); repeatable or comma-separated.")
-@click.option("--ignore", multiple=True, metavar="CODES", help="Leave out these codes or prefixes; repeatable or comma-separated.")
+@click.option("-f", "--format", "format_", type=click.Choice(sorted(FORMATTERS)), default="text", show_default=True,
+              help="Report format.")
+@click.option("--select", multiple=True, metavar="CODES",
+              help="Only these codes or prefixes (SM1, SM106); repeatable or comma-separated. "
+                   "SM001-SM099 (unreadable, not TOML, schema) are always reported.")
+@click.option("--ignore", multiple=True, metavar="CODES",
+              help="Leave out these codes or prefixes; repeatable or comma-separated. "
+                   "SM001-SM099 are always reported.")
 @click.option("--strict", is_flag=True, help="Warnings fail the run too (exit 1).")
 @click.option("--exit-zero", is_flag=True, help="Exit 0 even when there are findings.")
-@click.option("--color", type=click.Choice(["auto", "always", "never"]), default="auto", show_default=True, help="Colour the text report (auto: on a terminal, unless NO_COLOR is set).")
+@click.option("--specs-only", is_flag=True,
+              help="Skip named files that are not specs (no top-level key of the language) instead of "
+                   "failing on them; for pre-commit hooks that are handed every TOML file.")
+@click.option("--color", type=click.Choice(["auto", "always", "never"]), default="auto", show_default=True,
+              help="Colour the text report (auto: on a terminal, unless NO_COLOR is set).")
 @click.option("--stdin-filename", metavar="NAME", help="Name to report a spec read from - (stdin) under.")
-def validate(paths, format_, select, ignore, strict, exit_zero, color, stdin_filename):
+def validate(paths, format_, select, ignore, strict, exit_zero, specs_only, color, stdin_filename):
     """Check state machine specs: schema, names and graph.
 
-    PATHS are spec files, directories (searched recursively for TOML files with
-    `state_descriptions`) or - for standard input.
+    PATHS are spec files, directories (searched recursively for TOML files with any of
+    `sm_id`, `states`, `outcomes`, `state_descriptions`) or - for standard input. Each
+    file is checked once, however often it is named.
 
-    Exit codes: 0 no errors, 1 errors (or warnings with --strict), 2 usage, IO or internal error.
+    Exit codes: 0 no errors, 1 errors (or warnings with --strict), 2 usage, IO or
+    internal error, 130 interrupted.
     """
     from smdl.lint import Options, execute
 
@@ -41,5 +53,6 @@ def validate(paths, format_, select, ignore, strict, exit_zero, color, stdin_fil
         exit_zero=exit_zero,
         color=color,
         stdin_filename=stdin_filename,
+        specs_only=specs_only,
     )
     sys.exit(execute(options))

@@ -7,6 +7,8 @@ always produce one valid document. Formatter modules load only when used.
 
 from __future__ import annotations
 
+import os
+
 FORMATTERS = {
     "text": "smdl.report.text:format_text",
     "json": "smdl.report.json_format:format_json",
@@ -39,7 +41,7 @@ class Summary:
         return {
             "files_checked": self.checked,
             "files_skipped": len(self.skipped),
-            "skipped": self.skipped,
+            "skipped": [display_path(path) for path in self.skipped],
             "errors": self.errors,
             "warnings": self.warnings,
         }
@@ -47,11 +49,37 @@ class Summary:
     def sentence(self) -> str:
         """One line for humans, e.g. ``Found 2 errors and 1 warning in 1 of 3 files``."""
         checked = _plural(self.checked, "file")
-        skipped = f" ({len(self.skipped)} other TOML {'file' if len(self.skipped) == 1 else 'files'} skipped)" if self.skipped else ""
+        skipped = f" ({self.skipped_phrase()})" if self.skipped else ""
         if not self.errors and not self.warnings:
             return f"All checks passed: {checked} checked{skipped}"
         problems = " and ".join(p for p in (_plural(self.errors, "error", zero=False), _plural(self.warnings, "warning", zero=False)) if p)
         return f"Found {problems} in {self.files_with_problems} of {checked}{skipped}"
+
+
+    def skipped_phrase(self) -> str:
+        """``3 other files skipped``: files that are not specs (or not regular files)."""
+        return f"{_plural(len(self.skipped), 'other file')} skipped"
+
+
+def display_path(path: str) -> str:
+    """A file name as every format shows it: valid UTF-8 text whatever the name's bytes.
+
+    On POSIX a name that is not UTF-8 reaches Python with lone surrogates
+    (surrogateescape); those bytes are shown as ``\\xNN`` so no output is invalid UTF-8.
+    """
+    try:
+        path.encode("utf-8")
+    except UnicodeEncodeError:
+        return path_bytes(path).decode("utf-8", errors="backslashreplace")
+    return path
+
+
+def path_bytes(path: str) -> bytes:
+    """The bytes of a file name (what the file system holds), for percent-encoding and display."""
+    try:
+        return os.fsencode(path)
+    except UnicodeEncodeError:  # a surrogate that did not come from the file system
+        return path.encode("utf-8", errors="surrogatepass")
 
 
 def _plural(n: int, word: str, zero: bool = True) -> str:

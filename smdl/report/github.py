@@ -2,12 +2,13 @@
 
 GitHub shows only the first 10 annotations of each level per step, so errors come
 before warnings. Values are escaped as the Actions toolkit does: data ``%``, CR, LF;
-properties additionally ``:`` and ``,``.
+properties additionally ``:`` and ``,``. Related locations become ``note:`` lines of
+the annotation's message.
 """
 
 from __future__ import annotations
 
-from smdl.report import ordered
+from smdl.report import display_path, ordered
 
 
 def escape_data(text: str) -> str:
@@ -27,7 +28,7 @@ def format_github(results, summary, color=False) -> str:
         props = ",".join(
             f"{k}={escape_property(str(v))}"
             for k, v in (
-                ("file", result.path),
+                ("file", display_path(result.path)),
                 ("line", d.line),
                 ("col", d.column),
                 ("endLine", d.end_line),
@@ -35,5 +36,8 @@ def format_github(results, summary, color=False) -> str:
                 ("title", f"smdl ({d.code})"),
             )
         )
-        lines.append(f"::{level} {props}::{escape_data(d.message)}")
+        message = d.message + "".join(
+            f"\nnote: {display_path(path)}:{line}:{column}: {text}" for path, line, column, text in d.related
+        )
+        lines.append(f"::{level} {props}::{escape_data(message)}")
     return "\n".join(lines) + ("\n" if lines else "")

@@ -1,10 +1,11 @@
-"""``--format json``: one JSON document for the whole run."""
+"""``--format json``: one JSON document for the whole run (always valid UTF-8)."""
 
 from __future__ import annotations
 
 import json
 
 from smdl.diagnostics import format_key
+from smdl.report import display_path
 
 
 def diagnostic_dict(d) -> dict:
@@ -17,15 +18,29 @@ def diagnostic_dict(d) -> dict:
         "end_line": d.end_line,
         "end_column": d.end_column,
         "key": format_key(d.key),
+        "related": [
+            {"path": display_path(path), "line": line, "column": column, "message": message}
+            for path, line, column, message in d.related
+        ],
     }
 
 
 def format_json(results, summary, color=False) -> str:
     document = {
         "files": [
-            {"path": r.path, "diagnostics": [diagnostic_dict(d) for d in sorted(r.diagnostics)]}
+            {"path": display_path(r.path), "diagnostics": [diagnostic_dict(d) for d in sorted(r.diagnostics)]}
             for r in sorted(results, key=lambda r: r.path)
         ],
         "summary": summary.as_dict(),
     }
-    return json.dumps(document, indent=2, ensure_ascii=False) + "\n"
+    return dumps(document)
+
+
+def dumps(document) -> str:
+    """JSON text that is valid UTF-8: any lone surrogate left in a string is written as an escape."""
+    text = json.dumps(document, indent=2, ensure_ascii=False) + "\n"
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
+        text = json.dumps(document, indent=2, ensure_ascii=True) + "\n"
+    return text

@@ -1,21 +1,27 @@
-"""``--format text``: ``path:line:col: CODE message``, one line a finding."""
+"""``--format text``: ``path:line:col: CODE message``, one line a finding.
+
+Each related location follows on its own indented line: ``    path:line:col: note: message``.
+"""
 
 from __future__ import annotations
 
-from smdl.report import ordered
+from smdl.report import display_path, ordered
 
 
 def format_text(results, summary, color=False) -> str:
     style = _styler() if color else None
     lines = []
     for result, d in ordered(results):
-        where = f"{result.path}:{d.line}:{d.column}:"
+        where = f"{_one_line(display_path(result.path))}:{d.line}:{d.column}:"
         if style:
             where = style(where, bold=True)
             code = style(d.code, fg="red" if d.severity == "error" else "yellow", bold=True)
         else:
             code = d.code
         lines.append(f"{where} {code} {_one_line(d.message)}")
+        for path, line, column, message in d.related:
+            note = style("note:", fg="cyan") if style else "note:"
+            lines.append(f"    {_one_line(display_path(path))}:{line}:{column}: {note} {_one_line(message)}")
     return "\n".join(lines) + ("\n" if lines else "")
 
 

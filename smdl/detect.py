@@ -1,0 +1,33 @@
+"""Which TOML files are specs: the one rule directory searches and ``--specs-only`` share.
+
+A document is a spec when it has any of the language's top-level keys, so a spec
+that lost some of them (a truncated file, a bad merge) is still checked and fails,
+and only files with none of them (``pyproject.toml``, ``rustfmt.toml``) are skipped.
+The reader port will move this into a dialect (``dialect.is_spec(document)``).
+"""
+
+from __future__ import annotations
+
+import re
+
+# The language's top-level keys; composition will add `extends` and `machines`.
+SPEC_KEYS = ("sm_id", "states", "outcomes", "state_descriptions")
+
+# A top-level key at the start of a line: `states = [`, `"sm_id" =`, `[state_descriptions.A]`.
+_KEY_AT_LINE_START = re.compile(
+    r"""^[ \t]*(?:\[\[?[ \t]*)?["']?(?:%s)["']?[ \t]*[=.\]]""" % "|".join(SPEC_KEYS),
+    re.MULTILINE,
+)
+
+
+def is_spec_document(document) -> bool:
+    """Whether a parsed TOML document is a spec: it has any top-level key of the language."""
+    return isinstance(document, dict) and any(key in document for key in SPEC_KEYS)
+
+
+def mentions_spec_key(text: str) -> bool:
+    """For text that is not valid TOML: whether a line starts with a top-level key of the language.
+
+    A broken spec must fail (SM002), not be skipped as some other TOML file.
+    """
+    return _KEY_AT_LINE_START.search(text) is not None
