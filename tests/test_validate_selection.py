@@ -1,0 +1,112 @@
+"""`--select` / `--ignore` never hide the findings that make other checks skip (SM001-SM099)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from click.testing import CliRunner
+from conftest import EXAMPLES
+
+from smdl.cli import cli
+from smdl import lint
+from smdl.lint import Options, execute
+
+POSTER = (EXAMPLES / "pick_and_place.toml").read_text()
+YES = POSTER.replace("initial_state = true", 'initial_state = "yes"', 1)  # SM004; graph checks skip
+
+
+def codes(path, *options):
+    result = CliRunner().invoke(cli, ["validate", "--format", "json", *options, str(path)], catch_exceptions=False)
+    document = json.loads(result.stdout)
+    return result.exit_code, [d["code"] for f in document["files"] for d in f["diagnostics"]]
+
+
+def write(tmp_path, text, name="s.toml", data=None):
+    path = tmp_path / name
+    if data is not None:
+        path.write_bytes(data)
+    else:
+        path.write_text(text)
+    return path
+
+
+GATES = {
+    "SM001": (None, b'sm_id = "d\xe9mo"\n'),
+    "SM002": ('sm_id = "x\nstates = []\n', None),
+    "SM003": (POSTER.replace('outcomes = ["DONE", "FAILED"]\n', ""), None),
+    "SM004": (YES, None),
+    "SM005": (POSTER.replace("initial_state = true", "initial_sate = true", 1), None),
+}
+
+SELECTIONS = [
+    ("--select", "SM1"),
+    ("--select", "SM101"),
+    ("--select", "SM106,SM107"),
+    ("--ignore", "SM0"),
+    ("--ignore", "ALL"),
+    ("--ignore", "SM001,SM002,SM003,SM004,SM005"),
+    ("--select", "SM1", "--ignore", "SM0"),
+    ("--select", "SM111", "--ignore", "SM1"),
+]
+
+
+@pytest.mark.parametrize("gate", sorted(GATES))
+@pytest.mark.parametrize("selection", SELECTIONS, ids=" ".join)
+def test_gate_findings_are_reported_whatever_is_selected(tmp_path, gate, selection):
+    text, data = GATES[gate]
+    exit_code, found = codes(write(tmp_path, text, data=data), *selection)
+    assert gate in found
+    assert exit_code == 1
+
+
+def test_initial_state_yes_with_select_sm1_fails(tmp_path):
+    path = write(tmp_path, YES)
+    result = CliRunner().invoke(cli, ["validate", "--select", "SM1", str(path)], catch_exceptions=False)
+    assert result.exit_code == 1
+    assert "All checks passed" not in result.stderr
+    assert "SM004" in result.stdout and "initial_state" in result.stdout
+
+
+def test_the_fast_path_agrees(tmp_path, capsys):
+    assert execute(Options(paths=[str(write(tmp_path, YES))], select=["SM1"])) == 1
+    assert "SM004" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    "selection, expected",
+    [
+        ((), ["SM101"]),
+        (("--select", "SM1"), ["SM101"]),
+        (("--select", "SM106"), []),
+        (("--ignore", "SM101"), []),
+        (("--ignore", "SM1"), []),
+        (("--select", "ALL", "--ignore", "SM10"), []),
+        (("--select", "SM0"), []),
+    ],
+)
+def test_graph_findings_still_follow_the_selection(selection, expected):
+    exit_code, found = codes(EXAMPLES / "invalid" / "sm101_undefined_target.toml", *selection)
+    assert found == expected
+    assert exit_code == (1 if expected else 0)
+
+
+def test_gate_and_graph_findings_together(tmp_path):
+    # An unknown key inside `arguments` is fine; an unknown key at the top level is SM005 and
+    # the graph is still checked where it is sound: selection hides SM101, never SM005.
+    text = (EXAMPLES / "invalid" / "sm101_undefined_target.toml").read_text()
+    path = write(tmp_path, "colour = 1\n" + text)
+    assert codes(path)[1] == sorted(codes(path)[1])
+    full = codes(path)[1]
+    assert "SM005" in full and "SM101" in full
+    assert codes(path, "--ignore", "SM1")[1] == [c for c in full if not c.startswith("SM1")]
+    assert codes(path, "--select", "SM101")[1] == [c for c in full if c in ("SM005", "SM101")]
+
+
+def test_exit_zero_still_wins(tmp_path):
+    assert codes(write(tmp_path, YES), "--select", "SM1", "--exit-zero")[0] == 0
+
+
+@pytest.mark.parametrize("code, gate", [("SM001", True), ("SM005", True), ("SM099", True), ("SM101", False), ("SM112", False)])
+def test_is_gate(code, gate):
+    assert lint.is_gate(code) is gate
