@@ -15,7 +15,7 @@ SPEC_KEYS = ("sm_id", "states", "outcomes", "state_descriptions")
 
 # A top-level key at the start of a line: `states = [`, `"sm_id" =`, `[state_descriptions.A]`.
 _KEY_AT_LINE_START = re.compile(
-    r"""^[ \t]*(?:\[\[?[ \t]*)?["']?(?:%s)["']?[ \t]*[=.\]]""" % "|".join(SPEC_KEYS),
+    r"""^[ \t]*(?:\[\[?[ \t]*)?["']?(?:""" + "|".join(SPEC_KEYS) + r""")["']?[ \t]*[=.\]]""",
     re.MULTILINE,
 )
 

@@ -37,11 +37,8 @@ def discover(paths, skipped: list):
     """Yield a :class:`Found` per real file to check; non-regular files met in walks go to ``skipped``."""
     seen: set = set()
     for path in paths:
-        if path != STDIN and os.path.isdir(path):
-            candidates = ((p, False) for p in walk(path, skipped))
-        else:
-            candidates = iter([(path, True)])
-        for candidate, explicit in candidates:
+        explicit = path == STDIN or not os.path.isdir(path)
+        for candidate in [path] if explicit else walk(path, skipped):
             identity = file_identity(candidate)
             if identity in seen:
                 continue

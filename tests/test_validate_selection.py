@@ -8,8 +8,8 @@ import pytest
 from click.testing import CliRunner
 from conftest import EXAMPLES
 
-from smdl.cli import cli
 from smdl import lint
+from smdl.cli import cli
 from smdl.lint import Options, execute
 
 POSTER = (EXAMPLES / "pick_and_place.toml").read_text()
