@@ -228,3 +228,14 @@ def test_schema_command_prints_the_shipped_schema():
 
     result = invoke("schema")
     assert json.loads(result.stdout) == json.loads(schema_path().read_text())
+
+
+def test_every_option_has_help():
+    for command in (["rules"], ["validate"], ["schema"]):
+        help_text = invoke(*command, "--help").stdout
+        assert "-h, --help" in help_text
+    rules_help = invoke("rules", "--help").stdout
+    assert "json: the same as a list of objects" in rules_help
+    validate_help = invoke("validate", "--help").stdout
+    assert "--specs-only" in validate_help and "always reported" in validate_help
+    assert "130 interrupted" in validate_help
