@@ -234,8 +234,8 @@ def test_every_option_has_help():
     for command in (["rules"], ["validate"], ["schema"]):
         help_text = invoke(*command, "--help").stdout
         assert "-h, --help" in help_text
-    rules_help = invoke("rules", "--help").stdout
+    rules_help = " ".join(invoke("rules", "--help").stdout.split())
     assert "json: the same as a list of objects" in rules_help
-    validate_help = invoke("validate", "--help").stdout
+    validate_help = " ".join(invoke("validate", "--help").stdout.split())
     assert "--specs-only" in validate_help and "always reported" in validate_help
     assert "130 interrupted" in validate_help
