@@ -13,6 +13,8 @@ import time
 import pytest
 from click.testing import CliRunner
 from conftest import EXAMPLES, ROOT
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from smdl.cli import cli
 
@@ -334,3 +336,32 @@ def test_a_yaml_spec_says_the_dialect_is_not_read_yet(tmp_path, name):
     assert len(lines) == 1
     assert lines[0].startswith(f"{path}:1:1: SM001 The legacy YAML dialect")
     assert "TOML" in lines[0] and "SM002" not in result.stdout
+
+
+# Hypothesis: detection agrees with its rule on any text ---------------------------------------
+
+toml_like = st.lists(
+    st.sampled_from(['sm_id = "x"', 'states = ["A"]', "outcomes = []", "[state_descriptions.A]", "[tool]", 'name = "x"',
+                     "edition = 1", "[", '"', "x = ", "# states = 1", "  states=[", "\t[[outcomes]]"]),
+    max_size=6,
+).map("\n".join)
+
+
+@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(text=st.one_of(toml_like, st.text(max_size=80)))
+def test_detection_follows_its_rule(text):
+    import tomli
+
+    from smdl.detect import is_spec_document, mentions_spec_key
+    from smdl.lint import validate_source
+
+    result = validate_source(text, "x.toml", is_spec_document, mentions_spec_key)
+    try:
+        expected = is_spec_document(tomli.loads(text))
+    except tomli.TOMLDecodeError:
+        expected = mentions_spec_key(text)
+    except RecursionError:
+        return
+    assert (result is not None) == expected
+    if result is not None:
+        assert validate_source(text, "x.toml").diagnostics == result.diagnostics

@@ -232,3 +232,24 @@ def test_any_selection_never_hides_a_gate(tmp_path_factory, selection, ignore, f
     assert "SM004" in out.getvalue()
     if fmt in ("json", "sarif"):
         json.loads(out.getvalue())
+
+
+@needs_bytes_names
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@given(name=st.binary(min_size=1, max_size=20).filter(lambda b: b"/" not in b and b"\x00" not in b),
+       fmt=st.sampled_from(["text", "json", "sarif", "github"]))
+def test_real_files_with_any_name_in_a_directory(tmp_path_factory, name, fmt):
+    from io import StringIO
+
+    from smdl.lint import Options, execute
+
+    folder = tmp_path_factory.mktemp("names")
+    with open(os.path.join(os.fsencode(folder), name + b".toml"), "wb") as handle:
+        handle.write(UNDEFINED)
+    out, err = StringIO(), StringIO()
+    assert execute(Options(paths=[str(folder)], format=fmt), stdout=out, stderr=err) == 1
+    out.getvalue().encode("utf-8")
+    err.getvalue().encode("utf-8")
+    if fmt in ("json", "sarif"):
+        document = json.loads(out.getvalue())
+        assert "SM101" in out.getvalue() and document
