@@ -1,4 +1,8 @@
-"""The wheel carries the schema and templates: install it in a fresh venv and validate from elsewhere."""
+"""The wheel carries the schema and templates: install it in a fresh venv and validate from elsewhere.
+
+The distribution is `smdl-robot` (the name `smdl` on PyPI is another project's); the import package
+and the command are `smdl`.
+"""
 
 from __future__ import annotations
 
@@ -8,7 +12,10 @@ import sys
 import venv
 
 import pytest
+import tomli
 from conftest import EXAMPLES, ROOT
+
+DISTRIBUTION = "smdl-robot"
 
 
 @pytest.fixture(scope="module")
@@ -22,25 +29,45 @@ def installed(tmp_path_factory):
     )
     if build.returncode != 0:
         pytest.fail(f"building the wheel failed:\n{build.stdout}\n{build.stderr}")
-    (wheel,) = wheels.glob("smdl-*.whl")
+    (wheel,) = wheels.glob("*.whl")
     env_dir = work / "venv"
     venv.create(env_dir, with_pip=True)
     python = env_dir / ("Scripts" if os.name == "nt" else "bin") / "python"
     install = subprocess.run([str(python), "-m", "pip", "install", "-q", str(wheel)], capture_output=True, text=True)
     if install.returncode != 0:
         pytest.fail(f"installing the wheel failed:\n{install.stdout}\n{install.stderr}")
-    return python, work
+    return python, work, wheel
+
+
+def test_distribution_is_smdl_robot_and_installs_the_smdl_package(installed):
+    python, work, wheel = installed
+    assert wheel.name.startswith("smdl_robot-"), wheel.name
+    code = (
+        "import importlib.metadata as m, smdl; "
+        f"d = m.distribution({DISTRIBUTION!r}); "
+        "print(d.metadata['Name'], d.version == smdl.__version__, "
+        "sorted(e.name for e in d.entry_points if e.group == 'console_scripts'))"
+    )
+    out = subprocess.run([str(python), "-c", code], cwd=work, capture_output=True, text=True, check=True).stdout
+    assert out.split(None, 1) == [DISTRIBUTION, "True ['smdl']\n"]
+
+
+def test_pyproject_names_the_distribution_the_docs_install():
+    project = tomli.loads((ROOT / "pyproject.toml").read_text())["project"]
+    assert project["name"] == DISTRIBUTION
+    readme = (ROOT / "README.md").read_text()
+    assert f'pip install "{DISTRIBUTION} @ git+' in readme
 
 
 def test_wheel_contains_schema_and_templates(installed):
-    python, work = installed
+    python, work, _ = installed
     code = "from smdl.resources import data_dir; import sys; print(data_dir('schemas')); print(data_dir('templates'))"
     out = subprocess.run([str(python), "-c", code], cwd=work, capture_output=True, text=True, check=True).stdout.split()
     assert all("site-packages" in line for line in out)
 
 
 def test_installed_smdl_validates_from_outside_the_source_tree(installed):
-    python, work = installed
+    python, work, _ = installed
     smdl = python.parent / "smdl"
     ok = subprocess.run([str(smdl), "validate", str(EXAMPLES / "pick_and_place.toml")], cwd=work, capture_output=True, text=True)
     assert ok.returncode == 0, ok.stderr
