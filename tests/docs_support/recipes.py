@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import json
 import re
-import shutil
 import shlex
+import shutil
 from pathlib import Path
 from typing import Any
 
@@ -65,7 +65,7 @@ def _without_check(command: str) -> str:
     """The command that creates the file a drift check compares with, its `-o` folder made first."""
     created = re.sub(r"\s--check(?=\s|$)", "", command)
     words = shlex.split(command)
-    for flag, value in zip(words, words[1:]):
+    for flag, value in zip(words, words[1:], strict=False):
         if flag in ("-o", "--output") and "/" in value:
             return f"mkdir -p {shlex.quote(value.rsplit('/', 1)[0])} && {created}"
     return created

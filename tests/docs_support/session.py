@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import tomli
+
 from docs_support import recipes
 from docs_support.blocks import Block
 from docs_support.normalise import difference, matches, normalise
@@ -121,7 +122,7 @@ class PageSession:
             return _install_only(commands)
         ran = run_commands(to_run, self.sandbox, stop_on_error=False)
         failures = []
-        for command, printed in zip(to_run, ran.outputs + ("",) * len(to_run)):
+        for command, printed in zip(to_run, ran.outputs + ("",) * len(to_run), strict=False):
             expected = normalise(command.shown, str(self.sandbox))
             actual = normalise(printed, str(self.sandbox))
             if not matches(expected, actual):
