@@ -142,3 +142,30 @@ def test_readme_test_command_is_the_one_ci_runs():
     assert any(c.endswith(ci_command) and ci_command.startswith("pip install -e '.[test]'") for c in tests), (
         f"the README's test command {tests} does not end with what .ci/run runs: {ci_command!r}"
     )
+
+
+# Install instructions must lead to this project, and to something that exists.
+MISLEADING = [
+    (re.compile(r"pip install\s+(-\S+\s+)*['\"]?smdl(?![-\w])"), "installs the unrelated PyPI package `smdl`"),
+    (re.compile(r"pypi\.org/project/smdl/"), "is the page of the unrelated PyPI package `smdl`"),
+    (re.compile(r"github\.com/OWNER|example\.com/smdl"), "is an invented home for smdl"),
+    (re.compile(r"\brev:\s*['\"]?v\d"), "pins a release tag, and smdl has none"),
+]
+
+
+@pytest.mark.parametrize("page", sorted(PAGES))
+def test_install_instructions_lead_to_this_project(page):
+    text = (ROOT / page).read_text(encoding="utf-8")
+    found = [
+        f"line {text.count(chr(10), 0, match.start()) + 1}: `{match.group(0)}` {why}"
+        for pattern, why in MISLEADING
+        for match in pattern.finditer(text)
+    ]
+    assert not found, "\n".join(found)
+
+
+def test_misleading_patterns_catch_what_they_are_for():
+    caught = ["pip install smdl", "pip install -q smdl pytest", "rev: v0.1.0", "https://github.com/OWNER/smdl"]
+    fine = ['pip install "smdl-robot @ git+<repository URL>@<commit SHA>"', "pip install -e '.[test]'", "rev: <commit SHA>"]
+    assert all(any(p.search(t) for p, _ in MISLEADING) for t in caught)
+    assert not any(p.search(t) for p, _ in MISLEADING for t in fine)
