@@ -46,16 +46,6 @@ EXPECTED_FAILURES: list[Known] = [
     Known("docs/commands/generate-tests.md", "pytest tests/generated", UNTAGGED),
     Known("docs/commands/render-diagram.md", "smdl render diagram SPEC [-o FILE|-]", UNTAGGED),
     Known("docs/commands/render-diagram.md", "-o docs/pick_and_place.svg", UNTAGGED),
-    Known("docs/commands/validate.md", "smdl validate [OPTIONS] PATH... | -", UNTAGGED),
-    Known("docs/commands/validate.md", "sm106_unreachable_state.toml:13:1: SM106", UNTAGGED),
-    Known("docs/commands/validate.md", "::warning file=specs/a.toml", UNTAGGED),
-    Known("docs/editors.md", 'sm_id = "pick_and_place"', "TOML block not marked `spec` or `fragment`"),
-    Known("docs/editors.md", "[[rule]]", "TOML block not marked `fragment`"),
-    Known(
-        "docs/editors.md",
-        "check-jsonschema --schemafile",
-        "check-jsonschema is not a test dependency, and the block needs the schema file and specs/ to exist",
-    ),
     Known(
         "docs/runtime.md",
         'result = machine.run(userdata={"operator": "ana"})',
