@@ -150,7 +150,7 @@ def test_python_file_runs_the_demo(tmp_path):
     )
     assert proc.returncode == 0, proc.stderr
     assert "FINISHED with outcome `DONE` after 4 state(s)" in proc.stderr
-    assert len(events.read_text().splitlines()) == 1 + 2 * 4 + 1
+    assert len(events.read_text().splitlines()) == 1 + 4 + 1  # started, one transition per step, finished
     unlucky = subprocess.run(  # noqa: PLW1510 -- the return code is the assertion
         [sys.executable, str(target), "--path", str(demo), "--quiet", "--set", "PICK.failures=9",
          "--set", "SCAN_TABLE.failures=0"],
@@ -370,20 +370,25 @@ def test_scripted_fake_follows_its_script():
 
 def test_executor_preempts_like_the_runtime(tmp_path):
     import threading
-    import time
+
+    from runtime_support.faults import SleepsUntilPreempted
 
     text = spec_text("p", [("A", "runtime_support.faults", "SleepsUntilPreempted", {"done": "DONE"}, {})], ["DONE"])
     spec = validate_text(text, "p.toml").spec
     module = build_executor(spec, tmp_path)
     events = []
     out = {}
-    thread = threading.Thread(target=lambda: out.setdefault("o", module.run(on_event=events.append)))
+    sleeper = SleepsUntilPreempted(limit_s=10)
+    thread = threading.Thread(
+        target=lambda: out.setdefault("o", module.run(on_event=events.append, states={"A": sleeper})), daemon=True
+    )
     thread.start()
-    while len(events) < 2:
-        time.sleep(0.01)
+    assert sleeper.started.wait(10), "the state never started"  # a deadline, never a busy-wait
     module.request_preempt()
-    thread.join(5)
+    thread.join(10)
+    assert not thread.is_alive()
     assert out["o"] == "PREEMPTED" and events[-1]["result"] == "PREEMPTED"
+    assert [e["event"] for e in events] == ["started", "transition", "finished"] and events[1]["target"] is None
     assert import_file  # the helper is shared with other tests
 
 

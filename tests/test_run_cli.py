@@ -16,7 +16,7 @@ from click.testing import CliRunner
 from runtime_support.specs import single_state, spec_text
 
 from smdl.cli import cli
-from smdl.runtime.engine import Progress
+from smdl.runtime.terminal import Progress
 
 ROOT = Path(__file__).resolve().parent.parent
 DEMO = ROOT / "examples" / "demo"
@@ -64,7 +64,7 @@ def test_set_overrides_arguments_and_events_go_to_stdout():
                     "--set", "SCAN_TABLE.failures=0", *FAST, "--quiet")
     assert result.exit_code == 0 and result.stderr == ""
     events = [json.loads(line) for line in result.stdout.splitlines()]
-    entered = [e["state"] for e in events if e["event"] == "state_entered"]
+    entered = [e["state"] for e in events if e["event"] == "transition"]
     assert entered == ["GO_TO_TABLE", "SCAN_TABLE", "PICK", "PLACE"]
 
 
@@ -160,9 +160,10 @@ def test_spec_folder_is_on_the_path(tmp_path, monkeypatch):
 
 
 def start(tmp_path, class_name, arguments=None):
+    marker = tmp_path / "running"
     spec = write(tmp_path, spec_text(
         "ctrl_c",
-        [("ONLY", "runtime_support.faults", class_name, {"done": "DONE"}, arguments or {})],
+        [("ONLY", "runtime_support.faults", class_name, {"done": "DONE"}, {**(arguments or {}), "marker": str(marker)})],
         ["DONE"],
     ))
     events = tmp_path / "e.jsonl"
@@ -170,9 +171,8 @@ def start(tmp_path, class_name, arguments=None):
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
     deadline = time.monotonic() + 20
-    while time.monotonic() < deadline:
-        if events.exists() and "state_entered" in events.read_text(encoding="utf-8"):
-            break
+    while not marker.exists():
+        assert time.monotonic() < deadline, "the state never started"
         time.sleep(0.02)
     time.sleep(0.1)
     return proc, events
@@ -215,9 +215,9 @@ class Terminal(io.StringIO):
 def test_progress_shows_state_time_and_transitions():
     screen = Terminal()
     progress = Progress(screen, interval=0.01)
-    progress({"event": "started"})
-    progress({"event": "state_entered", "state": "GO_TO_TABLE"})
-    progress({"event": "state_entered", "state": "PICK"})
+    progress({"event": "started", "initial": "GO_TO_TABLE"})
+    progress({"event": "transition", "state": "GO_TO_TABLE", "target": "PICK"})
+    progress({"event": "transition", "state": "PICK", "target": None})
     time.sleep(0.05)
     progress.close()
     text = screen.getvalue()

@@ -162,8 +162,8 @@ def test_constructor_that_raises():
     assert result.message == (
         "state `ONLY`: constructing `runtime_support.faults.ConstructorRaises` raised ValueError: no robot connected"
     )
-    assert kinds(events) == ["started", "state_entered", "error", "finished"]
-    assert "no robot connected" in events[2]["traceback"]
+    assert kinds(events) == ["started", "error", "finished"]
+    assert "no robot connected" in events[1]["traceback"] and events[1]["state"] == "ONLY"
 
 
 # -- semantics --------------------------------------------------------------------------------------
@@ -176,7 +176,7 @@ def test_outcome_picks_transition_and_machine_outcome_ends_run():
     result = Machine(spec, states=states).run(on_event=events.append)
     assert (result.outcome, result.result, result.message) == ("FAILED", "FAILED", None)
     assert result.trace == ["A", "A", "B"]
-    exits = [(e["state"], e["outcome"], e["target"]) for e in events if e["event"] == "state_exited"]
+    exits = [(e["state"], e["outcome"], e["target"]) for e in events if e["event"] == "transition"]
     assert exits == [("A", "again", "A"), ("A", "done", "B"), ("B", "failed", "FAILED")]
     assert events[-1]["outcome"] == "FAILED" and events[-1]["result"] == "FAILED"
 
@@ -258,8 +258,8 @@ def test_state_that_raises():
     result, events = run_text(single_state("Raises"))
     assert result.result == "ERROR" and result.outcome is None and result.trace == ["ONLY"]
     assert result.message == "state `ONLY` raised RuntimeError: gripper jammed"
-    assert kinds(events) == ["started", "state_entered", "error", "finished"]
-    assert "gripper jammed" in events[2]["traceback"] and events[3]["message"] == result.message
+    assert kinds(events) == ["started", "error", "finished"]
+    assert "gripper jammed" in events[1]["traceback"] and events[2]["message"] == result.message
 
 
 def test_unknown_outcome_names_state_value_and_allowed():
@@ -268,8 +268,8 @@ def test_unknown_outcome_names_state_value_and_allowed():
     assert result.message == (
         "state `ONLY` returned `no_such_outcome`, which has no transition; it may return `done`, `failed`"
     )
-    assert kinds(events) == ["started", "state_entered", "state_exited", "error", "finished"]
-    assert events[2]["outcome"] == "no_such_outcome" and events[2]["target"] is None
+    assert kinds(events) == ["started", "transition", "error", "finished"]
+    assert events[1]["outcome"] == "no_such_outcome" and events[1]["target"] is None
 
 
 @pytest.mark.parametrize(("class_name", "shown"), [("NonString", "42 (int)"), ("ReturnsNone", "None (NoneType)")])
@@ -277,7 +277,7 @@ def test_non_string_outcome(class_name, shown):
     result, events = run_text(single_state(class_name))
     assert result.result == "ERROR" and result.outcome is None
     assert result.message == f"state `ONLY` returned {shown} instead of an outcome name; it may return `done`"
-    assert events[2]["event"] == "state_exited" and events[2]["outcome"] is None
+    assert events[1]["event"] == "transition" and events[1]["outcome"] is None
 
 
 def test_unserialisable_userdata_still_gives_events():
@@ -286,7 +286,7 @@ def test_unserialisable_userdata_still_gives_events():
     result, events = run_text(single_state("StoresUnserialisable"))
     assert result.result == "FINISHED"
     lines = [event_json(e) for e in events]
-    assert len(lines) == 4 and "<unlocked _thread.lock object" in lines[-1]
+    assert len(lines) == 3 and "<unlocked _thread.lock object" in lines[-1]
 
 
 # -- preemption -------------------------------------------------------------------------------------
@@ -300,13 +300,13 @@ def _run_in_thread(machine, **kwargs):
 
 
 def test_preempting_a_state_that_waits_for_it():
-    machine = smdl.loads(two_states(first="SleepsUntilPreempted"))
+    from runtime_support.faults import SleepsUntilPreempted
+
+    sleeper = SleepsUntilPreempted()
+    machine = Machine(smdl.loads(two_states()).spec, states={"A": sleeper})
     events = []
     thread, out = _run_in_thread(machine, on_event=events.append)
-    deadline = time.monotonic() + 5
-    while not any(e["event"] == "state_entered" for e in events) and time.monotonic() < deadline:
-        time.sleep(0.01)
-    time.sleep(0.05)
+    assert sleeper.started.wait(5)
     began = time.monotonic()
     machine.request_preempt()
     thread.join(5)
@@ -315,8 +315,8 @@ def test_preempting_a_state_that_waits_for_it():
     assert result.result == "PREEMPTED" and result.outcome is None and result.trace == ["A"]
     assert result.userdata["was_preempted"] is True
     assert result.message == "preempted in state `A`"
-    assert kinds(events) == ["started", "state_entered", "state_exited", "finished"]
-    assert events[2]["target"] is None and events[3]["result"] == "PREEMPTED"
+    assert kinds(events) == ["started", "transition", "finished"]
+    assert events[1]["target"] is None and events[2]["result"] == "PREEMPTED"
 
 
 def test_preempting_a_state_that_ignores_it_ends_when_it_returns():

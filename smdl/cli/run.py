@@ -18,7 +18,8 @@ from smdl.cli import CONTEXT
 @click.option("--userdata", metavar="JSON", help="Initial userdata, a JSON object.")
 @click.option("--set", "assignments", multiple=True, metavar="STATE.ARGUMENT=VALUE",
               help="Override a state's constructor argument; VALUE is JSON, else a string (repeatable).")
-@click.option("--events", metavar="FILE", help="Write monitoring events as JSON lines to FILE (`-` for stdout).")
+@click.option("--events", metavar="FILE",
+              help="Write monitoring events as JSON lines to FILE (`-` for stdout); never the spec itself.")
 @click.option("--success", multiple=True, metavar="OUTCOME",
               help="An outcome that counts as success (repeatable; default: the spec's `success_outcomes`, "
                    "else DONE when declared, else every outcome).")
@@ -35,23 +36,23 @@ def run(spec, paths, userdata, assignments, events, success, quiet):
     3 an error during the run, 130 preempted by Ctrl-C.
     """
     from smdl.cli.common import load_valid_spec
-    from smdl.runtime import engine
+    from smdl.runtime.driver import RunOptions, drive
+    from smdl.runtime.loop import run_machine
     from smdl.runtime.machine import Machine
 
     machine = Machine(load_valid_spec(spec))
     folder = os.path.dirname(os.path.abspath(spec))
-    code = engine.drive(
+    options = RunOptions(
+        userdata=userdata, assignments=assignments, events=events, success=success, quiet=quiet,
+        paths=[*paths, folder], protect=[spec],
+    )
+    code = drive(
         machine.table,
-        lambda table, board, on_event, chosen: engine.run_machine(
+        lambda table, board, on_event, chosen: run_machine(
             table, board, on_event, chosen, machine.states, machine.preemption
         ),
         machine.preemption,
-        userdata=userdata,
-        assignments=assignments,
-        events=events,
-        success=success,
-        quiet=quiet,
-        paths=[*paths, folder],
+        options,
         stdout=sys.stdout,
         stderr=sys.stderr,
     )

@@ -2,14 +2,13 @@
 
 Every value from the spec is turned into Python source here, by
 :func:`smdl.codegen.literal.python_literal`; the template only arranges them. The
-engine's source is embedded as it is, so the executor runs the runtime's own loop.
+runtime's modules are embedded by their syntax trees, so the executor runs the
+runtime's own loop and driver.
 """
 
 from __future__ import annotations
 
-import ast
 import os
-from pathlib import Path
 
 from smdl import __version__
 from smdl.codegen.literal import needs_datetime, python_literal
@@ -18,23 +17,13 @@ TEMPLATE = "executor.py.j2"
 
 
 def engine_source(extra_imports=()) -> str:
-    """The engine module's source without its docstring (the executor has its own).
+    """The runtime's core and driver as one block of source (see :mod:`smdl.codegen.embed`).
 
-    ``extra_imports`` (module names) join the engine's own import block, in the
-    order a linter expects: plain imports sorted, then the ``from`` imports.
+    ``extra_imports`` (module names) join the merged import block.
     """
-    from smdl.runtime import engine
+    from smdl.codegen.embed import embed, runtime_parts
 
-    text = Path(engine.__file__).read_text(encoding="utf-8")
-    tree = ast.parse(text)
-    lines = text.splitlines(keepends=True)
-    imports = [node for node in tree.body if isinstance(node, (ast.Import, ast.ImportFrom))]
-    start, end = imports[0].lineno - 1, imports[-1].end_lineno
-    plain = [line for line in lines[start:end] if line.startswith("import ")]
-    plain += [f"import {name}\n" for name in extra_imports]
-    froms = [line for line in lines[start:end] if line.startswith("from ")]
-    body = "".join(sorted(set(plain)) + froms) + "".join(lines[end:])
-    return body.strip("\n") + "\n"
+    return embed(runtime_parts(), extra_imports)
 
 
 def executor_context(spec, spec_name: str) -> dict:

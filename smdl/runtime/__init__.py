@@ -8,20 +8,12 @@
 See ``docs/runtime.md``.
 """
 
-from smdl.runtime.engine import (
-    ERROR,
-    FAILED,
-    FINISHED,
-    PREEMPTED,
-    EventWriter,
-    Result,
-    Userdata,
-    constructor_arguments,
-    event_json,
-)
 from smdl.runtime.errors import SpecError
+from smdl.runtime.events import EventWriter, event_json
+from smdl.runtime.loading import constructor_arguments
 from smdl.runtime.machine import Machine, load, loads, table_of
 from smdl.runtime.state import State
+from smdl.runtime.table import ERROR, FAILED, FINISHED, PREEMPTED, Result, Userdata
 
 __all__ = [
     "ERROR",

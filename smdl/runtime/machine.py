@@ -5,9 +5,10 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
-from smdl.runtime import engine
-from smdl.runtime.engine import Result, Table
 from smdl.runtime.errors import SpecError
+from smdl.runtime.loading import load_classes
+from smdl.runtime.loop import run_machine
+from smdl.runtime.table import Preemption, Result, Table
 
 
 def table_of(spec) -> Table:
@@ -38,7 +39,7 @@ class Machine:
         self.states = dict(states or {})
         table = table_of(spec)
         self.table = table.with_arguments(arguments) if arguments else table
-        self.preemption = engine.Preemption()
+        self.preemption = Preemption()
 
     @property
     def sm_id(self) -> str:
@@ -46,7 +47,7 @@ class Machine:
 
     def check(self) -> list[str]:
         """Import every state class now; the problems a run would report (empty when none)."""
-        return engine.load_classes(self.table.plan, self.states)[1]
+        return load_classes(self.table.plan, self.states)[1]
 
     def run(
         self,
@@ -60,7 +61,7 @@ class Machine:
         :class:`~smdl.runtime.Userdata` (used as is). ``success`` overrides the spec's
         success outcomes (ValueError for an undeclared one).
         """
-        return engine.run_machine(self.table, userdata, on_event, success, self.states, self.preemption)
+        return run_machine(self.table, userdata, on_event, success, self.states, self.preemption)
 
     def request_preempt(self) -> None:
         """Ask the running state to stop; the run then ends as PREEMPTED. Thread-safe."""

@@ -1,6 +1,13 @@
 """State classes that misbehave in each of the ways a run must survive."""
 
 import threading
+from pathlib import Path
+
+
+def _mark(marker):
+    """Create the file ``marker`` (when given): tells a test in another process that a state runs."""
+    if marker:
+        Path(marker).write_text("running", encoding="utf-8")
 
 
 class Returns:
@@ -70,13 +77,15 @@ class ConstructorRaises:
 class SleepsUntilPreempted:
     """Waits (up to ``limit_s``) until asked to stop, then returns ``done``."""
 
-    def __init__(self, limit_s=30.0, **kwargs):
+    def __init__(self, limit_s=30.0, marker=None, **kwargs):
         self.limit_s = limit_s
+        self.marker = marker
         self.stop = threading.Event()
         self.started = threading.Event()
 
     def execute(self, userdata):
         self.started.set()
+        _mark(self.marker)
         userdata["was_preempted"] = self.stop.wait(self.limit_s)
         return "done"
 
@@ -90,12 +99,14 @@ class SleepsUntilPreempted:
 class IgnoresPreemption:
     """Sleeps ``duration_s`` whatever happens (no ``request_preempt``)."""
 
-    def __init__(self, duration_s=0.3, **kwargs):
+    def __init__(self, duration_s=0.3, marker=None, **kwargs):
         self.duration_s = duration_s
+        self.marker = marker
         self.started = threading.Event()
 
     def execute(self, userdata):
         self.started.set()
+        _mark(self.marker)
         threading.Event().wait(self.duration_s)
         return "done"
 

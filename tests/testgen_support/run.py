@@ -35,7 +35,7 @@ def taken_transitions(module_path, folder):
 
     def recording(states, on_event):
         def both(event):
-            if event["event"] == "state_exited" and event.get("target") is not None:
+            if event["event"] == "transition" and event.get("target") is not None:
                 taken.add((event["state"], event["outcome"], event["target"]))
             on_event(event)
 

@@ -9,7 +9,9 @@ Run it with ``python THIS_FILE.py`` (``--help`` for the options), or import it a
 import argparse
 import importlib
 import inspect
+import itertools
 import json
+import math
 import os
 import signal
 import sys
@@ -20,19 +22,84 @@ import uuid
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any
 
+# -- smdl.exit_codes -----------------------------------------------------------------------------
+
+
+OK = 0  # clean: no findings, no drift, the run ended with a success outcome
+FINDINGS = 1  # validate found problems; --check found drift; a run ended with another outcome
+USAGE = 2  # bad options, a file that cannot be read or written, a spec with errors
+RUN_ERROR = 3  # a run could not start or a state failed (import, construction, exception)
+INTERRUPTED = 130  # the run was stopped by Ctrl-C / preemption (128 + SIGINT)
+
+
+# -- smdl.fileio ---------------------------------------------------------------------------------
+
+
+def same_file(output, inputs) -> str | None:
+    """The first of ``inputs`` that ``output`` would overwrite (same file, links followed), else None.
+
+    Commands refuse such an output: writing a diagram or an executor over the spec it
+    came from would destroy the user's source.
+    """
+    output = os.fspath(output)
+    for source in inputs:
+        source = os.fspath(source)
+        if source == "-" or output == "-":
+            continue
+        try:
+            if os.path.samefile(output, source):
+                return source
+        except OSError:
+            # The output does not exist yet (nothing to overwrite) or cannot be examined.
+            if os.path.realpath(output) == os.path.realpath(source):
+                return source
+    return None
+
+
+# -- smdl.runtime.text ---------------------------------------------------------------------------
+
+
+def safe_repr(value: object) -> str:
+    """``repr(value)``, or a description of the value when its ``__repr__`` raises."""
+    try:
+        return repr(value)
+    except Exception as exc:  # noqa: BLE001 -- hostile user objects are described, not trusted
+        return f"<{type(value).__name__} object whose repr raised {type(exc).__name__}>"
+
+
+def safe_str(value: object) -> str:
+    """``str(value)``, falling back to :func:`safe_repr` when ``__str__`` raises."""
+    if type(value) is str:
+        return value
+    try:
+        return str(value)
+    except Exception:  # noqa: BLE001 -- see safe_repr
+        return safe_repr(value)
+
+
+def describe(exc: BaseException) -> str:
+    """``Type: message`` (just ``Type`` when the message is empty) for an exception."""
+    name = type(exc).__name__
+    text = safe_str(exc)
+    return f"{name}: {text}" if text else name
+
+
+def plain_outcome(value: object) -> str | None:
+    """A returned outcome as a plain ``str`` (a str subclass is copied), else None."""
+    if type(value) is str:
+        return value
+    if isinstance(value, str):
+        return str.__str__(value)
+    return None
+
+
+# -- smdl.runtime.table --------------------------------------------------------------------------
+
+
 FINISHED = "FINISHED"
 FAILED = "FAILED"
 PREEMPTED = "PREEMPTED"
 ERROR = "ERROR"
-
-EXIT_SUCCESS = 0
-EXIT_OTHER_OUTCOME = 1
-EXIT_USAGE = 2
-EXIT_RUN_ERROR = 3
-EXIT_INTERRUPTED = 130
-
-Event = dict[str, Any]
-OnEvent = Callable[[Event], Any] | None
 # state name -> (module, class, constructor arguments)
 Plan = Mapping[str, tuple[str, str, Mapping[str, Any]]]
 
@@ -109,16 +176,18 @@ class Result:
         return self.result == FINISHED
 
     def __repr__(self) -> str:
+        # Result first and the message always shown: an ERROR must not pass unnoticed. No
+        # duration or id, so that printing a result gives the same text on every run.
         return (
-            f"Result(outcome={self.outcome!r}, result={self.result!r}, "
-            f"states={len(self.trace)}, duration_s={self.duration_s:.6f}, message={self.message!r})"
+            f"Result(result={self.result!r}, outcome={self.outcome!r}, message={self.message!r}, "
+            f"states={len(self.trace)})"
         )
 
 
 class Table:
     """A machine as the engine sees it: names, transitions and how to build each state."""
 
-    __slots__ = ("initial", "outcomes", "plan", "sm_id", "success", "transitions")
+    __slots__ = ("_protos", "initial", "outcomes", "plan", "sm_id", "success", "transitions")
 
     def __init__(
         self,
@@ -135,6 +204,7 @@ class Table:
         self.transitions = transitions
         self.plan = plan
         self.success = tuple(success)
+        self._protos: dict[str, dict[str, dict[str, Any]]] | None = None
 
     def structure(self) -> list[dict[str, str]]:
         """Every transition as ``{source, target, name}``, in document order."""
@@ -143,6 +213,26 @@ class Table:
             for source, row in self.transitions.items()
             for outcome, target in row.items()
         ]
+
+    def transition_events(self) -> dict[str, dict[str, dict[str, Any]]]:
+        """For each state and outcome, the ``transition`` event with its fixed fields filled in.
+
+        The run loop copies one per step and sets ``seq``, ``stamp`` and ``duration_s``:
+        copying a prepared dict costs about half of building one, and the step event is
+        what the speed of a watched run depends on. Built once per table.
+        """
+        if self._protos is None:
+            self._protos = {
+                state: {
+                    outcome: {
+                        "event": "transition", "seq": 0, "stamp": 0.0, "state": state,
+                        "outcome": outcome, "target": target, "duration_s": 0.0,
+                    }
+                    for outcome, target in row.items()
+                }
+                for state, row in self.transitions.items()
+            }
+        return self._protos
 
     def with_arguments(self, overrides: Mapping[str, Mapping[str, Any]]) -> "Table":
         """A copy whose states get ``overrides[state]`` on top of their arguments."""
@@ -175,9 +265,12 @@ class Preemption:
             return
         trace, instances = running
         if trace:
-            ask = getattr(instances.get(trace[-1]), "request_preempt", None)
-            if callable(ask):
-                ask()
+            try:
+                ask = getattr(instances.get(trace[-1]), "request_preempt", None)
+                if callable(ask):
+                    ask()
+            except Exception:  # noqa: BLE001, S110 -- the flag is set: the run still ends PREEMPTED
+                pass
 
 
 def check_success(success: Iterable[str], outcomes: Sequence[str]) -> tuple[str, ...]:
@@ -190,6 +283,46 @@ def check_success(success: Iterable[str], outcomes: Sequence[str]) -> tuple[str,
     return chosen
 
 
+# -- smdl.runtime.loading ------------------------------------------------------------------------
+
+
+_NAMED = (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)
+
+
+class StateFault(Exception):
+    """A state could not be built or run: ``message`` for people, ``details`` a traceback or None."""
+
+    def __init__(self, message: str, details: str | None = None) -> None:
+        super().__init__(message)
+        self.message = message
+        self.details = details
+
+
+def _import(module_name: str) -> Any:
+    """The module, or the exception importing it raised (KeyboardInterrupt propagates)."""
+    try:
+        return importlib.import_module(module_name)
+    except KeyboardInterrupt:
+        raise
+    except BaseException as exc:  # noqa: BLE001 -- SystemExit from a module is a problem too
+        return exc
+
+
+def _class_problem(module: Any, module_name: str, class_name: str) -> tuple[Any, str | None]:
+    """The class named ``class_name`` in ``module``, or why there is none."""
+    if isinstance(module, BaseException):
+        return None, f"cannot import module `{module_name}` ({describe(module)})"
+    try:
+        cls = getattr(module, class_name, None)
+    except KeyboardInterrupt:
+        raise
+    except BaseException as exc:  # noqa: BLE001 -- a module __getattr__ that raises
+        return None, f"looking up `{class_name}` in module `{module_name}` raised {describe(exc)}"
+    if cls is None or not callable(cls):
+        return None, f"module `{module_name}` has no class `{class_name}`"
+    return cls, None
+
+
 def load_classes(plan: Plan, ready: Mapping[str, Any]) -> tuple[dict[str, Any], list[str]]:
     """Import every state class before any state runs; all problems are reported at once."""
     modules: dict[str, Any] = {}
@@ -199,55 +332,52 @@ def load_classes(plan: Plan, ready: Mapping[str, Any]) -> tuple[dict[str, Any], 
         if name in ready:
             continue
         if module_name not in modules:
-            try:
-                modules[module_name] = importlib.import_module(module_name)
-            except Exception as exc:  # noqa: BLE001 -- any import error is reported as data
-                modules[module_name] = exc
-        module = modules[module_name]
-        if isinstance(module, BaseException):
-            why = f"{type(module).__name__}: {module}"
-            problems.append(f"state `{name}`: cannot import module `{module_name}` ({why})")
-            continue
-        cls = getattr(module, class_name, None)
-        if cls is None or not callable(cls):
-            problems.append(f"state `{name}`: module `{module_name}` has no class `{class_name}`")
-            continue
-        mismatch = _arguments_mismatch(cls, arguments)
-        if mismatch:
-            problems.append(f"state `{name}`: `{module_name}.{class_name}` {mismatch}")
+            modules[module_name] = _import(module_name)
+        cls, problem = _class_problem(modules[module_name], module_name, class_name)
+        if problem is None:
+            mismatch = _arguments_mismatch(cls, arguments)
+            problem = f"`{module_name}.{class_name}` {mismatch}" if mismatch else None
+        if problem is not None:
+            problems.append(f"state `{name}`: {problem}")
             continue
         classes[name] = cls
     return classes, problems
 
 
-def constructor_arguments(cls: Any, arguments: Mapping[str, Any], sm_id: str, state_name: str) -> dict[str, Any]:
-    """The state's arguments plus ``sm_id`` and ``state_name`` where the constructor accepts them."""
+def constructor_kwargs(cls: Any, arguments: Mapping[str, Any], context: Mapping[str, Any]) -> dict[str, Any]:
+    """The spec's arguments plus each ``context`` entry the constructor accepts by name.
+
+    A context entry is given when the constructor has a parameter of that name (or
+    ``**kwargs``) and the arguments do not already hold it: the spec wins.
+    """
     kwargs = dict(arguments)
     parameters = _parameters(cls)
     if parameters is None:
         return kwargs
     open_ended = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in parameters.values())
-    for key, value in (("sm_id", sm_id), ("state_name", state_name)):
-        named = key in parameters and parameters[key].kind in (
-            inspect.Parameter.POSITIONAL_OR_KEYWORD,
-            inspect.Parameter.KEYWORD_ONLY,
-        )
+    for key, value in context.items():
+        named = key in parameters and parameters[key].kind in _NAMED
         if key not in kwargs and (open_ended or named):
             kwargs[key] = value
     return kwargs
 
 
+def constructor_arguments(cls: Any, arguments: Mapping[str, Any], sm_id: str, state_name: str) -> dict[str, Any]:
+    """The state's arguments plus ``sm_id`` and ``state_name`` where the constructor accepts them."""
+    return constructor_kwargs(cls, arguments, {"sm_id": sm_id, "state_name": state_name})
+
+
 def _parameters(cls: Any) -> Mapping[str, inspect.Parameter] | None:
     try:
         return inspect.signature(cls).parameters
-    except (TypeError, ValueError):  # builtins and C types may have no signature
+    except Exception:  # noqa: BLE001 -- builtins, C types and odd classes may have no signature
         return None
 
 
 def _arguments_mismatch(cls: Any, arguments: Mapping[str, Any]) -> str | None:
     try:
         signature = inspect.signature(cls)
-    except (TypeError, ValueError):
+    except Exception:  # noqa: BLE001 -- see _parameters: then nothing can be checked
         return None
     try:
         signature.bind(**constructor_arguments(cls, arguments, "", ""))
@@ -256,156 +386,100 @@ def _arguments_mismatch(cls: Any, arguments: Mapping[str, Any]) -> str | None:
     return None
 
 
-def allowed_outcomes(row: Mapping[str, str]) -> str:
-    return ", ".join(f"`{name}`" for name in row) or "nothing (it has no transitions)"
+class Builder:
+    """Builds each state of a plan from its loaded class, on first entry.
 
-
-def _bad_outcome_message(name: str, returned: Any, row: Mapping[str, str]) -> str:
-    if isinstance(returned, str):
-        what = f"returned `{returned}`, which has no transition"
-    else:
-        what = f"returned {returned!r} ({type(returned).__name__}) instead of an outcome name"
-    return f"state `{name}` {what}; it may return {allowed_outcomes(row)}"
-
-
-def run_machine(
-    table: Table,
-    userdata: Any = None,
-    on_event: OnEvent = None,
-    success: Iterable[str] | None = None,
-    states: Mapping[str, Any] | None = None,
-    preemption: Preemption | None = None,
-) -> Result:
-    """Run ``table`` once from its initial state; never raises for a fault of a state.
-
-    ``states`` maps state names to ready objects (neither imported nor constructed).
-    A KeyboardInterrupt from a state ends the run as PREEMPTED: the final events are
-    emitted, then it propagates.
+    The run loop only asks ``build(name)`` for an object with ``execute(userdata)``; what
+    the object is (a user's class, later a nested machine) is decided here.
     """
-    emit = on_event
-    sm_id = table.sm_id
-    run_id = uuid.uuid4().hex
-    board = userdata if isinstance(userdata, Userdata) else Userdata(userdata)
-    successes = frozenset(check_success(table.success if success is None else success, table.outcomes))
-    control = preemption if preemption is not None else Preemption()
-    trace: list[str] = []
-    instances: dict[str, Any] = dict(states) if states else {}
-    started = time.perf_counter()
 
-    def end(outcome: str | None, result: str, message: str | None = None, state: str | None = None) -> Result:
-        duration = time.perf_counter() - started
-        if emit is not None:
-            emit({
-                "event": "finished", "run_id": run_id, "stamp": time.time(), "sm_id": sm_id,
-                "state": state, "outcome": outcome, "result": result, "duration_s": duration,
-                "message": message, "userdata": board.as_dict(),
-            })
-        return Result(outcome, result, trace, duration, message, board, run_id)
+    __slots__ = ("classes", "plan", "sm_id")
 
-    def fail(state: str | None, message: str, details: str | None) -> Result:
-        if emit is not None:
-            emit({
-                "event": "error", "run_id": run_id, "stamp": time.time(), "sm_id": sm_id,
-                "state": state, "message": message, "traceback": details,
-            })
-        return end(None, ERROR, message, state)
+    def __init__(self, plan: Plan, classes: Mapping[str, Any], sm_id: str) -> None:
+        self.plan = plan
+        self.classes = classes
+        self.sm_id = sm_id
 
-    def exited(state: str, outcome: str | None, target: str | None, entered: float) -> None:
-        if emit is not None:
-            left = time.time()
-            emit({
-                "event": "state_exited", "run_id": run_id, "stamp": left, "sm_id": sm_id,
-                "state": state, "outcome": outcome, "target": target, "duration_s": left - entered,
-            })
-
-    def preempted(state: str, returned: Any, entered: float, ran: bool) -> Result:
-        if ran:
-            exited(state, returned if isinstance(returned, str) else None, None, entered)
-        stop = getattr(instances.get(state), "service_preempt", None)
-        if callable(stop):
-            stop()
-        return end(None, PREEMPTED, f"preempted in state `{state}`", state)
-
-    if emit is not None:
-        emit({
-            "event": "started", "run_id": run_id, "stamp": time.time(), "sm_id": sm_id,
-            "initial": table.initial, "transitions": table.structure(),
-        })
-    try:
-        classes, problems = load_classes(table.plan, instances)
-    except KeyboardInterrupt:
-        end(None, PREEMPTED, "interrupted while importing the state classes", None)
-        raise
-    if problems:
-        return fail(None, "; ".join(problems), None)
-
-    rows = table.transitions
-    for described in rows:
-        instances.setdefault(described, None)  # None until constructed on first entry
-    ends = frozenset(table.outcomes)
-    plan = table.plan
-    append = trace.append
-    clock = time.time
-    name = table.initial
-    entered = clock()
-    control.running = (trace, instances)
-    try:
-        while True:
-            append(name)
-            if emit is not None:
-                # One clock reading per transition: a state is entered when the previous one left.
-                emit({"event": "state_entered", "run_id": run_id, "stamp": entered, "sm_id": sm_id, "state": name})
-            state = instances[name]
-            if state is None:  # first entry: construct it
-                module_name, class_name, arguments = plan[name]
-                cls = classes[name]
-                try:
-                    state = instances[name] = cls(**constructor_arguments(cls, arguments, sm_id, name))
-                except Exception as exc:  # noqa: BLE001 -- a state's fault ends the run as data
-                    why = f"{type(exc).__name__}: {exc}"
-                    message = f"state `{name}`: constructing `{module_name}.{class_name}` raised {why}"
-                    return fail(name, message, traceback.format_exc())
-            if control.requested:
-                return preempted(name, None, entered, False)
-            try:
-                returned = state.execute(board)
-            except Exception as exc:  # noqa: BLE001 -- a state's fault ends the run as data
-                message = f"state `{name}` raised {type(exc).__name__}: {exc}"
-                return fail(name, message, traceback.format_exc())
-            if control.requested:
-                return preempted(name, returned, entered, True)
-            try:
-                target = rows[name][returned]
-            except (KeyError, TypeError):
-                exited(name, returned if isinstance(returned, str) else None, None, entered)
-                return fail(name, _bad_outcome_message(name, returned, rows[name]), None)
-            if emit is not None:
-                left = clock()
-                emit({
-                    "event": "state_exited", "run_id": run_id, "stamp": left, "sm_id": sm_id,
-                    "state": name, "outcome": returned, "target": target, "duration_s": left - entered,
-                })
-                entered = left
-            if target in ends:
-                return end(target, FINISHED if target in successes else FAILED, None, name)
-            name = target
-    except KeyboardInterrupt:
-        end(None, PREEMPTED, f"interrupted in state `{name}`", name)
-        raise
-    finally:
-        control.running = None
-        control.requested = False
+    def __call__(self, name: str) -> Any:
+        module_name, class_name, arguments = self.plan[name]
+        cls = self.classes[name]
+        try:
+            return cls(**constructor_kwargs(cls, arguments, {"sm_id": self.sm_id, "state_name": name}))
+        except KeyboardInterrupt:
+            raise
+        except BaseException as exc:  # noqa: BLE001 -- a state's fault ends the run as data
+            message = f"state `{name}`: constructing `{module_name}.{class_name}` raised {describe(exc)}"
+            raise StateFault(message, traceback.format_exc()) from None
 
 
-def _json_fallback(value: Any) -> Any:
+# -- smdl.runtime.events -------------------------------------------------------------------------
+
+
+Event = dict[str, Any]
+OnEvent = Callable[[Event], Any] | None
+MAX_DEPTH = 100
+
+
+def _fallback(value: Any) -> Any:
     if isinstance(value, (set, frozenset, tuple)):
         return list(value)
     return repr(value)
 
 
 def event_json(event: Event) -> str:
-    """One event as one line of JSON; values JSON cannot hold are written as their repr."""
-    return json.dumps(event, default=_json_fallback, ensure_ascii=False)
+    """One event as one line of strict JSON; never raises for what the event holds."""
+    try:
+        return json.dumps(event, default=_fallback, ensure_ascii=False, allow_nan=False)
+    except Exception:  # noqa: BLE001 -- anything a value can do wrong: write it the slow, safe way
+        return json.dumps(plain_json(event), ensure_ascii=False, allow_nan=False)
+
+
+def plain_json(value: Any, depth: int = 0, seen: frozenset[int] = frozenset()) -> Any:
+    """``value`` as JSON-able values only, by the rules of this module's docstring."""
+    if value is None or isinstance(value, bool):
+        return value
+    if isinstance(value, str):
+        return str.__str__(value)
+    if isinstance(value, int):
+        return _int(value)
+    if isinstance(value, float):
+        return _float(value)
+    if depth >= MAX_DEPTH:
+        return "<nested too deeply>"
+    if isinstance(value, (dict, list, tuple, set, frozenset)):
+        if id(value) in seen:
+            return "<circular reference>"
+        inner = seen | {id(value)}
+        if isinstance(value, dict):
+            return {_key(key): plain_json(item, depth + 1, inner) for key, item in list(value.items())}
+        return [plain_json(item, depth + 1, inner) for item in list(value)]
+    return safe_repr(value)
+
+
+def _int(value: int) -> Any:
+    try:
+        json.dumps(value)
+    except ValueError:  # more digits than int-to-text conversion allows
+        return f"<int of {value.bit_length()} bits>"
+    return int(value)
+
+
+def _float(value: float) -> Any:
+    if math.isnan(value):
+        return "NaN"
+    if math.isinf(value):
+        return "Infinity" if value > 0 else "-Infinity"
+    return float(value)
+
+
+def _key(key: Any) -> str:
+    """A dict key as JSON writes it (``true``, ``1``, ``null``); other keys as their repr."""
+    if isinstance(key, str):
+        return str.__str__(key)
+    if key is None or isinstance(key, (bool, int, float)):
+        plain = plain_json(key)
+        return plain if isinstance(plain, str) else json.dumps(plain)
+    return safe_repr(key)
 
 
 class EventWriter:
@@ -434,56 +508,191 @@ def fan_out(*callbacks: OnEvent) -> OnEvent:
     return emit
 
 
-def parse_userdata(text: str | None) -> dict[str, Any]:
-    """``--userdata JSON``: a JSON object; raises ValueError with a readable message."""
+# -- smdl.runtime.loop ---------------------------------------------------------------------------
+
+
+# How one table's loop ended: (machine outcome or None, PREEMPTED / ERROR or None, message, last state)
+Ending = tuple[str | None, str | None, str | None, str | None]
+
+
+class Run:
+    """What the states of one run share: the blackboard, the events and preemption."""
+
+    __slots__ = ("board", "control", "emit", "seq")
+
+    def __init__(self, board: Userdata, emit: OnEvent, control: Preemption) -> None:
+        self.board = board
+        self.emit = emit
+        self.control = control
+        self.seq = itertools.count()
+
+    def fault(self, state: str | None, message: str, details: str | None) -> Ending:
+        """Report an error (an ``error`` event) and end the loop with it."""
+        if self.emit is not None:
+            self.emit({
+                "event": "error", "seq": next(self.seq), "stamp": time.time(),
+                "state": state, "message": message, "traceback": details,
+            })
+        return None, ERROR, message, state
+
+    def stopped(self, state: str, returned: Any, entered: float | None) -> None:
+        """A ``transition`` event with no target: the state returned, but no transition is taken."""
+        if self.emit is not None and entered is not None:
+            left = time.time()
+            self.emit({
+                "event": "transition", "seq": next(self.seq), "stamp": left, "state": state,
+                "outcome": plain_outcome(returned), "target": None, "duration_s": left - entered,
+            })
+
+
+def allowed_outcomes(row: Mapping[str, str]) -> str:
+    return ", ".join(f"`{name}`" for name in row) or "nothing (it has no transitions)"
+
+
+def bad_outcome_message(name: str, returned: Any, row: Mapping[str, str], why: BaseException) -> str:
+    """Why ``returned`` picks no transition of state ``name``, and what it may return."""
+    text = plain_outcome(returned)
     if text is None:
-        return {}
+        what = f"returned {safe_repr(returned)} ({type(returned).__name__}) instead of an outcome name"
+    elif isinstance(why, KeyError):
+        what = f"returned `{text}`, which has no transition"
+    else:  # a str subclass whose __hash__ or __eq__ raised
+        what = f"returned `{text}` ({type(returned).__name__}), which cannot be looked up ({describe(why)})"
+    return f"state `{name}` {what}; it may return {allowed_outcomes(row)}"
+
+
+def _preempted(run: Run, instances: Mapping[str, Any], name: str, returned: Any, entered: float | None) -> Ending:
+    run.stopped(name, returned, entered)
     try:
-        value = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"--userdata is not valid JSON ({exc})") from None
-    if not isinstance(value, dict):
-        raise TypeError("--userdata must be a JSON object, for example '{\"count\": 1}'")
-    return value
+        stop = getattr(instances.get(name), "service_preempt", None)
+        if callable(stop):
+            stop()
+    except Exception:  # noqa: BLE001, S110 -- the run ends PREEMPTED all the same
+        pass
+    return None, PREEMPTED, f"preempted in state `{name}`", name
 
 
-def parse_assignments(items: Iterable[str], states: Iterable[str]) -> dict[str, dict[str, Any]]:
-    """``--set STATE.ARGUMENT=VALUE`` options; VALUE is JSON when it parses, else a string."""
-    known = list(states)
-    overrides: dict[str, dict[str, Any]] = {}
-    for item in items:
-        key, equals, raw = item.partition("=")
-        state, dot, argument = key.rpartition(".")
-        if not equals or not dot or not state or not argument:
-            raise ValueError(f"--set {item!r}: expected STATE.ARGUMENT=VALUE")
-        if state not in known:
-            raise ValueError(f"--set {item!r}: no state `{state}` (states: {', '.join(known)})")
+def run_steps(table: Table, run: Run, instances: dict[str, Any], build: Callable[[str], Any],
+              trace: list[str]) -> Ending:
+    """Run ``table`` from its initial state until an outcome, a fault or preemption.
+
+    ``instances`` holds the state objects by name (None: not built yet); entered names
+    are appended to ``trace``. Emits one ``transition`` event per step (and ``error``);
+    a KeyboardInterrupt propagates. Speed matters here: one step of a no-op state costs
+    about as much as building one small dict, so the loop keeps to locals.
+    """
+    rows = table.transitions
+    ends = frozenset(table.outcomes)
+    emit = run.emit
+    protos = table.transition_events() if emit is not None else {}
+    seq = run.seq
+    board = run.board
+    control = run.control
+    append = trace.append
+    clock = time.time
+    name = table.initial
+    entered = clock()
+    while True:
+        append(name)
+        state = instances[name]
+        if state is None:  # first entry: build it
+            try:
+                state = instances[name] = build(name)
+            except StateFault as fault:
+                return run.fault(name, fault.message, fault.details)
+        if control.requested:
+            return _preempted(run, instances, name, None, None)
         try:
-            value = json.loads(raw)
-        except json.JSONDecodeError:
-            value = raw
-        overrides.setdefault(state, {})[argument] = value
-    return overrides
+            returned = state.execute(board)
+        except KeyboardInterrupt:
+            raise
+        except BaseException as exc:  # noqa: BLE001 -- SystemExit and GeneratorExit from a state too
+            return run.fault(name, f"state `{name}` raised {describe(exc)}", traceback.format_exc())
+        if control.requested:
+            return _preempted(run, instances, name, returned, entered)
+        try:
+            target = rows[name][returned]
+        except KeyboardInterrupt:
+            raise
+        except BaseException as exc:  # noqa: BLE001 -- KeyError, TypeError, or a hostile __hash__
+            run.stopped(name, returned, entered)
+            return run.fault(name, bad_outcome_message(name, returned, rows[name], exc), None)
+        if emit is not None:
+            left = clock()
+            event = protos[name][returned].copy()
+            event["seq"] = next(seq)
+            event["stamp"] = left
+            event["duration_s"] = left - entered
+            emit(event)
+            entered = left
+        if target in ends:
+            return target, None, None, name
+        name = target
 
 
-def exit_code(result: Result) -> int:
-    """0 a success outcome, 1 another outcome, 3 an error, 130 preempted."""
-    return {
-        FINISHED: EXIT_SUCCESS,
-        FAILED: EXIT_OTHER_OUTCOME,
-        PREEMPTED: EXIT_INTERRUPTED,
-    }.get(result.result, EXIT_RUN_ERROR)
+def run_machine(
+    table: Table,
+    userdata: Any = None,
+    on_event: OnEvent = None,
+    success: Iterable[str] | None = None,
+    states: Mapping[str, Any] | None = None,
+    preemption: Preemption | None = None,
+) -> Result:
+    """Run ``table`` once from its initial state; never raises for a fault of a state.
+
+    ``states`` maps state names to ready objects (neither imported nor constructed).
+    A KeyboardInterrupt from a state ends the run as PREEMPTED: the final events are
+    emitted, then it propagates.
+    """
+    board = userdata if isinstance(userdata, Userdata) else Userdata(userdata)
+    successes = frozenset(check_success(table.success if success is None else success, table.outcomes))
+    control = preemption if preemption is not None else Preemption()
+    run = Run(board, on_event, control)
+    run_id = uuid.uuid4().hex
+    trace: list[str] = []
+    instances: dict[str, Any] = dict(states) if states else {}
+    started = time.perf_counter()
+
+    def end(ending: Ending) -> Result:
+        outcome, failure, message, state = ending
+        result = failure or (FINISHED if outcome in successes else FAILED)
+        duration = time.perf_counter() - started
+        if on_event is not None:
+            on_event({
+                "event": "finished", "seq": next(run.seq), "stamp": time.time(), "run_id": run_id,
+                "sm_id": table.sm_id, "state": state, "outcome": outcome, "result": result,
+                "duration_s": duration, "message": message, "userdata": board.as_dict(),
+            })
+        return Result(outcome, result, trace, duration, message, board, run_id)
+
+    if on_event is not None:
+        on_event({
+            "event": "started", "seq": next(run.seq), "stamp": time.time(), "run_id": run_id,
+            "sm_id": table.sm_id, "initial": table.initial, "transitions": table.structure(),
+        })
+    try:
+        classes, problems = load_classes(table.plan, instances)
+    except KeyboardInterrupt:
+        end((None, PREEMPTED, "interrupted while importing the state classes", None))
+        raise
+    if problems:
+        return end(run.fault(None, "; ".join(problems), None))
+    for described in table.transitions:
+        instances.setdefault(described, None)  # None until built on first entry
+    control.running = (trace, instances)
+    try:
+        ending = run_steps(table, run, instances, Builder(table.plan, classes, table.sm_id), trace)
+    except KeyboardInterrupt:
+        last = trace[-1] if trace else None
+        end((None, PREEMPTED, f"interrupted in state `{last}`", last))
+        raise
+    finally:
+        control.running = None
+        control.requested = False
+    return end(ending)
 
 
-def summary_line(table: Table, result: Result) -> str:
-    transitions = max(len(result.trace) - 1, 0)
-    head = f"{table.sm_id}: {result.result}"
-    if result.outcome is not None:
-        head += f" with outcome `{result.outcome}`"
-    head += f" after {len(result.trace)} state(s), {transitions} transition(s), {result.duration_s:.3f}s"
-    if result.message:
-        head += f": {result.message}"
-    return head
+# -- smdl.runtime.terminal -----------------------------------------------------------------------
 
 
 class Progress:
@@ -502,14 +711,18 @@ class Progress:
     def __call__(self, event: Event) -> None:
         kind = event["event"]
         with self.lock:
-            if kind == "state_entered":
-                if self.state is not None:
-                    self.transitions += 1
-                self.state = event["state"]
-                self.since = time.monotonic()
-                if not self.thread.is_alive():
-                    self.thread.start()
+            if kind == "started":
+                self._enter(event["initial"])
+            elif kind == "transition" and event["target"] is not None:
+                self.transitions += 1
+                self._enter(event["target"])
             self._draw()
+
+    def _enter(self, state: str) -> None:
+        self.state = state
+        self.since = time.monotonic()
+        if not self.thread.is_alive():
+            self.thread.start()
 
     def _tick(self) -> None:
         while not self.done.wait(self.interval):
@@ -525,6 +738,8 @@ class Progress:
 
     def close(self) -> None:
         with self.lock:
+            if self.done.is_set():
+                return
             self.done.set()
             if self.state is not None:
                 self.stream.write("\r\x1b[K")
@@ -557,80 +772,199 @@ class CtrlC:
         self.preemption.request()
 
 
+def is_terminal(stream: Any) -> bool:
+    try:
+        return bool(stream.isatty()) and os.environ.get("TERM") != "dumb"
+    except (AttributeError, ValueError):
+        return False
+
+
+# -- smdl.runtime.driver -------------------------------------------------------------------------
+
+
+Runner = Callable[[Table, Any, OnEvent, Sequence[str] | None], Result]
+
+
+class RunOptions:
+    """The options of one command-line run, however they were parsed.
+
+    ``protect`` names files the events must never overwrite (the spec, the executor).
+    """
+
+    __slots__ = ("assignments", "events", "paths", "protect", "quiet", "success", "userdata")
+
+    def __init__(
+        self,
+        userdata: str | None = None,
+        assignments: Sequence[str] = (),
+        events: str | None = None,
+        success: Sequence[str] = (),
+        quiet: bool = False,
+        paths: Sequence[str] = (),
+        protect: Sequence[str] = (),
+    ) -> None:
+        self.userdata = userdata
+        self.assignments = tuple(assignments)
+        self.events = events
+        self.success = tuple(success)
+        self.quiet = quiet
+        self.paths = tuple(paths)
+        self.protect = tuple(protect)
+
+
+class UsageProblem(Exception):
+    """A bad option value: reported as ``smdl: MESSAGE``, exit 2."""
+
+
+def _json(text: str, option: str) -> Any:
+    """``text`` parsed as JSON; UsageProblem for text nested deeper than the parser goes."""
+    try:
+        return json.loads(text)
+    except RecursionError:
+        raise UsageProblem(f"{option}: the JSON is nested too deeply") from None
+
+
+def parse_userdata(text: str | None) -> dict[str, Any]:
+    """``--userdata JSON``: a JSON object."""
+    if text is None:
+        return {}
+    try:
+        value = _json(text, "--userdata")
+    except ValueError as exc:  # JSONDecodeError, or an int with too many digits
+        raise UsageProblem(f"--userdata is not valid JSON ({exc})") from None
+    if not isinstance(value, dict):
+        raise UsageProblem("--userdata must be a JSON object, for example '{\"count\": 1}'")
+    return value
+
+
+def parse_assignments(items: Iterable[str], states: Iterable[str]) -> dict[str, dict[str, Any]]:
+    """``--set STATE.ARGUMENT=VALUE`` options; VALUE is JSON when it parses, else a string."""
+    known = list(states)
+    overrides: dict[str, dict[str, Any]] = {}
+    for item in items:
+        key, equals, raw = item.partition("=")
+        state, dot, argument = key.rpartition(".")
+        if not equals or not dot or not state or not argument:
+            raise UsageProblem(f"--set {item!r}: expected STATE.ARGUMENT=VALUE")
+        if state not in known:
+            raise UsageProblem(f"--set {item!r}: no state `{state}` (states: {', '.join(known)})")
+        try:
+            value = _json(raw, f"--set {key}")
+        except json.JSONDecodeError:
+            value = raw
+        except ValueError as exc:  # an int with too many digits
+            raise UsageProblem(f"--set {key}: {exc}") from None
+        overrides.setdefault(state, {})[argument] = value
+    return overrides
+
+
+def exit_code(result: Result) -> int:
+    """0 a success outcome, 1 another outcome, 3 an error, 130 preempted."""
+    return {FINISHED: OK, FAILED: FINDINGS, PREEMPTED: INTERRUPTED}.get(result.result, RUN_ERROR)
+
+
+def summary_line(table: Table, result: Result) -> str:
+    transitions = max(len(result.trace) - 1, 0)
+    head = f"{table.sm_id}: {result.result}"
+    if result.outcome is not None:
+        head += f" with outcome `{result.outcome}`"
+    head += f" after {len(result.trace)} state(s), {transitions} transition(s), {result.duration_s:.3f}s"
+    if result.message:
+        head += f": {result.message}"
+    return head
+
+
+def _prepare(table: Table, options: RunOptions) -> tuple[Table, dict[str, Any], tuple[str, ...] | None]:
+    board = parse_userdata(options.userdata)
+    overrides = parse_assignments(options.assignments, table.plan)
+    try:
+        chosen = check_success(options.success, table.outcomes) if options.success else None
+    except ValueError as exc:
+        raise UsageProblem(str(exc)) from None
+    return (table.with_arguments(overrides) if overrides else table), board, chosen
+
+
+def _open_events(target: str | None, protect: Sequence[str], stdout: Any) -> tuple[Any, OnEvent]:
+    """The events file (or None) and its writer; UsageProblem when it cannot or must not be written."""
+    if not target:
+        return None, None
+    if target == "-":
+        return None, EventWriter(stdout)
+    overwritten = same_file(target, protect)
+    if overwritten is not None:
+        raise UsageProblem(f"--events {target!r} would overwrite `{overwritten}`, the file being run: refusing")
+    try:
+        handle = open(target, "w", encoding="utf-8")  # noqa: SIM115 -- closed by the caller, after the run
+    except OSError as exc:
+        raise UsageProblem(f"cannot write events to {target!r}: {exc.strerror or exc}") from None
+    return handle, EventWriter(handle)
+
+
+def _close(handle: Any, target: str | None) -> str | None:
+    """Close the events file; the problem as text when its last write fails (a full disk)."""
+    if handle is None:
+        return None
+    try:
+        handle.close()
+    except OSError as exc:
+        return f"cannot write events to {target!r}: {exc.strerror or exc}"
+    return None
+
+
 def drive(
     table: Table,
-    runner: Callable[..., Result],
+    runner: Runner,
     preemption: Preemption,
-    userdata: str | None = None,
-    assignments: Sequence[str] = (),
-    events: str | None = None,
-    success: Sequence[str] = (),
-    quiet: bool = False,
-    paths: Sequence[str] = (),
+    options: RunOptions,
     stdout: Any = None,
     stderr: Any = None,
 ) -> int:
     """Run a machine from command line options; returns the exit code.
 
-    ``runner(table, userdata, on_event, success)`` runs it. Shared by ``smdl run`` and
-    the generated executors' ``main()`` so both behave the same.
+    ``runner(table, userdata, on_event, success)`` runs it. Every way a run can end gives
+    a message on stderr (unless ``quiet``) and an exit code from ``smdl.exit_codes``.
     """
     out = stdout if stdout is not None else sys.stdout
     err = stderr if stderr is not None else sys.stderr
     try:
-        board = parse_userdata(userdata)
-        overrides = parse_assignments(assignments, table.plan)
-        chosen = check_success(success, table.outcomes) if success else None
-    except (ValueError, TypeError) as exc:
+        table, board, chosen = _prepare(table, options)
+        handle, writer = _open_events(options.events, options.protect, out)
+    except UsageProblem as exc:
         err.write(f"smdl: {exc}\n")
-        return EXIT_USAGE
-    if overrides:
-        table = table.with_arguments(overrides)
-    for folder in reversed(list(paths)):
+        return USAGE
+    for folder in reversed(options.paths):
         if folder not in sys.path:
             sys.path.insert(0, folder)
-    handle = None
-    writer: OnEvent = None
-    if events == "-":
-        writer = EventWriter(out)
-    elif events:
-        try:
-            handle = open(events, "w", encoding="utf-8")  # noqa: SIM115 -- closed below, after the run
-        except OSError as exc:
-            err.write(f"smdl: cannot write events to {events!r}: {exc.strerror or exc}\n")
-            return EXIT_USAGE
-        writer = EventWriter(handle)
-    progress = Progress(err) if not quiet and _is_terminal(err) else None
+    progress = Progress(err) if not options.quiet and is_terminal(err) else None
     result: Result | None = None
+    problem: str | None = None
     try:
         with CtrlC(preemption, err):
             result = runner(table, board, fan_out(writer, progress), chosen)
     except KeyboardInterrupt:
         result = None
-    except OSError as exc:  # the events file became unwritable during the run
-        if progress is not None:
-            progress.close()
-        err.write(f"smdl: run stopped: cannot write events ({exc.strerror or exc})\n")
-        return EXIT_RUN_ERROR
+    except OSError as exc:  # the events file (or the terminal) became unwritable during the run
+        problem = f"run stopped: cannot write events ({exc.strerror or exc})"
+    except Exception as exc:  # noqa: BLE001 -- never a traceback: say what broke
+        problem = f"run stopped: internal error ({describe(exc)})"
     finally:
         if progress is not None:
             progress.close()
-        if handle is not None:
-            handle.close()
+        closing = _close(handle, options.events)
+    return _report(table, result, problem or closing, options.quiet, err)
+
+
+def _report(table: Table, result: Result | None, problem: str | None, quiet: bool, err: Any) -> int:
+    if problem is not None:
+        err.write(f"smdl: {problem}\n")
+        return RUN_ERROR
     if result is None:
         if not quiet:
             err.write(f"{table.sm_id}: PREEMPTED: interrupted\n")
-        return EXIT_INTERRUPTED
+        return INTERRUPTED
     if not quiet:
         err.write(summary_line(table, result) + "\n")
     return exit_code(result)
-
-
-def _is_terminal(stream: Any) -> bool:
-    try:
-        return bool(stream.isatty()) and os.environ.get("TERM") != "dumb"
-    except (AttributeError, ValueError):
-        return False
 
 
 def argument_parser(prog: str | None, description: str) -> argparse.ArgumentParser:
@@ -650,6 +984,14 @@ def argument_parser(prog: str | None, description: str) -> argparse.ArgumentPars
                         help="add DIR to the Python path to find state modules (repeatable)")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress and no summary line")
     return parser
+
+
+def run_options(namespace: argparse.Namespace, protect: Sequence[str] = ()) -> RunOptions:
+    """The parsed ``argument_parser()`` options as :class:`RunOptions`."""
+    return RunOptions(
+        userdata=namespace.userdata, assignments=namespace.assignments, events=namespace.events,
+        success=namespace.success, quiet=namespace.quiet, paths=namespace.paths, protect=protect,
+    )
 
 
 SMDL_VERSION = '0.1.0'
@@ -733,18 +1075,8 @@ def _run_table(table: Table, board: Any, on_event: OnEvent, chosen: Iterable[str
 def main(argv: Sequence[str] | None = None) -> int:
     """The command line: ``--userdata``, ``--set``, ``--events``, ``--success``, ``--path``, ``--quiet``."""
     parser = argument_parser(None, "Run the state machine of this file (generated by smdl; see SM_ID and SPEC).")
-    options = parser.parse_args(argv)
-    return drive(
-        TABLE,
-        _run_table,
-        PREEMPTION,
-        userdata=options.userdata,
-        assignments=options.assignments,
-        events=options.events,
-        success=options.success,
-        quiet=options.quiet,
-        paths=options.paths,
-    )
+    options = run_options(parser.parse_args(argv), protect=[__file__])
+    return drive(TABLE, _run_table, PREEMPTION, options)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,231 @@
+"""The command-line driver of a run: options, the events file, progress, Ctrl-C, exit codes.
+
+Shared by ``smdl run`` (click parses its options) and every generated executor's
+``main()`` (argparse, below), so both behave the same. The core (``loop``) knows nothing
+of this module. Standard library only: generated executors embed it, and the exit codes
+and ``same_file`` it imports from smdl are embedded with it.
+"""
+
+import argparse
+import json
+import sys
+from collections.abc import Callable, Iterable, Sequence
+from typing import Any
+
+from smdl.exit_codes import FINDINGS, INTERRUPTED, OK, RUN_ERROR, USAGE
+from smdl.fileio import same_file
+from smdl.runtime.events import EventWriter, OnEvent, fan_out
+from smdl.runtime.table import FAILED, FINISHED, PREEMPTED, Preemption, Result, Table, check_success
+from smdl.runtime.terminal import CtrlC, Progress, is_terminal
+from smdl.runtime.text import describe
+
+Runner = Callable[[Table, Any, OnEvent, Sequence[str] | None], Result]
+
+
+class RunOptions:
+    """The options of one command-line run, however they were parsed.
+
+    ``protect`` names files the events must never overwrite (the spec, the executor).
+    """
+
+    __slots__ = ("assignments", "events", "paths", "protect", "quiet", "success", "userdata")
+
+    def __init__(
+        self,
+        userdata: str | None = None,
+        assignments: Sequence[str] = (),
+        events: str | None = None,
+        success: Sequence[str] = (),
+        quiet: bool = False,
+        paths: Sequence[str] = (),
+        protect: Sequence[str] = (),
+    ) -> None:
+        self.userdata = userdata
+        self.assignments = tuple(assignments)
+        self.events = events
+        self.success = tuple(success)
+        self.quiet = quiet
+        self.paths = tuple(paths)
+        self.protect = tuple(protect)
+
+
+class UsageProblem(Exception):
+    """A bad option value: reported as ``smdl: MESSAGE``, exit 2."""
+
+
+def _json(text: str, option: str) -> Any:
+    """``text`` parsed as JSON; UsageProblem for text nested deeper than the parser goes."""
+    try:
+        return json.loads(text)
+    except RecursionError:
+        raise UsageProblem(f"{option}: the JSON is nested too deeply") from None
+
+
+def parse_userdata(text: str | None) -> dict[str, Any]:
+    """``--userdata JSON``: a JSON object."""
+    if text is None:
+        return {}
+    try:
+        value = _json(text, "--userdata")
+    except ValueError as exc:  # JSONDecodeError, or an int with too many digits
+        raise UsageProblem(f"--userdata is not valid JSON ({exc})") from None
+    if not isinstance(value, dict):
+        raise UsageProblem("--userdata must be a JSON object, for example '{\"count\": 1}'")
+    return value
+
+
+def parse_assignments(items: Iterable[str], states: Iterable[str]) -> dict[str, dict[str, Any]]:
+    """``--set STATE.ARGUMENT=VALUE`` options; VALUE is JSON when it parses, else a string."""
+    known = list(states)
+    overrides: dict[str, dict[str, Any]] = {}
+    for item in items:
+        key, equals, raw = item.partition("=")
+        state, dot, argument = key.rpartition(".")
+        if not equals or not dot or not state or not argument:
+            raise UsageProblem(f"--set {item!r}: expected STATE.ARGUMENT=VALUE")
+        if state not in known:
+            raise UsageProblem(f"--set {item!r}: no state `{state}` (states: {', '.join(known)})")
+        try:
+            value = _json(raw, f"--set {key}")
+        except json.JSONDecodeError:
+            value = raw
+        except ValueError as exc:  # an int with too many digits
+            raise UsageProblem(f"--set {key}: {exc}") from None
+        overrides.setdefault(state, {})[argument] = value
+    return overrides
+
+
+def exit_code(result: Result) -> int:
+    """0 a success outcome, 1 another outcome, 3 an error, 130 preempted."""
+    return {FINISHED: OK, FAILED: FINDINGS, PREEMPTED: INTERRUPTED}.get(result.result, RUN_ERROR)
+
+
+def summary_line(table: Table, result: Result) -> str:
+    transitions = max(len(result.trace) - 1, 0)
+    head = f"{table.sm_id}: {result.result}"
+    if result.outcome is not None:
+        head += f" with outcome `{result.outcome}`"
+    head += f" after {len(result.trace)} state(s), {transitions} transition(s), {result.duration_s:.3f}s"
+    if result.message:
+        head += f": {result.message}"
+    return head
+
+
+def _prepare(table: Table, options: RunOptions) -> tuple[Table, dict[str, Any], tuple[str, ...] | None]:
+    board = parse_userdata(options.userdata)
+    overrides = parse_assignments(options.assignments, table.plan)
+    try:
+        chosen = check_success(options.success, table.outcomes) if options.success else None
+    except ValueError as exc:
+        raise UsageProblem(str(exc)) from None
+    return (table.with_arguments(overrides) if overrides else table), board, chosen
+
+
+def _open_events(target: str | None, protect: Sequence[str], stdout: Any) -> tuple[Any, OnEvent]:
+    """The events file (or None) and its writer; UsageProblem when it cannot or must not be written."""
+    if not target:
+        return None, None
+    if target == "-":
+        return None, EventWriter(stdout)
+    overwritten = same_file(target, protect)
+    if overwritten is not None:
+        raise UsageProblem(f"--events {target!r} would overwrite `{overwritten}`, the file being run: refusing")
+    try:
+        handle = open(target, "w", encoding="utf-8")  # noqa: SIM115 -- closed by the caller, after the run
+    except OSError as exc:
+        raise UsageProblem(f"cannot write events to {target!r}: {exc.strerror or exc}") from None
+    return handle, EventWriter(handle)
+
+
+def _close(handle: Any, target: str | None) -> str | None:
+    """Close the events file; the problem as text when its last write fails (a full disk)."""
+    if handle is None:
+        return None
+    try:
+        handle.close()
+    except OSError as exc:
+        return f"cannot write events to {target!r}: {exc.strerror or exc}"
+    return None
+
+
+def drive(
+    table: Table,
+    runner: Runner,
+    preemption: Preemption,
+    options: RunOptions,
+    stdout: Any = None,
+    stderr: Any = None,
+) -> int:
+    """Run a machine from command line options; returns the exit code.
+
+    ``runner(table, userdata, on_event, success)`` runs it. Every way a run can end gives
+    a message on stderr (unless ``quiet``) and an exit code from ``smdl.exit_codes``.
+    """
+    out = stdout if stdout is not None else sys.stdout
+    err = stderr if stderr is not None else sys.stderr
+    try:
+        table, board, chosen = _prepare(table, options)
+        handle, writer = _open_events(options.events, options.protect, out)
+    except UsageProblem as exc:
+        err.write(f"smdl: {exc}\n")
+        return USAGE
+    for folder in reversed(options.paths):
+        if folder not in sys.path:
+            sys.path.insert(0, folder)
+    progress = Progress(err) if not options.quiet and is_terminal(err) else None
+    result: Result | None = None
+    problem: str | None = None
+    try:
+        with CtrlC(preemption, err):
+            result = runner(table, board, fan_out(writer, progress), chosen)
+    except KeyboardInterrupt:
+        result = None
+    except OSError as exc:  # the events file (or the terminal) became unwritable during the run
+        problem = f"run stopped: cannot write events ({exc.strerror or exc})"
+    except Exception as exc:  # noqa: BLE001 -- never a traceback: say what broke
+        problem = f"run stopped: internal error ({describe(exc)})"
+    finally:
+        if progress is not None:
+            progress.close()
+        closing = _close(handle, options.events)
+    return _report(table, result, problem or closing, options.quiet, err)
+
+
+def _report(table: Table, result: Result | None, problem: str | None, quiet: bool, err: Any) -> int:
+    if problem is not None:
+        err.write(f"smdl: {problem}\n")
+        return RUN_ERROR
+    if result is None:
+        if not quiet:
+            err.write(f"{table.sm_id}: PREEMPTED: interrupted\n")
+        return INTERRUPTED
+    if not quiet:
+        err.write(summary_line(table, result) + "\n")
+    return exit_code(result)
+
+
+def argument_parser(prog: str | None, description: str) -> argparse.ArgumentParser:
+    """The options of ``smdl run`` that make sense without a spec (for the executors)."""
+    parser = argparse.ArgumentParser(prog=prog, description=description)
+    parser.add_argument("--userdata", metavar="JSON", help="initial userdata, a JSON object")
+    parser.add_argument(
+        "--set", dest="assignments", metavar="STATE.ARGUMENT=VALUE", action="append", default=[],
+        help="override a state's constructor argument (VALUE is JSON, else a string); repeatable",
+    )
+    parser.add_argument("--events", metavar="FILE", help="write monitoring events as JSON lines to FILE (- for stdout)")
+    parser.add_argument(
+        "--success", metavar="OUTCOME", action="append", default=[],
+        help="an outcome that counts as success (repeatable)",
+    )
+    parser.add_argument("--path", dest="paths", metavar="DIR", action="append", default=[],
+                        help="add DIR to the Python path to find state modules (repeatable)")
+    parser.add_argument("-q", "--quiet", action="store_true", help="no progress and no summary line")
+    return parser
+
+
+def run_options(namespace: argparse.Namespace, protect: Sequence[str] = ()) -> RunOptions:
+    """The parsed ``argument_parser()`` options as :class:`RunOptions`."""
+    return RunOptions(
+        userdata=namespace.userdata, assignments=namespace.assignments, events=namespace.events,
+        success=namespace.success, quiet=namespace.quiet, paths=namespace.paths, protect=protect,
+    )

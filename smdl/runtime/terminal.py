@@ -1,0 +1,98 @@
+"""What a person at a terminal sees and does during a run: live progress and Ctrl-C.
+
+Part of the command-line driver (the core never touches a terminal or a signal).
+Standard library only: generated executors embed this module.
+"""
+
+import os
+import signal
+import threading
+import time
+from typing import Any
+
+from smdl.runtime.events import Event
+from smdl.runtime.table import Preemption
+
+
+class Progress:
+    """Live progress on a terminal: current state, time in it, transitions so far."""
+
+    def __init__(self, stream: Any, interval: float = 0.2) -> None:
+        self.stream = stream
+        self.interval = interval
+        self.state: str | None = None
+        self.since = time.monotonic()
+        self.transitions = 0
+        self.done = threading.Event()
+        self.lock = threading.Lock()
+        self.thread = threading.Thread(target=self._tick, name="smdl-progress", daemon=True)
+
+    def __call__(self, event: Event) -> None:
+        kind = event["event"]
+        with self.lock:
+            if kind == "started":
+                self._enter(event["initial"])
+            elif kind == "transition" and event["target"] is not None:
+                self.transitions += 1
+                self._enter(event["target"])
+            self._draw()
+
+    def _enter(self, state: str) -> None:
+        self.state = state
+        self.since = time.monotonic()
+        if not self.thread.is_alive():
+            self.thread.start()
+
+    def _tick(self) -> None:
+        while not self.done.wait(self.interval):
+            with self.lock:
+                self._draw()
+
+    def _draw(self) -> None:
+        if self.state is None or self.done.is_set():
+            return
+        spent = time.monotonic() - self.since
+        self.stream.write(f"\r\x1b[K> {self.state}  {spent:6.1f}s  {self.transitions} transition(s)")
+        self.stream.flush()
+
+    def close(self) -> None:
+        with self.lock:
+            if self.done.is_set():
+                return
+            self.done.set()
+            if self.state is not None:
+                self.stream.write("\r\x1b[K")
+                self.stream.flush()
+
+
+class CtrlC:
+    """First Ctrl-C asks for preemption; a second one interrupts at once (KeyboardInterrupt)."""
+
+    def __init__(self, preemption: Preemption, stream: Any) -> None:
+        self.preemption = preemption
+        self.stream = stream
+        self.count = 0
+        self.previous: Any = None
+
+    def __enter__(self) -> None:
+        if threading.current_thread() is threading.main_thread():
+            self.previous = signal.signal(signal.SIGINT, self._handle)
+
+    def __exit__(self, *exc_info: object) -> None:
+        if self.previous is not None:
+            signal.signal(signal.SIGINT, self.previous)
+
+    def _handle(self, signum: int, frame: Any) -> None:
+        self.count += 1
+        if self.count > 1:
+            raise KeyboardInterrupt
+        self.stream.write("\nsmdl: preempting (Ctrl-C again to stop at once)\n")
+        self.stream.flush()
+        self.preemption.request()
+
+
+def is_terminal(stream: Any) -> bool:
+    try:
+        return bool(stream.isatty()) and os.environ.get("TERM") != "dumb"
+    except (AttributeError, ValueError):
+        return False
