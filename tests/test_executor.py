@@ -402,3 +402,15 @@ def test_differential_valid_corpus_specs(corpus_dir, tmp_path):
         run_both(result.spec, tmp_path, {}, {"seed": 1})
         compared += 1
     assert compared >= 10
+
+
+def test_cli_refuses_to_overwrite_the_spec(tmp_path):
+    spec = tmp_path / "s.toml"
+    original = POSTER[0].read_text(encoding="utf-8")
+    spec.write_text(original, encoding="utf-8")
+    (tmp_path / "link.toml").symlink_to(spec)
+    for output in (spec, tmp_path / "link.toml", tmp_path / "." / "s.toml"):
+        result = CliRunner().invoke(cli, ["generate", "executor", str(spec), "-o", str(output)], catch_exceptions=False)
+        assert result.exit_code == 2
+        assert "is the spec itself: refusing to overwrite it" in result.stderr
+        assert spec.read_text(encoding="utf-8") == original

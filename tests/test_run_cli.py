@@ -223,3 +223,23 @@ def test_progress_shows_state_time_and_transitions():
     text = screen.getvalue()
     assert "> GO_TO_TABLE" in text and "> PICK" in text and "1 transition(s)" in text
     assert text.endswith("\r\x1b[K")
+
+
+def test_events_file_must_not_be_the_spec(tmp_path):
+    spec = write(tmp_path, single_state("Returns"))
+    original = spec.read_text(encoding="utf-8")
+    result = invoke(spec, "--path", TESTS, "--events", spec)
+    assert result.exit_code == 2
+    assert "would overwrite" in result.stderr and "refusing" in result.stderr
+    assert spec.read_text(encoding="utf-8") == original
+
+
+def test_executor_events_file_must_not_be_the_executor(tmp_path):
+    from runtime_support.executors import build_executor
+
+    from smdl.pipeline import validate_text
+
+    module = build_executor(validate_text(single_state("Returns"), "s.toml").spec, tmp_path)
+    before = Path(module.__file__).read_text(encoding="utf-8")
+    assert module.main(["--path", str(TESTS), "--events", module.__file__]) == 2
+    assert Path(module.__file__).read_text(encoding="utf-8") == before

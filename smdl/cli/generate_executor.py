@@ -5,12 +5,14 @@ from __future__ import annotations
 import click
 
 from smdl.cli import CONTEXT
+from smdl.exit_codes import USAGE
 
 
 @click.command(context_settings=CONTEXT)
 @click.argument("spec", type=click.Path(dir_okay=False))
 @click.option("-o", "--output", default="-", show_default=True, metavar="FILE.py",
-              help="Where to write the executor (`-` for stdout); an existing file is replaced atomically.")
+              help="Where to write the executor (`-` for stdout); an existing file is replaced atomically, "
+                   "never the spec itself.")
 @click.option("--check", is_flag=True,
               help="Write nothing; exit 1 (and say how) when FILE.py is not what would be generated now.")
 def executor(spec, output, check):
@@ -24,6 +26,11 @@ def executor(spec, output, check):
     from smdl.cli.common import load_valid_spec
     from smdl.codegen.executor import generate_executor
 
+    from smdl.fileio import same_file
+
+    if output != "-" and not check and same_file(output, [spec]) is not None:
+        click.echo(f"smdl: -o {output} is the spec itself: refusing to overwrite it", err=True)
+        raise SystemExit(USAGE)
     text = generate_executor(load_valid_spec(spec), spec)
     if check:
         if output == "-":
@@ -40,5 +47,5 @@ def executor(spec, output, check):
         write_atomic(output, text)
     except OSError as exc:
         click.echo(f"smdl: cannot write {output}: {exc.strerror or exc}", err=True)
-        raise SystemExit(2) from None
+        raise SystemExit(USAGE) from None
     click.echo(f"smdl: wrote {output}", err=True)

@@ -1,0 +1,153 @@
+"""Hostile states and options: every run ends in a clear message, the right exit code and,
+where a file can be written, a final ``finished`` event in strict JSON — through ``smdl run``
+and through a generated executor alike."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import jsonschema
+import pytest
+from click.testing import CliRunner
+from runtime_support.executors import build_executor
+from runtime_support.specs import single_state
+
+from smdl.cli import cli
+from smdl.pipeline import validate_text
+from smdl.resources import data_dir
+
+TESTS = Path(__file__).resolve().parent
+HOSTILE = "runtime_support.hostile"
+
+# (module, class, exit code, text the message holds)
+CASES = [
+    (HOSTILE, "SelfContaining", 0, "FINISHED"),
+    (HOSTILE, "HugeInt", 0, "FINISHED"),
+    (HOSTILE, "ReprRaises", 0, "FINISHED"),
+    (HOSTILE, "NotFinite", 0, "FINISHED"),
+    (HOSTILE, "Exits", 3, "state `ONLY` raised SystemExit: 7"),
+    (HOSTILE, "ExitsInConstructor", 3, "constructing `runtime_support.hostile.ExitsInConstructor` raised SystemExit: 7"),
+    (HOSTILE, "RaisesGeneratorExit", 3, "state `ONLY` raised GeneratorExit"),
+    (HOSTILE, "ReturnsUnhashable", 3,
+     "state `ONLY` returned `done` (UnhashableOutcome), which cannot be looked up (RuntimeError: hash refused)"),
+    (HOSTILE, "RaisesBadMessage", 3, "state `ONLY` raised BadMessage: BadMessage()"),
+    ("runtime_support.exits_on_import", "Thing", 3,
+     "cannot import module `runtime_support.exits_on_import` (SystemExit: 7)"),
+    ("runtime_support.bad_getattr", "Thing", 3,
+     "looking up `Thing` in module `runtime_support.bad_getattr` raised RuntimeError: no attribute games here (Thing)"),
+]
+
+
+def strict(text):
+    """JSON with NaN and Infinity refused, as every other JSON reader does."""
+    def refuse(word):
+        raise ValueError(f"not JSON: {word}")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+@pytest.fixture(scope="module")
+def validator():
+    schema = json.loads((data_dir("schemas") / "smdl-events.schema.json").read_text(encoding="utf-8"))
+    return jsonschema.Draft7Validator(schema)
+
+
+def via_cli(spec_path, *options):
+    result = CliRunner().invoke(cli, ["run", str(spec_path), "--path", str(TESTS), *map(str, options)],
+                                catch_exceptions=False)
+    return result.exit_code, result.stderr
+
+
+def via_executor(spec_path, *options, folder, capsys):
+    spec = validate_text(Path(spec_path).read_text(encoding="utf-8"), "h.toml").spec
+    module = build_executor(spec, folder)
+    code = module.main(["--path", str(TESTS), *map(str, options)])
+    return code, capsys.readouterr().err
+
+
+@pytest.fixture(params=["smdl run", "executor"])
+def runner(request, tmp_path, capsys):
+    if request.param == "smdl run":
+        return via_cli
+    return lambda spec, *options: via_executor(spec, *options, folder=tmp_path, capsys=capsys)
+
+
+def spec_file(tmp_path, module, class_name):
+    path = tmp_path / "h.toml"
+    path.write_text(single_state(class_name, module=module), encoding="utf-8")
+    return path
+
+
+def final_event(events, validator):
+    lines = events.read_text(encoding="utf-8").splitlines()
+    parsed = [strict(line) for line in lines]
+    for event in parsed:
+        assert validator.is_valid(event), event
+    assert parsed[-1]["event"] == "finished"
+    return parsed[-1]
+
+
+@pytest.mark.parametrize(("module", "class_name", "code", "message"), CASES, ids=[c[1] for c in CASES])
+def test_hostile_state_ends_clearly(runner, tmp_path, validator, module, class_name, code, message):
+    events = tmp_path / "e.jsonl"
+    exit_code, err = runner(spec_file(tmp_path, module, class_name), "--events", events)
+    assert exit_code == code, err
+    assert message in err and "Traceback" not in err
+    final = final_event(events, validator)
+    assert final["result"] == ("FINISHED" if code == 0 else "ERROR")
+    if code:
+        assert message in final["message"]
+
+
+def test_unencodable_userdata_is_written_as_described(tmp_path, validator):
+    expected = {
+        "SelfContaining": ("loop", [1, "<circular reference>"]),
+        "HugeInt": ("huge", f"<int of {(10**5000).bit_length()} bits>"),
+        "ReprRaises": ("bad", "<BadRepr object whose repr raised RuntimeError>"),
+        "NotFinite": ("values", {"nan": "NaN", "inf": "Infinity", "ninf": "-Infinity", "ok": 1.5}),
+    }
+    for class_name, (key, value) in expected.items():
+        events = tmp_path / f"{class_name}.jsonl"
+        code, err = via_cli(spec_file(tmp_path, HOSTILE, class_name), "--events", events)
+        assert code == 0, err
+        assert final_event(events, validator)["userdata"][key] == value
+
+
+def test_nan_from_the_command_line_stays_strict_json(tmp_path, validator):
+    events = tmp_path / "e.jsonl"
+    code, _ = via_cli(spec_file(tmp_path, "runtime_support.faults", "Returns"), "--events", events,
+                      "--userdata", '{"x": NaN, "y": -Infinity}')
+    assert code == 0
+    assert final_event(events, validator)["userdata"] == {"x": "NaN", "y": "-Infinity", "seen": ["ONLY"]}
+
+
+def test_preempt_request_that_raises_still_preempts():
+    import smdl
+    from runtime_support.hostile import Preempts
+
+    machine = smdl.runtime.Machine(smdl.loads(single_state("Returns")).spec, states={"ONLY": Preempts()})
+    machine.request_preempt()
+    assert machine.run().result == "PREEMPTED"
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/full"), reason="needs /dev/full (Linux)")
+def test_events_to_a_full_disk_is_a_clear_error(runner, tmp_path):
+    code, err = runner(spec_file(tmp_path, "runtime_support.faults", "Returns"), "--events", "/dev/full")
+    assert code == 3, err
+    assert "cannot write events" in err and "No space left on device" in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("option", ["--userdata", "--set"])
+def test_json_nested_too_deeply_is_a_usage_error(runner, tmp_path, option):
+    deep = '{"a": ' * 2000 + "1" + "}" * 2000
+    value = deep if option == "--userdata" else f"ONLY.x={'[' * 2000}{']' * 2000}"
+    code, err = runner(spec_file(tmp_path, "runtime_support.faults", "Returns"), option, value)
+    assert code == 2, err
+    assert "nested too deeply" in err and "Traceback" not in err
+
+
+def test_int_with_too_many_digits_is_a_usage_error(tmp_path):
+    code, err = via_cli(spec_file(tmp_path, "runtime_support.faults", "Returns"), "--userdata", '{"n": ' + "9" * 5000 + "}")
+    assert code == 2 and "--userdata is not valid JSON" in err
