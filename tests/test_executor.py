@@ -4,6 +4,7 @@ and the differential test (runtime and executor give the same events and result)
 from __future__ import annotations
 
 import ast
+import datetime
 import os
 import py_compile
 import subprocess
@@ -21,7 +22,7 @@ from runtime_support.specs import Scripted, scripted_states, spec_text
 import smdl
 from smdl.cli import cli
 from smdl.codegen.executor import generate_executor
-from smdl.codegen.literal import python_literal
+from smdl.codegen.literal import needs_datetime, python_literal
 from smdl.pipeline import validate_text
 from smdl.runtime import Machine
 
@@ -238,14 +239,66 @@ def test_hostile_executor_passes_ruff_and_mypy(tmp_path):
     check(target)
 
 
+MOMENTS = (  # TOML has no fold: a time is never the second of two equal wall-clock times
+    st.datetimes() | st.dates() | st.times()
+    | st.datetimes(timezones=st.just(datetime.timezone(datetime.timedelta(hours=-8))))
+).map(lambda moment: moment.replace(fold=0) if hasattr(moment, "fold") else moment)
+LEAVES = st.booleans() | st.integers() | st.floats() | st.text() | MOMENTS
+
+
+def nest(leaf, kinds):
+    """``leaf`` wrapped in one array or table per entry of ``kinds`` (a TOML value that deep)."""
+    value = leaf
+    for index, kind in enumerate(kinds):
+        value = [value, index] if kind else {f"k{index}": value, "'\"": index}
+    return value
+
+
+@st.composite
+def deep_values(draw):
+    """Values nested from 0 to 400 levels (tomli's limit), with odd leaves at the bottom."""
+    depth = draw(st.sampled_from([0, 1, 49, 50, 51, 99, 100, 101, 199, 200, 201, 399, 400]))
+    kinds = draw(st.lists(st.booleans(), min_size=depth, max_size=depth))
+    return nest(draw(st.lists(LEAVES, max_size=3)), kinds)
+
+
+def evaluate(source):
+    return eval(source, {"__builtins__": {"float": float, "next": next}, "datetime": datetime})
+
+
+@settings(deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(st.recursive(
-    st.booleans() | st.integers() | st.floats() | st.text(),
+    LEAVES,
     lambda children: st.lists(children, max_size=3) | st.dictionaries(st.text(), children, max_size=3),
     max_leaves=8,
 ))
 def test_python_literal_round_trips(value):
-    rebuilt = eval(python_literal(value), {"__builtins__": {"float": float}})
-    assert repr(rebuilt) == repr(value)
+    assert repr(evaluate(python_literal(value))) == repr(value)
+
+
+@settings(deadline=None, max_examples=60, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@given(deep_values())
+def test_python_literal_of_deep_values_compiles_and_round_trips(value):
+    source = python_literal(value)
+    compile(f"VALUE = {{'a': ({source}, 1)}}", "<executor>", "exec")  # as placed in PLAN: a few levels more
+    assert repr(evaluate(source)) == repr(value)
+    assert needs_datetime(value) == ("datetime." in source)
+
+
+def test_executor_with_arguments_nested_300_deep_compiles_and_runs(tmp_path):
+    text = spec_text("deep", [("ONLY", "runtime_support.faults", "Returns", {"done": "DONE"}, {})], ["DONE"])
+    text += "[state_descriptions.ONLY.arguments]\n"
+    text += "deep = " + "[" * 300 + "1979-05-27, inf" + "]" * 300 + "\n"
+    text += "table = " + "{ a = " * 300 + "nan" + " }" * 300 + "\n"
+    spec = validate_text(text, "deep.toml").spec
+    assert spec is not None
+    target = tmp_path / "deep_executor.py"
+    target.write_text(generate_executor(spec, "deep.toml"), encoding="utf-8")
+    py_compile.compile(str(target), doraise=True)
+    check(target)
+    module = import_file(target)
+    assert repr(module.PLAN["ONLY"][2]["deep"]) == repr(spec.state_arguments("ONLY")["deep"])
+    assert module.run() == "DONE"
 
 
 def test_datetime_arguments_become_datetime_literals(tmp_path):

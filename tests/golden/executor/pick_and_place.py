@@ -611,7 +611,11 @@ def run_steps(table: Table, run: Run, instances: dict[str, Any], build: Callable
         if control.requested:
             return _preempted(run, instances, name, returned, entered)
         try:
-            target = rows[name][returned]
+            if emit is None:
+                target = rows[name][returned]
+            else:  # the prepared event names the target: one lookup, not two
+                event = protos[name][returned].copy()
+                target = event["target"]
         except KeyboardInterrupt:
             raise
         except BaseException as exc:  # noqa: BLE001 -- KeyError, TypeError, or a hostile __hash__
@@ -619,7 +623,6 @@ def run_steps(table: Table, run: Run, instances: dict[str, Any], build: Callable
             return run.fault(name, bad_outcome_message(name, returned, rows[name], exc), None)
         if emit is not None:
             left = clock()
-            event = protos[name][returned].copy()
             event["seq"] = next(seq)
             event["stamp"] = left
             event["duration_s"] = left - entered
