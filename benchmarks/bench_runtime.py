@@ -7,7 +7,8 @@ All variants run the same machine shape in the same process: two no-op states th
 hand control back and forth (``A --go--> B --go--> A``), one shared counter that says
 ``stop`` (-> ``DONE``) after N transitions. The floor is the hand-written loop
 ``state = table[state][instances[state].execute(ud)]`` over those same states, and
-every figure is printed as a ratio to the floor measured in the same run.
+every figure is printed as a ratio to the floor measured in the same run. The
+variants run in interleaved rounds (each round runs each once), best of the rounds.
 Targets: executor >= 0.5x the floor, runtime >= 0.3x, events on <= 2x events off.
 
 The peers a user would otherwise pick (python-statemachine, transitions, sismic) are
@@ -71,12 +72,22 @@ def noop_event(event) -> None:
 
 def best_of(repeats: int, n: int, once) -> float:
     """Transitions per second: the best of ``repeats`` runs of ``once(n)``."""
-    best = float("inf")
+    return interleaved(repeats, [(n, once)])[0]
+
+
+def interleaved(repeats: int, variants) -> list[float]:
+    """Transitions per second of each ``(n, once)``, best of ``repeats`` rounds.
+
+    Each round runs every variant once, in turn, so a burst of load from other jobs on a
+    shared machine slows all variants of a round rather than skewing one ratio.
+    """
+    best = [float("inf")] * len(variants)
     for _ in range(repeats):
-        began = time.perf_counter()
-        once(n)
-        best = min(best, time.perf_counter() - began)
-    return n / best
+        for index, (n, once) in enumerate(variants):
+            began = time.perf_counter()
+            once(n)
+            best[index] = min(best[index], time.perf_counter() - began)
+    return [n / spent for (n, _), spent in zip(variants, best)]
 
 
 def floor_loop(n: int) -> None:
@@ -228,11 +239,15 @@ def main(argv=None) -> int:
     module = load_executor(spec)
     n = options.transitions
     print(f"Python {sys.version.split()[0]}, {n:,} transitions, best of {options.repeats}")
-    rows = [("hand-written loop (floor)", best_of(options.repeats, n, floor_loop))]
-    rows.append(("runtime, events off", best_of(options.repeats, n, runtime_variant(spec, None))))
-    rows.append(("runtime, no-op on_event", best_of(options.repeats, n, runtime_variant(spec, noop_event))))
-    rows.append(("executor, events off", best_of(options.repeats, n, executor_variant(module, None))))
-    rows.append(("executor, no-op on_event", best_of(options.repeats, n, executor_variant(module, noop_event))))
+    ours = [
+        ("hand-written loop (floor)", floor_loop),
+        ("runtime, events off", runtime_variant(spec, None)),
+        ("runtime, no-op on_event", runtime_variant(spec, noop_event)),
+        ("executor, events off", executor_variant(module, None)),
+        ("executor, no-op on_event", executor_variant(module, noop_event)),
+    ]
+    rates = interleaved(options.repeats, [(n, once) for _, once in ours])
+    rows = [(name, rate) for (name, _), rate in zip(ours, rates)]
     for name, make in PEER_VARIANTS:
         try:
             once = make()
