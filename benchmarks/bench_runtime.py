@@ -87,7 +87,7 @@ def interleaved(repeats: int, variants) -> list[float]:
             began = time.perf_counter()
             once(n)
             best[index] = min(best[index], time.perf_counter() - began)
-    return [n / spent for (n, _), spent in zip(variants, best)]
+    return [n / spent for (n, _), spent in zip(variants, best, strict=True)]
 
 
 def floor_loop(n: int) -> None:
@@ -247,7 +247,7 @@ def main(argv=None) -> int:
         ("executor, no-op on_event", executor_variant(module, noop_event)),
     ]
     rates = interleaved(options.repeats, [(n, once) for _, once in ours])
-    rows = [(name, rate) for (name, _), rate in zip(ours, rates)]
+    rows = [(name, rate) for (name, _), rate in zip(ours, rates, strict=True)]
     for name, make in PEER_VARIANTS:
         try:
             once = make()

@@ -124,8 +124,9 @@ def test_nan_from_the_command_line_stays_strict_json(tmp_path, validator):
 
 
 def test_preempt_request_that_raises_still_preempts():
-    import smdl
     from runtime_support.hostile import Preempts
+
+    import smdl
 
     machine = smdl.runtime.Machine(smdl.loads(single_state("Returns")).spec, states={"ONLY": Preempts()})
     machine.request_preempt()

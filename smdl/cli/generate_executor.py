@@ -25,7 +25,6 @@ def executor(spec, output, check):
     """
     from smdl.cli.common import load_valid_spec
     from smdl.codegen.executor import generate_executor
-
     from smdl.fileio import same_file
 
     if output != "-" and not check and same_file(output, [spec]) is not None:
