@@ -123,14 +123,15 @@ def test_nan_from_the_command_line_stays_strict_json(tmp_path, validator):
     assert final_event(events, validator)["userdata"] == {"x": "NaN", "y": "-Infinity", "seen": ["ONLY"]}
 
 
-def test_preempt_request_that_raises_still_preempts():
+def test_preempt_request_that_raises_still_preempts(monkeypatch):
     from runtime_support.hostile import Preempts
 
     import smdl
 
     machine = smdl.runtime.Machine(smdl.loads(single_state("Returns")).spec, states={"ONLY": Preempts()})
-    machine.request_preempt()
-    assert machine.run().result == "PREEMPTED"
+    monkeypatch.setattr(Preempts, "trigger", staticmethod(machine.request_preempt))
+    result = machine.run()
+    assert (result.result, result.message) == ("PREEMPTED", "preempted in state `ONLY`")
 
 
 @pytest.mark.skipif(not os.path.exists("/dev/full"), reason="needs /dev/full (Linux)")

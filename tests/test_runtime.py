@@ -353,3 +353,12 @@ def test_machine_check_lists_problems_without_running():
     machine = smdl.loads(single_state("Nope"))
     assert machine.check() == ["state `ONLY`: module `runtime_support.faults` has no class `Nope`"]
     assert smdl.loads(single_state("Returns")).check() == []
+
+
+def test_result_repr_shows_result_outcome_and_message_first():
+    result, _ = run_text(single_state("Raises"))
+    assert repr(result) == (
+        "Result(result='ERROR', outcome=None, message='state `ONLY` raised RuntimeError: gripper jammed', states=1)"
+    )
+    done, _ = run_text(single_state("Returns"))
+    assert repr(done) == "Result(result='FINISHED', outcome='DONE', message=None, states=1)"

@@ -95,9 +95,12 @@ class RaisesBadMessage(_Done):
 
 
 class Preempts(_Done):
-    """A ``request_preempt`` that raises: preemption must still end the run."""
+    """Asks for preemption while it runs (through ``trigger``), and its ``request_preempt`` raises."""
+
+    trigger = None
 
     def execute(self, userdata):
+        type(self).trigger()
         return "done"
 
     def request_preempt(self):
