@@ -362,3 +362,28 @@ def test_result_repr_shows_result_outcome_and_message_first():
     )
     done, _ = run_text(single_state("Returns"))
     assert repr(done) == "Result(result='FINISHED', outcome='DONE', message=None, states=1)"
+
+
+def test_the_loop_runs_any_object_with_execute_so_a_machine_can_be_a_state():
+    """The core's shape for nested machines: a state whose ``execute`` runs another table's
+    loop in the same :class:`Run` (one blackboard, one event sequence, one preemption)."""
+    from smdl.runtime.loop import Run, run_steps
+    from smdl.runtime.table import Preemption, Table
+
+    inner = Table("inner", "X", ["ok"], {"X": {"go": "Y"}, "Y": {"go": "ok"}}, {}, ["ok"])
+    outer = Table("outer", "A", ["DONE"], {"A": {"ok": "B"}, "B": {"done": "DONE"}}, {}, ["DONE"])
+    events = []
+    run = Run(Userdata(), events.append, Preemption())
+
+    class Nested:
+        def execute(self, userdata):
+            outcome, failure, _, _ = run_steps(inner, run, {"X": Scripted([], "go"), "Y": Scripted([], "go")},
+                                               lambda name: None, [])
+            return failure or outcome
+
+    trace = []
+    ending = run_steps(outer, run, {"A": Nested(), "B": Scripted([], "done")}, lambda name: None, trace)
+    assert ending == ("DONE", None, None, "B") and trace == ["A", "B"]
+    steps = [(e["seq"], e["state"], e["outcome"], e["target"]) for e in events]
+    assert steps == [(0, "X", "go", "Y"), (1, "Y", "go", "ok"), (2, "A", "ok", "B"), (3, "B", "done", "DONE")]
+    assert run.board["calls"] == 3  # one blackboard for both levels
