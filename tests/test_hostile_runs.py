@@ -112,7 +112,10 @@ def test_unencodable_userdata_is_written_as_described(tmp_path, validator):
         events = tmp_path / f"{class_name}.jsonl"
         code, err = via_cli(spec_file(tmp_path, HOSTILE, class_name), "--events", events)
         assert code == 0, err
+        assert "1 event(s) held values that JSON cannot represent" in err
         assert final_event(events, validator)["userdata"][key] == value
+    code, err = via_cli(spec_file(tmp_path, "runtime_support.faults", "Returns"), "--events", tmp_path / "plain.jsonl")
+    assert code == 0 and "JSON cannot represent" not in err
 
 
 def test_nan_from_the_command_line_stays_strict_json(tmp_path, validator):

@@ -188,6 +188,9 @@ def drive(
         if progress is not None:
             progress.close()
         closing = _close(handle, options.events)
+    if isinstance(writer, EventWriter) and writer.rewritten and not options.quiet:
+        err.write(f"smdl: {writer.rewritten} event(s) held values that JSON cannot represent (NaN, a value "
+                  "containing itself, an object whose repr fails, ...); they were written as text\n")
     return _report(table, result, problem or closing, options.quiet, err)
 
 

@@ -428,10 +428,15 @@ def _fallback(value: Any) -> Any:
 
 def event_json(event: Event) -> str:
     """One event as one line of strict JSON; never raises for what the event holds."""
+    return encode_event(event)[0]
+
+
+def encode_event(event: Event) -> tuple[str, bool]:
+    """The event's JSON line, and whether values had to be rewritten by the rules above."""
     try:
-        return json.dumps(event, default=_fallback, ensure_ascii=False, allow_nan=False)
+        return json.dumps(event, default=_fallback, ensure_ascii=False, allow_nan=False), False
     except Exception:  # noqa: BLE001 -- anything a value can do wrong: write it the slow, safe way
-        return json.dumps(plain_json(event), ensure_ascii=False, allow_nan=False)
+        return json.dumps(plain_json(event), ensure_ascii=False, allow_nan=False), True
 
 
 def plain_json(value: Any, depth: int = 0, seen: frozenset[int] = frozenset()) -> Any:
@@ -483,13 +488,19 @@ def _key(key: Any) -> str:
 
 
 class EventWriter:
-    """Writes each event as one JSON line and flushes it, so a crash loses none."""
+    """Writes each event as one JSON line and flushes it, so a crash loses none.
+
+    ``rewritten`` counts the events whose values had to be rewritten to be strict JSON.
+    """
 
     def __init__(self, stream: Any) -> None:
         self.stream = stream
+        self.rewritten = 0
 
     def __call__(self, event: Event) -> None:
-        self.stream.write(event_json(event) + "\n")
+        line, rewritten = encode_event(event)
+        self.rewritten += rewritten
+        self.stream.write(line + "\n")
         self.stream.flush()
 
 
@@ -954,6 +965,9 @@ def drive(
         if progress is not None:
             progress.close()
         closing = _close(handle, options.events)
+    if isinstance(writer, EventWriter) and writer.rewritten and not options.quiet:
+        err.write(f"smdl: {writer.rewritten} event(s) held values that JSON cannot represent (NaN, a value "
+                  "containing itself, an object whose repr fails, ...); they were written as text\n")
     return _report(table, result, problem or closing, options.quiet, err)
 
 
