@@ -75,3 +75,15 @@ def test_the_executor_carries_every_runtime_name():
         tree = ast.parse(importlib.import_module(module).__loader__.get_source(module))  # type: ignore[union-attr]
         wanted = set(names) if names else {name for node in tree.body for name in defined_names(node)}
         assert wanted <= carried, (module, wanted - carried)
+
+
+def test_executor_template_names_do_not_shadow_embedded_ones():
+    import smdl
+    from smdl.codegen.executor import generate_executor
+
+    spec = smdl.loads(
+        'sm_id = "m"\nstates = ["A"]\noutcomes = ["DONE"]\n[state_descriptions.A]\nstate_module_name = "x"\n'
+        'state_class_name = "Y"\ninitial_state = true\n[state_descriptions.A.transitions]\ndone = "DONE"\n'
+    ).spec
+    names = [name for node in ast.parse(generate_executor(spec, "m.toml")).body for name in defined_names(node)]
+    assert sorted({n for n in names if names.count(n) > 1}) == []
