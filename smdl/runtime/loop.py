@@ -204,7 +204,7 @@ def run_machine(
         instances.setdefault(described, None)  # None until built on first entry
     control.running = (trace, instances)
     try:
-        ending = run_steps(table, run, instances, Builder(table.plan, classes, table.sm_id), trace)
+        ending = run_steps(table, run, instances, Builder(table.plan, classes, {"sm_id": table.sm_id}), trace)
     except KeyboardInterrupt:
         last = trace[-1] if trace else None
         end((None, PREEMPTED, f"interrupted in state `{last}`", last))

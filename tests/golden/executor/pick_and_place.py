@@ -390,21 +390,23 @@ class Builder:
     """Builds each state of a plan from its loaded class, on first entry.
 
     The run loop only asks ``build(name)`` for an object with ``execute(userdata)``; what
-    the object is (a user's class, later a nested machine) is decided here.
+    the object is (a user's class, later a nested machine) is decided here. ``context``
+    holds the run-wide values constructor parameters may take by name (``sm_id``; more
+    later), and each state also gets its own ``state_name``.
     """
 
-    __slots__ = ("classes", "plan", "sm_id")
+    __slots__ = ("classes", "context", "plan")
 
-    def __init__(self, plan: Plan, classes: Mapping[str, Any], sm_id: str) -> None:
+    def __init__(self, plan: Plan, classes: Mapping[str, Any], context: Mapping[str, Any]) -> None:
         self.plan = plan
         self.classes = classes
-        self.sm_id = sm_id
+        self.context = dict(context)
 
     def __call__(self, name: str) -> Any:
         module_name, class_name, arguments = self.plan[name]
         cls = self.classes[name]
         try:
-            return cls(**constructor_kwargs(cls, arguments, {"sm_id": self.sm_id, "state_name": name}))
+            return cls(**constructor_kwargs(cls, arguments, {**self.context, "state_name": name}))
         except KeyboardInterrupt:
             raise
         except BaseException as exc:  # noqa: BLE001 -- a state's fault ends the run as data
@@ -695,7 +697,7 @@ def run_machine(
         instances.setdefault(described, None)  # None until built on first entry
     control.running = (trace, instances)
     try:
-        ending = run_steps(table, run, instances, Builder(table.plan, classes, table.sm_id), trace)
+        ending = run_steps(table, run, instances, Builder(table.plan, classes, {"sm_id": table.sm_id}), trace)
     except KeyboardInterrupt:
         last = trace[-1] if trace else None
         end((None, PREEMPTED, f"interrupted in state `{last}`", last))
