@@ -4,6 +4,7 @@ and the differential test (runtime and executor give the same events and result)
 from __future__ import annotations
 
 import ast
+import datetime
 import os
 import py_compile
 import subprocess
@@ -21,7 +22,7 @@ from runtime_support.specs import Scripted, scripted_states, spec_text
 import smdl
 from smdl.cli import cli
 from smdl.codegen.executor import generate_executor
-from smdl.codegen.literal import python_literal
+from smdl.codegen.literal import needs_datetime, python_literal
 from smdl.pipeline import validate_text
 from smdl.runtime import Machine
 
@@ -150,7 +151,7 @@ def test_python_file_runs_the_demo(tmp_path):
     )
     assert proc.returncode == 0, proc.stderr
     assert "FINISHED with outcome `DONE` after 4 state(s)" in proc.stderr
-    assert len(events.read_text().splitlines()) == 1 + 2 * 4 + 1
+    assert len(events.read_text().splitlines()) == 1 + 4 + 1  # started, one transition per step, finished
     unlucky = subprocess.run(  # noqa: PLW1510 -- the return code is the assertion
         [sys.executable, str(target), "--path", str(demo), "--quiet", "--set", "PICK.failures=9",
          "--set", "SCAN_TABLE.failures=0"],
@@ -238,14 +239,66 @@ def test_hostile_executor_passes_ruff_and_mypy(tmp_path):
     check(target)
 
 
+MOMENTS = (  # TOML has no fold: a time is never the second of two equal wall-clock times
+    st.datetimes() | st.dates() | st.times()
+    | st.datetimes(timezones=st.just(datetime.timezone(datetime.timedelta(hours=-8))))
+).map(lambda moment: moment.replace(fold=0) if hasattr(moment, "fold") else moment)
+LEAVES = st.booleans() | st.integers() | st.floats() | st.text() | MOMENTS
+
+
+def nest(leaf, kinds):
+    """``leaf`` wrapped in one array or table per entry of ``kinds`` (a TOML value that deep)."""
+    value = leaf
+    for index, kind in enumerate(kinds):
+        value = [value, index] if kind else {f"k{index}": value, "'\"": index}
+    return value
+
+
+@st.composite
+def deep_values(draw):
+    """Values nested from 0 to 400 levels (tomli's limit), with odd leaves at the bottom."""
+    depth = draw(st.sampled_from([0, 1, 49, 50, 51, 99, 100, 101, 199, 200, 201, 399, 400]))
+    kinds = draw(st.lists(st.booleans(), min_size=depth, max_size=depth))
+    return nest(draw(st.lists(LEAVES, max_size=3)), kinds)
+
+
+def evaluate(source):
+    return eval(source, {"__builtins__": {"float": float, "next": next}, "datetime": datetime})
+
+
+@settings(deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(st.recursive(
-    st.booleans() | st.integers() | st.floats() | st.text(),
+    LEAVES,
     lambda children: st.lists(children, max_size=3) | st.dictionaries(st.text(), children, max_size=3),
     max_leaves=8,
 ))
 def test_python_literal_round_trips(value):
-    rebuilt = eval(python_literal(value), {"__builtins__": {"float": float}})
-    assert repr(rebuilt) == repr(value)
+    assert repr(evaluate(python_literal(value))) == repr(value)
+
+
+@settings(deadline=None, max_examples=60, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@given(deep_values())
+def test_python_literal_of_deep_values_compiles_and_round_trips(value):
+    source = python_literal(value)
+    compile(f"VALUE = {{'a': ({source}, 1)}}", "<executor>", "exec")  # as placed in PLAN: a few levels more
+    assert repr(evaluate(source)) == repr(value)
+    assert needs_datetime(value) == ("datetime." in source)
+
+
+def test_executor_with_arguments_nested_300_deep_compiles_and_runs(tmp_path):
+    text = spec_text("deep", [("ONLY", "runtime_support.faults", "Returns", {"done": "DONE"}, {})], ["DONE"])
+    text += "[state_descriptions.ONLY.arguments]\n"
+    text += "deep = " + "[" * 300 + "1979-05-27, inf" + "]" * 300 + "\n"
+    text += "table = " + "{ a = " * 300 + "nan" + " }" * 300 + "\n"
+    spec = validate_text(text, "deep.toml").spec
+    assert spec is not None
+    target = tmp_path / "deep_executor.py"
+    target.write_text(generate_executor(spec, "deep.toml"), encoding="utf-8")
+    py_compile.compile(str(target), doraise=True)
+    check(target)
+    module = import_file(target)
+    assert repr(module.PLAN["ONLY"][2]["deep"]) == repr(spec.state_arguments("ONLY")["deep"])
+    assert module.run() == "DONE"
 
 
 def test_datetime_arguments_become_datetime_literals(tmp_path):
@@ -370,20 +423,25 @@ def test_scripted_fake_follows_its_script():
 
 def test_executor_preempts_like_the_runtime(tmp_path):
     import threading
-    import time
+
+    from runtime_support.faults import SleepsUntilPreempted
 
     text = spec_text("p", [("A", "runtime_support.faults", "SleepsUntilPreempted", {"done": "DONE"}, {})], ["DONE"])
     spec = validate_text(text, "p.toml").spec
     module = build_executor(spec, tmp_path)
     events = []
     out = {}
-    thread = threading.Thread(target=lambda: out.setdefault("o", module.run(on_event=events.append)))
+    sleeper = SleepsUntilPreempted(limit_s=10)
+    thread = threading.Thread(
+        target=lambda: out.setdefault("o", module.run(on_event=events.append, states={"A": sleeper})), daemon=True
+    )
     thread.start()
-    while len(events) < 2:
-        time.sleep(0.01)
+    assert sleeper.started.wait(10), "the state never started"  # a deadline, never a busy-wait
     module.request_preempt()
-    thread.join(5)
+    thread.join(10)
+    assert not thread.is_alive()
     assert out["o"] == "PREEMPTED" and events[-1]["result"] == "PREEMPTED"
+    assert [e["event"] for e in events] == ["started", "transition", "finished"] and events[1]["target"] is None
     assert import_file  # the helper is shared with other tests
 
 
@@ -397,3 +455,15 @@ def test_differential_valid_corpus_specs(corpus_dir, tmp_path):
         run_both(result.spec, tmp_path, {}, {"seed": 1})
         compared += 1
     assert compared >= 10
+
+
+def test_cli_refuses_to_overwrite_the_spec(tmp_path):
+    spec = tmp_path / "s.toml"
+    original = POSTER[0].read_text(encoding="utf-8")
+    spec.write_text(original, encoding="utf-8")
+    (tmp_path / "link.toml").symlink_to(spec)
+    for output in (spec, tmp_path / "link.toml", tmp_path / "." / "s.toml"):
+        result = CliRunner().invoke(cli, ["generate", "executor", str(spec), "-o", str(output)], catch_exceptions=False)
+        assert result.exit_code == 2
+        assert "is the spec itself: refusing to overwrite it" in result.stderr
+        assert spec.read_text(encoding="utf-8") == original
