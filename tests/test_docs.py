@@ -37,20 +37,10 @@ class Known(NamedTuple):
 
 UNTAGGED = "the fence names no language: tag it ```text (synopsis, output) or ```console / ```sh (commands)"
 EXPECTED_FAILURES: list[Known] = [
-    Known(
-        "docs/commands/generate-executor.md",
-        "smdl generate executor examples/demo/pick_and_place.toml -o pick_and_place_executor.py",
-        "the console block shows no output; the commands print `smdl: wrote ...` and the executor's summary line",
-    ),
     Known("docs/commands/generate-tests.md", "smdl generate tests SPEC -o DIR", UNTAGGED),
     Known("docs/commands/generate-tests.md", "pytest tests/generated", UNTAGGED),
     Known("docs/commands/render-diagram.md", "smdl render diagram SPEC [-o FILE|-]", UNTAGGED),
     Known("docs/commands/render-diagram.md", "-o docs/pick_and_place.svg", UNTAGGED),
-    Known(
-        "docs/runtime.md",
-        'result = machine.run(userdata={"operator": "ana"})',
-        "the first example ends in ERROR silently (the demo's state modules are not on the path) and shows no output",
-    ),
     Known(
         "docs/performance.md",
         "python benchmarks/bench_validate.py",
