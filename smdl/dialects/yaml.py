@@ -1,0 +1,175 @@
+"""The legacy YAML dialect (mas_execution_manager's list-of-wrappers form).
+
+Read with PyYAML's composer (libyaml's when available): safe, positions from the
+nodes' marks. :mod:`smdl.dialects.yaml_load` composes within bounds,
+:mod:`smdl.dialects.yaml_form` turns the wrapper lists into the neutral document and,
+when a finding needs a position, records where each neutral key path is written.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from bisect import bisect_right
+
+from yaml.nodes import MappingNode, ScalarNode, SequenceNode
+
+from smdl.diagnostics import FILE, HEADER, KEY, TABLE, VALUE, format_key
+from smdl.dialects.yaml_form import Form, Spans
+from smdl.dialects.yaml_load import YamlProblem, compose, node_span, problem_diagnostic
+
+SPEC_KEYS = ("sm_id", "states", "outcomes", "state_descriptions")
+_SUPPRESS = re.compile(r"smdl:\s*ignore(?:\[([^\]]*)\])?")
+
+
+class YamlWords:
+    """How messages name things in YAML."""
+
+    language = "YAML"
+    table = "mapping"
+    key = "key"
+    array = "list"
+
+    @staticmethod
+    def format_key(key) -> str:
+        return format_key(key)
+
+
+class YamlDialect:
+    """The :class:`smdl.dialects.Dialect` of legacy YAML specs."""
+
+    name = "yaml"
+
+    def __init__(self):
+        self._last: tuple | None = None  # (text, root node) of the last parse, for the locator
+
+    def claims(self, path: str) -> bool:
+        return os.path.basename(str(path)).lower().endswith((".yaml", ".yml"))
+
+    def parse(self, text: str):
+        """``(neutral document | None, diagnostics)``; see :mod:`smdl.dialects.yaml_form`."""
+        root, diagnostics = compose(text)
+        if diagnostics:
+            return None, diagnostics
+        form = Form(text)
+        try:
+            document = form.document(root)
+        except YamlProblem as problem:
+            return None, [problem_diagnostic(problem)]
+        except RecursionError:
+            return None, [problem_diagnostic(YamlProblem("YAML error: values are nested too deeply to read"))]
+        self._last = (text, root)
+        return document, form.diagnostics
+
+    def is_spec(self, document) -> bool:
+        return isinstance(document, dict) and any(key in document for key in SPEC_KEYS)
+
+    def locator(self, text: str, document=None) -> YamlLocator:
+        root = self._last[1] if self._last is not None and self._last[0] is text else None
+        return YamlLocator(text, root)
+
+    def words(self) -> YamlWords:
+        return YamlWords()
+
+
+DIALECT = YamlDialect()
+
+
+class YamlLocator:
+    """Spans of neutral key paths in one YAML text, found by walking its nodes again."""
+
+    def __init__(self, text: str, root=None):
+        self.text = text
+        self._root = root
+        self._spans: Spans | None = None
+        self._scalars: list | None = None
+
+    def _nodes(self):
+        if self._root is None:
+            self._root, problems = compose(self.text)
+        return self._root
+
+    @property
+    def spans(self) -> Spans:
+        if self._spans is None:
+            self._spans = Spans()
+            try:
+                Form(self.text, self._spans).document(self._nodes())
+            except (YamlProblem, RecursionError):
+                pass  # keep what was recorded; lookups fall back to enclosing keys
+        return self._spans
+
+    def span(self, key, anchor: str = KEY):
+        """Best span for ``anchor`` of ``key``, falling back to the nearest enclosing key."""
+        key = tuple(key)
+        if anchor != FILE:
+            spans = self.spans
+            while True:
+                node = _lookup(spans, key, anchor)
+                if node is not None:
+                    return node_span(node)
+                if not key or anchor == HEADER:
+                    break
+                key, anchor = key[:-1], TABLE
+        return self._file_start()
+
+    def _file_start(self):
+        end = self.text.find("\n")
+        first = self.text if end < 0 else self.text[:end]
+        return (1, 1, 1, max(2, len(first.rstrip("\r")) + 1) if first else 1)
+
+    def suppressions(self, line: int):
+        """Codes suppressed on ``line`` by a ``# smdl: ignore[SM107]`` comment (``{"*"}``: all)."""
+        lines = self.text.split("\n", line)
+        if line < 1 or line > len(lines):
+            return frozenset()
+        start = sum(len(text) + 1 for text in lines[: line - 1])
+        content = lines[line - 1]
+        for match in re.finditer(r"(?:^|(?<=\s))#", content):
+            if self._inside_scalar(start + match.start()):
+                continue  # a `#` inside a quoted or block string is not a comment
+            found = _SUPPRESS.search(content, match.end())
+            if not found:
+                return frozenset()
+            if found.group(1) is None:
+                return frozenset({"*"})
+            return frozenset(code.strip().upper() for code in found.group(1).split(",") if code.strip())
+        return frozenset()
+
+    def _inside_scalar(self, offset: int) -> bool:
+        if self._scalars is None:
+            self._scalars = sorted(_scalar_ranges(self._nodes()))
+        index = bisect_right(self._scalars, (offset, float("inf"))) - 1
+        return index >= 0 and self._scalars[index][0] <= offset < self._scalars[index][1]
+
+
+def _lookup(spans: Spans, key, anchor):
+    if anchor == VALUE:
+        order = (spans.values, spans.keys, spans.tables)
+    elif anchor in (TABLE, HEADER):
+        order = (spans.tables, spans.keys)
+    else:
+        order = (spans.keys, spans.tables)
+    for table in order:
+        node = table.get(key)
+        if node is not None:
+            return node
+    return None
+
+
+def _scalar_ranges(root):
+    """Character ranges of every scalar (for telling comments from `#` in strings)."""
+    stack = [root] if root is not None else []
+    seen = set()
+    while stack:
+        node = stack.pop()
+        if id(node) in seen:
+            continue
+        seen.add(id(node))
+        if isinstance(node, ScalarNode):
+            yield (node.start_mark.index, node.end_mark.index)
+        elif isinstance(node, SequenceNode):
+            stack.extend(node.value)
+        elif isinstance(node, MappingNode):
+            for key_node, value_node in node.value:
+                stack.extend((key_node, value_node))
