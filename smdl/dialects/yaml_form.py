@@ -164,13 +164,18 @@ class Form:
                 self.problem(MISSING_KEY, f"An entry of {where} is empty; write `- {word}:`", diag_key, entry)
             return None, entry
         _, wrapper_key, inner = wrapper
-        if _is_null(inner) and others:
+        if others and (_is_null(inner) or isinstance(inner, MappingNode)):
+            # Misindented: YAML reads the keys as siblings of `word:`. Report once, read them as meant.
             keys = ", ".join(f"`{key}`" for key, _, _ in others)
-            self.misindented = f"`{word}:` is empty and {keys} sit beside it instead of under it: indent them below `{word}:`"
-            return others, wrapper_key
-        for key, key_node, _ in others:
-            message = f"Unknown key {name(key)} beside `{word}:`; the {word}'s keys go under `{word}:`"
-            self.problem(UNKNOWN_KEY, message, diag_key, key_node, anchor=KEY)
+            empty = f"`{word}:` is empty and " if _is_null(inner) else ""
+            verb = "sits" if len(others) == 1 else "sit"
+            self.misindented = f"{empty}{keys} {verb} beside `{word}:` instead of under it: indent {'it' if len(others) == 1 else 'them'} below `{word}:`"
+            inner_items = self.items(inner) if isinstance(inner, MappingNode) else []
+            inner_keys = {key for key, _, _ in inner_items}
+            for key, key_node, _ in others:
+                if key in inner_keys:
+                    raise duplicate_key(key_node, key)
+            return inner_items + others, wrapper_key
         if not isinstance(inner, MappingNode):
             self.problem(WRONG_TYPE, f"`{word}:` must be a mapping of the {word}'s keys, not {_kind(inner)}", diag_key, inner)
             return None, wrapper_key
@@ -212,15 +217,11 @@ class Form:
                 body[key] = self.transitions(key_path, value_node, state_name)
             elif key == "arguments":
                 body[key] = self.arguments(key_path, value_node, f"state {name(state_name)}")
-            elif key in STATE_KEYS:
+            elif key == "initial_state":
+                hint = "; in YAML specs the first state described is the initial state"
+                self.problem(UNKNOWN_KEY, f"Unknown key `initial_state` in state {name(state_name)}{hint}", key_path, key_node, anchor=KEY)
+            else:  # the schema judges the rest, an unknown key included (SM005 with did-you-mean)
                 body[key] = self.plain(key_path, value_node)
-            else:
-                hint = did_you_mean(key, STATE_KEYS)
-                if key == "initial_state":
-                    hint = "; in YAML specs the first state described is the initial state"
-                elif not hint:
-                    hint = "; arguments of a state go in its `arguments:` list"
-                self.problem(UNKNOWN_KEY, f"Unknown key {name(key)} in state {name(state_name)}{hint}", key_path, key_node, anchor=KEY)
         return state_name, name_node, body
 
     def transitions(self, path, node, state_name) -> dict:
