@@ -39,6 +39,8 @@ CONTEXT = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
         "run": "smdl.cli.run:run",
         "render": "smdl.cli.render:render",
         "generate": "smdl.cli.generate:generate",
+        "convert": "smdl.cli.convert:convert",
+        "export": "smdl.cli.export:export",
     },
 )
 @click.version_option(__version__, "-V", "--version", prog_name="smdl")

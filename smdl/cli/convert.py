@@ -1,0 +1,56 @@
+"""``smdl convert SPEC.yaml [-o OUT.toml] [--parent P] [--check]``: legacy YAML to the TOML dialect."""
+
+from __future__ import annotations
+
+import click
+
+from smdl import exit_codes
+from smdl.cli import CONTEXT
+
+
+@click.command(context_settings=CONTEXT)
+@click.argument("spec", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", default="-", show_default=True, metavar="OUT.toml",
+              help="Where to write the TOML spec (`-` for stdout); an existing file is replaced atomically.")
+@click.option("--parent", metavar="FILE", default=None,
+              help="The parent spec the YAML file was loaded over (`~parent_sm_config_file`); writes the resolved machine.")
+@click.option("--check", is_flag=True,
+              help="Write nothing; exit 1 (and say how) when OUT.toml is not what would be written now.")
+def convert(spec, output, parent, check):
+    """Convert a legacy YAML spec (mas_execution_manager's form) to the TOML dialect.
+
+    The first state described becomes `initial_state = true`, transition and argument
+    lists become tables, header comments are kept and values are written exactly. A
+    null value (TOML has none) or anything else TOML cannot say stops the conversion
+    with its line (exit 2). Findings about the machine itself are carried over as they are.
+    """
+    from smdl.convert import ConversionError, convert_file
+
+    try:
+        text, notes = convert_file(spec, parent)
+    except ConversionError as exc:
+        click.echo(f"smdl convert: error: {exc}", err=True)
+        raise SystemExit(exit_codes.USAGE) from None
+    for note in notes:
+        click.echo(f"smdl convert: note: {note}", err=True)
+    if check:
+        if output == "-":
+            raise click.UsageError("--check needs -o OUT.toml: the file to compare with")
+        from smdl.cli.drift import check_file
+
+        raise SystemExit(check_file(output, text.encode("utf-8"), "convert it again"))
+    if output == "-":
+        click.echo(text, nl=False)
+        return
+    from smdl.fileio import same_file, write_atomic
+
+    clash = same_file(output, [spec] + ([parent] if parent else []))
+    if clash:
+        click.echo(f"smdl convert: error: refusing to overwrite the input {clash}", err=True)
+        raise SystemExit(exit_codes.USAGE)
+    try:
+        write_atomic(output, text)
+    except OSError as exc:
+        click.echo(f"smdl convert: error: cannot write {output}: {exc.strerror or exc}", err=True)
+        raise SystemExit(exit_codes.USAGE) from None
+    click.echo(f"smdl: wrote {output}", err=True)

@@ -1,0 +1,228 @@
+"""`smdl convert`: YAML to TOML, proven lossless on every corpus YAML file it accepts."""
+
+from __future__ import annotations
+
+import random
+from collections import Counter
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from smdl.cli import cli
+from smdl.convert import ConversionError, convert_file, toml_value
+from smdl.pipeline import validate_text
+from smdl.resolve import validate_file
+from smdl.runtime import Machine, table_of
+
+CORPUS = Path(__file__).parents[1].parent / "shared" / "corpus"
+HERE = Path(__file__).parent
+GARBAGE = "take_out_garbage_sm.yaml"
+CHILD = "child_config_with_removed_state.yaml"
+
+
+def corpus_yaml():
+    if not CORPUS.is_dir():
+        return []
+    folders = ("mas_domestic_robotics", "mas_execution_manager")
+    return sorted(p for f in folders for p in (CORPUS / f).rglob("*.y*ml"))
+
+
+needs_corpus = pytest.mark.skipif(not CORPUS.is_dir(), reason="the shared corpus (../shared/corpus) is not present")
+
+
+class Scripted:
+    """A fake state returning the outcomes it was given, then its first outcome forever."""
+
+    def __init__(self, outcomes, steps):
+        self.outcomes = list(outcomes)
+        self.last = outcomes[0] if outcomes else "succeeded"
+        self.steps = steps
+
+    def execute(self, userdata):
+        self.steps.tick()
+        return self.outcomes.pop(0) if self.outcomes else self.last
+
+
+class Steps:
+    """Bounds a run: endless machines (the corpus has several) are preempted after ``limit`` states."""
+
+    def __init__(self, limit=60):
+        self.left = limit
+        self.machine = None
+
+    def tick(self):
+        self.left -= 1
+        if self.left == 0:
+            self.machine.request_preempt()
+
+
+def scripted_states(spec, seed, steps):
+    rng = random.Random(seed)
+    states = {}
+    for state_name, state in spec.descriptions.items():
+        names = sorted(state.transitions) or ["succeeded"]
+        states[state_name] = Scripted([rng.choice(names) for _ in range(6)], steps)
+    return states
+
+
+def events(spec, seed):
+    seen = []
+    steps = Steps()
+    machine = Machine(spec, states=scripted_states(spec, seed, steps))
+    steps.machine = machine
+    machine.run(on_event=seen.append)
+    drop = {"run_id", "stamp", "duration_s"}
+    return [{k: v for k, v in event.items() if k not in drop} for event in seen]
+
+
+def codes(result):
+    return Counter((d.code, d.subject) for d in result.diagnostics)
+
+
+@needs_corpus
+@pytest.mark.parametrize("path", corpus_yaml(), ids=lambda p: p.name)
+def test_lossless_on_corpus(path):
+    if path.name in (GARBAGE, CHILD):
+        with pytest.raises(ConversionError):
+            convert_file(str(path))
+        return
+    text, _ = convert_file(str(path))
+    original = validate_file(str(path))
+    converted = validate_text(text, "converted.toml")
+    assert codes(converted) == codes(original)
+    assert table_of(converted.spec).plan == table_of(original.spec).plan
+    assert converted.spec.initial_state == original.spec.initial_state
+    if original.errors:
+        return  # the runtime runs valid machines only
+    for seed in range(5):
+        assert events(converted.spec, seed) == events(original.spec, seed)
+
+
+@needs_corpus
+def test_take_out_garbage_is_refused_with_its_line():
+    path = next(p for p in corpus_yaml() if p.name == GARBAGE)
+    with pytest.raises(ConversionError, match=r":227:22: SM004 The `name` of an argument"):
+        convert_file(str(path))
+
+
+@needs_corpus
+def test_child_converts_to_the_resolved_machine_with_parent():
+    config = CORPUS / "mas_execution_manager/test/config"
+    text, _ = convert_file(str(config / CHILD), str(config / "valid_config.yaml"))
+    result = validate_text(text, "resolved.toml")
+    assert result.diagnostics == []
+    assert list(result.spec.descriptions) == ["GO_TO_TABLE", "GRASP_OBJECT"]
+
+
+SPEC = """\
+# A header comment
+# on two lines
+
+sm_id: demo
+states: [A]
+outcomes: [DONE]
+arguments:
+    - argument:
+        name: speed
+        value: 0.5
+state_descriptions:
+    - state:
+        name: A
+        state_module_name: pkg.a
+        state_class_name: A
+        transitions:
+            - transition:
+                name: succeeded
+                state: DONE
+        arguments:
+            - argument:
+                name: "odd key"
+                value: {"a b": [1, 2.5, True, "x\\ty"], when: 2020-01-02}
+"""
+
+EXPECTED = """\
+# A header comment
+# on two lines
+
+sm_id = "demo"
+states = ["A"]
+outcomes = ["DONE"]
+
+[arguments]
+speed = 0.5
+
+[state_descriptions.A]
+state_module_name = "pkg.a"
+state_class_name = "A"
+initial_state = true
+
+[state_descriptions.A.transitions]
+succeeded = "DONE"
+
+[state_descriptions.A.arguments]
+"odd key" = { "a b" = [1, 2.5, true, "x\\ty"], when = 2020-01-02 }
+"""
+
+
+def test_convert_output(tmp_path):
+    spec = tmp_path / "demo.yaml"
+    spec.write_text(SPEC)
+    runner = CliRunner()
+    result = runner.invoke(cli, ["convert", str(spec)], catch_exceptions=False)
+    assert result.exit_code == 0, result.output
+    assert result.stdout == EXPECTED
+    assert "never applied them" in result.stderr
+    assert validate_text(result.stdout, "demo.toml").diagnostics == []
+
+
+def test_convert_check_and_write(tmp_path):
+    spec = tmp_path / "demo.yaml"
+    spec.write_text(SPEC)
+    out = tmp_path / "demo.toml"
+    runner = CliRunner()
+    assert runner.invoke(cli, ["convert", str(spec), "--check", "-o", str(out)]).exit_code == 1
+    assert runner.invoke(cli, ["convert", str(spec), "-o", str(out)]).exit_code == 0
+    first = out.read_bytes()
+    assert runner.invoke(cli, ["convert", str(spec), "-o", str(out)]).exit_code == 0
+    assert out.read_bytes() == first  # deterministic
+    assert runner.invoke(cli, ["convert", str(spec), "--check", "-o", str(out)]).exit_code == 0
+    spec.write_text(SPEC.replace("0.5", "0.75"))
+    assert runner.invoke(cli, ["convert", str(spec), "--check", "-o", str(out)]).exit_code == 1
+    assert runner.invoke(cli, ["convert", str(spec), "-o", str(spec)]).exit_code == 2
+    assert spec.read_text().startswith("# A header")
+
+
+def test_null_argument_is_an_error_naming_it(tmp_path):
+    spec = tmp_path / "null.yaml"
+    spec.write_text(SPEC.replace("value: 0.5", "value:"))
+    result = CliRunner().invoke(cli, ["convert", str(spec)])
+    assert result.exit_code == 2
+    assert "global argument `speed` is null" in result.stderr
+    assert result.stdout == ""
+
+
+def test_bad_yaml_is_an_error_with_its_line(tmp_path):
+    spec = tmp_path / "bad.yaml"
+    spec.write_text("sm_id: [x\n")
+    result = CliRunner().invoke(cli, ["convert", str(spec)])
+    assert result.exit_code == 2 and ":2:1: SM002" in result.stderr
+
+
+@pytest.mark.parametrize(
+    "value, text",
+    [
+        ("a\"b\\c\n\x7f", '"a\\"b\\\\c\\n\\u007F"'),
+        (float("inf"), "inf"),
+        (float("-inf"), "-inf"),
+        (1e16, "1e+16"),
+        ([], "[]"),
+        ({}, "{}"),
+        ({"x.y": 1}, '{ "x.y" = 1 }'),
+    ],
+)
+def test_toml_values(value, text):
+    assert toml_value(value, "v") == text
+    import tomli
+
+    assert tomli.loads(f"v = {text}")["v"] == value
