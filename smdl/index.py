@@ -1,14 +1,19 @@
-"""Stage 3: the position index, key path -> where it is written in the text.
+"""The TOML position index: key path -> where it is written in the text.
 
 tomli gives values but no positions, so this module scans the same text once more
 and records, for every key path, the span of its key, of its value and of its table
-header. It is built only when there is something to report, and only for text tomli
-has already accepted, so it never has to diagnose bad TOML itself.
+header. It is part of the TOML dialect (:mod:`smdl.dialects.toml`), used only when a
+finding needs a position, and only for text tomli has accepted. The scanner is still
+total: on any text it either finishes or stops with what it found, never raising.
 
 Key paths are tuples of keys and array indices, as in the parsed document:
 ``("state_descriptions", "A", "transitions", "done")``, ``("states", 2)``,
 ``("list", 0, "x")`` for the first ``[[list]]`` table.
 Spans are ``(line, column, end_line, end_column)``: 1-based, in characters, end exclusive.
+
+Strings are skipped with single-character-class regexes and a loop per escape, never
+with an alternation under a repeat: those made the regex engine keep a backtracking
+entry per character (gigabytes for a 50 MB string).
 """
 
 from __future__ import annotations
@@ -21,36 +26,84 @@ import tomli
 from smdl.diagnostics import FILE, HEADER, KEY, TABLE, VALUE
 
 _SPACE = re.compile(r"[ \t]*")
-# Blank space, newlines and comments between statements or array entries.
-_GAP = re.compile(r"(?:[ \t\r\n]+|#[^\n]*)*")
-_COMMENT = re.compile(r"#[^\n]*")
+_BLANK = re.compile(r"[ \t\r\n]*")
 _BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
-_BASIC = re.compile(r'"(?:[^"\\\n]|\\.)*"')
+_BASIC_RUN = re.compile(r'[^"\\\n]*')
+_ML_BASIC_RUN = re.compile(r'[^"\\]*')
+_ML_LITERAL_RUN = re.compile(r"[^']*")
 _LITERAL = re.compile(r"'[^'\n]*'")
-_ML_BASIC = re.compile(r'"""(?:[^"\\]|\\[\s\S]|""?(?!"))*"""(?:""?)?')
-_ML_LITERAL = re.compile(r"'''(?:[^']|''?(?!'))*'''(?:''?)?")
+_QUOTES = re.compile(r'"+')
+_APOSTROPHES = re.compile(r"'+")
 _DATETIME = re.compile(
     r"\d{4}-\d{2}-\d{2}(?:[Tt ]\d{2}:\d{2}(?::\d{2}(?:\.\d+)?)?(?:[Zz]|[+-]\d{2}:\d{2})?)?"
     r"|\d{2}:\d{2}(?::\d{2}(?:\.\d+)?)?"
 )
 _SCALAR = re.compile(r"[A-Za-z0-9_+\-.:]+")
+_SUPPRESSION = re.compile(r"smdl:\s*ignore(?:\[([^\]]*)\])?")
+
+
+def _run_end(pattern, text: str, pos: int) -> int:
+    """End of the (possibly empty) run ``pattern`` matches at ``pos``."""
+    match = pattern.match(text, pos)
+    return match.end() if match else pos
+
+
+def basic_string_end(text: str, start: int) -> int:
+    """End offset of the one-line basic string opening at ``start`` (ValueError if unclosed)."""
+    pos = start + 1
+    while True:
+        pos = _run_end(_BASIC_RUN, text, pos)
+        ch = text[pos : pos + 1]
+        if ch == '"':
+            return pos + 1
+        if ch != "\\" or text[pos + 1 : pos + 2] in ("", "\n"):
+            raise ValueError(f"unclosed string at {start}")
+        pos += 2
+
+
+def _multiline_end(text: str, start: int, run, quotes, escapes: bool) -> int:
+    """End offset of a multi-line string opening at ``start`` (three quotes), closing quotes included."""
+    pos = start + 3
+    quote = text[start]
+    while True:
+        pos = _run_end(run, text, pos)
+        if pos >= len(text):
+            raise ValueError(f"unclosed string at {start}")
+        if text[pos] == quote:
+            length = _run_end(quotes, text, pos) - pos
+            if length >= 3:  # the closing quotes; up to two more belong to the content
+                return pos + min(length, 5)
+            pos += length
+        elif escapes:  # a backslash: it escapes the next character, a newline included
+            pos += 2
 
 
 class PositionIndex:
-    """Spans of keys, values and table headers of one TOML text."""
+    """Spans of keys, values and table headers of one TOML text.
 
-    def __init__(self, text: str):
+    Built over the whole text by default; :mod:`smdl.dialects.toml_locator` builds
+    partial ones over a few pieces (``scan=False`` and :meth:`scan_piece`).
+    """
+
+    def __init__(self, text: str, scan: bool = True):
         self.text = text
-        self._line_starts = [0] + [m.end() for m in re.finditer("\n", text)]
+        self._line_starts = [0] + [m.end() for m in re.finditer("\n", text)] if scan else None
         self.keys: dict = {}
         self.values: dict = {}
         self.headers: dict = {}
-        self.comments: dict = {}  # line -> comment text (from the `#`)
+        self.comments: dict = {}  # line -> comment text (from the `#`); full scans only
+        if scan:
+            self.scan_piece(0, None, record_comments=True)
+
+    def scan_piece(self, start: int, headers, record_comments: bool = False, body: bool = True) -> None:
+        """Scan from ``start``; stop before header number ``headers + 1`` (None: never stop).
+
+        Text this scanner does not follow (text tomli rejected, or a form it misses) ends
+        the piece early: lookups then fall back to enclosing keys, then to the start of the file.
+        """
         try:
-            _Scanner(self).run()
+            _Scanner(self, record_comments).run(start, headers, body)
         except (IndexError, ValueError, RecursionError):
-            # Text tomli accepted but this scanner did not follow: keep what was found;
-            # lookups fall back to enclosing keys, then to the start of the file.
             pass
 
     # -- lookups ----------------------------------------------------------------
@@ -69,7 +122,7 @@ class PositionIndex:
                     break
                 key = key[:-1]
                 anchor = TABLE
-        return self._file_start()
+        return file_start(self.text)
 
     def _lookup(self, key, anchor):
         if anchor == VALUE:
@@ -86,13 +139,11 @@ class PositionIndex:
                 return found
         return None
 
-    def _file_start(self):
-        end = self.text.find("\n")
-        first_line = self.text if end < 0 else self.text[:end]
-        return (1, 1, 1, max(2, len(first_line.rstrip("\r")) + 1) if first_line else 1)
-
     def position(self, offset: int):
         """1-based (line, column) of a character offset."""
+        if self._line_starts is None:
+            line_start = self.text.rfind("\n", 0, offset) + 1
+            return self.text.count("\n", 0, line_start) + 1, offset - line_start + 1
         line = bisect_right(self._line_starts, offset)
         return line, offset - self._line_starts[line - 1] + 1
 
@@ -104,54 +155,80 @@ class PositionIndex:
 
     def suppressions(self, line: int):
         """Codes suppressed on ``line`` by ``# smdl: ignore[SM106, SM107]``; ``{"*"}`` for a bare ignore."""
-        comment = self.comments.get(line)
-        if not comment:
-            return frozenset()
-        match = re.search(r"smdl:\s*ignore(?:\[([^\]]*)\])?", comment)
-        if not match:
-            return frozenset()
-        if match.group(1) is None:
-            return frozenset({"*"})
-        return frozenset(code.strip().upper() for code in match.group(1).split(",") if code.strip())
+        return suppressed_codes(self.comments.get(line))
+
+
+def file_start(text: str):
+    """The span of the first line: where findings about the whole file point."""
+    end = text.find("\n")
+    first_line = text if end < 0 else text[:end]
+    return (1, 1, 1, max(2, len(first_line.rstrip("\r")) + 1) if first_line else 1)
+
+
+def suppressed_codes(comment) -> frozenset:
+    """The codes a comment's ``smdl: ignore[...]`` names; ``{"*"}`` for a bare ignore."""
+    if not comment:
+        return frozenset()
+    match = _SUPPRESSION.search(comment)
+    if not match:
+        return frozenset()
+    if match.group(1) is None:
+        return frozenset({"*"})
+    return frozenset(code.strip().upper() for code in match.group(1).split(",") if code.strip())
 
 
 class _Scanner:
-    """One pass over valid TOML, filling a :class:`PositionIndex`."""
+    """One pass over TOML text, filling a :class:`PositionIndex`."""
 
-    def __init__(self, index: PositionIndex):
+    def __init__(self, index: PositionIndex, record_comments: bool):
         self.index = index
         self.text = index.text
+        self.record_comments = record_comments
         self.pos = 0
         self.table = ()  # path of the current [table] or [[array]] element
         self.array_counts: dict = {}  # resolved path of an array of tables -> tables seen
 
-    def run(self):
+    def run(self, start: int, headers, body: bool):
         text, n = self.text, len(self.text)
+        self.pos = start
+        seen = 0
         while True:
             self.skip_gap()
             if self.pos >= n:
                 return
-            if text.startswith("[[", self.pos):
-                self.array_table_header()
-            elif text[self.pos] == "[":
-                self.table_header()
+            if text[self.pos] == "[":
+                if headers is not None and seen >= headers:
+                    return
+                seen += 1
+                if text.startswith("[[", self.pos):
+                    self.array_table_header()
+                else:
+                    self.table_header()
+                if not body:
+                    return
             else:
                 self.key_value(self.table)
 
     # -- lexical helpers ------------------------------------------------------------
 
     def skip_gap(self):
-        """Skip blank space, newlines and comments, recording the comments."""
-        start = self.pos
-        self.pos = _GAP.match(self.text, start).end()
-        if "#" in self.text[start : self.pos]:
-            # No string can lie in a gap, so every `#` here starts a real comment.
-            for match in _COMMENT.finditer(self.text, start, self.pos):
-                line, _ = self.index.position(match.start())
-                self.index.comments.setdefault(line, match.group())
+        """Skip blank space, newlines and comments (recording the comments on full scans)."""
+        text, pos = self.text, self.pos
+        while True:
+            pos = _run_end(_BLANK, text, pos)
+            if not text.startswith("#", pos):
+                break
+            end = text.find("\n", pos)
+            end = len(text) if end < 0 else end
+            if self.record_comments:
+                # No string can lie in a gap, so every `#` here starts a real comment.
+                line, _ = self.index.position(pos)
+                self.index.comments.setdefault(line, text[pos:end])
+            pos = end
+        self.pos = pos
 
     def skip_space(self):
-        self.pos = _SPACE.match(self.text, self.pos).end()
+        self.pos = _run_end(_SPACE, self.text, self.pos)
 
     def expect(self, literal: str):
         if not self.text.startswith(literal, self.pos):
@@ -161,25 +238,30 @@ class _Scanner:
     def key(self):
         """A dotted key: list of ``(name, (start, end))``."""
         parts = []
+        text = self.text
         while True:
             self.skip_space()
             start = self.pos
-            ch = self.text[start]
+            ch = text[start]
             if ch == '"':
-                match = _BASIC.match(self.text, start)
-                name = tomli.loads("k = " + match.group())["k"]
+                end = basic_string_end(text, start)
+                name = tomli.loads("k = " + text[start:end])["k"]
             elif ch == "'":
-                match = _LITERAL.match(self.text, start)
-                name = match.group()[1:-1]
+                match = _LITERAL.match(text, start)
+                if match is None:
+                    raise ValueError(f"unclosed key at {start}")
+                end = match.end()
+                name = text[start + 1 : end - 1]
             else:
-                match = _BARE_KEY.match(self.text, start)
+                match = _BARE_KEY.match(text, start)
+                if match is None:
+                    raise ValueError(f"no key at {start}")
+                end = match.end()
                 name = match.group()
-            if match is None:
-                raise ValueError(f"no key at {start}")
-            self.pos = match.end()
-            parts.append((name, (start, self.pos)))
+            self.pos = end
+            parts.append((name, (start, end)))
             self.skip_space()
-            if self.text.startswith(".", self.pos):
+            if text.startswith(".", self.pos):
                 self.pos += 1
                 continue
             return parts
@@ -225,17 +307,13 @@ class _Scanner:
 
     def key_value(self, base):
         parts = self.key()
-        path = self._record_key_parts(base, parts)
-        self.expect("=")
-        self.skip_space()
-        self.value(path)
-
-    def _record_key_parts(self, base, parts):
         path = base
         for name, span in parts:
             path = path + (name,)
             self.index.keys.setdefault(path, span)
-        return path
+        self.expect("=")
+        self.skip_space()
+        self.value(path)
 
     def value(self, path):
         text = self.text
@@ -245,29 +323,21 @@ class _Scanner:
             self.array(path)
         elif ch == "{":
             self.inline_table(path)
-        else:
+        elif ch == '"':
             if text.startswith('"""', start):
-                pattern = _ML_BASIC
-            elif text.startswith("'''", start):
-                pattern = _ML_LITERAL
-            elif ch == '"':
-                pattern = _BASIC
-            elif ch == "'":
-                pattern = _LITERAL
-            elif ch.isdigit() and _DATETIME.match(text, start):
-                pattern = _DATETIME
+                self.pos = _multiline_end(text, start, _ML_BASIC_RUN, _QUOTES, escapes=True)
             else:
-                pattern = _SCALAR
-            match = pattern.match(text, start)
-            if match is None or match.end() == start:
-                raise ValueError(f"no value at {start}")
-            self.pos = match.end()
-            # A date-time regex may stop early for a number like 1979-05-27 that is
-            # followed by more scalar characters; extend over them.
-            if pattern is _DATETIME:
-                more = _SCALAR.match(text, self.pos)
-                if more and not text[self.pos].isspace():
-                    self.pos = more.end()
+                self.pos = basic_string_end(text, start)
+        elif ch == "'":
+            if text.startswith("'''", start):
+                self.pos = _multiline_end(text, start, _ML_LITERAL_RUN, _APOSTROPHES, escapes=False)
+            else:
+                match = _LITERAL.match(text, start)
+                if match is None:
+                    raise ValueError(f"unclosed string at {start}")
+                self.pos = match.end()
+        else:
+            self.pos = _scalar_end(text, start)
         self.index.values[path] = (start, self.pos)
 
     def array(self, path):
@@ -297,6 +367,23 @@ class _Scanner:
                 self.pos += 1
 
 
+def _scalar_end(text: str, start: int) -> int:
+    """End of a number, boolean or date-time value."""
+    match = _DATETIME.match(text, start) if text[start].isdigit() else None
+    if match is not None:
+        end = match.end()
+        # The date-time regex may stop early for a number like 1979-05-27 that is
+        # followed by more scalar characters; extend over them.
+        more = _SCALAR.match(text, end)
+        if more and not text[end].isspace():
+            end = more.end()
+        return end
+    match = _SCALAR.match(text, start)
+    if match is None:
+        raise ValueError(f"no value at {start}")
+    return match.end()
+
+
 def build(text: str) -> PositionIndex:
-    """Index ``text`` (TOML that tomli accepted)."""
+    """Index the whole of ``text`` (TOML that tomli accepted)."""
     return PositionIndex(text)

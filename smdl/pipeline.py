@@ -1,12 +1,15 @@
-"""The validation pipeline for one spec: read -> parse -> schema -> model -> checks -> locate.
+"""The validation pipeline for one spec: read -> decode -> parse -> schema -> model -> checks -> locate.
 
 Every stage returns its result plus diagnostics; a stage that cannot go on stops this
-file only. Positions are computed last, and only when there is something to report.
+file only. The dialect (:mod:`smdl.dialects`, chosen by file name, TOML by default)
+parses the text and, last, locates the findings that need a position and drops those
+suppressed inline; everything in between reads the neutral document only.
 """
 
 from __future__ import annotations
 
-from smdl import model, parse, read, schema
+from smdl import model, read, schema
+from smdl.dialects import choose
 
 
 class FileResult:
@@ -30,21 +33,26 @@ class FileResult:
         return sum(1 for d in self.diagnostics if d.severity == "warning")
 
 
-def validate_path(path: str) -> FileResult:
+def validate_path(path: str, dialect=None) -> FileResult:
+    """Read, decode and validate the file at ``path`` (its dialect chosen by its name)."""
     source, diagnostics, io_error = read.read_path(path)
     if source is None:
         return FileResult(path, diagnostics, io_error=io_error)
-    return validate_text(source.text, path)
+    return validate_text(source.text, path, dialect)
 
 
-def validate_text(text: str, path: str = "<string>") -> FileResult:
-    """Validate spec text; the result's diagnostics are located and sorted."""
+def validate_text(text: str, path: str = "<string>", dialect=None) -> FileResult:
+    """Validate spec text; the result's diagnostics are located and sorted.
+
+    ``path`` names the text in reports and, unless ``dialect`` is given, chooses its dialect.
+    """
+    dialect = choose(path, dialect)
     with _no_gc():
-        document, diagnostics = parse.parse(text)
+        document, diagnostics = dialect.parse(text)
         spec = None
         if document is not None:
-            spec, diagnostics = analyse(document)
-    return FileResult(path, locate(diagnostics, text), spec, text=text)
+            spec, diagnostics = analyse(document, dialect, diagnostics)
+    return FileResult(path, locate(diagnostics, text, dialect, document), spec, text=text)
 
 
 class _no_gc:
@@ -67,40 +75,44 @@ class _no_gc:
             gc.enable()
 
 
-def analyse(document):
-    """Schema check, model and graph checks of a parsed document: ``(spec, diagnostics)``."""
+def analyse(document, dialect=None, earlier=()):
+    """Schema check, model and graph checks of a parsed document: ``(spec, diagnostics)``.
+
+    ``earlier`` are the dialect's own findings about a document it could still read.
+    """
     from smdl import checks
 
-    diagnostics = schema.check(document)
+    words = choose("", dialect).words()
+    diagnostics = list(earlier) + schema.check(document, words)
     spec = model.build(document, diagnostics)
     diagnostics.extend(checks.run(spec))
     return spec, diagnostics
 
 
-def locate(diagnostics, text: str) -> list:
-    """Fill in the positions of ``diagnostics`` and drop those suppressed inline; sorted."""
+def locate(diagnostics, text: str, dialect=None, document=None) -> list:
+    """Fill in the positions of ``diagnostics`` and drop those suppressed inline; sorted.
+
+    Suppressions are read only from text the dialect parsed (``document`` not None):
+    comments cannot be told from strings in text the parser rejected.
+    """
     if not diagnostics:
         return []
-    index = None
+    locator = None
     located = []
     for diagnostic in diagnostics:
         if not diagnostic.located:
-            if index is None:
-                from smdl.index import build
-
-                index = build(text)
-            diagnostic = diagnostic.at(index.span(diagnostic.key, diagnostic.anchor))
+            if locator is None:
+                locator = choose("", dialect).locator(text, document)
+            diagnostic = diagnostic.at(locator.span(diagnostic.key, diagnostic.anchor))
         located.append(diagnostic)
-    if "smdl:" in text:
-        if index is None:
-            from smdl.index import build
-
-            index = build(text)
-        located = [d for d in located if not _suppressed(d, index)]
+    if document is not None:
+        if locator is None:
+            locator = choose("", dialect).locator(text, document)
+        located = [d for d in located if not _suppressed(d, locator)]
     located.sort()
     return located
 
 
-def _suppressed(diagnostic, index) -> bool:
-    codes = index.suppressions(diagnostic.line)
+def _suppressed(diagnostic, locator) -> bool:
+    codes = locator.suppressions(diagnostic.line)
     return "*" in codes or diagnostic.code in codes

@@ -1,18 +1,22 @@
-"""Stage 4: check the parsed document against the JSON Schema in ``schemas/``.
+"""Check the parsed (neutral) document against the JSON Schema in ``schemas/``.
 
-Two validators read the same schema file. A compiled one (fastjsonschema) answers
-"valid or not" fast, which is all a clean file needs; only when it says no does the
-full jsonschema validator run to list every problem, which is translated here into
-SM003 (missing key), SM004 (wrong type or form) and SM005 (unknown key), worded in
-TOML terms (table, key, array) rather than JSON Schema terms.
+Two validators read the same schema. A compiled one answers "valid or not" fast,
+which is all a clean file needs: it is generated from the schema by fastjsonschema
+into :mod:`smdl._schema_validator` and shipped, so start-up neither imports
+fastjsonschema nor compiles (``python -m smdl.schema --regenerate`` after editing the
+schema; a test keeps the two in sync). Only when it says no does the full jsonschema
+validator run to list every problem, which is translated here into SM003 (missing
+key), SM004 (wrong type or form) and SM005 (unknown key), worded in the dialect's
+terms (:class:`smdl.dialects.Words`: table, key, array for TOML) rather than JSON
+Schema terms.
 """
 
 from __future__ import annotations
 
 import json
+from contextvars import ContextVar
 
-from smdl.diagnostics import ERROR, TABLE, VALUE, did_you_mean, format_key, name
-from smdl.resources import schema_path
+from smdl.diagnostics import ERROR, TABLE, VALUE, did_you_mean, name
 from smdl.rules import define
 
 MISSING_KEY = define(
@@ -80,14 +84,38 @@ UNKNOWN_KEY = define(
     """,
 )
 
-_TYPE_NAMES = {
-    "string": "a string",
-    "boolean": "a boolean (`true` or `false`)",
-    "array": "an array",
-    "object": "a table",
-    "integer": "an integer",
-    "number": "a number",
-}
+_WORDS: ContextVar = ContextVar("smdl_schema_words", default=None)
+
+
+def current_words():
+    """How the messages being made name things: the checked dialect's :class:`~smdl.dialects.Words`."""
+    chosen = _WORDS.get()
+    if chosen is None:
+        from smdl.dialects import TOML_WORDS
+
+        return TOML_WORDS
+    return chosen
+
+
+class _TypeNames:
+    """JSON Schema type -> how a message names it, in the current dialect's words."""
+
+    _FIXED = {
+        "string": "a string",
+        "boolean": "a boolean (`true` or `false`)",
+        "integer": "an integer",
+        "number": "a number",
+    }
+
+    def get(self, kind, default=None):
+        if kind == "array":
+            return current_words().a(current_words().array)
+        if kind == "object":
+            return current_words().a(current_words().table)
+        return self._FIXED.get(kind, default)
+
+
+_TYPE_NAMES = _TypeNames()
 
 # Forms the schema's `pattern`s stand for, by the key they apply to.
 _FORMS = {
@@ -101,16 +129,19 @@ _schema_cache: dict = {}
 def load_schema() -> dict:
     """The spec schema as a dict (read once per process)."""
     if "schema" not in _schema_cache:
+        from smdl.resources import schema_path
+
         with open(schema_path(), encoding="utf-8") as handle:
             _schema_cache["schema"] = json.load(handle)
     return _schema_cache["schema"]
 
 
 def _fast_validator():
+    """The shipped compiled validator and the exception it raises for invalid documents."""
     if "fast" not in _schema_cache:
-        import fastjsonschema
+        from smdl import _schema_validator as compiled
 
-        _schema_cache["fast"] = (fastjsonschema.compile(load_schema()), fastjsonschema.JsonSchemaException)
+        _schema_cache["fast"] = (compiled.validate, compiled.JsonSchemaValueException)
     return _schema_cache["fast"]
 
 
@@ -126,21 +157,25 @@ def is_valid(document) -> bool:
     return True
 
 
-def check(document) -> list:
-    """Schema diagnostics for a parsed document (``[]`` when it is valid)."""
+def check(document, words=None) -> list:
+    """Schema diagnostics for a parsed document (``[]`` when it is valid), in ``words``."""
     if is_valid(document):
         return []
-    return explain(document)
+    return explain(document, words)
 
 
-def explain(document) -> list:
+def explain(document, words=None) -> list:
     """Every schema problem of ``document``, as diagnostics (the slow, complete path)."""
     import jsonschema  # type: ignore[import-untyped]
 
     validator = jsonschema.Draft7Validator(load_schema())
     diagnostics = []
-    for error in validator.iter_errors(document):
-        diagnostics.extend(_translate(error))
+    token = _WORDS.set(words)
+    try:
+        for error in validator.iter_errors(document):
+            diagnostics.extend(_translate(error))
+    finally:
+        _WORDS.reset(token)
     return _unique(diagnostics)
 
 
@@ -174,16 +209,16 @@ def _translate(error):
 
 
 def _unknown_key(path, key, allowed):
-    where = f"in table `{format_key(path)}`" if path else "at the top level"
+    where = f"in {current_words().table} `{current_words().format_key(path)}`" if path else "at the top level"
     hint = did_you_mean(key, allowed)
     message = f"Unknown key {name(key)} {where}{hint}"
     if not hint and path and path[0] == "state_descriptions" and len(path) == 2:
-        message += f"; arguments of a state go in `[{format_key(path + ('arguments',))}]`"
+        message += f"; arguments of a state go in `[{current_words().format_key(path + ('arguments',))}]`"
     return UNKNOWN_KEY(message, path + (key,))
 
 
 def _missing_message(path, key):
-    where = f"table `{format_key(path)}`" if path else "the top level of the file"
+    where = f"{current_words().table} `{current_words().format_key(path)}`" if path else "the top level of the file"
     return f"Missing required key `{key}` in {where}"
 
 
@@ -206,7 +241,7 @@ def _unique(diagnostics):
 
 
 def _where(path) -> str:
-    return f"`{format_key(path)}`" if path else "The file"
+    return f"`{current_words().format_key(path)}`" if path else "The file"
 
 
 def _describe(value) -> str:
@@ -219,9 +254,9 @@ def _describe(value) -> str:
     if isinstance(value, float):
         return "a float"
     if isinstance(value, dict):
-        return "a table"
+        return current_words().a(current_words().table)
     if isinstance(value, list):
-        return "an array"
+        return current_words().a(current_words().array)
     return f"a {type(value).__name__.replace('datetime', 'date-time')}"
 
 

@@ -1,0 +1,107 @@
+"""The TOML locator's targeted search answers exactly what the full position index answers."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import tomli
+
+from smdl.diagnostics import HEADER, KEY, TABLE, VALUE
+from smdl.dialects.toml_locator import TomlLocator
+from smdl.index import PositionIndex
+
+ROOT = Path(__file__).resolve().parents[1]
+CORPUS = ROOT.parent / "shared" / "corpus"
+ANCHORS = (KEY, VALUE, TABLE, HEADER)
+
+TRICKY = '''sm_id = "x"
+states = [
+  "A",
+  "B", # [state_descriptions.B]
+]
+outcomes = ["DONE"]
+state_descriptions.C.state_module_name = "m"
+[arguments]
+list = [
+  [1.5],
+  [2, 3],
+]
+[state_descriptions.B.transitions]
+done = "DONE"
+[ state_descriptions . "A" ]
+state_module_name = 'm' # smdl: ignore[SM004]
+transitions = { done = "DONE", "odd key" = "B" }
+[state_descriptions.A.arguments]
+speed = 1
+[state_descriptions.B]
+state_class_name = "K"
+[[state_descriptions.B.arguments.areas]]
+id = 1
+[[state_descriptions.B.arguments.areas]]
+id = 2
+'''
+
+
+def _paths(node, prefix=()):
+    """Every key path of a document, plus a missing child under every table."""
+    yield prefix
+    if isinstance(node, dict):
+        yield prefix + ("no_such_key",)
+        for key, value in node.items():
+            yield from _paths(value, prefix + (key,))
+    elif isinstance(node, list):
+        for index, value in enumerate(node):
+            yield from _paths(value, prefix + (index,))
+
+
+def _texts():
+    yield "tricky", TRICKY
+    yield "crlf", TRICKY.replace("\n", "\r\n")
+    for path in sorted((ROOT / "examples").rglob("*.toml")):
+        yield path.name, path.read_text(encoding="utf-8", errors="replace")
+    if CORPUS.is_dir():
+        for path in sorted(CORPUS.rglob("*.toml*"))[::3]:
+            text = path.read_text(encoding="utf-8", errors="replace")
+            try:
+                tomli.loads(text)
+            except tomli.TOMLDecodeError:  # the locator only serves text tomli accepted
+                continue
+            yield path.name, text
+
+
+@pytest.mark.parametrize("name, text", list(_texts()), ids=lambda v: v if isinstance(v, str) and len(v) < 60 else "")
+def test_targeted_spans_equal_full_index(name, text):
+    try:
+        document = tomli.loads(text)
+    except tomli.TOMLDecodeError:
+        pytest.skip("not TOML: the locator only serves text tomli accepted")
+    full = PositionIndex(text)
+    paths = list(_paths(document))
+    for key in paths[:: max(1, len(paths) // 150)]:  # an even sample keeps big files fast
+        for anchor in ANCHORS:
+            locator = TomlLocator(text, document)  # fresh: every lookup targeted
+            assert locator.span(key, anchor) == full.span(key, anchor), (name, key, anchor)
+
+
+def test_targeted_search_does_not_scan_the_whole_file():
+    text = TRICKY + "".join(f'[state_descriptions.S{i}]\nstate_class_name = "K"\n' for i in range(200))
+    locator = TomlLocator(text, tomli.loads(text))
+    assert locator.span(("state_descriptions", "B", "transitions", "done"), VALUE) == (14, 8, 14, 14)
+    assert locator._full is None
+
+
+def test_doubtful_texts_use_the_full_index():
+    text = 'sm_id = """\n[state_descriptions.A]\n"""\n[state_descriptions.B]\nx = 1\n'
+    locator = TomlLocator(text, tomli.loads(text))
+    assert locator.span(("state_descriptions", "B", "x"), KEY) == (5, 1, 5, 2)
+    assert locator._full is not None
+
+
+def test_suppressions_equal_full_index():
+    text = TRICKY + 'note = "# smdl: ignore"\nother = 1 # smdl: ignore\n'
+    full = PositionIndex(text)
+    locator = TomlLocator(text, tomli.loads(text))
+    for line in range(1, text.count("\n") + 2):
+        assert locator.suppressions(line) == full.suppressions(line), line
+    assert locator._full is None
