@@ -19,6 +19,7 @@ entry per character (gigabytes for a 50 MB string).
 from __future__ import annotations
 
 import re
+from array import array
 from bisect import bisect_right
 
 import tomli
@@ -28,9 +29,7 @@ from smdl.diagnostics import FILE, HEADER, KEY, TABLE, VALUE
 _SPACE = re.compile(r"[ \t]*")
 _BLANK = re.compile(r"[ \t\r\n]*")
 _BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
-_BASIC_RUN = re.compile(r'[^"\\\n]*')
-_ML_BASIC_RUN = re.compile(r'[^"\\]*')
-_ML_LITERAL_RUN = re.compile(r"[^']*")
+_BACKSLASHES_QUOTE = re.compile(r'\\*"')
 _LITERAL = re.compile(r"'[^'\n]*'")
 _QUOTES = re.compile(r'"+')
 _APOSTROPHES = re.compile(r"'+")
@@ -48,34 +47,42 @@ def _run_end(pattern, text: str, pos: int) -> int:
     return match.end() if match else pos
 
 
+def _unescaped_quote(text: str, pos: int, start: int) -> int:
+    """Offset of the first `"` at or after ``pos`` that no backslash escapes."""
+    while True:
+        match = _BACKSLASHES_QUOTE.search(text, pos)
+        if match is None:
+            raise ValueError(f"unclosed string at {start}")
+        if (match.end() - 1 - match.start()) % 2 == 0:
+            return match.end() - 1
+        pos = match.end()
+
+
 def basic_string_end(text: str, start: int) -> int:
     """End offset of the one-line basic string opening at ``start`` (ValueError if unclosed)."""
-    pos = start + 1
-    while True:
-        pos = _run_end(_BASIC_RUN, text, pos)
-        ch = text[pos : pos + 1]
-        if ch == '"':
-            return pos + 1
-        if ch != "\\" or text[pos + 1 : pos + 2] in ("", "\n"):
-            raise ValueError(f"unclosed string at {start}")
-        pos += 2
+    end = _unescaped_quote(text, start + 1, start) + 1
+    if text.find("\n", start, end) >= 0:
+        raise ValueError(f"unclosed string at {start}")
+    return end
 
 
-def _multiline_end(text: str, start: int, run, quotes, escapes: bool) -> int:
-    """End offset of a multi-line string opening at ``start`` (three quotes), closing quotes included."""
+def _multiline_basic_end(text: str, start: int) -> int:
+    """End offset of a multi-line basic string opening at ``start``, closing quotes included."""
     pos = start + 3
-    quote = text[start]
     while True:
-        pos = _run_end(run, text, pos)
-        if pos >= len(text):
-            raise ValueError(f"unclosed string at {start}")
-        if text[pos] == quote:
-            length = _run_end(quotes, text, pos) - pos
-            if length >= 3:  # the closing quotes; up to two more belong to the content
-                return pos + min(length, 5)
-            pos += length
-        elif escapes:  # a backslash: it escapes the next character, a newline included
-            pos += 2
+        quote = _unescaped_quote(text, pos, start)
+        length = _run_end(_QUOTES, text, quote) - quote
+        if length >= 3:  # the closing quotes; up to two more belong to the content
+            return quote + min(length, 5)
+        pos = quote + length
+
+
+def _multiline_literal_end(text: str, start: int) -> int:
+    """End offset of a multi-line literal string opening at ``start``, closing quotes included."""
+    close = text.find("'''", start + 3)
+    if close < 0:
+        raise ValueError(f"unclosed string at {start}")
+    return close + min(_run_end(_APOSTROPHES, text, close) - close, 5)
 
 
 class PositionIndex:
@@ -87,7 +94,8 @@ class PositionIndex:
 
     def __init__(self, text: str, scan: bool = True):
         self.text = text
-        self._line_starts = [0] + [m.end() for m in re.finditer("\n", text)] if scan else None
+        # Line start offsets, 8 bytes a line (a list of ints costs 36).
+        self._line_starts = array("q", _line_ends(text)) if scan else None
         self.keys: dict = {}
         self.values: dict = {}
         self.headers: dict = {}
@@ -156,6 +164,14 @@ class PositionIndex:
     def suppressions(self, line: int):
         """Codes suppressed on ``line`` by ``# smdl: ignore[SM106, SM107]``; ``{"*"}`` for a bare ignore."""
         return suppressed_codes(self.comments.get(line))
+
+
+def _line_ends(text: str):
+    yield 0
+    pos = text.find("\n")
+    while pos >= 0:
+        yield pos + 1
+        pos = text.find("\n", pos + 1)
 
 
 def file_start(text: str):
@@ -325,12 +341,12 @@ class _Scanner:
             self.inline_table(path)
         elif ch == '"':
             if text.startswith('"""', start):
-                self.pos = _multiline_end(text, start, _ML_BASIC_RUN, _QUOTES, escapes=True)
+                self.pos = _multiline_basic_end(text, start)
             else:
                 self.pos = basic_string_end(text, start)
         elif ch == "'":
             if text.startswith("'''", start):
-                self.pos = _multiline_end(text, start, _ML_LITERAL_RUN, _APOSTROPHES, escapes=False)
+                self.pos = _multiline_literal_end(text, start)
             else:
                 match = _LITERAL.match(text, start)
                 if match is None:

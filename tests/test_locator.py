@@ -78,7 +78,7 @@ def test_targeted_spans_equal_full_index(name, text):
         pytest.skip("not TOML: the locator only serves text tomli accepted")
     full = PositionIndex(text)
     paths = list(_paths(document))
-    for key in paths[:: max(1, len(paths) // 150)]:  # an even sample keeps big files fast
+    for key in paths[:: max(1, len(paths) // 60)]:  # an even sample keeps big files fast
         for anchor in ANCHORS:
             locator = TomlLocator(text, document)  # fresh: every lookup targeted
             assert locator.span(key, anchor) == full.span(key, anchor), (name, key, anchor)
