@@ -149,6 +149,8 @@ def _descriptions(parent, child, out: Resolution, initial: str) -> dict:
     inherited = _table(parent.get("state_descriptions"))
     states = {state: dict(body) if isinstance(body, dict) else body for state, body in inherited.items()}
     own = _table(child.get("state_descriptions"))
+    if initial == FIRST:  # a YAML child's first description is not its initial state: the parent's is
+        own = {k: {x: y for x, y in b.items() if x != "initial_state"} if isinstance(b, dict) else b for k, b in own.items()}
     child_marks = initial == MARKS and any(isinstance(b, dict) and b.get("initial_state") is True for b in own.values())
     if child_marks:
         for body in states.values():
@@ -187,6 +189,8 @@ def _descriptions(parent, child, out: Resolution, initial: str) -> dict:
 
 def _remove(state, body, states, out: Resolution):
     path = ("state_descriptions", state, "remove")
+    out.from_child.update(("state_descriptions", state, key) for key in body)
+    out.from_child.add(("state_descriptions", state))
     if body["remove"] is not True:
         message = f"`remove` of state {name(state)} must be `true`; to keep an inherited state, leave `remove` out"
         out.diagnostics.append(WRONG_TYPE(message, path, VALUE, subject=(STATE, state)))

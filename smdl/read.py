@@ -86,6 +86,8 @@ def _byte_position(data: bytes, offset: int):
 
 
 def is_spec_candidate(filename: str) -> bool:
-    """Whether a file found in a directory may be a spec: ``*.toml`` or a ``*.toml.<site>`` variant."""
-    base = os.path.basename(filename)
-    return base.endswith(".toml") or ".toml." in base
+    """Whether a file found in a directory may be a spec: a name some dialect claims
+    (``*.toml``, a ``*.toml.<site>`` variant, ``*.yaml``, ``*.yml``)."""
+    from smdl.dialects import for_path
+
+    return for_path(os.path.basename(filename)) is not None

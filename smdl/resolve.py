@@ -9,32 +9,16 @@ parent's line as a related location.
 
 from __future__ import annotations
 
-from smdl import inherit, model, read, schema
+from smdl import inherit, read
 from smdl.diagnostics import KEY
 from smdl.pipeline import FileResult
 
 
-class _Toml:
-    """The seed dialect, in the shape of :class:`smdl.dialects.yaml.YamlDialect`."""
-
-    name = "toml"
-
-    def parse(self, text):
-        from smdl.parse import parse
-
-        return parse(text)
-
-    def locator(self, text, document=None):
-        from smdl.index import build
-
-        return build(text)
-
-
 def dialect_for(path: str):
-    """The dialect that reads ``path`` (by file name; TOML unless it is YAML)."""
-    from smdl.dialects.yaml import DIALECT
+    """The dialect that reads ``path`` (by file name; TOML unless another claims it)."""
+    from smdl.dialects import choose
 
-    return DIALECT if DIALECT.claims(path) else _Toml()
+    return choose(path)
 
 
 class Source:
@@ -60,7 +44,8 @@ def load_source(path: str, text: str | None = None):
             return None, FileResult(path, diagnostics, io_error=io_error)
         text = decoded.text
     dialect = dialect_for(path)
-    document, diagnostics = dialect.parse(text)
+    # A child keeps its `remove` entries for the merge (YAML's own parse reports them).
+    document, diagnostics = getattr(dialect, "parse_child", dialect.parse)(text)
     source = Source(path, text, dialect, document, diagnostics)
     if document is None:
         return None, FileResult(path, locate(diagnostics, source.locator), text=text)
@@ -92,9 +77,8 @@ def _has_errors(base, resolution) -> bool:
 
 
 def _parent_failed(child, parent, failed):
-    from smdl.rules import RULES
-
     import smdl.read  # noqa: F401  (SM001)
+    from smdl.rules import RULES
 
     detail = ""
     if failed is not None and failed.diagnostics:
@@ -106,14 +90,11 @@ def _parent_failed(child, parent, failed):
 
 
 def _analyse(source, resolution, parse_diagnostics, parent=None) -> FileResult:
-    from smdl import checks
-    from smdl.pipeline import _no_gc
+    from smdl.pipeline import _no_gc, analyse
 
     with _no_gc():
-        document = resolution.document
-        found = list(parse_diagnostics) + resolution.diagnostics + schema.check(document)
-        spec = model.build(document, found)
-        found.extend(d for d in checks.run(spec) if not (d.code == "SM101" and d.key in resolution.dangling))
+        spec, found = analyse(resolution.document, source.dialect, list(parse_diagnostics) + resolution.diagnostics)
+        found = [d for d in found if not (d.code == "SM101" and d.key in resolution.dangling)]
     if parent is not None:
         found = [_place(d, source, parent, resolution) for d in found]
     return FileResult(source.path, locate(found, source.locator), spec, text=source.text)

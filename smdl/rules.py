@@ -71,6 +71,7 @@ def check(code, name, severity=ERROR, summary="", needs=()):
 def all_rules() -> list:
     """Every registered rule, sorted by code (imports every stage that defines rules)."""
     import smdl.checks  # noqa: F401  (registers the graph checks)
+    import smdl.inherit  # noqa: F401  (inheritance: SM115-SM117)
     import smdl.parse  # noqa: F401
     import smdl.read  # noqa: F401
     import smdl.schema  # noqa: F401

@@ -19,7 +19,16 @@ def valid_examples():
 
 
 def invalid_examples():
-    return sorted((EXAMPLES / "invalid").glob("*.toml"))
+    folder = EXAMPLES / "invalid"
+    return sorted([*folder.glob("*.toml"), *folder.glob("*.yaml")])
+
+
+def parent_of(path):
+    """The parent named by a ``# parent: FILE`` line of an example (relative to it), or None."""
+    import re
+
+    match = re.search(rb"^# parent: (\S+)\s*$", path.read_bytes(), re.M)
+    return str(path.parent / match.group(1).decode()) if match else None
 
 
 @pytest.fixture

@@ -9,7 +9,7 @@ from __future__ import annotations
 import re
 
 import pytest
-from conftest import invalid_examples, valid_examples
+from conftest import invalid_examples, parent_of, valid_examples
 
 from smdl.pipeline import validate_path
 from smdl.rules import all_rules
@@ -25,7 +25,9 @@ def expected(path):
 def test_invalid_example_gives_exactly_its_findings(path):
     wanted = expected(path)
     assert wanted, f"{path.name} states no expected finding"
-    found = sorted((d.code, d.line, d.column) for d in validate_path(str(path)).diagnostics)
+    from smdl.resolve import validate_file
+
+    found = sorted((d.code, d.line, d.column) for d in validate_file(str(path), parent_of(path)).diagnostics)
     assert found == wanted
 
 

@@ -76,8 +76,9 @@ class Dialect(Protocol):
 
 def _registry() -> list:
     from smdl.dialects.toml import TOML
+    from smdl.dialects.yaml import DIALECT as YAML
 
-    return [TOML]
+    return [TOML, YAML]
 
 
 DIALECTS: list = _registry()

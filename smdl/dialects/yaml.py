@@ -12,9 +12,10 @@ import os
 import re
 from bisect import bisect_right
 
-from yaml.nodes import MappingNode, ScalarNode, SequenceNode
+from yaml.nodes import MappingNode, ScalarNode, SequenceNode  # type: ignore[import-untyped]
 
 from smdl.diagnostics import FILE, HEADER, KEY, TABLE, VALUE, format_key
+from smdl.dialects import Words
 from smdl.dialects.yaml_form import Form, Spans
 from smdl.dialects.yaml_load import YamlProblem, compose, node_span, problem_diagnostic
 
@@ -22,17 +23,7 @@ SPEC_KEYS = ("sm_id", "states", "outcomes", "state_descriptions")
 _SUPPRESS = re.compile(r"smdl:\s*ignore(?:\[([^\]]*)\])?")
 
 
-class YamlWords:
-    """How messages name things in YAML."""
-
-    language = "YAML"
-    table = "mapping"
-    key = "key"
-    array = "list"
-
-    @staticmethod
-    def format_key(key) -> str:
-        return format_key(key)
+YAML_WORDS = Words("YAML", "mapping", "list", "key", format_key)
 
 
 class YamlDialect:
@@ -47,7 +38,22 @@ class YamlDialect:
         return os.path.basename(str(path)).lower().endswith((".yaml", ".yml"))
 
     def parse(self, text: str):
-        """``(neutral document | None, diagnostics)``; see :mod:`smdl.dialects.yaml_form`."""
+        """``(neutral document | None, diagnostics)`` of a spec read on its own.
+
+        A YAML spec names no parent (it was given from outside), so here a state marked
+        `remove` is SM115 and is dropped; :mod:`smdl.resolve` reads children with
+        :meth:`parse_child` and merges them over their parent instead.
+        """
+        document, diagnostics = self.parse_child(text)
+        if document is None:
+            return None, diagnostics
+        from smdl.inherit import standalone
+
+        resolution = standalone(document)
+        return resolution.document, diagnostics + resolution.diagnostics
+
+    def parse_child(self, text: str):
+        """``(neutral document | None, diagnostics)`` with `remove` entries kept, for a merge."""
         root, diagnostics = compose(text)
         if diagnostics:
             return None, diagnostics
@@ -68,8 +74,11 @@ class YamlDialect:
         root = self._last[1] if self._last is not None and self._last[0] is text else None
         return YamlLocator(text, root)
 
-    def words(self) -> YamlWords:
-        return YamlWords()
+    def words(self) -> Words:
+        return YAML_WORDS
+
+    def __repr__(self) -> str:
+        return "YamlDialect()"
 
 
 DIALECT = YamlDialect()
@@ -144,6 +153,7 @@ class YamlLocator:
 
 
 def _lookup(spans: Spans, key, anchor):
+    order: tuple
     if anchor == VALUE:
         order = (spans.values, spans.keys, spans.tables)
     elif anchor in (TABLE, HEADER):

@@ -13,7 +13,7 @@ written; the locator runs it only when a finding needs a position.
 
 from __future__ import annotations
 
-from yaml.nodes import MappingNode, ScalarNode, SequenceNode
+from yaml.nodes import MappingNode, ScalarNode, SequenceNode  # type: ignore[import-untyped]
 
 import smdl.checks.names  # noqa: F401  (defines SM110)
 from smdl.diagnostics import KEY, VALUE, did_you_mean, name

@@ -9,9 +9,9 @@ is an SM002 diagnostic at the parser's position, never an exception.
 
 from __future__ import annotations
 
-import yaml
-from yaml.constructor import SafeConstructor
-from yaml.nodes import MappingNode, ScalarNode, SequenceNode
+import yaml  # type: ignore[import-untyped]
+from yaml.constructor import SafeConstructor  # type: ignore[import-untyped]
+from yaml.nodes import MappingNode, ScalarNode, SequenceNode  # type: ignore[import-untyped]
 
 import smdl.parse  # noqa: F401  (SM002, the syntax rule of every dialect, is defined there)
 from smdl.diagnostics import FILE, VALUE
