@@ -38,6 +38,7 @@ class Options:
         exit_zero=False,
         color="auto",
         stdin_filename=None,
+        parent=None,
     ):
         self.paths = list(paths)
         self.format = format
@@ -47,6 +48,7 @@ class Options:
         self.exit_zero = exit_zero
         self.color = color
         self.stdin_filename = stdin_filename
+        self.parent = parent  # a parent spec every file is merged over (smdl.resolve)
 
 
 def execute(options: Options, stdin=None, stdout=None, stderr=None) -> int:
@@ -103,7 +105,7 @@ def collect(options: Options, stdin=None):
             if path == "-":
                 result = _validate_stdin(options, stdin)
             else:
-                result = _validate_file(path, explicit)
+                result = _validate_file(path, explicit, options.parent)
         except Exception as exc:  # a bug in smdl: report it, go on with the next file
             internal.append(f"smdl: internal error while checking {path}: {exc.__class__.__name__}: {exc} (please report it)")
             continue
@@ -114,8 +116,12 @@ def collect(options: Options, stdin=None):
     return results, skipped, internal
 
 
-def _validate_file(path: str, explicit: bool):
+def _validate_file(path: str, explicit: bool, parent=None):
     """Validate a file; None when it was found in a directory and is not a spec."""
+    if parent is not None:
+        from smdl.resolve import validate_file
+
+        return validate_file(path, parent)
     if explicit:
         return validate_path(path)
     from smdl.read import read_path

@@ -9,8 +9,12 @@ import click
 EXIT_INVALID_SPEC = 2
 
 
-def validate_spec(path: str):
-    """Validate ``path``; returns the :class:`smdl.pipeline.FileResult`."""
+def validate_spec(path: str, parent: str | None = None):
+    """Validate ``path`` (over ``parent``, see :mod:`smdl.resolve`); the :class:`smdl.pipeline.FileResult`."""
+    if parent is not None:
+        from smdl.resolve import validate_file
+
+        return validate_file(path, parent)
     from smdl.pipeline import validate_path
 
     return validate_path(path)
@@ -26,12 +30,12 @@ def print_diagnostics(result, stream=None) -> None:
     stream.write(formatter("text")([result], Summary([result], []), color))
 
 
-def load_valid_spec(path: str):
+def load_valid_spec(path: str, parent: str | None = None):
     """The :class:`smdl.model.MachineSpec` of ``path``, or print its errors and exit 2.
 
     Warnings are printed but do not stop the command.
     """
-    result = validate_spec(path)
+    result = validate_spec(path, parent)
     if result.errors or result.spec is None:
         print_diagnostics(result)
         click.echo(f"smdl: {path} has errors; fix them first (`smdl validate {path}`)", err=True)

@@ -13,7 +13,8 @@ from smdl.cli import CONTEXT
               help="Where to write the executor (`-` for stdout); an existing file is replaced atomically.")
 @click.option("--check", is_flag=True,
               help="Write nothing; exit 1 (and say how) when FILE.py is not what would be generated now.")
-def executor(spec, output, check):
+@click.option("--parent", metavar="FILE", help="Compile SPEC merged over this parent spec (legacy YAML children).")
+def executor(spec, output, check, parent):
     """Compile SPEC into a standalone Python module that runs the machine.
 
     The module imports only the standard library and the state modules the spec
@@ -24,7 +25,7 @@ def executor(spec, output, check):
     from smdl.cli.common import load_valid_spec
     from smdl.codegen.executor import generate_executor
 
-    text = generate_executor(load_valid_spec(spec), spec)
+    text = generate_executor(load_valid_spec(spec, parent), spec)
     if check:
         if output == "-":
             raise click.UsageError("--check needs -o FILE.py: the file to compare with")

@@ -23,7 +23,8 @@ from smdl.cli import CONTEXT
               help="An outcome that counts as success (repeatable; default: the spec's `success_outcomes`, "
                    "else DONE when declared, else every outcome).")
 @click.option("-q", "--quiet", is_flag=True, help="No live progress and no summary line.")
-def run(spec, paths, userdata, assignments, events, success, quiet):
+@click.option("--parent", metavar="FILE", help="Run SPEC merged over this parent spec (legacy YAML children).")
+def run(spec, paths, userdata, assignments, events, success, quiet, parent):
     """Run the machine in SPEC.
 
     A spec with errors is not run: its diagnostics are printed (exit 2). On a terminal
@@ -38,7 +39,7 @@ def run(spec, paths, userdata, assignments, events, success, quiet):
     from smdl.runtime import engine
     from smdl.runtime.machine import Machine
 
-    machine = Machine(load_valid_spec(spec))
+    machine = Machine(load_valid_spec(spec, parent))
     folder = os.path.dirname(os.path.abspath(spec))
     code = engine.drive(
         machine.table,

@@ -22,7 +22,8 @@ def _codes(values):
 @click.option("--exit-zero", is_flag=True, help="Exit 0 even when there are findings.")
 @click.option("--color", type=click.Choice(["auto", "always", "never"]), default="auto", show_default=True, help="Colour the text report (auto: on a terminal, unless NO_COLOR is set).")
 @click.option("--stdin-filename", metavar="NAME", help="Name to report a spec read from - (stdin) under.")
-def validate(paths, format_, select, ignore, strict, exit_zero, color, stdin_filename):
+@click.option("--parent", metavar="FILE", help="Check each spec merged over this parent spec (legacy YAML children).")
+def validate(paths, format_, select, ignore, strict, exit_zero, color, stdin_filename, parent):
     """Check state machine specs: schema, names and graph.
 
     PATHS are spec files, directories (searched recursively for TOML files with
@@ -41,5 +42,6 @@ def validate(paths, format_, select, ignore, strict, exit_zero, color, stdin_fil
         exit_zero=exit_zero,
         color=color,
         stdin_filename=stdin_filename,
+        parent=parent,
     )
     sys.exit(execute(options))

@@ -1,0 +1,1 @@
+"""Exports of a machine to other state machine formats (SCXML)."""
