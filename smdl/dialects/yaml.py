@@ -92,6 +92,7 @@ class YamlLocator:
         self._root = root
         self._spans: Spans | None = None
         self._scalars: list | None = None
+        self._line_starts: list | None = None
 
     def _nodes(self):
         if self._root is None:
@@ -129,11 +130,14 @@ class YamlLocator:
 
     def suppressions(self, line: int):
         """Codes suppressed on ``line`` by a ``# smdl: ignore[SM107]`` comment (``{"*"}``: all)."""
-        lines = self.text.split("\n", line)
-        if line < 1 or line > len(lines):
+        if self._line_starts is None:  # computed once; empty when the text has no `smdl:` at all
+            marked = "smdl:" in self.text
+            self._line_starts = [0] + [m.end() for m in re.finditer("\n", self.text)] if marked else []
+        if not self._line_starts or line < 1 or line > len(self._line_starts):
             return frozenset()
-        start = sum(len(text) + 1 for text in lines[: line - 1])
-        content = lines[line - 1]
+        start = self._line_starts[line - 1]
+        end = self.text.find("\n", start)
+        content = self.text[start : end if end >= 0 else len(self.text)]
         for match in re.finditer(r"(?:^|(?<=\s))#", content):
             if self._inside_scalar(start + match.start()):
                 continue  # a `#` inside a quoted or block string is not a comment

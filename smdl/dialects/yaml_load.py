@@ -26,6 +26,7 @@ MAX_BYTES = 16 * 1024 * 1024  # a composed node tree costs ~30x its text; refuse
 ALIAS_BUDGET = 10_000  # nodes an alias may add beyond the text's own size (billion laughs)
 
 _TAG = "tag:yaml.org,2002:"
+_STR_TAG = _TAG + "str"
 _PLAIN = {_TAG + t for t in ("null", "bool", "int", "float", "str", "timestamp", "seq", "map")}
 _constructor = SafeConstructor()
 _SCALARS = {
@@ -167,6 +168,9 @@ class Builder:
 
     def key(self, node) -> str:
         """A mapping key: text only (TOML and the loader's kwargs need strings)."""
+        if node.tag == _STR_TAG and isinstance(node, ScalarNode):
+            self.built += 1
+            return node.value
         if isinstance(node, ScalarNode) and node.tag == _TAG + "merge":
             raise YamlProblem("YAML error: merge keys (`<<`) are not supported; write the keys out", node.start_mark, node.end_mark)
         value = self.value(node)
