@@ -51,7 +51,7 @@ class YamlProblem(Exception):
 def compose(text: str):
     """The root node of ``text`` (None for an empty document): ``(node, diagnostics)``."""
     if len(text) > MAX_BYTES:
-        size = len(text.encode("utf-8", errors="replace")) / 1024 / 1024
+        size = len(text) / 1024 / 1024  # characters: no second copy of a huge text
         message = (
             f"YAML file is too large to read safely ({size:.0f} MB; the limit is {MAX_BYTES // 1024 // 1024} MB); "
             "split the machine or convert it to TOML with a streaming tool"
