@@ -118,3 +118,14 @@ def test_run_and_generate_with_parent(tmp_path):
     # resolved and valid (else exit 2); the robot's state modules cannot be imported here: exit 3
     assert runner.invoke(cli, ["run", child, "--parent", parent, "-q"]).exit_code == 3
     assert runner.invoke(cli, ["run", child, "-q"]).exit_code == 2  # alone, the child has errors
+
+
+def test_render_and_generate_tests_with_parent(tmp_path):
+    child, parent = str(EXAMPLES / "yaml" / "pick_bottle_lucy.yaml"), str(EXAMPLES / "yaml" / "pick_bottle.yaml")
+    runner = CliRunner()
+    result = runner.invoke(cli, ["render", "diagram", child, "--parent", parent, "-f", "mermaid"])
+    assert result.exit_code == 0, result.output
+    assert "HANDOVER" in result.stdout and "FIND_OBJECT" not in result.stdout
+    result = runner.invoke(cli, ["generate", "tests", child, "--parent", parent, "-o", str(tmp_path / "t")])
+    assert result.exit_code == 0, result.output
+    assert any("HANDOVER" in p.read_text() for p in (tmp_path / "t").rglob("*.py"))

@@ -16,6 +16,7 @@ class Options(NamedTuple):
     target: str = "runtime"
     force: bool = False
     check: bool = False
+    parent: str | None = None
 
 
 @click.command()
@@ -24,7 +25,8 @@ class Options(NamedTuple):
 @click.option("--target", type=click.Choice(["runtime", "executor"]), default="runtime", show_default=True, help="Run the machine tests against the smdl runtime or a generated executor.")
 @click.option("--force", is_flag=True, help="Also overwrite existing state-test files (yours); says which were replaced.")
 @click.option("--check", is_flag=True, help="Write nothing; exit 1 when the machine tests are out of date or a file is missing.")
-def tests(spec, output, target, force, check):
+@click.option("--parent", metavar="FILE", help="Generate tests of SPEC merged over this parent spec (legacy YAML children).")
+def tests(spec, output, target, force, check, parent):
     """Generate a pytest suite for SPEC in DIR.
 
     The machine-test module (fully generated, rewritten every time) takes every
@@ -34,14 +36,14 @@ def tests(spec, output, target, force, check):
 
     Exit codes: 0 written (or up to date), 1 --check found a difference, 2 usage, IO or spec errors.
     """
-    sys.exit(execute(Options(spec, output, target, force, check)))
+    sys.exit(execute(Options(spec, output, target, force, check, parent)))
 
 
 def execute(options: Options) -> int:
     from smdl.cli.common import load_valid_spec
     from smdl.testgen import files
 
-    spec = load_valid_spec(options.spec)
+    spec = load_valid_spec(options.spec, options.parent)
     if spec.initial_state is None:
         click.echo(f"smdl: {options.spec} has no initial state; nothing to test", err=True)
         return EXIT_ERROR

@@ -21,6 +21,7 @@ class Options(NamedTuple):
     rankdir: str = "LR"
     lint: bool = True
     check: bool = False
+    parent: str | None = None
 
 
 @click.command()
@@ -30,7 +31,8 @@ class Options(NamedTuple):
 @click.option("--rankdir", type=click.Choice(["LR", "TB"]), default="LR", show_default=True, help="Layout direction: left to right or top to bottom.")
 @click.option("--lint/--no-lint", default=True, show_default=True, help="Mark unreachable, trapped and undefined states and edges, with a legend.")
 @click.option("--check", is_flag=True, help="Write nothing; exit 1 when FILE differs from what would be drawn now.")
-def diagram(spec, output, format_, rankdir, lint, check):
+@click.option("--parent", metavar="FILE", help="Draw SPEC merged over this parent spec (legacy YAML children).")
+def diagram(spec, output, format_, rankdir, lint, check, parent):
     """Draw the state diagram of SPEC.
 
     A spec with errors is drawn with its problems marked (its findings are printed on
@@ -40,7 +42,7 @@ def diagram(spec, output, format_, rankdir, lint, check):
     Exit codes: 0 written (or, with --check, up to date), 1 --check found FILE out of
     date, 2 usage, IO, unreadable spec or missing Graphviz.
     """
-    sys.exit(execute(Options(spec, output, format_, rankdir, lint, check)))
+    sys.exit(execute(Options(spec, output, format_, rankdir, lint, check, parent)))
 
 
 def output_format(options: Options):
@@ -65,7 +67,7 @@ def execute(options: Options) -> int:
         return _fail("--check needs the file to compare with: -o FILE")
     from smdl.cli.common import print_diagnostics, validate_spec
 
-    result = validate_spec(options.spec)
+    result = validate_spec(options.spec, options.parent)
     if result.spec is None:
         print_diagnostics(result)
         return _fail(f"{options.spec} cannot be drawn: it could not be read as a spec")
