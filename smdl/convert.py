@@ -153,7 +153,12 @@ def convert_file(path: str, parent: str | None = None):
             )
     else:
         document = _resolved(source, parent)
-    return to_toml(document, header_comments(source.text)), notes
+    comments = header_comments(source.text)
+    if parent is not None:
+        import os
+
+        comments = [*comments, f"# The machine resolved over the parent spec {os.path.basename(parent)} (`smdl convert --parent`)"]
+    return to_toml(document, comments), notes
 
 
 def _resolved(source, parent: str) -> dict:

@@ -66,6 +66,8 @@ CASES = {
     "transitions not a list": (HEAD + A.split("        transitions:")[0] + "        transitions: DONE\n" + B,
                                [("SM004", 9, 22)]),
     "target not a string": (HEAD + A.replace("state: FAILED", "state: [FAILED]") + B, [("SM004", 15, 24)]),
+    "outcome read as a boolean": (HEAD + A.replace("name: failed", "name: no") + B, [("SM004", 14, 23)]),
+    "target read as a boolean": (HEAD + A.replace("state: FAILED", "state: off") + B, [("SM004", 15, 24)]),
     "sm_id a number": (HEAD.replace("sm_id: demo", "sm_id: 12") + A + B, [("SM004", 1, 8)]),
     # misindented entry: YAML reads `state: null` with sibling keys
     "misindented state": (HEAD + A.replace("\n        ", "\n      ") + B, [("SM004", 5, 7)]),
@@ -182,3 +184,8 @@ def test_claims():
 def test_positions_are_in_characters():
     text = HEAD.replace("sm_id: demo", "sm_id: démo€") + A.replace("state: B", "state: Ç") + B
     assert ("SM101", 12, 24) in findings(text)
+
+
+def test_boolean_names_say_how_to_quote():
+    result = validate_file("s.yaml", text=HEAD + A.replace("name: failed", "name: no") + B)
+    assert "quote it: `'no'`" in result.diagnostics[0].message

@@ -189,7 +189,8 @@ class Form:
             return None
         node = found[2]
         if not isinstance(node, ScalarNode) or node.tag != _STR or not node.value:
-            self.problem(WRONG_TYPE, f"The `name` of {_article(word)} must be a non-empty string, not {_kind(node)}", diag_key, node)
+            message = f"The `name` of {_article(word)} must be a non-empty string, not {_kind(node)}{_quote_hint(node)}"
+            self.problem(WRONG_TYPE, message, diag_key, node)
             return None
         return node.value, node
 
@@ -250,7 +251,10 @@ class Form:
                 continue
             value_node = target[2]
             if not (isinstance(value_node, ScalarNode) and value_node.tag == _STR):
-                message = f"The `state:` of transition {name(outcome)} must be a state or outcome name, not {_kind(value_node)}"
+                message = (
+                    f"The `state:` of transition {name(outcome)} must be a state or outcome name, "
+                    f"not {_kind(value_node)}{_quote_hint(value_node)}"
+                )
                 self.problem(WRONG_TYPE, message, key, value_node)
                 continue
             self.record(key, name_node, value_node, anchor)
@@ -311,3 +315,10 @@ def _kind(node) -> str:
 
 def _article(word: str) -> str:
     return f"an {word}" if word[0] in "aeiou" else f"a {word}"
+
+
+def _quote_hint(node) -> str:
+    """YAML 1.1 reads `no`, `on`, `1` as a boolean or number: say how to keep it a name."""
+    if isinstance(node, ScalarNode) and node.tag != _NULL and node.value and not node.style:
+        return f" (YAML reads `{node.value}` as {'a boolean' if node.tag.endswith('bool') else 'a number'}; quote it: `'{node.value}'`)"
+    return ""
