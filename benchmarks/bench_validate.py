@@ -4,8 +4,9 @@
 
 Specs of 10, 1,000, 10,000 and 100,000 states (3-4 transitions each) are generated
 reproducibly (seeded). This machine is noisy: read the ratios, not the absolute times.
-Targets (issue #2): cold validate <= 5x `python -c pass`; validate of a valid
-10,000-state spec <= 2x `tomli.loads`; 100,000 vs 10,000 states <= 12x.
+Targets: cold validate of the poster example <= 3.5x `python -c pass` (issue #7; 5x in
+issue #2); validate of a valid 10,000-state spec <= 2x `tomli.loads`; the same spec with
+one finding <= 2x `tomli.loads` (issue #7); 100,000 vs 10,000 states <= 12x.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ import tomli  # noqa: E402
 from timing import best_of  # noqa: E402
 
 from smdl import checks, model, parse, schema  # noqa: E402
+from smdl.dialects.toml import TOML  # noqa: E402
 from smdl.index import build as build_index  # noqa: E402
 from smdl.pipeline import FileResult, locate, validate_text  # noqa: E402
 from smdl.report import Summary, formatter  # noqa: E402
@@ -34,7 +36,7 @@ from smdl.report import Summary, formatter  # noqa: E402
 SIZES = (10, 1_000, 10_000, 100_000)
 
 
-def make_spec(n: int, seed: int = 7, defect: bool = False) -> str:
+def make_spec(n: int, seed: int = 7, defect: str = "") -> str:
     """A valid machine of ``n`` states: a chain with retries, skips and back-edges."""
     rng = random.Random(seed)
     names = [f"STATE_{i}" for i in range(n)]
@@ -49,7 +51,9 @@ def make_spec(n: int, seed: int = 7, defect: bool = False) -> str:
             lines.append(f'replan = "{names[rng.randrange(i)]}"')
         lines += [f"[state_descriptions.{state}.arguments]", f"number_of_retries = {rng.randint(1, 5)}", ""]
     text = "\n".join(lines) + "\n"
-    if defect:
+    if defect == "one":  # an undefined self-loop target: one finding (SM101)
+        text = text.replace('failed = "STATE_1"', 'failed = "STATE_1X"', 1)
+    elif defect == "cascade":  # the chain cut after its first state: SM101, and SM106 for every other state
         text = text.replace('succeeded = "STATE_1"', 'succeeded = "STATE_1X"', 1)
     return text
 
@@ -79,9 +83,11 @@ def stages(text: str, repeat: int) -> dict:
     out["model"] = best(lambda: model.build(document, diagnostics), repeat)
     spec = model.build(document, diagnostics)
     out["checks"] = best(lambda: checks.run(spec), repeat)
-    out["index (only on findings)"] = best(lambda: build_index(text), max(1, repeat // 2))
+    out["full index (many findings)"] = best(lambda: build_index(text), max(1, repeat // 2))
+    key = ("state_descriptions", f"STATE_{len(spec.states) - 1}", "transitions", "failed")
+    out["locate one key (targeted)"] = best(lambda: TOML.locator(text, document).span(key, "value"), repeat)
     findings = checks.run(spec)
-    result = FileResult("spec.toml", locate(findings, text), spec)
+    result = FileResult("spec.toml", locate(findings, text, TOML, document), spec)
     out["report"] = best(lambda: formatter("text")([result], Summary([result], []), False), repeat)
     out["whole validate"] = best(lambda: validate_text(text, "spec.toml"), repeat)
     return out
@@ -109,7 +115,7 @@ def main(argv=None) -> int:
     validate_cold = cold([*smdl_cmd, "validate", poster], 15)
     validate_json = cold([*smdl_cmd, "validate", "--format", "json", poster], 15)
     print(f"python -c pass                        {floor * 1000:8.1f} ms   1.00x")
-    print(f"smdl validate poster (fast path)      {validate_cold * 1000:8.1f} ms   {validate_cold / floor:5.2f}x   target <= 5x")
+    print(f"smdl validate poster (fast path)      {validate_cold * 1000:8.1f} ms   {validate_cold / floor:5.2f}x   target <= 3.5x")
     print(f"smdl validate --format json (click)   {validate_json * 1000:8.1f} ms   {validate_json / floor:5.2f}x")
     for module in ("tomli", "click", "fastjsonschema", "jsonschema", "networkx"):
         t = cold([python, "-c", f"import {module}"], 9)
@@ -134,9 +140,12 @@ def main(argv=None) -> int:
             assert not validate_text(text).diagnostics, "benchmark spec must be valid"
             if n == 10_000:
                 print(f"  RATIO validate / tomli.loads: {result['whole validate'] / floor_tomli:.2f}x   target <= 2x")
-                bad = make_spec(n, defect=True)
-                bad_time = best(lambda bad=bad: validate_text(bad), max(1, reps // 2))
-                print(f"  with one finding (index built): {bad_time * 1000:.1f} ms   {bad_time / floor_tomli:.2f}x tomli")
+                for defect, label in (("one", "one finding"), ("cascade", "one typo, 10,000 findings")):
+                    bad = make_spec(n, defect=defect)
+                    found = len(validate_text(bad).diagnostics)
+                    bad_time = best(lambda bad=bad: validate_text(bad), max(1, reps // 2))
+                    target = "   target <= 2x" if defect == "one" else ""
+                    print(f"  RATIO {label} ({found} reported) / tomli.loads: {bad_time / floor_tomli:.2f}x{target}")
     if 100_000 in timings:
         print(f"\nRATIO 100,000 vs 10,000 states: {timings[100_000] / timings[10_000]:.2f}x   target <= 12x (linear = 10x)")
         print(f"      (the floor, tomli.loads, scales {floors[100_000] / floors[10_000]:.2f}x over the same sizes)")

@@ -38,6 +38,13 @@ _DATETIME = re.compile(
     r"|\d{2}:\d{2}(?::\d{2}(?:\.\d+)?)?"
 )
 _SCALAR = re.compile(r"[A-Za-z0-9_+\-.:]+")
+# Fast paths for the commonest statements: `[a.b.c]` and `key = "text"` / `key = 3`
+# (a value that cannot go on: a comment or the end of the line follows).
+_SIMPLE_BASIC = re.compile(r'"[^"\\\n]*"')
+_SIMPLE_HEADER = re.compile(r"\[([A-Za-z0-9_-]+(?:\.[A-Za-z0-9_-]+)*)\]")
+_SIMPLE_PAIR = re.compile(
+    r"([A-Za-z0-9_-]+)[ \t]*=[ \t]*(\"[^\"\\\n]*\"(?!\")|'[^'\n]*'(?!')|[A-Za-z0-9_+\-.:]+)(?=[ \t]*(?:#|\r?\n|\Z))"
+)
 _SUPPRESSION = re.compile(r"smdl:\s*ignore(?:\[([^\]]*)\])?")
 
 
@@ -216,14 +223,24 @@ class _Scanner:
                 if headers is not None and seen >= headers:
                     return
                 seen += 1
-                if text.startswith("[[", self.pos):
+                simple = _SIMPLE_HEADER.match(text, self.pos)
+                if simple is not None:
+                    self.simple_header(simple)
+                elif text.startswith("[[", self.pos):
                     self.array_table_header()
                 else:
                     self.table_header()
                 if not body:
                     return
             else:
-                self.key_value(self.table)
+                simple = _SIMPLE_PAIR.match(text, self.pos)
+                if simple is not None:
+                    path = self.table + (simple.group(1),)
+                    self.index.keys.setdefault(path, simple.span(1))
+                    self.index.values[path] = simple.span(2)
+                    self.pos = simple.end(2)
+                else:
+                    self.key_value(self.table)
 
     # -- lexical helpers ------------------------------------------------------------
 
@@ -307,6 +324,18 @@ class _Scanner:
         self.index.headers.setdefault(path, (start, self.pos))
         self.table = path
 
+    def simple_header(self, match):
+        """A header of bare keys without spaces (``[a.b.c]``), read from one regex match."""
+        parts = []
+        offset = match.start(1)
+        for name in match.group(1).split("."):
+            parts.append((name, (offset, offset + len(name))))
+            offset += len(name) + 1
+        path = self.resolve(parts)
+        self.index.headers.setdefault(path, match.span())
+        self.table = path
+        self.pos = match.end()
+
     def array_table_header(self):
         start = self.pos
         self.expect("[[")
@@ -343,7 +372,8 @@ class _Scanner:
             if text.startswith('"""', start):
                 self.pos = _multiline_basic_end(text, start)
             else:
-                self.pos = basic_string_end(text, start)
+                simple = _SIMPLE_BASIC.match(text, start)
+                self.pos = simple.end() if simple else basic_string_end(text, start)
         elif ch == "'":
             if text.startswith("'''", start):
                 self.pos = _multiline_literal_end(text, start)

@@ -13,7 +13,6 @@ Schema terms.
 
 from __future__ import annotations
 
-import json
 from contextvars import ContextVar
 
 from smdl.diagnostics import ERROR, TABLE, VALUE, did_you_mean, name
@@ -129,6 +128,8 @@ _schema_cache: dict = {}
 def load_schema() -> dict:
     """The spec schema as a dict (read once per process)."""
     if "schema" not in _schema_cache:
+        import json
+
         from smdl.resources import schema_path
 
         with open(schema_path(), encoding="utf-8") as handle:

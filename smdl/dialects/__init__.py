@@ -11,19 +11,27 @@ one more module here, registered in :data:`DIALECTS`.
 from __future__ import annotations
 
 import os
-from typing import NamedTuple, Protocol
 
 from smdl.diagnostics import format_key as _toml_key
 
+TYPE_CHECKING = False  # not typing's: importing typing costs start-up time
+if TYPE_CHECKING:
+    from smdl.dialects._protocols import Dialect, Locator
 
-class Words(NamedTuple):
-    """How messages name a dialect's structures."""
+__all__ = ["DIALECTS", "TOML_WORDS", "Dialect", "Locator", "Words", "choose", "default", "for_path"]
 
-    language: str  # "TOML": in "TOML syntax error"
-    table: str  # a key-value mapping: "table" (TOML), "mapping" (YAML)
-    array: str  # a sequence: "array" (TOML), "list" (YAML)
-    key: str  # "key"
-    format_key: object  # key path -> how the dialect writes it (``state_descriptions.A``)
+
+class Words:
+    """How messages name a dialect's structures (a plain class: no :mod:`typing` at start-up)."""
+
+    __slots__ = ("language", "table", "array", "key", "format_key")
+
+    def __init__(self, language: str, table: str, array: str, key: str, format_key):
+        self.language = language  # "TOML": in "TOML syntax error"
+        self.table = table  # a key-value mapping: "table" (TOML), "mapping" (YAML)
+        self.array = array  # a sequence: "array" (TOML), "list" (YAML)
+        self.key = key  # "key"
+        self.format_key = format_key  # key path -> how the dialect writes it: `state_descriptions.A`
 
     @property
     def syntax_error(self) -> str:
@@ -33,45 +41,19 @@ class Words(NamedTuple):
         """``word`` with its indefinite article: ``a table``, ``an array``."""
         return f"an {word}" if word[:1] in "aeiou" else f"a {word}"
 
+    def __repr__(self) -> str:
+        return f"Words({self.language!r}, {self.table!r}, {self.array!r}, {self.key!r})"
+
 
 TOML_WORDS = Words("TOML", "table", "array", "key", _toml_key)
 
 
-class Locator(Protocol):
-    """Positions of neutral key paths in one text, and its inline suppressions."""
+def __getattr__(name: str):
+    if name in ("Dialect", "Locator"):
+        from smdl.dialects import _protocols
 
-    def span(self, key: tuple, anchor: str) -> tuple[int, int, int, int]:
-        """``(line, column, end_line, end_column)``: 1-based, characters, end exclusive;
-        the nearest enclosing key when ``key`` is not written, else the file start."""
-        ...
-
-    def suppressions(self, line: int) -> frozenset:
-        """Codes suppressed on ``line`` (``{"*"}`` for a bare ignore)."""
-        ...
-
-
-class Dialect(Protocol):
-    """One input language: parse, detect, locate, word."""
-
-    name: str
-
-    def claims(self, path: str) -> bool:
-        """Whether files of this name are written in this dialect (by name only)."""
-        ...
-
-    def parse(self, text: str) -> tuple:
-        """``(document | None, diagnostics)``: the neutral document, or None with SM002."""
-        ...
-
-    def is_spec(self, document: dict) -> bool:
-        """Whether a parsed document is a spec (has any of the language's top-level keys)."""
-        ...
-
-    def locator(self, text: str, document) -> Locator:
-        """Positions for neutral key paths; built lazily, only when a finding needs one."""
-        ...
-
-    def words(self) -> Words: ...
+        return getattr(_protocols, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def _registry() -> list:

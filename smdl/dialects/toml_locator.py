@@ -24,6 +24,8 @@ _BARE = re.compile(r"[A-Za-z0-9_-]+\Z")
 _VALUE_LIKE = frozenset({"true", "false", "inf", "nan"})
 _WS = r"[ \t]*"
 _LITERAL = re.compile(r"'[^'\n]*'")
+# A line that can only be a table header: `[` and a key that cannot start a value.
+_FIRST_HEADER = re.compile(r"^[ \t]*\[\[?[ \t]*(?!(?:true|false|inf|nan)(?![A-Za-z0-9_-]))[A-Za-z_]", re.M)
 
 
 class TomlLocator:
@@ -35,11 +37,13 @@ class TomlLocator:
         self._full: PositionIndex | None = None
         self._lookups = 0
         self._root: PositionIndex | None = None  # the root table's body, scanned once
+        self._root_end: int | None = None
         self._comment_lines: dict | None = None
         # One-line strings only: every line starts outside any string.
         self._lines_alone = '"""' not in text and "'''" not in text
         # No escapes: a quoted key is spelt as its name, so a regex can find it.
         self._no_escapes = "\\" not in text
+        self._may_suppress = "smdl:" in text
 
     def span(self, key, anchor: str):
         key = tuple(key)
@@ -60,7 +64,7 @@ class TomlLocator:
         return full
 
     def suppressions(self, line: int) -> frozenset:
-        if "smdl:" not in self.text:
+        if not self._may_suppress:
             return frozenset()
         if self._full is None and self._lines_alone:
             return suppressed_codes(self._line_comment(line))
@@ -88,21 +92,36 @@ class TomlLocator:
     def _partial(self, key):
         """A partial index holding what the full index holds for ``key`` and its prefixes."""
         pieces: dict = {}  # header offset -> scan the table body too
+        since = 0  # a table below a longer prefix comes after the first one below a shorter one
         for length in range(1, len(key) + 1):
             prefix = key[:length]
-            for below in (False, True):
-                offset = self._header(prefix, below)
-                if offset is False:
-                    return None
-                if offset is not None:
-                    pieces[offset] = pieces.get(offset, False) or not below
+            first_below = self._header(prefix, True, since)
+            if first_below is None:
+                break  # nothing at or below this prefix, so nothing below longer ones either
+            if first_below is False:
+                return None
+            exact = self._header(prefix, False, first_below)
+            if exact is False:
+                return None
+            pieces.setdefault(first_below, False)
+            if exact is not None:
+                pieces[exact] = True
+            since = first_below
         index = PositionIndex(self.text, scan=False)
-        root = self._root_index()
-        index.keys.update(root.keys)
-        index.values.update(root.values)
+        if self._root_may_define(key[0]):
+            root = self._root_index()
+            index.keys.update(root.keys)
+            index.values.update(root.values)
         for offset in sorted(pieces):
             index.scan_piece(offset, 1, body=pieces[offset])
         return index
+
+    def _root_may_define(self, name: str) -> bool:
+        """Whether the root table's body (before the first header) may write ``name``."""
+        if self._root_end is None:
+            match = _FIRST_HEADER.search(self.text)
+            self._root_end = match.start() if match else len(self.text)
+        return self.text.find(name, 0, self._root_end) >= 0
 
     def _root_index(self) -> PositionIndex:
         root = self._root
@@ -111,12 +130,11 @@ class TomlLocator:
             root.scan_piece(0, 0)
         return root
 
-    def _header(self, prefix, below: bool):
-        """Offset of the first header of ``prefix`` (``below``: or of a table under it);
-        None if there is none, False if one is in doubt."""
+    def _header(self, prefix, below: bool, pos: int):
+        """Offset of the first header of ``prefix`` from ``pos`` on (``below``: or of a table
+        under it); None if there is none, False if one is in doubt."""
         pattern = _header_pattern(prefix, below)
         text = self.text
-        pos = 0
         while True:
             match = pattern.search(text, pos)
             if match is None:
