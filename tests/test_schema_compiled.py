@@ -1,0 +1,51 @@
+"""The shipped compiled validator (smdl/_schema_validator.py) is the schema's, and start-up stays light."""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import subprocess
+import sys
+
+import fastjsonschema
+import pytest
+from conftest import EXAMPLES, ROOT
+
+from smdl import _schema_validator, schema_compile
+from smdl.resources import schema_path
+
+HOW = f"the schema changed: regenerate the compiled validator with `{schema_compile.COMMAND}` and commit it"
+
+
+def test_compiled_validator_is_from_the_current_schema():
+    digest = hashlib.sha256(schema_path().read_bytes()).hexdigest()
+    assert _schema_validator.SCHEMA_SHA256 == digest, HOW
+
+
+@pytest.mark.skipif(
+    fastjsonschema.VERSION != _schema_validator.VERSION,
+    reason=f"fastjsonschema {fastjsonschema.VERSION} installed, the module was written by {_schema_validator.VERSION}",
+)
+def test_regenerating_gives_the_shipped_code():
+    assert schema_compile.generate() == schema_compile.MODULE.read_text(encoding="utf-8"), HOW
+
+
+def test_check_command_agrees():
+    assert schema_compile.main(["--check"]) == 0, HOW
+
+
+def test_validating_a_clean_file_imports_no_schema_library():
+    code = (
+        "import sys\n"
+        "from smdl.entry import main\n"
+        "try:\n"
+        f"    main(['validate', {str(EXAMPLES / 'pick_and_place.toml')!r}])\n"
+        "except SystemExit as exit:\n"
+        "    assert exit.code == 0, exit.code\n"
+        "heavy = sorted(m for m in ('fastjsonschema', 'jsonschema', 'typing', 'json', 'click', 'networkx') if m in sys.modules)\n"
+        "print(heavy)\n"
+    )
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=False)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip().splitlines()[-1] == "[]"
