@@ -12,7 +12,7 @@ import os
 import sys
 
 from smdl import exit_codes
-from smdl.detect import SPEC_KEYS, is_spec_document, mentions_spec_key
+from smdl.detect import SPEC_KEYS, mentions_spec_key
 from smdl.discover import STDIN, discover
 from smdl.pipeline import FileResult
 
@@ -36,6 +36,7 @@ class Options:
         stdin_filename=None,
         specs_only=False,
         source_roots=(),
+        parent=None,
     ):
         self.paths = list(paths)
         self.format = format
@@ -47,6 +48,7 @@ class Options:
         self.stdin_filename = stdin_filename
         self.specs_only = specs_only
         self.source_roots = list(source_roots)  # --source: check specs against the classes they name
+        self.parent = parent  # a parent spec every file is merged over (smdl.resolve)
 
 
 def execute(options: Options, stdin=None, stdout=None, stderr=None) -> int:
@@ -126,7 +128,7 @@ def collect(options: Options, stdin=None):
             if found.path == STDIN:
                 result = _validate_stdin(options, stdin)
             else:
-                result = validate_file(found.path, found.explicit and not options.specs_only)
+                result = validate_file(found.path, found.explicit and not options.specs_only, options.parent)
             if project is not None and result is not None:
                 from smdl.checks.code import add_findings
 
@@ -142,13 +144,18 @@ def collect(options: Options, stdin=None):
     return results, skipped, internal
 
 
-def validate_file(path: str, must_check: bool):
-    """Validate a file; ``None`` when it need not be a spec (found in a walk, or ``--specs-only``) and is not one."""
-    from smdl.legacy_yaml import is_yaml_name, not_read_yet
+def validate_file(path: str, must_check: bool, parent=None):
+    """Validate a file; ``None`` when it need not be a spec (found in a walk, or ``--specs-only``) and is not one.
+
+    The dialect is chosen by the file's name (TOML unless a dialect claims it); with
+    ``parent`` the file is resolved over that parent first (``--parent``).
+    """
     from smdl.read import decode, read_bytes
 
-    if is_yaml_name(path):
-        return not_read_yet(path) if must_check else None
+    if parent is not None:
+        from smdl.resolve import validate_file as validate_over_parent
+
+        return validate_over_parent(path, parent)
     data, diagnostics, io_error = read_bytes(path)
     if data is None:
         return FileResult(path, diagnostics, io_error=io_error)
@@ -157,24 +164,30 @@ def validate_file(path: str, must_check: bool):
         if must_check or mentions_spec_key(data.decode("utf-8", errors="replace")):
             return FileResult(path, diagnostics)
         return None
-    return validate_source(source.text, path, None if must_check else is_spec_document, mentions_spec_key)
+    return validate_source(source.text, path, only_specs=not must_check)
 
 
-def validate_source(text: str, path: str, accept=None, accept_broken=None):
-    """Parse once and validate; ``None`` when ``accept`` (of the document) or ``accept_broken`` (of broken text) says no."""
-    from smdl.parse import parse
+def validate_source(text: str, path: str, only_specs: bool = False):
+    """Parse once and validate; with ``only_specs``, ``None`` for a file that is not a spec.
+
+    A document is a spec when its dialect says so (any top-level key of the language); text
+    the parser rejected is one when a line starts with such a key, so a broken spec fails.
+    """
+    from smdl.dialects import choose
     from smdl.pipeline import _no_gc, analyse, locate
 
+    dialect = choose(path)
     with _no_gc():
-        document, diagnostics = parse(text)
+        document, diagnostics = dialect.parse(text)
         if document is None:
-            if accept is not None and not accept_broken(text):
+            if only_specs and not mentions_spec_key(text):
                 return None
-            return FileResult(path, locate(diagnostics, text), text=text)
-        if accept is not None and not accept(document):
+            return FileResult(path, locate(diagnostics, text, dialect), text=text, dialect=dialect)
+        if only_specs and not dialect.is_spec(document):
             return None
-        spec, diagnostics = analyse(document)
-    return FileResult(path, locate(diagnostics, text), spec, text=text)
+        spec, diagnostics = analyse(document, dialect, diagnostics)
+    located = locate(diagnostics, text, dialect, document)
+    return FileResult(path, located, spec, text=text, dialect=dialect, document=document)
 
 
 def _validate_stdin(options: Options, stdin):

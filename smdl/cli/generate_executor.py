@@ -15,7 +15,8 @@ from smdl.exit_codes import USAGE
                    "never the spec itself.")
 @click.option("--check", is_flag=True,
               help="Write nothing; exit 1 (and say how) when FILE.py is not what would be generated now.")
-def executor(spec, output, check):
+@click.option("--parent", metavar="FILE", help="Compile SPEC merged over this parent spec (legacy YAML children).")
+def executor(spec, output, check, parent):
     """Compile SPEC into a standalone Python module that runs the machine.
 
     The module imports only the standard library and the state modules the spec
@@ -27,10 +28,11 @@ def executor(spec, output, check):
     from smdl.codegen.executor import generate_executor
     from smdl.fileio import same_file
 
-    if output != "-" and not check and same_file(output, [spec]) is not None:
+    inputs = [spec] if parent is None else [spec, parent]
+    if output != "-" and not check and same_file(output, inputs) is not None:
         click.echo(f"smdl: -o {output} is the spec itself: refusing to overwrite it", err=True)
         raise SystemExit(USAGE)
-    text = generate_executor(load_valid_spec(spec), spec)
+    text = generate_executor(load_valid_spec(spec, parent), spec)
     if check:
         if output == "-":
             raise click.UsageError("--check needs -o FILE.py: the file to compare with")
