@@ -62,6 +62,18 @@ def best(fn, repeat: int) -> float:
     return best_of(repeat, fn)
 
 
+def interleaved(repeat: int, *fns) -> list:
+    """The fastest of ``repeat`` calls of each function, called in turn: on a loaded machine
+    a ratio of two of these is steadier than of two separately timed series."""
+    times = [[] for _ in fns]
+    for _ in range(repeat):
+        for fn, series in zip(fns, times, strict=True):
+            start = time.perf_counter()
+            fn()
+            series.append(time.perf_counter() - start)
+    return [min(series) for series in times]
+
+
 def cold(args, repeat: int) -> float:
     env = dict(os.environ, PYTHONDONTWRITEBYTECODE="0")
     times = []
@@ -143,9 +155,9 @@ def main(argv=None) -> int:
                 for defect, label in (("one", "one finding"), ("cascade", "one typo, 10,000 findings")):
                     bad = make_spec(n, defect=defect)
                     found = len(validate_text(bad).diagnostics)
-                    bad_time = best(lambda bad=bad: validate_text(bad), max(1, reps // 2))
+                    floor_bad, bad_time = interleaved(reps, lambda bad=bad: tomli.loads(bad), lambda bad=bad: validate_text(bad))
                     target = "   target <= 2x" if defect == "one" else ""
-                    print(f"  RATIO {label} ({found} reported) / tomli.loads: {bad_time / floor_tomli:.2f}x{target}")
+                    print(f"  RATIO {label} ({found} reported) / tomli.loads: {bad_time / floor_bad:.2f}x{target}")
     if 100_000 in timings:
         print(f"\nRATIO 100,000 vs 10,000 states: {timings[100_000] / timings[10_000]:.2f}x   target <= 12x (linear = 10x)")
         print(f"      (the floor, tomli.loads, scales {floors[100_000] / floors[10_000]:.2f}x over the same sizes)")
