@@ -84,3 +84,25 @@ def test_suppression_codes():
     assert index.suppressions(1) == {"SM101", "SM106"}
     assert index.suppressions(2) == {"*"}
     assert index.suppressions(3) == frozenset()
+
+
+@pytest.mark.parametrize(
+    "text, key, anchor, span",
+    [
+        ('a = "x"\r\n[t]\r\nb = 3\r\n', ("t", "b"), VALUE, (3, 5, 3, 6)),
+        ('a = "x"\r\n[t]\r\nb = 3\r\n', ("t",), TABLE, (2, 1, 2, 4)),
+        ('a   =   "x"   # note\n', ("a",), VALUE, (1, 9, 1, 12)),
+        ("a = 1979-05-27 07:32:00\n", ("a",), VALUE, (1, 5, 1, 24)),
+        ('a = ""\nb = """\nx"""\n', ("b",), VALUE, (2, 5, 3, 5)),
+        ('a = "q\\"" # c\n', ("a",), VALUE, (1, 5, 1, 10)),
+        ("[a . b]\nc = 1\n", ("a", "b", "c"), KEY, (2, 1, 2, 2)),
+        ("[a.b]\nc = 1", ("a", "b", "c"), VALUE, (2, 5, 2, 6)),
+    ],
+)
+def test_fast_and_slow_statement_forms(text, key, anchor, span):
+    assert build(text).span(key, anchor) == span
+
+
+def test_the_line_table_is_compact():
+    index = build("a = 1\n" * 1000)
+    assert index._line_starts.itemsize == 8 and len(index._line_starts) == 1001

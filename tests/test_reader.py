@@ -147,3 +147,34 @@ def test_a_huge_string_is_scanned_in_bounded_memory(value):
     [finding] = [d for d in result.diagnostics if d.code == "SM005"]
     assert finding.line == value.count("\n") + 2
     assert peak < 8 * len(text), (peak, len(text))
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ("validate", "--format", "json"),
+        ("render", "diagram", "-f", "dot"),
+        ("generate", "executor"),
+        ("run",),
+    ],
+)
+def test_commands_report_sm002_next_to_a_suppression_comment(tmp_path, args):
+    import json
+    import os
+    import subprocess
+    import sys
+
+    from conftest import ROOT
+
+    spec = tmp_path / "bad.toml"
+    spec.write_text("= 1 # smdl: ignore\n", encoding="utf-8")
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    extra = ["-o", str(tmp_path / "out.py")] if args[0] == "generate" else []
+    result = subprocess.run([sys.executable, "-m", "smdl", *args, str(spec), *extra], capture_output=True, text=True, env=env)
+    assert "Traceback" not in result.stderr and "internal error" not in result.stderr, result.stderr
+    if args[0] == "validate":
+        assert result.returncode == 1
+        [file] = json.loads(result.stdout)["files"]
+        assert [d["code"] for d in file["diagnostics"]] == ["SM002"]
+    else:
+        assert result.returncode == 2 and "SM002" in result.stderr, result.stderr
