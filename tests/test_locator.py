@@ -105,3 +105,49 @@ def test_suppressions_equal_full_index():
     for line in range(1, text.count("\n") + 2):
         assert locator.suppressions(line) == full.suppressions(line), line
     assert locator._full is None
+
+
+# -- random TOML: targeted answers equal full-index answers ----------------------------
+
+from hypothesis import HealthCheck, assume, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+_NAMES = st.sampled_from(["a", "b", "state_descriptions", "x-1", "true", "1", '"q k"', "'lit'", '"a.b"', "'t\tab'", '"Ü"'])
+_VALUES = st.sampled_from(
+    [
+        "1", '"s # [a.b]"', "'[x]'", "[1, 2]", "[\n  [1.5],\n  [true],\n]", '[\n  ["a"],\n]', "{ k = 1, m = { n = 2 } }",
+        "1979-05-27 07:32:00", '"""\n[a.b]\n"""', "-inf", '"e\\"s"',
+    ]
+)
+
+
+@st.composite
+def _toml_texts(draw):
+    lines = []
+    for _ in range(draw(st.integers(1, 6))):
+        kind = draw(st.sampled_from(["pair", "header", "array header"]))
+        path = ".".join(draw(st.lists(_NAMES, min_size=1, max_size=3)))
+        if kind == "pair":
+            lines.append(f"{path} = {draw(_VALUES)}" + draw(st.sampled_from(["", "  # smdl: ignore", " # c"])))
+        elif kind == "header":
+            lines.append(f"[{path}]")
+        else:
+            lines.append(f"[[{path}]]")
+    return "\n".join(lines) + "\n"
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+@given(_toml_texts())
+def test_targeted_equals_full_on_random_toml(text):
+    try:
+        document = tomli.loads(text)
+    except tomli.TOMLDecodeError:
+        assume(False)
+        return
+    full = PositionIndex(text)
+    for key in _paths(document):
+        for anchor in ANCHORS:
+            assert TomlLocator(text, document).span(key, anchor) == full.span(key, anchor), (key, anchor)
+    locator = TomlLocator(text, document)
+    for line in range(1, text.count("\n") + 2):
+        assert locator.suppressions(line) == full.suppressions(line), line

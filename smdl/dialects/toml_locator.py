@@ -1,7 +1,7 @@
 """Positions in TOML text for the few key paths that findings name.
 
-Indexing a whole file costs about twice its parse, so a finding's key is located by a
-targeted search instead: a key path can only be written in the root table, in the
+Indexing a whole file costs about as much as parsing it, so a finding's key is located
+by a targeted search instead: a key path can only be written in the root table, in the
 bodies of the tables of its prefixes (``[state_descriptions]``,
 ``[state_descriptions.A]`` ...) or in the headers of tables below it. Those headers
 are found by regex (they start a line), and only those pieces are scanned, in text
@@ -23,6 +23,8 @@ _TARGETED_LOOKUPS = 8
 _BARE = re.compile(r"[A-Za-z0-9_-]+\Z")
 _VALUE_LIKE = frozenset({"true", "false", "inf", "nan"})
 _WS = r"[ \t]*"
+# Characters a TOML string can hold only escaped (tab is allowed as it is).
+_NEEDS_ESCAPE = re.compile(r"[\x00-\x08\x0a-\x1f\x7f]")
 _LITERAL = re.compile(r"'[^'\n]*'")
 # A line that can only be a table header: `[` and a key that cannot start a value.
 _FIRST_HEADER = re.compile(r"^[ \t]*\[\[?[ \t]*(?!(?:true|false|inf|nan)(?![A-Za-z0-9_-]))[A-Za-z_]", re.M)
@@ -158,14 +160,16 @@ class TomlLocator:
 
 
 def _component(name: str) -> str:
+    """A regex for every way escape-free TOML can write the key ``name``."""
     forms = []
     if _BARE.match(name):
         forms.append(re.escape(name))
-    if '"' not in name and name.isprintable():
-        forms.append('"' + re.escape(name) + '"')
-    if "'" not in name and name.isprintable():
-        forms.append("'" + re.escape(name) + "'")
-    return "(?:" + "|".join(forms) + ")" if forms else "(?!)"
+    if not _NEEDS_ESCAPE.search(name):
+        if '"' not in name:
+            forms.append('"' + re.escape(name) + '"')
+        if "'" not in name:
+            forms.append("'" + re.escape(name) + "'")
+    return "(?:" + "|".join(forms) + ")" if forms else "(?!)"  # (?!): it cannot be written
 
 
 def _header_pattern(prefix, below: bool):
