@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import pytest
@@ -151,3 +152,22 @@ def test_targeted_equals_full_on_random_toml(text):
     locator = TomlLocator(text, document)
     for line in range(1, text.count("\n") + 2):
         assert locator.suppressions(line) == full.suppressions(line), line
+
+
+@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+@given(_toml_texts())
+def test_scanner_fast_paths_record_what_the_general_path_records(text):
+    from unittest import mock
+
+    import smdl.index as index_module
+
+    try:
+        tomli.loads(text)
+    except tomli.TOMLDecodeError:
+        assume(False)
+        return
+    fast = PositionIndex(text)
+    never = re.compile("(?!)")
+    with mock.patch.multiple(index_module, _SIMPLE_PAIR=never, _SIMPLE_HEADER=never, _SIMPLE_BASIC=never):
+        general = PositionIndex(text)
+    assert (fast.keys, fast.values, fast.headers, fast.comments) == (general.keys, general.values, general.headers, general.comments)
