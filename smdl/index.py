@@ -11,9 +11,7 @@ Key paths are tuples of keys and array indices, as in the parsed document:
 ``("list", 0, "x")`` for the first ``[[list]]`` table.
 Spans are ``(line, column, end_line, end_column)``: 1-based, in characters, end exclusive.
 
-Strings are skipped with single-character-class regexes and a loop per escape, never
-with an alternation under a repeat: those made the regex engine keep a backtracking
-entry per character (gigabytes for a 50 MB string).
+Strings and scalars are skipped by :mod:`smdl.toml_lex` (linear time, bounded memory).
 """
 
 from __future__ import annotations
@@ -25,19 +23,11 @@ from bisect import bisect_right
 import tomli
 
 from smdl.diagnostics import FILE, HEADER, KEY, TABLE, VALUE
+from smdl.toml_lex import LITERAL, basic_string_end, multiline_basic_end, multiline_literal_end, run_end, scalar_end
 
 _SPACE = re.compile(r"[ \t]*")
 _BLANK = re.compile(r"[ \t\r\n]*")
 _BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
-_BACKSLASHES_QUOTE = re.compile(r'\\*"')
-_LITERAL = re.compile(r"'[^'\n]*'")
-_QUOTES = re.compile(r'"+')
-_APOSTROPHES = re.compile(r"'+")
-_DATETIME = re.compile(
-    r"\d{4}-\d{2}-\d{2}(?:[Tt ]\d{2}:\d{2}(?::\d{2}(?:\.\d+)?)?(?:[Zz]|[+-]\d{2}:\d{2})?)?"
-    r"|\d{2}:\d{2}(?::\d{2}(?:\.\d+)?)?"
-)
-_SCALAR = re.compile(r"[A-Za-z0-9_+\-.:]+")
 # Fast paths for the commonest statements: `[a.b.c]` and `key = "text"` / `key = 3`
 # (a value that cannot go on: a comment or the end of the line follows).
 _SIMPLE_BASIC = re.compile(r'"[^"\\\n]*"')
@@ -46,50 +36,6 @@ _SIMPLE_PAIR = re.compile(
     r"([A-Za-z0-9_-]+)[ \t]*=[ \t]*(\"[^\"\\\n]*\"(?!\")|'[^'\n]*'(?!')|[A-Za-z0-9_+\-.:]+)(?=[ \t]*(?:#|\r?\n|\Z))"
 )
 _SUPPRESSION = re.compile(r"smdl:\s*ignore(?:\[([^\]]*)\])?")
-
-
-def _run_end(pattern, text: str, pos: int) -> int:
-    """End of the (possibly empty) run ``pattern`` matches at ``pos``."""
-    match = pattern.match(text, pos)
-    return match.end() if match else pos
-
-
-def _unescaped_quote(text: str, pos: int, start: int) -> int:
-    """Offset of the first `"` at or after ``pos`` that no backslash escapes."""
-    while True:
-        match = _BACKSLASHES_QUOTE.search(text, pos)
-        if match is None:
-            raise ValueError(f"unclosed string at {start}")
-        if (match.end() - 1 - match.start()) % 2 == 0:
-            return match.end() - 1
-        pos = match.end()
-
-
-def basic_string_end(text: str, start: int) -> int:
-    """End offset of the one-line basic string opening at ``start`` (ValueError if unclosed)."""
-    end = _unescaped_quote(text, start + 1, start) + 1
-    if text.find("\n", start, end) >= 0:
-        raise ValueError(f"unclosed string at {start}")
-    return end
-
-
-def _multiline_basic_end(text: str, start: int) -> int:
-    """End offset of a multi-line basic string opening at ``start``, closing quotes included."""
-    pos = start + 3
-    while True:
-        quote = _unescaped_quote(text, pos, start)
-        length = _run_end(_QUOTES, text, quote) - quote
-        if length >= 3:  # the closing quotes; up to two more belong to the content
-            return quote + min(length, 5)
-        pos = quote + length
-
-
-def _multiline_literal_end(text: str, start: int) -> int:
-    """End offset of a multi-line literal string opening at ``start``, closing quotes included."""
-    close = text.find("'''", start + 3)
-    if close < 0:
-        raise ValueError(f"unclosed string at {start}")
-    return close + min(_run_end(_APOSTROPHES, text, close) - close, 5)
 
 
 class PositionIndex:
@@ -248,7 +194,7 @@ class _Scanner:
         """Skip blank space, newlines and comments (recording the comments on full scans)."""
         text, pos = self.text, self.pos
         while True:
-            pos = _run_end(_BLANK, text, pos)
+            pos = run_end(_BLANK, text, pos)
             if not text.startswith("#", pos):
                 break
             end = text.find("\n", pos)
@@ -261,7 +207,7 @@ class _Scanner:
         self.pos = pos
 
     def skip_space(self):
-        self.pos = _run_end(_SPACE, self.text, self.pos)
+        self.pos = run_end(_SPACE, self.text, self.pos)
 
     def expect(self, literal: str):
         if not self.text.startswith(literal, self.pos):
@@ -280,7 +226,7 @@ class _Scanner:
                 end = basic_string_end(text, start)
                 name = tomli.loads("k = " + text[start:end])["k"]
             elif ch == "'":
-                match = _LITERAL.match(text, start)
+                match = LITERAL.match(text, start)
                 if match is None:
                     raise ValueError(f"unclosed key at {start}")
                 end = match.end()
@@ -370,20 +316,20 @@ class _Scanner:
             self.inline_table(path)
         elif ch == '"':
             if text.startswith('"""', start):
-                self.pos = _multiline_basic_end(text, start)
+                self.pos = multiline_basic_end(text, start)
             else:
                 simple = _SIMPLE_BASIC.match(text, start)
                 self.pos = simple.end() if simple else basic_string_end(text, start)
         elif ch == "'":
             if text.startswith("'''", start):
-                self.pos = _multiline_literal_end(text, start)
+                self.pos = multiline_literal_end(text, start)
             else:
-                match = _LITERAL.match(text, start)
+                match = LITERAL.match(text, start)
                 if match is None:
                     raise ValueError(f"unclosed string at {start}")
                 self.pos = match.end()
         else:
-            self.pos = _scalar_end(text, start)
+            self.pos = scalar_end(text, start)
         self.index.values[path] = (start, self.pos)
 
     def array(self, path):
@@ -411,23 +357,6 @@ class _Scanner:
             self.skip_gap()
             if self.text.startswith(",", self.pos):
                 self.pos += 1
-
-
-def _scalar_end(text: str, start: int) -> int:
-    """End of a number, boolean or date-time value."""
-    match = _DATETIME.match(text, start) if text[start].isdigit() else None
-    if match is not None:
-        end = match.end()
-        # The date-time regex may stop early for a number like 1979-05-27 that is
-        # followed by more scalar characters; extend over them.
-        more = _SCALAR.match(text, end)
-        if more and not text[end].isspace():
-            end = more.end()
-        return end
-    match = _SCALAR.match(text, start)
-    if match is None:
-        raise ValueError(f"no value at {start}")
-    return match.end()
 
 
 def build(text: str) -> PositionIndex:

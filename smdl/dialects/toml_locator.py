@@ -17,7 +17,8 @@ from __future__ import annotations
 import re
 
 from smdl.diagnostics import FILE
-from smdl.index import PositionIndex, basic_string_end, file_start, suppressed_codes
+from smdl.index import PositionIndex, file_start, suppressed_codes
+from smdl.toml_lex import basic_string_end
 
 _TARGETED_LOOKUPS = 8
 _BARE = re.compile(r"[A-Za-z0-9_-]+\Z")
