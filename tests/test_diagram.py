@@ -154,11 +154,12 @@ def test_output_is_deterministic():
         assert all(draw(validate_path(str(path))) == first for _ in range(3))
 
 
-HOSTILE = ['"', "\\", "\\N", "a\\nb", "<b>", "{x}", "a|b", "line\nbreak", "ünïcødé ✓", "x;y", "%%", "#35;", "[*]", "-->", "tab\there", "ctl\x01", "end", "'"]
+HOSTILE = ['"', "\\", "\\N", "a\\nb", "<b>", "{x}", "a|b", "line\nbreak", "ünïcødé ✓", "x;y", "%%", "#35;", "[*]", "-->", "tab\there",
+           "ctl\x01", "end", "'", "]", "]]>", "&amp;", "&", "&#38;", "a]b<c>&d", "\x7f", "\u2028", "𝄞"]
 NAME = st.one_of(st.sampled_from(HOSTILE), st.text(st.characters(blacklist_categories=["Cs"]), min_size=1, max_size=12))
 
 
-def hostile_spec(names):
+def hostile_spec(names, sm_id=None):
     states = list(dict.fromkeys(names))
     outcome = "DONE \"<|>\""
     if outcome in states:
@@ -168,21 +169,60 @@ def hostile_spec(names):
     transitions = {}
     for i, state in enumerate(states):
         transitions[state] = {state + " again": state, "ok {" + state + "}": states[i + 1] if i + 1 < len(states) else outcome}
-    return spec_toml(names[0] + "\n\"id\"", states, [outcome], transitions)
+    return spec_toml(names[0] + "\n\"id\"" if sm_id is None else sm_id, states, [outcome], transitions)
+
+
+def svg_of(dot_text: str):
+    """The real `dot -Tsvg` output, parsed; Graphviz must accept the DOT without a warning."""
+    import xml.etree.ElementTree as ET
+
+    done = subprocess.run(["dot", "-Tsvg"], input=dot_text.encode(), capture_output=True, timeout=60, check=False)
+    assert done.returncode == 0 and not done.stderr, done.stderr.decode()
+    return ET.fromstring(done.stdout)
+
+
+SVG_NS = "{http://www.w3.org/2000/svg}"
+
+
+def svg_lines(group) -> list:
+    """The lines of text drawn inside an SVG group (one <text> per line of a label)."""
+    return [t.text or "" for t in group.iter(SVG_NS + "text")]
+
+
+def svg_group(svg, element_id):
+    found = [g for g in svg.iter(SVG_NS + "g") if g.get("id") == element_id]
+    assert len(found) == 1, f"{element_id!r}: {len(found)} groups"
+    return found[0]
+
+
+def shown_lines(name: str) -> list:
+    """The lines Graphviz must draw for a name: control characters as \\uXXXX, empty lines dropped."""
+    return [line for line in g_visible(name).split("\n") if line.strip()]
 
 
 @needs_dot
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(st.lists(NAME, min_size=1, max_size=5))
-def test_hostile_names_cannot_break_dot(names):
-    result = validate_text(hostile_spec(names))
+@given(st.lists(NAME, min_size=1, max_size=5), st.one_of(st.none(), NAME))
+def test_hostile_names_are_accepted_by_graphviz_and_shown_in_svg(names, sm_id):
+    result = validate_text(hostile_spec(names, sm_id))
     assert result.spec is not None, result.diagnostics
-    data = dot_json(draw(result))
-    assert drawn_counts(data) == expected_counts(result.spec)
-    labels = {o["label"] for o in data["objects"] if "nodes" not in o}
+    text = draw(result)
+    assert drawn_counts(dot_json(text)) == expected_counts(result.spec)
+    svg = svg_of(text)
     for state in result.spec.descriptions:
-        shown = g_visible(state).replace("\\", "\\\\").replace("\n", "\\n")
-        assert shown in labels
+        lines = [line.strip() for line in svg_lines(svg_group(svg, g.stable_id(g.STATE, (state,))))]
+        assert [line for line in lines if line] == [line.strip() for line in shown_lines(state)]
+    title = [line.strip() for line in svg_lines(svg) if line.strip()]
+    assert [line.strip() for line in shown_lines(result.spec.sm_id)] == title[: len(shown_lines(result.spec.sm_id))]
+
+
+@needs_dot
+@pytest.mark.parametrize("name", ["]", "]]>", "a]b", "&amp;", "&", "&#38;", "&lt;b&gt;"])
+def test_brackets_and_entities_are_drawn_literally(name):
+    result = validate_text(spec_toml(name, [name], ["DONE"], {name: {"ok": "DONE"}}))
+    svg = svg_of(draw(result))
+    assert svg_lines(svg_group(svg, g.stable_id(g.STATE, (name,)))) == [name]
+    assert svg_lines(svg)[0] == name  # the title (an HTML-like label)
 
 
 def g_visible(text):
@@ -195,7 +235,8 @@ _MERMAID_LINE = re.compile(
     r"^(%%.*|stateDiagram-v2|    direction (LR|TB)|    %% [^\n]*"
     r'|    state "[^"\n]*" as [smo]\d+'
     r"|    (\[\*\]|[smo]\d+) --> [smo]\d+( : [^\n]+)?"
-    r"|    classDef \w+ [\w:#,\- ]+|    class [smo]\d+(,[smo]\d+)* \w+)$"
+    r"|    classDef \w+ [\w:#,\- ]+|    class [smo]\d+(,[smo]\d+)* \w+"
+    r"|    note right of ([smo]\d+|legend)|        [\w ():,]+|    end note|    state \"legend\" as legend)$"
 )
 
 
@@ -221,3 +262,102 @@ def test_markdown_wraps_mermaid_in_a_fence():
     assert md.startswith("```mermaid\nstateDiagram-v2") is False  # the header comment comes first
     assert md.startswith("```mermaid\n%%") and md.endswith("\n```\n")
     assert md[len("```mermaid\n") : -len("```\n")] == draw(result, "mermaid")
+
+
+def test_findings_are_read_from_their_subject_not_their_key_path():
+    """A finding placed anywhere (no key path at all) marks what its subject names."""
+    from smdl.diagnostics import ERROR, WARNING, Diagnostic
+
+    text = spec_toml("m", ["A", "B"], ["DONE", "FAILED"], {"A": {"ok": "B", "bad": "FAILED"}, "B": {"ok": "DONE"}})
+    spec = validate_text(text).spec
+    made = [
+        Diagnostic.make("SM106", WARNING, "x", subject=("state", "B")),
+        Diagnostic.make("SM107", WARNING, "x", subject=("outcome", "FAILED")),
+        Diagnostic.make("SM101", ERROR, "x", subject=("transition", "A", "ok", "B")),
+        Diagnostic.make("SM108", ERROR, "x", key=("state_descriptions", "A"), subject=()),  # no subject: no mark
+    ]
+    marks = {n.name: n.marks for n in g.build(spec, made).nodes}
+    assert marks["B"] == {g.UNREACHABLE} and marks["FAILED"] == {g.UNREACHABLE}
+    assert marks["A"] == {g.INITIAL}
+    edges = {(e.source, e.target): e.marks for e in g.build(spec, made).edges}
+    assert edges[("s0", "s1")] == {g.UNDEFINED} and edges[("s1", "o0")] == {g.UNREACHABLE}
+
+
+def _initials(flags):
+    text = spec_toml("m", ["A", "B", "C"], ["DONE"], {"A": {"ok": "B"}, "B": {"ok": "C"}, "C": {"ok": "DONE"}})
+    for state, flag in zip("ABC", flags, strict=True):
+        text = text.replace(f'state_class_name = "State{"ABC".index(state)}"\ninitial_state = true\n', f'state_class_name = "State{"ABC".index(state)}"\n')
+        if flag:
+            text = text.replace(f'state_class_name = "State{"ABC".index(state)}"\n', f'state_class_name = "State{"ABC".index(state)}"\ninitial_state = true\n')
+    return validate_text(text)
+
+
+@pytest.mark.parametrize(
+    ("flags", "code", "red"),
+    [((True, False, False), None, 0), ((True, True, False), "SM103", 2), ((True, True, True), "SM103", 3), ((False, False, False), "SM102", 0)],
+)
+def test_initial_state_findings_are_marked(flags, code, red):
+    result = _initials(flags)
+    assert [d.code for d in result.diagnostics if d.code in ("SM102", "SM103")] == ([code] * (max(red - 1, 1)) if code else [])
+    graph = g.build(result.spec, result.diagnostics)
+    starts = [e for e in graph.edges if e.source == "start"]
+    assert len(starts) == sum(flags)
+    marked = [e for e in starts if g.SEVERAL_INITIAL in e.marks]
+    assert len(marked) == red
+    assert [e.note for e in marked] == [f"initial {i} of {red} (SM103)" for i in range(1, red + 1)]
+    dot, mermaid = render_text(graph, "dot"), render_text(graph, "mermaid")
+    legend = {"SM103": "several initial states (SM103)", "SM102": "no initial state (SM102)"}
+    for other, text in legend.items():
+        assert (text in dot) == (other == code) and (text in mermaid) == (other == code)
+    if code == "SM103":
+        assert dot.count('(SM103)", color="#c62828"') == red
+        assert mermaid.count("[*] --> ") == red and mermaid.count("#40;SM103#41;") == red
+    if code == "SM102":
+        assert "red start arrows" not in dot and "no start arrow: no initial state (SM102)" in dot
+        assert "note right of s0\n        no initial state (SM102)\n    end note\n" in mermaid
+    no_lint = g.build(result.spec, result.diagnostics, lint=False)
+    assert no_lint.legend == () and not any(e.marks for e in no_lint.edges)
+
+
+def test_machine_without_states_still_has_a_legend():
+    result = validate_text('sm_id = "empty"\nstates = []\noutcomes = ["DONE"]\n[state_descriptions]\n')
+    graph = g.build(result.spec, result.diagnostics)
+    assert (g.NO_INITIAL, "no initial state (SM102)") in graph.legend
+    mermaid = render_text(graph, "mermaid")
+    assert "note right of " in mermaid and "no initial state (SM102)" in mermaid
+
+
+@pytest.mark.parametrize(
+    ("name", "expected"),
+    [("PICK", "PICK"), ("pick_up", "pick_up"), ("PICK UP", "PICK-20-UP"), ("a-b", "a-2d-b"), ("ü", "-fc-"), ("a.b", "a-2e-b"), ("-", "-2d-")],
+)
+def test_stable_ids_are_escaped_names(name, expected):
+    assert g.id_part(name) == expected
+    assert g.stable_id(g.STATE, (name,)) == f"state-{expected}"
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.text(min_size=1, max_size=6), min_size=2, max_size=2, unique=True))
+def test_stable_ids_never_collide_and_are_id_safe(pair):
+    first, second = (g.id_part(name) for name in pair)
+    assert first != second
+    assert re.fullmatch(r"[A-Za-z0-9_\-]+", first)
+    kinds = {g.stable_id(kind, (name,)) for kind in (g.STATE, g.OUTCOME, g.MISSING) for name in pair}
+    assert len(kinds) == 6
+
+
+@needs_dot
+def test_svg_nodes_carry_stable_ids():
+    text = spec_toml("ids", ["PICK", "PLACE IT", "ü"], ["DONE", "FAILED"], {"PICK": {"ok": "PLACE IT", "no": "GONE"}, "PLACE IT": {"ok": "ü"}, "ü": {"ok": "DONE", "no": "FAILED"}})
+    result = validate_text(text)
+    svg = svg_of(draw(result))
+    ids = {group.get("id"): svg_lines(group) for group in svg.iter(SVG_NS + "g") if group.get("class") == "node"}
+    assert ids == {
+        "start": [],
+        "state-PICK": ["PICK"],
+        "state-PLACE-20-IT": ["PLACE IT"],
+        "state--fc-": ["ü"],
+        "outcome-DONE": ["DONE"],
+        "outcome-FAILED": ["FAILED"],
+        "missing-GONE": ["GONE", "(undefined)"],
+    }

@@ -90,7 +90,7 @@ def test_check_reports_drift_and_writes_nothing(tmp_path):
     before = out.read_text()
     drift = invoke(PICK, "-o", str(out), "--check")
     assert drift.exit_code == 1
-    assert f"{out}: out of date" in drift.stderr and '+  s2 [label="PICK"];' in drift.stderr
+    assert f"{out}: out of date" in drift.stderr and '+  s2 [label="PICK", id="state-PICK"];' in drift.stderr
     assert out.read_text() == before
     assert invoke(PICK, "-o", str(out), "--check", "--rankdir", "TB").exit_code == 1
 

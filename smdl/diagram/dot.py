@@ -9,7 +9,7 @@ from __future__ import annotations
 import functools
 
 from smdl.diagram import graph as g
-from smdl.diagram.text import dot_html, dot_string
+from smdl.diagram.text import dot_html, dot_id, dot_string
 
 COLORS = {
     "state_fill": "#eaf1fb",
@@ -33,6 +33,8 @@ _LEGEND_STYLE = {
     g.TRAP: ("red", "red"),
     g.UNDEFINED: ("red", "red dangling edge"),
     g.UNDESCRIBED: ("red", "dashed red"),
+    g.SEVERAL_INITIAL: ("red", "red start arrows"),
+    g.NO_INITIAL: ("red", "no start arrow"),
 }
 
 
@@ -40,11 +42,11 @@ def render_dot(graph) -> str:
     """The DOT text of ``graph`` (deterministic: same graph, same text)."""
     from smdl.templating import render
 
-    nodes = [f"{node.id} [{_node_attrs(node)}];" for node in graph.nodes]
+    nodes = [f"{node.id} [{_node_attrs(node)}, id={dot_id(node.stable_id)}];" for node in graph.nodes]
     edges = [_edge_line(e) for e in graph.edges]
     return render(
         "diagram.dot.j2",
-        name=dot_string(graph.sm_id or "machine"),
+        name=dot_id(graph.sm_id or "machine"),
         rankdir=graph.rankdir,
         label=_label(graph),
         colors=COLORS,
@@ -98,20 +100,23 @@ def _last_wins(pairs):
 
 
 def _edge_line(edge) -> str:
-    attrs = _edge_attrs(edge.source == "start", edge.labels, edge.marks)
+    attrs = _edge_attrs(edge.source == "start", edge.note or edge.labels, edge.marks)
     return f"{edge.source} -> {edge.target} [{attrs}];" if attrs else f"{edge.source} -> {edge.target};"
 
 
 @functools.lru_cache(maxsize=4096)
 def _edge_attrs(start: bool, labels: tuple, marks: frozenset) -> str:
-    """Attributes of an edge; cached, as the same outcome names label many edges."""
+    """Attributes of an edge; cached, as the same outcome names label many edges.
+
+    ``labels`` is the tuple of outcome names, or the edge's lint note as one string.
+    """
     c = COLORS
     pairs = []
     if labels:
-        pairs.append(("label", dot_string("\n".join(labels))))
+        pairs.append(("label", dot_string(labels if isinstance(labels, str) else "\n".join(labels))))
     if start:
         pairs += [("color", _q(c["state_line"])), ("penwidth", "1.4")]
-    if g.UNDEFINED in marks:
+    if marks & {g.UNDEFINED, g.SEVERAL_INITIAL}:
         pairs += [("color", _q(c["red"])), ("fontcolor", _q(c["red"])), ("penwidth", "1.6")]
     elif g.UNREACHABLE in marks:
         pairs += [("color", _q(c["grey"])), ("fontcolor", _q(c["grey"])), ("style", "dashed")]

@@ -2,13 +2,20 @@
 
 Extracted once from the model (and, for the lint overlay, the validator's findings), in
 document order, so each renderer is a plain loop and every format shows the same thing.
-Node ids are generated (``s0``, ``o0``, ``m0``), so no renderer ever uses a user's name
-as an identifier: names appear only in labels, which each renderer escapes.
+Findings are read through their structured ``subject`` (which state, outcome or
+transition they are about), never by decoding codes' key paths.
+
+Two kinds of identifier: ``Node.id`` (``s0``, ``o0``, ``m0``) is generated, so no renderer
+ever uses a user's name as syntax; ``Node.stable_id`` (``state-PICK``) is derived from the
+name, escaped to id-safe characters, and written into DOT/SVG so that a page can find a
+state without matching label text.
 """
 
 from __future__ import annotations
 
 from typing import NamedTuple
+
+from smdl import diagnostics as d
 
 START = "start"  # the initial marker (a dot)
 STATE = "state"
@@ -22,14 +29,51 @@ UNREACHABLE = "unreachable"  # SM106 state, SM107 outcome, or an edge leaving an
 TRAP = "trap"  # SM108
 UNDEFINED = "undefined"  # SM101: the edge and its dangling target
 UNDESCRIBED = "undescribed"  # SM104: listed in `states`, no description
+SEVERAL_INITIAL = "several_initial"  # SM103: every arrow from the start marker
+NO_INITIAL = "no_initial"  # SM102: a mark of the whole graph (nothing to draw it on)
 
 LEGEND = {
     UNREACHABLE: "unreachable (SM106, SM107)",
     TRAP: "no outcome reachable: trap (SM108)",
     UNDEFINED: "undefined target (SM101)",
     UNDESCRIBED: "state not described (SM104)",
+    SEVERAL_INITIAL: "several initial states (SM103)",
+    NO_INITIAL: "no initial state (SM102)",
 }
 LINT_MARKS = tuple(LEGEND)
+
+_BY_CODE = {
+    "SM101": UNDEFINED,
+    "SM102": NO_INITIAL,
+    "SM103": SEVERAL_INITIAL,
+    "SM106": UNREACHABLE,
+    "SM107": UNREACHABLE,
+    "SM108": TRAP,
+}
+
+# Characters kept as they are in a stable id; every other one is written as `-HEX-`.
+_ID_SAFE = frozenset("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_")
+
+
+def id_part(name: str) -> str:
+    """``name`` with every character outside ``[A-Za-z0-9_]`` written as ``-HEX-`` (injective).
+
+    ``-`` is never kept, so it only opens and closes an escape: two different names never
+    give the same text, and the result is a valid XML id, CSS identifier part and URL
+    fragment.
+    """
+    return "".join(ch if ch in _ID_SAFE else f"-{ord(ch):x}-" for ch in name)
+
+
+def stable_id(kind: str, path) -> str:
+    """The id a renderer writes for a node: ``state-PICK``, ``outcome-DONE``, ``missing-GO_HOME``.
+
+    ``path`` is the tuple of names from the root machine down to the node (one name for a
+    flat machine); parts are joined by ``.``, which :func:`id_part` never produces.
+    """
+    if kind == START:
+        return "start"
+    return f"{kind}-" + ".".join(id_part(part) for part in path)
 
 
 class Node(NamedTuple):
@@ -37,6 +81,11 @@ class Node(NamedTuple):
     name: str
     kind: str
     marks: frozenset = frozenset()
+    path: tuple = ()  # names of the enclosing machines' states, for nested machines (empty: top level)
+
+    @property
+    def stable_id(self) -> str:
+        return stable_id(self.kind, (*self.path, self.name))
 
 
 class Edge(NamedTuple):
@@ -44,6 +93,7 @@ class Edge(NamedTuple):
     target: str
     labels: tuple  # outcome names, in document order
     marks: frozenset = frozenset()
+    note: str = ""  # a lint note drawn on the edge instead of labels (an initial arrow of SM103)
 
     @property
     def loop(self) -> bool:
@@ -56,11 +106,12 @@ class DiagramGraph(NamedTuple):
     edges: tuple
     rankdir: str = "LR"
     legend: tuple = ()  # the lint marks present, as (mark, text)
+    marks: frozenset = frozenset()  # marks of the whole machine (NO_INITIAL)
 
 
 def build(spec, diagnostics=(), lint: bool = True, rankdir: str = "LR") -> DiagramGraph:
     """The graph of ``spec``; with ``lint``, ``diagnostics`` mark states and edges."""
-    found = _findings(diagnostics, spec.outcomes) if lint else {}
+    found = _findings(diagnostics) if lint else {}
     names = _Names()
     nodes = []
     start = []
@@ -71,7 +122,7 @@ def build(spec, diagnostics=(), lint: bool = True, rankdir: str = "LR") -> Diagr
         if state in described and described[state].initial:
             marks.add(INITIAL)
             start.append(state)
-        marks.update(found.get(("state", state), ()))
+        marks.update(found.get((STATE, state), ()))
         if lint and state not in described:
             marks.add(UNDESCRIBED)
         nodes.append(Node(names.state(state), state, STATE, frozenset(marks)))
@@ -79,16 +130,29 @@ def build(spec, diagnostics=(), lint: bool = True, rankdir: str = "LR") -> Diagr
     for outcome in dict.fromkeys(spec.outcomes):
         if outcome in names.states:
             continue  # a name both a state and an outcome (SM109) is drawn once, as the state
-        marks = set(found.get(("outcome", outcome), ()))
+        marks = set(found.get((OUTCOME, outcome), ()))
         if outcome in success:
             marks.add(SUCCESS)
         nodes.append(Node(names.outcome(outcome), outcome, OUTCOME, frozenset(marks)))
     edges = _edges(spec, names, nodes, found, lint)
     if start:
         nodes.insert(0, Node("start", "", START))
-        edges[:0] = [Edge("start", names.states[s], ()) for s in start]
-    legend = _legend(nodes, edges) if lint else ()
-    return DiagramGraph(spec.sm_id, tuple(nodes), tuple(edges), rankdir, legend)
+        edges[:0] = _start_edges(start, names, found)
+    machine_marks = frozenset(found.get((d.INITIALS,), ()))
+    legend = _legend(nodes, edges, machine_marks) if lint else ()
+    return DiagramGraph(spec.sm_id, tuple(nodes), tuple(edges), rankdir, legend, machine_marks)
+
+
+def _start_edges(start, names, found) -> list:
+    """The arrows from the start marker; with several initial states (SM103) each is marked and numbered."""
+    edges = []
+    for number, state in enumerate(start, 1):
+        if SEVERAL_INITIAL in found.get((d.INITIALS, state), ()):
+            note = f"initial {number} of {len(start)} (SM103)"
+            edges.append(Edge("start", names.states[state], (), frozenset([SEVERAL_INITIAL]), note))
+        else:
+            edges.append(Edge("start", names.states[state], ()))
+    return edges
 
 
 def _edges(spec, names, nodes, found, lint) -> list:
@@ -108,8 +172,8 @@ def _edges(spec, names, nodes, found, lint) -> list:
         else:
             labels.append(outcome)
         if found:
-            edge_marks = set(found.get(("edge", source, outcome), ()))
-            if UNREACHABLE in found.get(("state", source), ()):
+            edge_marks = set(found.get((d.TRANSITION, source, outcome), ()))
+            if UNREACHABLE in found.get((STATE, source), ()):
                 edge_marks.add(UNREACHABLE)
             if edge_marks:
                 marks.setdefault(key, set()).update(edge_marks)
@@ -119,30 +183,36 @@ def _edges(spec, names, nodes, found, lint) -> list:
 _NONE: frozenset = frozenset()
 
 
-def _legend(nodes, edges) -> tuple:
-    present = set()
+def _legend(nodes, edges, machine_marks) -> tuple:
+    present = set(machine_marks)
     for item in (*nodes, *edges):
         present.update(item.marks)
     return tuple((mark, LEGEND[mark]) for mark in LINT_MARKS if mark in present)
 
 
-_BY_CODE = {"SM106": UNREACHABLE, "SM108": TRAP, "SM107": UNREACHABLE, "SM101": UNDEFINED}
+def _findings(diagnostics) -> dict:
+    """Lint marks keyed by their finding's subject.
 
-
-def _findings(diagnostics, outcomes) -> dict:
-    """Lint marks keyed by what they are about: ``("state", name)``, ``("outcome", name)``, ``("edge", state, outcome)``."""
+    Keys: ``("state", NAME)``, ``("outcome", NAME)``, ``("transition", STATE, OUTCOME)``,
+    ``("initial", NAME)`` for each state of an SM103, ``("initial",)`` for SM102.
+    """
     found: dict = {}
     for diagnostic in diagnostics:
         mark = _BY_CODE.get(diagnostic.code)
-        key = diagnostic.key
-        if mark is None:
+        subject = diagnostic.subject
+        if mark is None or not subject:
             continue
-        if diagnostic.code in ("SM106", "SM108") and len(key) == 2:
-            found.setdefault(("state", key[1]), set()).add(mark)
-        elif diagnostic.code == "SM101" and len(key) == 4:
-            found.setdefault(("edge", key[1], key[3]), set()).add(mark)
-        elif diagnostic.code == "SM107" and len(key) == 2 and isinstance(key[1], int) and key[1] < len(outcomes):
-            found.setdefault(("outcome", outcomes[key[1]]), set()).add(mark)
+        kind = subject[0]
+        if kind in (d.STATE, d.OUTCOME) and len(subject) == 2:
+            keys = [subject]
+        elif kind == d.TRANSITION and len(subject) >= 3:
+            keys = [subject[:3]]
+        elif kind == d.INITIALS:
+            keys = [(kind, state) for state in subject[1:]] or [(kind,)]
+        else:
+            continue
+        for key in keys:
+            found.setdefault(key, set()).add(mark)
     return found
 
 

@@ -45,7 +45,20 @@ def _edge_label(labels: tuple) -> str:
 
 def _edge_line(edge) -> str:
     source = "[*]" if edge.source == "start" else edge.source
-    return f"{source} --> {edge.target}{_edge_label(edge.labels)}"
+    return f"{source} --> {edge.target}{_edge_label((edge.note,) if edge.note else edge.labels)}"
+
+
+def _legend(graph) -> dict | None:
+    """The legend as a note beside the first node (Mermaid has no graph label), or None.
+
+    A machine with no node at all gets a lone ``legend`` state to carry it. The lines
+    are smdl's own fixed texts (:data:`smdl.diagram.graph.LEGEND`), written as they are:
+    a note's body is plain text up to ``end note``.
+    """
+    if not graph.legend:
+        return None
+    anchor = next((n.id for n in graph.nodes if n.kind != g.START), None)
+    return {"anchor": anchor, "lines": [text for _, text in graph.legend]}
 
 
 def render_mermaid(graph) -> str:
@@ -67,6 +80,7 @@ def render_mermaid(graph) -> str:
         nodes=nodes,
         edges=edges,
         classes=classes,
+        legend=_legend(graph),
     )
 
 

@@ -25,18 +25,26 @@ def visible(text: str) -> str:
 
 
 def dot_string(text: str) -> str:
-    """A DOT double-quoted string showing ``text`` literally (newlines as line breaks).
+    """A DOT double-quoted label showing ``text`` literally (newlines as line breaks).
 
     Backslashes are doubled so that escape sequences such as ``\\N`` or ``\\l`` in
-    a name are shown, not interpreted by Graphviz.
+    a name are shown, not interpreted by Graphviz; ``&`` is written ``&amp;`` because
+    Graphviz decodes entities in labels (a state named ``&amp;`` would be drawn ``&``).
     """
+    return dot_id(text.replace("&", "&amp;"))
+
+
+def dot_id(text: str) -> str:
+    """A DOT double-quoted string for a value Graphviz does not decode entities in (ids, names)."""
     text = visible(text).replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n")
     return f'"{text}"'
 
 
+# In HTML-like labels Graphviz's XML parser also trips on `]` (it reads `]]>` as the end of
+# a CDATA section and rejects a lone `]` before a tag): written as a character reference.
 def dot_html(text: str) -> str:
     """Text for inside a Graphviz HTML-like label."""
-    return html.escape(visible(text), quote=True).replace("\n", "<BR/>")
+    return html.escape(visible(text), quote=True).replace("]", "&#93;").replace("\n", "<BR/>")
 
 
 # Characters Mermaid might read as syntax; written as numeric entity codes (#35;).
