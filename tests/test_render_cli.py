@@ -123,3 +123,36 @@ def test_unparsable_spec_cannot_be_drawn(tmp_path):
 def test_unwritable_output_is_reported(tmp_path):
     result = invoke(PICK, "-o", str(tmp_path / "no" / "such" / "d.dot"))
     assert result.exit_code == 2 and "cannot write" in result.stderr
+
+
+def test_pdf_dates_are_normalised():
+    from smdl.diagram.graphviz import normalise_pdf
+
+    made = b"<< /Producer (cairo)\n   /CreationDate (D:20261215032947Z)\n   /ModDate (D:20261215032948+01'00') >>"
+    assert normalise_pdf(made) == b"<< /Producer (cairo)\n   /CreationDate (D:19700101000000Z)\n   /ModDate (D:19700101000000+01'00') >>"
+    assert normalise_pdf(b"%PDF no dates") == b"%PDF no dates"
+
+
+@needs_dot
+def test_pdf_check_does_not_depend_on_the_second_it_was_drawn(tmp_path, monkeypatch):
+    """The clock is faked: every `dot` run stamps its PDF one second later than the one before."""
+    import re
+    import subprocess
+
+    from smdl.diagram import graphviz
+
+    real_run = subprocess.run
+    seconds = iter(range(10, 60))
+
+    def later_each_time(*args, **kwargs):
+        done = real_run(*args, **kwargs)
+        stamp = b"D:20260101000%03d" % next(seconds)
+        done.stdout = re.sub(rb"D:\d{14}", stamp, done.stdout)
+        return done
+
+    monkeypatch.setattr(graphviz.subprocess, "run", later_each_time)
+    out = tmp_path / "d.pdf"
+    assert invoke(PICK, "-o", str(out)).exit_code == 0
+    assert re.findall(rb"/CreationDate \(D:(\d{14})", out.read_bytes()) == [b"19700101000000"]
+    check = invoke(PICK, "-o", str(out), "--check")
+    assert check.exit_code == 0 and "up to date" in check.stderr, check.stderr

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import shutil
 import subprocess
 
@@ -33,4 +34,18 @@ def run_dot(dot_text: str, fmt: str) -> bytes:
     if done.returncode != 0:
         detail = done.stderr.decode("utf-8", "replace").strip()
         raise GraphvizError(f"`dot -T{fmt}` failed (exit {done.returncode}): {detail}")
-    return done.stdout
+    return normalise_pdf(done.stdout) if fmt == "pdf" else done.stdout
+
+
+# cairo (1.16, as Graphviz uses it) stamps each PDF with the time it was written and does not
+# honour SOURCE_DATE_EPOCH, so two renders a second apart differ and `--check` sees drift.
+_PDF_DATE = re.compile(rb"(/(?:CreationDate|ModDate)\s*\(D:)(\d{4,14})")
+
+
+def normalise_pdf(data: bytes) -> bytes:
+    """``data`` with its creation and modification dates set to 1970-01-01 (same length).
+
+    Only digits are replaced, one for one, so the byte offsets of the PDF's
+    cross-reference table stay right and the file stays valid.
+    """
+    return _PDF_DATE.sub(lambda m: m[1] + b"19700101000000"[: len(m[2])].ljust(len(m[2]), b"0"), data)
