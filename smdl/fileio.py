@@ -6,18 +6,21 @@ import os
 import tempfile
 
 
-def write_atomic(path, text: str, encoding: str = "utf-8") -> None:
-    """Write ``text`` to ``path`` through a temporary file in the same folder and a rename.
+def write_atomic(path, text: str | bytes, encoding: str = "utf-8") -> None:
+    """Write ``text`` (or bytes, as they are) to ``path`` through a temporary file in the same folder and a rename.
 
     Readers see the old file or the new one, never a mix; a failure leaves the old
-    file untouched. The file mode of an existing file is kept.
+    file untouched. The file mode of an existing file is kept. The temporary name is
+    short (``.smdl-XXXXXXXX.tmp``), not derived from ``path``, so that any name the
+    file system allows for ``path`` (up to 255 bytes) can be written.
     """
     path = os.fspath(path)
     folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=f".{os.path.basename(path)}.", suffix=".tmp", dir=folder)
+    data = text if isinstance(text, bytes) else text.encode(encoding)
+    fd, tmp = tempfile.mkstemp(prefix=".smdl-", suffix=".tmp", dir=folder)
     try:
-        with os.fdopen(fd, "w", encoding=encoding, newline="") as handle:
-            handle.write(text)
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(data)
             handle.flush()
             os.fsync(handle.fileno())
         try:

@@ -156,3 +156,36 @@ def test_pdf_check_does_not_depend_on_the_second_it_was_drawn(tmp_path, monkeypa
     assert re.findall(rb"/CreationDate \(D:(\d{14})", out.read_bytes()) == [b"19700101000000"]
     check = invoke(PICK, "-o", str(out), "--check")
     assert check.exit_code == 0 and "up to date" in check.stderr, check.stderr
+
+
+@pytest.mark.parametrize("fmt", ["dot", "mermaid"])
+def test_output_equal_to_the_spec_is_refused(tmp_path, fmt):
+    spec = tmp_path / "s.toml"
+    spec.write_text(POSTERS[0].read_text())
+    before = spec.read_bytes()
+    (tmp_path / "link.toml").symlink_to(spec)
+    for target in (str(spec), str(tmp_path / "." / "s.toml"), str(tmp_path / "link.toml")):
+        result = invoke(str(spec), "-f", fmt, "-o", target)
+        assert result.exit_code == 2 and "refusing to write the diagram over its spec" in result.stderr
+        assert spec.read_bytes() == before
+    assert invoke(str(spec), "-f", fmt, "-o", str(spec), "--check").exit_code == 1  # comparing writes nothing
+
+
+@pytest.mark.parametrize("length", [242, 250, 255])
+def test_longest_file_names_can_be_written(tmp_path, length):
+    out = tmp_path / ("d" * (length - 4) + ".dot")
+    assert len(out.name.encode()) == length
+    result = invoke(PICK, "-o", str(out))
+    assert result.exit_code == 0, result.stderr
+    assert out.read_text() == (GOLDEN / "pick_and_place.dot").read_text()
+    assert [p.name for p in tmp_path.iterdir()] == [out.name]  # no temporary file left
+
+
+def test_write_atomic_writes_bytes_as_they_are(tmp_path):
+    from smdl.fileio import write_atomic
+
+    data = bytes(range(256))
+    write_atomic(tmp_path / "b.bin", data)
+    assert (tmp_path / "b.bin").read_bytes() == data
+    write_atomic(tmp_path / "t.txt", "ü\r\n")
+    assert (tmp_path / "t.txt").read_bytes() == "ü\r\n".encode()

@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import click
 
-EXIT_OK = 0
-EXIT_DRIFT = 1
+from smdl.exit_codes import FINDINGS, OK
 
 
 def check_file(path: str, data: bytes, action: str = "regenerate it") -> int:
@@ -15,13 +14,13 @@ def check_file(path: str, data: bytes, action: str = "regenerate it") -> int:
             current = handle.read()
     except OSError as error:
         click.echo(f"smdl: {path}: would be created ({(error.strerror or str(error)).lower()}); run without --check to write it", err=True)
-        return EXIT_DRIFT
+        return FINDINGS
     if current != data:
         click.echo(f"smdl: {path}: out of date with its spec; run the same command without --check to {action}", err=True)
         click.echo(difference(current, data), err=True, nl=False)
-        return EXIT_DRIFT
+        return FINDINGS
     click.echo(f"smdl: {path}: up to date", err=True)
-    return EXIT_OK
+    return OK
 
 
 def difference(current: bytes, wanted: bytes, limit: int = 20) -> str:

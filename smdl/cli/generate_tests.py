@@ -7,7 +7,7 @@ from typing import NamedTuple
 
 import click
 
-EXIT_OK, EXIT_DRIFT, EXIT_ERROR = 0, 1, 2
+from smdl.exit_codes import FINDINGS, OK, USAGE
 
 
 class Options(NamedTuple):
@@ -44,7 +44,7 @@ def execute(options: Options) -> int:
     spec = load_valid_spec(options.spec)
     if spec.initial_state is None:
         click.echo(f"smdl: {options.spec} has no initial state; nothing to test", err=True)
-        return EXIT_ERROR
+        return USAGE
     planned = files.plan(spec, options.spec, options.output, options.target)
     if options.check:
         return _check(files.check(planned))
@@ -52,10 +52,10 @@ def execute(options: Options) -> int:
         actions = files.write(planned, force=options.force)
     except OSError as error:
         click.echo(f"smdl: cannot write to {options.output}: {error.strerror or error}", err=True)
-        return EXIT_ERROR
+        return USAGE
     for action in actions:
         _report(action)
-    return EXIT_OK
+    return OK
 
 
 _SAID = {
@@ -75,6 +75,6 @@ def _check(problems) -> int:
     for path, problem in problems:
         click.echo(f"smdl: {path}: {problem}; run the same command without --check", err=True)
     if problems:
-        return EXIT_DRIFT
+        return FINDINGS
     click.echo("smdl: generated tests are up to date", err=True)
-    return EXIT_OK
+    return OK

@@ -10,8 +10,7 @@ import click
 
 from smdl.cli.drift import check_file
 from smdl.diagram import EXTENSIONS, FORMATS
-
-EXIT_OK, EXIT_ERROR = 0, 2
+from smdl.exit_codes import OK, USAGE
 
 
 class Options(NamedTuple):
@@ -63,6 +62,11 @@ def execute(options: Options) -> int:
         return _fail(problem)
     if options.check and options.output == "-":
         return _fail("--check needs the file to compare with: -o FILE")
+    if not options.check:
+        from smdl.fileio import same_file
+
+        if same_file(options.output, [options.spec]):
+            return _fail(f"refusing to write the diagram over its spec `{options.spec}`: choose another -o FILE")
     from smdl.cli.common import print_diagnostics, validate_spec
 
     result = validate_spec(options.spec)
@@ -93,18 +97,17 @@ def _write(path: str, data: bytes) -> int:
         else:
             stream.write(data)
             stream.flush()
-        return EXIT_OK
+        return OK
     from smdl.fileio import write_atomic
 
     try:
-        # latin-1 maps each byte to one character and back: byte-exact for PNG and PDF too.
-        write_atomic(path, data.decode("latin-1"), encoding="latin-1")
+        write_atomic(path, data)
     except OSError as error:
         return _fail(f"cannot write {path}: {error.strerror}")
     click.echo(f"smdl: wrote {path}", err=True)
-    return EXIT_OK
+    return OK
 
 
 def _fail(message: str) -> int:
     click.echo(f"smdl: {message}", err=True)
-    return EXIT_ERROR
+    return USAGE
