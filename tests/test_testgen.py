@@ -32,7 +32,7 @@ def coverable(spec):
 
 
 def check_runs(spec, result):
-    """Every run is a real path from the initial state that ends at its first outcome."""
+    """Every run is a real path from the initial state that ends at its first outcome, or is preempted."""
     for run in result.runs:
         assert run.steps[0].state == spec.initial_state
         for step, nxt in zip(run.steps, run.steps[1:], strict=False):
@@ -40,7 +40,16 @@ def check_runs(spec, result):
         for step in run.steps:
             assert spec.descriptions[step.state].transitions[step.outcome] == step.target
         assert all(step.target in spec.descriptions for step in run.steps[:-1])
-        assert run.outcome in spec.outcomes and run.outcome not in spec.descriptions
+        if run.stop is None:
+            assert run.outcome in spec.outcomes and run.outcome not in spec.descriptions
+        else:  # preempted where no outcome can be reached: right after its last transition
+            assert run.outcome is None and run.stop == run.steps[-1].target
+            assert not _reaches_an_outcome(spec, run.stop)
+
+
+def _reaches_an_outcome(spec, state):
+    reach = nx.descendants(_graph(spec), state) | {state}
+    return any(t not in spec.descriptions for s, _, t in spec.transitions() if s in reach)
 
 
 @pytest.mark.parametrize("path", valid_specs(), ids=lambda p: p.name)
@@ -290,3 +299,46 @@ def test_long_chain_cover_is_near_its_lower_bound():
     bounds = lower_bounds(spec)
     assert len(result.runs) == 61  # one run per transition into an outcome
     assert result.length <= 1.1 * max(bounds.values())
+
+
+ENDLESS = spec_toml("patrol", ["A", "B", "C"], [], {"A": {"go": "B", "wait": "A"}, "B": {"go": "C", "back": "A"}, "C": {"go": "A"}})
+# B's `stuck` leads into a part with no way out (SM108 suppressed by the user).
+PARTLY_TRAPPED = spec_toml("partly", ["A", "B", "T1", "T2"], ["DONE"], {"A": {"ok": "B"}, "B": {"ok": "DONE", "stuck": "T1"}, "T1": {"go": "T2"}, "T2": {"go": "T1", "again": "T2"}})
+PARTLY_TRAPPED = PARTLY_TRAPPED.replace('[state_descriptions."T1"]', '[state_descriptions."T1"]  # smdl: ignore[SM108]').replace(
+    '[state_descriptions."T2"]', '[state_descriptions."T2"]  # smdl: ignore[SM108]'
+)
+
+
+@pytest.mark.parametrize("text", [ENDLESS, PARTLY_TRAPPED], ids=["endless", "partly-trapped"])
+def test_cover_of_machines_without_a_way_out(text):
+    result = validate_text(text)
+    assert result.errors == 0, result.diagnostics
+    spec = result.spec
+    covered = cover(spec)
+    check_runs(spec, covered)
+    assert {tuple(s) for r in covered.runs for s in r.steps} == coverable(spec)
+    assert any(run.stop is not None for run in covered.runs)
+
+
+def test_endless_run_scripts_preemption_after_its_last_transition():
+    spec = validate_text(ENDLESS).spec
+    runs = cover(spec).runs
+    assert [run.trace for run in runs] == [["A", "A", "B", "C", "A", "B", "A"]]
+    assert runs[0].script() == {"A": ["wait", "go", "go", None], "B": ["go", "back"], "C": ["go"]}
+    assert outcome_runs(spec) == {}
+
+
+@pytest.mark.parametrize("target", ["runtime", "executor"])
+@pytest.mark.parametrize("text", [ENDLESS, PARTLY_TRAPPED], ids=["endless", "partly-trapped"])
+def test_generated_suite_of_machine_without_a_way_out_passes_and_catches_a_change(tmp_path, text, target):
+    spec_path = tmp_path / "spec.toml"
+    spec_path.write_text(text)
+    spec, _ = generate(spec_path, tmp_path / "tests", target)
+    body = files.machine_file(spec, tmp_path / "tests").read_text()
+    assert "assert (outcome, result) == (None, 'PREEMPTED')" in body and "then preempted in" in body
+    code, output = pytest_in(tmp_path / "tests")
+    assert code == 0, output
+    assert counts(output)["passed"] == len(cover(spec).runs) + len(outcome_runs(spec))
+    spec_path.write_text(text.replace('"go" = "C"', '"go" = "A"').replace('"go" = "T2"', '"go" = "T1"'))
+    code, output = pytest_in(tmp_path / "tests")
+    assert code == 1 and counts(output)["failed"] >= 1, output

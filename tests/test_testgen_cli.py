@@ -62,3 +62,11 @@ def test_invalid_spec_gets_no_tests(tmp_path):
 def test_output_is_required():
     result = invoke(str(POSTERS[0]))
     assert result.exit_code == 2 and "-o" in result.stderr
+
+
+def test_endless_machine_gets_tests_not_a_traceback(tmp_path):
+    spec = tmp_path / "spec.toml"
+    spec.write_text(spec_toml("endless", ["A", "B"], [], {"A": {"go": "B"}, "B": {"go": "A"}}))
+    result = invoke(str(spec), "-o", str(tmp_path / "tests"))
+    assert result.exit_code == 0, result.stderr
+    assert "SM111" in result.stderr and result.stderr.count("created:") == 3

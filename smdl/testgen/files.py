@@ -103,13 +103,20 @@ def _step_text(step) -> str:
 
 
 def _test(name, run, success) -> dict:
+    covered = [_step_text(step) for step in run.steps]
+    if run.stop is not None:
+        covered.append(f"then preempted in {shown(run.stop)} (no outcome is reachable from it)")
+    if run.stop is not None:
+        result = "PREEMPTED"
+    else:
+        result = "FINISHED" if run.outcome in success else "FAILED"
     return {
         "name": name,
         "script": list(run.script().items()),
         "trace": run.trace,
         "outcome": run.outcome,
-        "result": "FINISHED" if run.outcome in success else "FAILED",
-        "covers": _wrapped(f"{name} covers:", [_step_text(step) for step in run.steps]),
+        "result": result,
+        "covers": _wrapped(f"{name} covers:", covered),
     }
 
 

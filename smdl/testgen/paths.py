@@ -6,6 +6,11 @@ take an untaken transition between states where there is one (retry self-loops f
 else walk to the nearest state that has one; when none is left within reach, end with
 the nearest untaken transition into an outcome, else the shortest way out. networkx
 does the searches.
+
+Where no outcome can be reached from where a run stands (an endless machine with
+``outcomes = []``, or a part of a machine with no way out), the run stops there: the
+state it entered last asks the machine to preempt itself, and the run ends PREEMPTED
+right after the last transition it was needed for.
 """
 
 from __future__ import annotations
@@ -20,24 +25,31 @@ class Step(NamedTuple):
     target: str
 
 
+# In a script, the visit on which a state asks the machine to preempt itself.
+PREEMPT = None
+
+
 class Run(NamedTuple):
     steps: tuple
+    stop: str | None = None  # the state the run is preempted in (no outcome is reachable from it), else None
 
     @property
     def trace(self) -> list:
         """The states entered, in order."""
-        return [step.state for step in self.steps]
+        return [step.state for step in self.steps] + ([self.stop] if self.stop is not None else [])
 
     @property
-    def outcome(self) -> str:
-        """The machine outcome the run ends with."""
-        return self.steps[-1].target
+    def outcome(self) -> str | None:
+        """The machine outcome the run ends with; None for a run that ends preempted."""
+        return None if self.stop is not None else self.steps[-1].target
 
     def script(self) -> dict:
-        """State -> the outcomes it must return, one per visit (first visit first)."""
+        """State -> the outcomes it must return, one per visit (first visit first); :data:`PREEMPT` to stop."""
         script: dict = {}
         for step in self.steps:
             script.setdefault(step.state, []).append(step.outcome)
+        if self.stop is not None:
+            script.setdefault(self.stop, []).append(PREEMPT)
         return script
 
 
@@ -102,13 +114,15 @@ def cover(spec) -> Cover:
     left = {"inner": sum(map(len, inner.values())), "exits": sum(map(len, exits.values()))}
     runs = []
     while left["inner"] or left["exits"]:
-        runs.append(Run(tuple(_one_run(machine, inner, exits, left))))
+        steps, stop = _one_run(machine, inner, exits, left)
+        runs.append(Run(tuple(steps), stop))
     uncoverable = tuple(step for step in everything if step.state not in machine.reachable)
     return Cover(tuple(runs), everything, uncoverable)
 
 
-def _one_run(machine, inner, exits, left) -> list:
-    steps = []
+def _one_run(machine, inner, exits, left) -> tuple:
+    """``(steps, stop)``: the run's transitions, and the state it is preempted in (or None)."""
+    steps: list = []
     here = machine.initial
     while True:
         if inner.get(here):
@@ -121,16 +135,22 @@ def _one_run(machine, inner, exits, left) -> list:
             continue
         path = machine.nearest(here, lambda s: bool(inner.get(s))) if left["inner"] else None
         if path is None:
-            return steps + _finish(machine, here, exits, left)
+            ending = _finish(machine, here, exits, left)
+            return (steps, here) if ending is None else (steps + ending, None)
         steps += machine.walk(path)
         here = path[-1]
 
 
-def _finish(machine, here, exits, left) -> list:
-    """End the run: the nearest untaken transition into an outcome, else the shortest way out."""
+def _finish(machine, here, exits, left) -> list | None:
+    """End the run: the nearest untaken transition into an outcome, else the shortest way out.
+
+    None when no outcome can be reached from ``here``: the run is preempted there.
+    """
     path = machine.nearest(here, lambda s: bool(exits.get(s))) if left["exits"] else None
     if path is None:
         path = machine.nearest(here, lambda s: any(t not in machine.rows for _, t in machine.rows[s]))
+        if path is None:
+            return None
         last = path[-1]
         outcome, target = next((o, t) for o, t in machine.rows[last] if t not in machine.rows)
     else:

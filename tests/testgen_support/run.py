@@ -41,6 +41,7 @@ def taken_transitions(module_path, folder):
 
         machine(states, both)
 
+    recording.preempt = machine.preempt
     names = [name for name in dir(module) if name.startswith("test_")]
     for name in names:
         getattr(module, name)(recording)
