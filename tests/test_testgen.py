@@ -243,7 +243,7 @@ def test_state_tests_are_skeletons_that_skip_or_report_todo(tmp_path):
     (tmp_path / "spec.toml").write_text(text)
     spec = validate_text(text).spec
     files.write(files.plan(spec, str(tmp_path / "spec.toml"), tmp_path / "tests"))
-    state_file = tmp_path / "tests" / "test_one_state_a.py"
+    state_file = tmp_path / "tests" / "test_one__state__a.py"
     body = state_file.read_text()
     assert "ARGUMENTS = {'speed': 2}" in body and "def test_returns_done(state):" in body and "def test_returns_failed(state):" in body
     code, output = pytest_in(tmp_path / "tests", "-rs", f"--rootdir={tmp_path}", "-o", f"pythonpath={tmp_path}")
@@ -262,22 +262,23 @@ def test_user_files_are_never_overwritten(tmp_path):
     out = tmp_path / "tests"
     spec, actions = generate(spec_path, out)
     assert [a.action for a in actions] == ["created"] * 3
-    dock = out / "test_dock_and_enter_elevator_state_dock.py"
+    dock = out / "test_dock_and_enter_elevator__state__dock.py"
     dock.write_text("# mine\n")
     machine = files.machine_file(spec, out)
-    machine.write_text("# stale\n")
+    stale = machine.read_text().split("\n", 1)[0] + "\n# stale\n"  # an older version generated from this spec
+    machine.write_text(stale)
     _, actions = generate(spec_path, out)
     assert {a.path.name: a.action for a in actions} == {
         machine.name: "wrote",
         dock.name: "kept",
-        "test_dock_and_enter_elevator_state_enter_elevator.py": "unchanged",
+        "test_dock_and_enter_elevator__state__enter_elevator.py": "unchanged",
     }
-    assert dock.read_text() == "# mine\n" and machine.read_text() != "# stale\n"
+    assert dock.read_text() == "# mine\n" and machine.read_text() != stale
     # a new state gets a new file; the old ones stay as they are
     spec_path.write_text(spec_path.read_text().replace('done = "DONE"', 'done = "EXTRA"', 1).replace('states = ["DOCK", "ENTER_ELEVATOR"]', 'states = ["DOCK", "ENTER_ELEVATOR", "EXTRA"]')
                          + '[state_descriptions.EXTRA]\nstate_module_name = "m"\nstate_class_name = "C"\n[state_descriptions.EXTRA.transitions]\ndone = "DONE"\n')
     _, actions = generate(spec_path, out)
-    assert {a.path.name: a.action for a in actions}["test_dock_and_enter_elevator_state_extra.py"] == "created"
+    assert {a.path.name: a.action for a in actions}["test_dock_and_enter_elevator__state__extra.py"] == "created"
     assert dock.read_text() == "# mine\n"
     spec = validate_path(str(spec_path)).spec
     actions = files.write(files.plan(spec, str(spec_path), out), force=True)
@@ -342,3 +343,41 @@ def test_generated_suite_of_machine_without_a_way_out_passes_and_catches_a_chang
     spec_path.write_text(text.replace('"go" = "C"', '"go" = "A"').replace('"go" = "T2"', '"go" = "T1"'))
     code, output = pytest_in(tmp_path / "tests")
     assert code == 1 and counts(output)["failed"] >= 1, output
+
+
+NAMES = st.text(st.characters(blacklist_categories=["Cs"]), min_size=0, max_size=60) | st.sampled_from(
+    ["a", "A", "a_machine", "x_state_a", "state", "machine", "a__b", "A_B", "a_b", "PICK", "pick", "Pick", "_a", "a_", "0123456789abcdef"]
+)
+
+
+@settings(max_examples=400, deadline=None)
+@given(st.lists(st.tuples(NAMES, NAMES), min_size=2, max_size=6, unique=True))
+def test_file_names_never_collide(pairs):
+    """Any (sm_id, state) pairs, as from several specs sharing a folder: every file is distinct, even ignoring case."""
+    from types import SimpleNamespace
+
+    by_machine: dict = {}
+    for sm_id, state in pairs:
+        by_machine.setdefault(sm_id, []).append(state)
+    paths = []
+    for sm_id, states in by_machine.items():
+        spec = SimpleNamespace(sm_id=sm_id)
+        paths.append(files.machine_file(spec, "out").name)
+        paths += [files.state_file(spec, "out", value).name for value in files._slugs(states).values()]
+    assert len({p.lower() for p in paths}) == len(paths), paths
+    assert all(len(p.encode()) < 160 and re.fullmatch(r"test_[a-z0-9_]+\.py", p) for p in paths), paths
+
+
+@pytest.mark.xfail(strict=True, reason="needs literal fix from runtime branch")
+def test_arguments_nested_deeper_than_200_compile(tmp_path):
+    deep: object = 1
+    for _ in range(300):
+        deep = [deep]
+    nested: object = {"leaf": 2}
+    for _ in range(250):
+        nested = {"k": nested}
+    text = spec_toml("deep", ["A"], ["DONE"], {"A": {"ok": "DONE"}}, arguments={"A": {"list": deep, "table": nested}})
+    result = validate_text(text)
+    assert result.errors == 0 and result.spec.state_arguments("A")["list"] == deep
+    for item in files.plan(result.spec, str(tmp_path / "spec.toml"), tmp_path):
+        compile(item.text, str(item.path), "exec")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 from typing import NamedTuple
 
@@ -45,13 +46,22 @@ def execute(options: Options) -> int:
     if spec.initial_state is None:
         click.echo(f"smdl: {options.spec} has no initial state; nothing to test", err=True)
         return USAGE
+    if os.path.exists(options.output) and not os.path.isdir(options.output):
+        click.echo(f"smdl: {options.output} is a file, not a folder: -o names the folder to write the tests to", err=True)
+        return USAGE
     planned = files.plan(spec, options.spec, options.output, options.target)
     if options.check:
-        return _check(files.check(planned))
+        return _check(files.check(planned, inputs=[options.spec]))
     try:
-        actions = files.write(planned, force=options.force)
+        actions = files.write(planned, force=options.force, inputs=[options.spec])
     except OSError as error:
         click.echo(f"smdl: cannot write to {options.output}: {error.strerror or error}", err=True)
+        return USAGE
+    blocked = [action for action in actions if action.action == files.BLOCKED]
+    for action in blocked:
+        click.echo(f"smdl: {action.path}: {action.why}", err=True)
+    if blocked:
+        click.echo("smdl: nothing was written", err=True)
         return USAGE
     for action in actions:
         _report(action)

@@ -8,11 +8,12 @@ alone, unless ``--force`` says otherwise (and then we say what was replaced).
 from __future__ import annotations
 
 import hashlib
-import math
 import os
 import re
 from pathlib import Path
 from typing import NamedTuple
+
+from smdl.codegen.literal import needs_datetime, python_literal
 
 SMDL_OWNED = "smdl"  # rewritten on every run
 USER_OWNED = "user"  # created once, never overwritten without --force
@@ -27,24 +28,43 @@ class Planned(NamedTuple):
     state: str = ""
 
 
-def slug(name: str) -> str:
-    """A file-name and identifier part for ``name``; odd names get a short hash to stay distinct."""
-    base = re.sub(r"[^a-z0-9]+", "_", name.lower()).strip("_") or "x"
-    if not re.fullmatch(r"[A-Za-z0-9_]+", name):
-        base += "_" + hashlib.sha1(name.encode("utf-8")).hexdigest()[:6]
-    return base
+# File names: `test_<machine>__machine.py` and `test_<machine>__state__<state>.py`. A name
+# part is the name itself (lowercased) when it is plain, else a readable part, `__` and a
+# hash of the whole name. A plain part never holds `__`, and what follows a `__` is a hash
+# (hex digits), `machine` or `state`, so each file name can be read back in one way only:
+# distinct (machine, state) pairs never share a file, in one spec or across specs.
+_PLAIN_LOWER = re.compile(r"[a-z0-9]+(?:_[a-z0-9]+)*")
+_PLAIN_UPPER = re.compile(r"[A-Z0-9]+(?:_[A-Z0-9]+)*")
+_PART_LIMIT = 40  # characters of a name kept in a file name (a file name stays far below 255 bytes)
+
+
+def _digest(name: str) -> str:
+    return hashlib.sha256(name.encode("utf-8", "surrogatepass")).hexdigest()[:16]
+
+
+def _hashed(name: str) -> str:
+    readable = re.sub(r"[^a-z0-9]+", "_", name.lower()).strip("_")[:_PART_LIMIT].strip("_") or "x"
+    return f"{readable}__{_digest(name)}"
+
+
+def slug(name: str, upper_too: bool = False) -> str:
+    """The file-name part of ``name``: itself when plain lowercase (``upper_too``: or plain uppercase), else hashed.
+
+    Only lowercase letters reach a file name, so names never collide on a file system
+    that ignores case; with ``upper_too`` the caller makes ``PICK`` and ``pick`` distinct
+    (:func:`_slugs`).
+    """
+    plain = _PLAIN_LOWER.fullmatch(name) or (upper_too and _PLAIN_UPPER.fullmatch(name))
+    return name.lower() if plain and len(name) <= _PART_LIMIT else _hashed(name)
 
 
 def _slugs(names) -> dict:
-    """Slugs for several names, made distinct when two fold to the same one (``Pick``, ``PICK``)."""
-    first = {name: slug(name) for name in names}
+    """Distinct slugs for the names of one namespace (the states of a machine): ``PICK`` and ``pick`` are both hashed."""
+    first = {name: slug(name, upper_too=True) for name in names}
     counts: dict = {}
     for value in first.values():
         counts[value] = counts.get(value, 0) + 1
-    return {
-        name: value if counts[value] == 1 else f"{value}_{hashlib.sha1(name.encode('utf-8')).hexdigest()[:6]}"
-        for name, value in first.items()
-    }
+    return {name: value if counts[value] == 1 else _hashed(name) for name, value in first.items()}
 
 
 def shown(name: str) -> str:
@@ -52,31 +72,12 @@ def shown(name: str) -> str:
     return name if re.fullmatch(r"[A-Za-z0-9_.\-/]+", name) else repr(name)
 
 
-def literal(value) -> str:
-    """Python source for a TOML value (``repr``, except floats that have no literal)."""
-    if isinstance(value, float) and not math.isfinite(value):
-        return f"float({str(value)!r})"
-    if isinstance(value, dict):
-        return "{" + ", ".join(f"{k!r}: {literal(v)}" for k, v in value.items()) + "}"
-    if isinstance(value, list):
-        return "[" + ", ".join(literal(v) for v in value) + "]"
-    return repr(value)
-
-
-def _needs_datetime(value) -> bool:
-    import datetime
-
-    if isinstance(value, (datetime.date, datetime.time)):
-        return True
-    if isinstance(value, dict):
-        return any(_needs_datetime(v) for v in value.values())
-    if isinstance(value, list):
-        return any(_needs_datetime(v) for v in value)
-    return False
-
-
 def machine_file(spec, outdir) -> Path:
-    return Path(outdir) / f"test_{slug(spec.sm_id or 'machine')}_machine.py"
+    return Path(outdir) / f"test_{slug(spec.sm_id)}__machine.py"
+
+
+def state_file(spec, outdir, state_slug: str) -> Path:
+    return Path(outdir) / f"test_{slug(spec.sm_id)}__state__{state_slug}.py"
 
 
 def plan(spec, spec_path, outdir, target: str = "runtime") -> list:
@@ -90,9 +91,8 @@ def plan(spec, spec_path, outdir, target: str = "runtime") -> list:
     finals = outcome_runs(spec)
     context = _machine_context(spec, spec_rel, target, runs, finals)
     planned = [Planned(machine_file(spec, outdir), render("tests/machine_test.py.j2", **context), SMDL_OWNED)]
-    machine_slug = slug(spec.sm_id or "machine")
     for state, state_slug in _slugs(list(spec.descriptions)).items():
-        path = outdir / f"test_{machine_slug}_state_{state_slug}.py"
+        path = state_file(spec, outdir, state_slug)
         text = render("tests/state_test.py.j2", **_state_context(spec, state, spec_rel))
         planned.append(Planned(path, text, USER_OWNED, state))
     return planned
@@ -178,8 +178,8 @@ def _state_context(spec, state, spec_rel) -> dict:
         "module": description.module,
         "class_name": description.class_name,
         "where": shown(f"{description.module}.{description.class_name}"),
-        "arguments": literal(arguments),
-        "needs_datetime": _needs_datetime(arguments),
+        "arguments": python_literal(arguments),
+        "needs_datetime": needs_datetime(arguments),
         "spec_shown": shown(spec_rel),
         "outcomes": [
             {"outcome": outcome, "name": f"test_returns_{value}", "hint": _hint(spec, description.transitions[outcome])}
@@ -190,46 +190,89 @@ def _state_context(spec, state, spec_rel) -> dict:
 
 class Action(NamedTuple):
     path: Path
-    action: str  # wrote, unchanged, created, kept, replaced
+    action: str  # wrote, unchanged, created, kept, replaced; blocked (nothing is written then)
+    why: str = ""  # for blocked: what is in the way
 
 
-def write(planned, force: bool = False) -> list:
-    """Write the planned files (atomically); a user's existing state test is kept unless ``force``."""
-    from smdl.fileio import write_atomic
+BLOCKED = "blocked"
+
+
+def decide(planned, force: bool = False, inputs=()) -> list:
+    """What writing ``planned`` would do to each file; reads only.
+
+    Existing files are compared as bytes (a user's file need not be UTF-8). A file is
+    blocked when a folder is at its path, when it is one of ``inputs`` (the spec), or
+    when it is the machine-test file of another spec (its first line names that spec):
+    two specs sharing a folder must never rewrite each other's files.
+    """
+    from smdl.fileio import same_file
 
     actions = []
     for item in planned:
-        item.path.parent.mkdir(parents=True, exist_ok=True)
-        current = _read(item.path)
-        if current == item.text:
+        data = item.text.encode("utf-8")
+        try:
+            current = _read(item.path)
+        except OSError as error:
+            actions.append(Action(item.path, BLOCKED, _reason(item.path, error)))
+            continue
+        if same_file(item.path, inputs):
+            actions.append(Action(item.path, BLOCKED, "it is the spec the tests are generated from"))
+        elif current == data:
             actions.append(Action(item.path, "unchanged"))
-            continue
-        if item.owner == USER_OWNED and current is not None and not force:
-            actions.append(Action(item.path, "kept"))
-            continue
-        write_atomic(item.path, item.text)
-        if current is None:
+        elif current is None:
             actions.append(Action(item.path, "created"))
+        elif item.owner == USER_OWNED:
+            actions.append(Action(item.path, "replaced" if force else "kept"))
+        elif current.split(b"\n", 1)[0] != data.split(b"\n", 1)[0]:
+            why = "it was not generated from this spec (its first line says otherwise); delete it or choose another folder"
+            actions.append(Action(item.path, BLOCKED, why))
         else:
-            actions.append(Action(item.path, "replaced" if item.owner == USER_OWNED else "wrote"))
+            actions.append(Action(item.path, "wrote"))
     return actions
 
 
-def check(planned) -> list:
+def _reason(path: Path, error: OSError) -> str:
+    if isinstance(error, IsADirectoryError) or path.is_dir():
+        return "a folder is in the way"
+    return f"cannot be read ({(error.strerror or str(error)).lower()})"
+
+
+def write(planned, force: bool = False, inputs=()) -> list:
+    """Write the planned files (atomically); a user's existing state test is kept unless ``force``.
+
+    When any file is blocked (see :func:`decide`), nothing at all is written.
+    """
+    from smdl.fileio import write_atomic
+
+    actions = decide(planned, force, inputs)
+    if any(action.action == BLOCKED for action in actions):
+        return actions
+    for item, action in zip(planned, actions, strict=True):
+        if action.action in ("created", "wrote", "replaced"):
+            item.path.parent.mkdir(parents=True, exist_ok=True)
+            write_atomic(item.path, item.text)
+    return actions
+
+
+def check(planned, inputs=()) -> list:
     """``(path, problem)`` for each file that is not what would be generated now; nothing is written."""
     problems = []
-    for item in planned:
-        current = _read(item.path)
-        if current is None:
+    for item, action in zip(planned, decide(planned, inputs=inputs), strict=True):
+        if action.action == BLOCKED:
+            problems.append((item.path, action.why))
+        elif action.action == "created":
             problems.append((item.path, "missing: it would be created"))
-        elif item.owner == SMDL_OWNED and current != item.text:
+        elif action.action == "wrote":
             problems.append((item.path, "out of date with its spec: it would be rewritten"))
     return problems
 
 
-def _read(path: Path):
+def _read(path: Path) -> bytes | None:
+    """The file's bytes, or None when there is none; OSError (a folder, no permission) for the caller."""
     try:
-        with open(path, encoding="utf-8", newline="") as handle:
+        with open(path, "rb") as handle:
             return handle.read()
     except FileNotFoundError:
         return None
+    except NotADirectoryError:
+        return None  # a file where a parent folder should be: mkdir reports it when writing
