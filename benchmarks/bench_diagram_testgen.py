@@ -1,10 +1,15 @@
 """Benchmark: DOT text vs parsing the same spec, and the size of generated covering suites.
 
 Run: python benchmarks/bench_diagram_testgen.py [--states 10000] [--testgen-states 1000]
+         [--layout-states 100 300 1000] [--floor-timeout 60]
 
 1. DOT text of a 10,000-state spec (intermediate graph + template), timed against
    ``tomli.loads`` of the same spec text in the same run (target: ratio <= 1).
-2. Test generation for 1,000-state specs: number of covering runs and their total
+2. SVG and PNG of big machines with the layout chosen by size, against plain
+   ``dot -Tsvg`` on the DOT of the same machine drawn with ``--engine dot`` (the floor;
+   stopped after ``--floor-timeout`` seconds, then the ratio is an upper bound).
+   Targets: 100 states <= 0.1x the floor, 1,000 states under 10 s.
+3. Test generation for 1,000-state specs: number of covering runs and their total
    length against the number of transitions (a lower bound on any covering suite;
    target <= 3x), and against the tighter bound that every run ends with exactly
    one transition into an outcome (so each of those needs a run of its own).
@@ -71,6 +76,48 @@ def bench_dot(states: int, repeat: int) -> None:
     print(f"  Mermaid text          {mermaid * 1e3:8.1f} ms   ratio {mermaid / floor:.2f}x")
 
 
+def _graphviz(dot_text: str, fmt: str, timeout: float):
+    """Seconds for `dot -T<fmt>` on ``dot_text``, or None when it did not finish within ``timeout``."""
+    import subprocess
+
+    start = time.perf_counter()
+    try:
+        done = subprocess.run(["dot", f"-T{fmt}"], input=dot_text.encode(), capture_output=True, timeout=timeout, check=False)
+    except subprocess.TimeoutExpired:
+        return None
+    assert done.returncode == 0, done.stderr.decode()[:500]
+    return time.perf_counter() - start
+
+
+def bench_layout(states: list, floor_timeout: float) -> None:
+    from smdl.diagram import render
+    from smdl.diagram.dot import render_dot
+    from smdl.diagram.graph import build
+    from smdl.diagram.layout import choose
+    from smdl.pipeline import validate_text
+
+    print(f"SVG/PNG of big machines: layout chosen by size vs plain `dot -Tsvg` (floor, stopped after {floor_timeout:.0f} s)")
+    for shape, make in (("chain", chain_spec), ("random", sparse_exit_spec)):
+        for n in states:
+            result = validate_text(make(n))
+            graph = build(result.spec, result.diagnostics)
+            engine = choose(graph).name
+            start = time.perf_counter()
+            render(graph, "svg")
+            svg = time.perf_counter() - start
+            start = time.perf_counter()
+            render(graph, "png")
+            png = time.perf_counter() - start
+            line = f"  {shape:6} {n:5d} states, {len(graph.edges):5d} edges: {engine:8}  svg {svg:6.2f} s  png {png:6.2f} s"
+            if n <= 300:
+                floor = _graphviz(render_dot(graph, "dot"), "svg", floor_timeout)
+                if floor is None:
+                    line += f"   plain dot > {floor_timeout:.0f} s: ratio < {svg / floor_timeout:.4f}x"
+                else:
+                    line += f"   plain dot {floor:6.2f} s: ratio {svg / floor:.4f}x"
+            print(line + ("   (target <= 0.1x)" if n == 100 else "   (target < 10 s)" if n == 1000 else ""))
+
+
 def bench_testgen(name: str, text: str) -> None:
     from smdl.pipeline import validate_text
     from smdl.testgen.files import plan
@@ -101,9 +148,14 @@ def main() -> None:
     parser.add_argument("--states", type=int, default=10_000)
     parser.add_argument("--testgen-states", type=int, default=1_000)
     parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--layout-states", type=int, nargs="*", default=[100, 300, 1000])
+    parser.add_argument("--floor-timeout", type=float, default=60.0)
     args = parser.parse_args()
     bench_dot(args.states, args.repeat)
     print()
+    if args.layout_states:
+        bench_layout(args.layout_states, args.floor_timeout)
+        print()
     bench_testgen("ROPOD-shaped chain (retry, back edge, failure exit per state)", chain_spec(args.testgen_states))
     print()
     bench_testgen("random, exits from 2% of states", sparse_exit_spec(args.testgen_states))

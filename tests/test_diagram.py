@@ -361,3 +361,52 @@ def test_svg_nodes_carry_stable_ids():
         "outcome-FAILED": ["FAILED"],
         "missing-GONE": ["GONE", "(undefined)"],
     }
+
+
+def _chain(n):
+    from tests.testgen_support.specs import chain_spec
+
+    result = validate_text(chain_spec(n))
+    return g.build(result.spec, result.diagnostics)
+
+
+@pytest.mark.parametrize(("states", "engine"), [(5, "dot"), (37, "dot"), (38, "dot-fast"), (75, "dot-fast"), (76, "sfdp"), (400, "sfdp")])
+def test_layout_is_chosen_by_size(states, engine):
+    from smdl.diagram import layout
+
+    graph = _chain(states)  # 4 edges per state, plus the start arrow
+    assert layout.choose(graph).name == engine
+    dot = render_text(graph, "dot")
+    assert ("layout=\"sfdp\"" in dot) == (engine == "sfdp") and ("mclimit" in dot) == (engine == "dot-fast")
+    for forced in layout.ENGINES[1:]:
+        assert layout.choose(graph, forced).name == forced
+    with pytest.raises(ValueError, match="unknown layout engine"):
+        layout.choose(graph, "neato")
+
+
+def test_hub_outcomes_are_drawn_once_per_edge_in_big_layouts():
+    from smdl.diagram import layout
+
+    graph = _chain(80)
+    split = layout.split_hubs(graph)
+    failed = [n for n in split.nodes if n.name == "FAILED"]
+    assert len(failed) == 80 and [n.copy for n in failed] == list(range(1, 81))
+    assert len({n.id for n in split.nodes}) == len(split.nodes)
+    assert {n.css_class for n in failed} == {"outcome-FAILED"} and failed[2].stable_id == "outcome-FAILED-copy3"
+    assert [n.name for n in split.nodes if n.name == "DONE"] == ["DONE"]  # one edge into it: not a hub
+    assert len(split.edges) == len(graph.edges)
+    assert layout.split_hubs(_chain(5)) != _chain(5) and layout.arrange(_chain(5))[0] == _chain(5)  # plain dot: one node
+
+
+@needs_dot
+@pytest.mark.parametrize(("states", "engine"), [(60, "dot-fast"), (120, "sfdp")])
+def test_big_layouts_render_with_every_state_findable(states, engine):
+    from smdl.diagram import layout
+
+    graph = _chain(states)
+    assert layout.choose(graph).name == engine
+    svg = svg_of(render_text(graph, "dot"))
+    groups = {group.get("id"): group.get("class") for group in svg.iter(SVG_NS + "g") if "node" in (group.get("class") or "")}
+    assert {f"state-S{i}" for i in range(states)} <= set(groups)
+    copies = [cls for key, cls in groups.items() if key.startswith("outcome-FAILED-copy")]
+    assert len(copies) == states and set(copies) == {"node outcome-FAILED"}

@@ -189,3 +189,11 @@ def test_write_atomic_writes_bytes_as_they_are(tmp_path):
     assert (tmp_path / "b.bin").read_bytes() == data
     write_atomic(tmp_path / "t.txt", "ü\r\n")
     assert (tmp_path / "t.txt").read_bytes() == "ü\r\n".encode()
+
+
+def test_engine_option_forces_a_layout():
+    assert invoke(PICK, "--engine", "dot").stdout == (GOLDEN / "pick_and_place.dot").read_text()
+    forced = invoke(PICK, "--engine", "sfdp")
+    assert forced.exit_code == 0 and 'layout="sfdp"' in forced.stdout and 'overlap="prism"' in forced.stdout
+    bad = invoke(PICK, "--engine", "neato")
+    assert bad.exit_code == 2 and "--engine" in bad.stderr

@@ -10,6 +10,7 @@ import click
 
 from smdl.cli.drift import check_file
 from smdl.diagram import EXTENSIONS, FORMATS
+from smdl.diagram.layout import ENGINES
 from smdl.exit_codes import OK, USAGE
 
 
@@ -20,6 +21,7 @@ class Options(NamedTuple):
     rankdir: str = "LR"
     lint: bool = True
     check: bool = False
+    engine: str = "auto"
 
 
 @click.command()
@@ -29,7 +31,9 @@ class Options(NamedTuple):
 @click.option("--rankdir", type=click.Choice(["LR", "TB"]), default="LR", show_default=True, help="Layout direction: left to right or top to bottom.")
 @click.option("--lint/--no-lint", default=True, show_default=True, help="Mark unreachable, trapped and undefined states and edges, with a legend.")
 @click.option("--check", is_flag=True, help="Write nothing; exit 1 when FILE differs from what would be drawn now.")
-def diagram(spec, output, format_, rankdir, lint, check):
+@click.option("--engine", type=click.Choice(list(ENGINES)), default="auto", show_default=True,
+              help="Graphviz layout: auto chooses by size (dot, then dot-fast, then sfdp for big machines).")
+def diagram(spec, output, format_, rankdir, lint, check, engine):
     """Draw the state diagram of SPEC.
 
     A spec with errors is drawn with its problems marked (its findings are printed on
@@ -39,7 +43,7 @@ def diagram(spec, output, format_, rankdir, lint, check):
     Exit codes: 0 written (or, with --check, up to date), 1 --check found FILE out of
     date, 2 usage, IO, unreadable spec or missing Graphviz.
     """
-    sys.exit(execute(Options(spec, output, format_, rankdir, lint, check)))
+    sys.exit(execute(Options(spec, output, format_, rankdir, lint, check, engine)))
 
 
 def output_format(options: Options):
@@ -81,7 +85,7 @@ def execute(options: Options) -> int:
 
     graph = build(result.spec, result.diagnostics, lint=options.lint, rankdir=options.rankdir)
     try:
-        data = render(graph, fmt)
+        data = render(graph, fmt, options.engine)
     except GraphvizError as error:
         return _fail(str(error))
     if options.check:

@@ -24,22 +24,22 @@ EXTENSIONS = {
 }
 
 
-def render_text(graph, fmt: str) -> str:
-    """The diagram of ``graph`` as DOT, Mermaid or Markdown text."""
+def render_text(graph, fmt: str, engine: str = "auto") -> str:
+    """The diagram of ``graph`` as DOT, Mermaid or Markdown text (``engine``: the DOT layout)."""
     if fmt == "dot":
         from smdl.diagram.dot import render_dot
 
-        return render_dot(graph)
+        return render_dot(graph, engine)
     from smdl.diagram.mermaid import render_markdown, render_mermaid
 
     return render_mermaid(graph) if fmt == "mermaid" else render_markdown(graph)
 
 
-def render(graph, fmt: str) -> bytes:
+def render(graph, fmt: str, engine: str = "auto") -> bytes:
     """The diagram of ``graph`` in ``fmt``, as the bytes of the file to write."""
     if fmt in GRAPHVIZ_FORMATS:
         from smdl.diagram.dot import render_dot
         from smdl.diagram.graphviz import run_dot
 
-        return run_dot(render_dot(graph), fmt)
-    return render_text(graph, fmt).encode("utf-8")
+        return run_dot(render_dot(graph, engine), fmt)
+    return render_text(graph, fmt, engine).encode("utf-8")

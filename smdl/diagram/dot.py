@@ -38,22 +38,35 @@ _LEGEND_STYLE = {
 }
 
 
-def render_dot(graph) -> str:
-    """The DOT text of ``graph`` (deterministic: same graph, same text)."""
+def render_dot(graph, engine: str = "auto") -> str:
+    """The DOT text of ``graph`` (deterministic: same graph, same text).
+
+    ``engine`` picks the layout (see :mod:`smdl.diagram.layout`); it is written into the
+    text, so any Graphviz command renders the file the same way.
+    """
+    from smdl.diagram.layout import arrange
     from smdl.templating import render
 
-    nodes = [f"{node.id} [{_node_attrs(node)}, id={dot_id(node.stable_id)}];" for node in graph.nodes]
+    graph, layout = arrange(graph, engine)
+    nodes = [f"{node.id} [{_node_attrs(node)}, {_ids(node)}];" for node in graph.nodes]
     edges = [_edge_line(e) for e in graph.edges]
     return render(
         "diagram.dot.j2",
         name=dot_id(graph.sm_id or "machine"),
         rankdir=graph.rankdir,
+        layout="".join(f", {key}={_q(value)}" for key, value in layout.attrs),
         label=_label(graph),
         colors=COLORS,
         nodes=nodes,
-        sinks=[node.id for node in graph.nodes if node.kind == g.OUTCOME],
+        sinks=[node.id for node in graph.nodes if node.kind == g.OUTCOME and not node.copy],
         edges=edges,
     )
+
+
+def _ids(node) -> str:
+    if node.copy:
+        return f"id={dot_id(node.stable_id)}, class={dot_id(node.css_class)}"
+    return f"id={dot_id(node.stable_id)}"
 
 
 def _attrs(pairs) -> str:

@@ -82,9 +82,17 @@ class Node(NamedTuple):
     kind: str
     marks: frozenset = frozenset()
     path: tuple = ()  # names of the enclosing machines' states, for nested machines (empty: top level)
+    copy: int = 0  # > 0: the N-th drawing of an outcome drawn once per incoming edge (smdl.diagram.layout)
 
     @property
     def stable_id(self) -> str:
+        """Unique in a picture; a copy's is ``<outcome id>-copy<N>`` (never an id of a name: escapes are hex)."""
+        base = stable_id(self.kind, (*self.path, self.name))
+        return f"{base}-copy{self.copy}" if self.copy else base
+
+    @property
+    def css_class(self) -> str:
+        """What every drawing of the same state or outcome shares: its id without the copy number."""
         return stable_id(self.kind, (*self.path, self.name))
 
 
