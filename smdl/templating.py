@@ -1,8 +1,16 @@
 """The one jinja2 Environment every generator renders with (code, tests, DOT).
 
 ``StrictUndefined`` makes a misspelt template variable an error instead of empty
-output. Values reach generated Python only through the ``py`` filter (``repr``), never
-by pasting text between quotes.
+output. Autoescaping is off: no template is HTML. So every value a user wrote reaches
+the output in one of two ways, never by pasting its text between quotes:
+
+- in a template, through the ``py`` filter (``repr``: strings, names, lists of names);
+- as text the caller made safe for its target before rendering: Python expressions
+  from :func:`smdl.codegen.literal.python_literal` (every value of the executor, and
+  the argument values of state tests, which ``repr`` cannot always write), names in
+  generated comments from ``smdl.testgen.files.shown`` (``repr`` when odd), and DOT and
+  Mermaid statements escaped by :mod:`smdl.diagram.text`. The executor also receives
+  smdl's own runtime source, copied in by AST.
 """
 
 from __future__ import annotations
@@ -31,4 +39,5 @@ def environment():
 
 
 def render(template_name: str, **context) -> str:
+    """The text of ``templates/<template_name>`` with ``context``."""
     return environment().get_template(template_name).render(**context)
