@@ -48,7 +48,7 @@ def render_dot(graph, engine: str = "auto") -> str:
     from smdl.templating import render
 
     graph, layout = arrange(graph, engine)
-    nodes = [f"{node.id} [{_node_attrs(node)}, {_ids(node)}];" for node in graph.nodes]
+    nodes = _node_lines(graph.nodes)
     edges = [_edge_line(e) for e in graph.edges]
     return render(
         "diagram.dot.j2",
@@ -63,10 +63,24 @@ def render_dot(graph, engine: str = "auto") -> str:
     )
 
 
-def _ids(node) -> str:
-    if node.copy:
-        return f"id={dot_id(node.stable_id)}, class={dot_id(node.css_class)}"
-    return f"id={dot_id(node.stable_id)}"
+def _node_lines(nodes) -> list:
+    """One statement per node; stable ids are id-safe, so they need no escaping.
+
+    The copies of an outcome (big layouts) share their attributes, computed once.
+    """
+    lines = []
+    copies: dict = {}
+    for node in nodes:
+        if not node.copy:
+            lines.append(f'{node.id} [{_node_attrs(node)}, id="{node.stable_id}"];')
+            continue
+        key = (node.kind, node.name, node.path, node.marks)
+        shared = copies.get(key)
+        if shared is None:
+            shared = copies[key] = (_node_attrs(node), node.css_class)
+        attrs, base = shared
+        lines.append(f'{node.id} [{attrs}, id="{base}-copy{node.copy}", class="{base}"];')
+    return lines
 
 
 def _attrs(pairs) -> str:

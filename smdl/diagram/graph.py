@@ -62,6 +62,8 @@ def id_part(name: str) -> str:
     give the same text, and the result is a valid XML id, CSS identifier part and URL
     fragment.
     """
+    if _ID_SAFE.issuperset(name):
+        return name
     return "".join(ch if ch in _ID_SAFE else f"-{ord(ch):x}-" for ch in name)
 
 
@@ -73,6 +75,8 @@ def stable_id(kind: str, path) -> str:
     """
     if kind == START:
         return "start"
+    if len(path) == 1:
+        return f"{kind}-{id_part(path[0])}"
     return f"{kind}-" + ".".join(id_part(part) for part in path)
 
 

@@ -74,7 +74,7 @@ def split_hubs(graph, limit: int = HUB_EDGES):
             edges.append(edge)
             continue
         number = copies[hub.id] = copies.get(hub.id, 0) + 1
-        copy = hub._replace(id=f"{hub.id}_{number}", copy=number)
-        nodes.append(copy)
-        edges.append(edge._replace(target=copy.id))
+        copy_id = f"{hub.id}_{number}"
+        nodes.append(g.Node(copy_id, hub.name, hub.kind, hub.marks, hub.path, number))
+        edges.append(g.Edge(edge.source, copy_id, edge.labels, edge.marks, edge.note))
     return graph._replace(nodes=tuple(nodes), edges=tuple(edges))
