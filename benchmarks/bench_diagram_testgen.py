@@ -148,7 +148,7 @@ def main() -> None:
     parser.add_argument("--states", type=int, default=10_000)
     parser.add_argument("--testgen-states", type=int, default=1_000)
     parser.add_argument("--repeat", type=int, default=5)
-    parser.add_argument("--layout-states", type=int, nargs="*", default=[100, 300, 1000])
+    parser.add_argument("--layout-states", type=int, nargs="*", default=[60, 100, 300, 1000])
     parser.add_argument("--floor-timeout", type=float, default=60.0)
     args = parser.parse_args()
     bench_dot(args.states, args.repeat)
