@@ -217,7 +217,7 @@ def test_hostile_names_are_accepted_by_graphviz_and_shown_in_svg(names, sm_id):
 
 
 @needs_dot
-@pytest.mark.parametrize("name", ["]", "]]>", "a]b", "&amp;", "&", "&#38;", "&lt;b&gt;"])
+@pytest.mark.parametrize("name", ["]", "]]>", "a]b", "&amp;", "&", "&#38;", "&lt;b&gt;", "a\\\\b", "\\\\\\", "\\N"])
 def test_brackets_and_entities_are_drawn_literally(name):
     result = validate_text(spec_toml(name, [name], ["DONE"], {name: {"ok": "DONE"}}))
     svg = svg_of(draw(result))

@@ -42,9 +42,12 @@ def dot_id(text: str) -> str:
 
 # In HTML-like labels Graphviz's XML parser also trips on `]` (it reads `]]>` as the end of
 # a CDATA section and rejects a lone `]` before a tag): written as a character reference.
+# Graphviz also reads `\\` as one backslash there (after entities are decoded, so a
+# character reference does not help): backslashes are doubled.
 def dot_html(text: str) -> str:
     """Text for inside a Graphviz HTML-like label."""
-    return html.escape(visible(text), quote=True).replace("]", "&#93;").replace("\n", "<BR/>")
+    escaped = html.escape(visible(text).replace("\\", "\\\\"), quote=True).replace("]", "&#93;")
+    return escaped.replace("\n", "<BR/>")
 
 
 # Characters Mermaid might read as syntax; written as numeric entity codes (#35;).
