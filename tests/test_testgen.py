@@ -32,7 +32,7 @@ def coverable(spec):
 
 
 def check_runs(spec, result):
-    """Every run is a real path from the initial state that ends at its first outcome."""
+    """Every run is a real path from the initial state that ends at its first outcome, or is preempted."""
     for run in result.runs:
         assert run.steps[0].state == spec.initial_state
         for step, nxt in zip(run.steps, run.steps[1:], strict=False):
@@ -40,7 +40,16 @@ def check_runs(spec, result):
         for step in run.steps:
             assert spec.descriptions[step.state].transitions[step.outcome] == step.target
         assert all(step.target in spec.descriptions for step in run.steps[:-1])
-        assert run.outcome in spec.outcomes and run.outcome not in spec.descriptions
+        if run.stop is None:
+            assert run.outcome in spec.outcomes and run.outcome not in spec.descriptions
+        else:  # preempted where no outcome can be reached: right after its last transition
+            assert run.outcome is None and run.stop == run.steps[-1].target
+            assert not _reaches_an_outcome(spec, run.stop)
+
+
+def _reaches_an_outcome(spec, state):
+    reach = nx.descendants(_graph(spec), state) | {state}
+    return any(t not in spec.descriptions for s, _, t in spec.transitions() if s in reach)
 
 
 @pytest.mark.parametrize("path", valid_specs(), ids=lambda p: p.name)
@@ -234,7 +243,7 @@ def test_state_tests_are_skeletons_that_skip_or_report_todo(tmp_path):
     (tmp_path / "spec.toml").write_text(text)
     spec = validate_text(text).spec
     files.write(files.plan(spec, str(tmp_path / "spec.toml"), tmp_path / "tests"))
-    state_file = tmp_path / "tests" / "test_one_state_a.py"
+    state_file = tmp_path / "tests" / "test_one__state__a.py"
     body = state_file.read_text()
     assert "ARGUMENTS = {'speed': 2}" in body and "def test_returns_done(state):" in body and "def test_returns_failed(state):" in body
     code, output = pytest_in(tmp_path / "tests", "-rs", f"--rootdir={tmp_path}", "-o", f"pythonpath={tmp_path}")
@@ -253,22 +262,23 @@ def test_user_files_are_never_overwritten(tmp_path):
     out = tmp_path / "tests"
     spec, actions = generate(spec_path, out)
     assert [a.action for a in actions] == ["created"] * 3
-    dock = out / "test_dock_and_enter_elevator_state_dock.py"
+    dock = out / "test_dock_and_enter_elevator__state__dock.py"
     dock.write_text("# mine\n")
     machine = files.machine_file(spec, out)
-    machine.write_text("# stale\n")
+    stale = machine.read_text().split("\n", 1)[0] + "\n# stale\n"  # an older version generated from this spec
+    machine.write_text(stale)
     _, actions = generate(spec_path, out)
     assert {a.path.name: a.action for a in actions} == {
         machine.name: "wrote",
         dock.name: "kept",
-        "test_dock_and_enter_elevator_state_enter_elevator.py": "unchanged",
+        "test_dock_and_enter_elevator__state__enter_elevator.py": "unchanged",
     }
-    assert dock.read_text() == "# mine\n" and machine.read_text() != "# stale\n"
+    assert dock.read_text() == "# mine\n" and machine.read_text() != stale
     # a new state gets a new file; the old ones stay as they are
     spec_path.write_text(spec_path.read_text().replace('done = "DONE"', 'done = "EXTRA"', 1).replace('states = ["DOCK", "ENTER_ELEVATOR"]', 'states = ["DOCK", "ENTER_ELEVATOR", "EXTRA"]')
                          + '[state_descriptions.EXTRA]\nstate_module_name = "m"\nstate_class_name = "C"\n[state_descriptions.EXTRA.transitions]\ndone = "DONE"\n')
     _, actions = generate(spec_path, out)
-    assert {a.path.name: a.action for a in actions}["test_dock_and_enter_elevator_state_extra.py"] == "created"
+    assert {a.path.name: a.action for a in actions}["test_dock_and_enter_elevator__state__extra.py"] == "created"
     assert dock.read_text() == "# mine\n"
     spec = validate_path(str(spec_path)).spec
     actions = files.write(files.plan(spec, str(spec_path), out), force=True)
@@ -290,3 +300,83 @@ def test_long_chain_cover_is_near_its_lower_bound():
     bounds = lower_bounds(spec)
     assert len(result.runs) == 61  # one run per transition into an outcome
     assert result.length <= 1.1 * max(bounds.values())
+
+
+ENDLESS = spec_toml("patrol", ["A", "B", "C"], [], {"A": {"go": "B", "wait": "A"}, "B": {"go": "C", "back": "A"}, "C": {"go": "A"}})
+# B's `stuck` leads into a part with no way out (SM108 suppressed by the user).
+PARTLY_TRAPPED = spec_toml("partly", ["A", "B", "T1", "T2"], ["DONE"], {"A": {"ok": "B"}, "B": {"ok": "DONE", "stuck": "T1"}, "T1": {"go": "T2"}, "T2": {"go": "T1", "again": "T2"}})
+PARTLY_TRAPPED = PARTLY_TRAPPED.replace('[state_descriptions."T1"]', '[state_descriptions."T1"]  # smdl: ignore[SM108]').replace(
+    '[state_descriptions."T2"]', '[state_descriptions."T2"]  # smdl: ignore[SM108]'
+)
+
+
+@pytest.mark.parametrize("text", [ENDLESS, PARTLY_TRAPPED], ids=["endless", "partly-trapped"])
+def test_cover_of_machines_without_a_way_out(text):
+    result = validate_text(text)
+    assert result.errors == 0, result.diagnostics
+    spec = result.spec
+    covered = cover(spec)
+    check_runs(spec, covered)
+    assert {tuple(s) for r in covered.runs for s in r.steps} == coverable(spec)
+    assert any(run.stop is not None for run in covered.runs)
+
+
+def test_endless_run_scripts_preemption_after_its_last_transition():
+    spec = validate_text(ENDLESS).spec
+    runs = cover(spec).runs
+    assert [run.trace for run in runs] == [["A", "A", "B", "C", "A", "B", "A"]]
+    assert runs[0].script() == {"A": ["wait", "go", "go", None], "B": ["go", "back"], "C": ["go"]}
+    assert outcome_runs(spec) == {}
+
+
+@pytest.mark.parametrize("target", ["runtime", "executor"])
+@pytest.mark.parametrize("text", [ENDLESS, PARTLY_TRAPPED], ids=["endless", "partly-trapped"])
+def test_generated_suite_of_machine_without_a_way_out_passes_and_catches_a_change(tmp_path, text, target):
+    spec_path = tmp_path / "spec.toml"
+    spec_path.write_text(text)
+    spec, _ = generate(spec_path, tmp_path / "tests", target)
+    body = files.machine_file(spec, tmp_path / "tests").read_text()
+    assert "assert (outcome, result) == (None, 'PREEMPTED')" in body and "then preempted in" in body
+    code, output = pytest_in(tmp_path / "tests")
+    assert code == 0, output
+    assert counts(output)["passed"] == len(cover(spec).runs) + len(outcome_runs(spec))
+    spec_path.write_text(text.replace('"go" = "C"', '"go" = "A"').replace('"go" = "T2"', '"go" = "T1"'))
+    code, output = pytest_in(tmp_path / "tests")
+    assert code == 1 and counts(output)["failed"] >= 1, output
+
+
+NAMES = st.text(st.characters(blacklist_categories=["Cs"]), min_size=0, max_size=60) | st.sampled_from(
+    ["a", "A", "a_machine", "x_state_a", "state", "machine", "a__b", "A_B", "a_b", "PICK", "pick", "Pick", "_a", "a_", "0123456789abcdef"]
+)
+
+
+@settings(max_examples=400, deadline=None)
+@given(st.lists(st.tuples(NAMES, NAMES), min_size=2, max_size=6, unique=True))
+def test_file_names_never_collide(pairs):
+    """Any (sm_id, state) pairs, as from several specs sharing a folder: every file is distinct, even ignoring case."""
+    from types import SimpleNamespace
+
+    by_machine: dict = {}
+    for sm_id, state in pairs:
+        by_machine.setdefault(sm_id, []).append(state)
+    paths = []
+    for sm_id, states in by_machine.items():
+        spec = SimpleNamespace(sm_id=sm_id)
+        paths.append(files.machine_file(spec, "out").name)
+        paths += [files.state_file(spec, "out", value).name for value in files._slugs(states).values()]
+    assert len({p.lower() for p in paths}) == len(paths), paths
+    assert all(len(p.encode()) < 160 and re.fullmatch(r"test_[a-z0-9_]+\.py", p) for p in paths), paths
+
+
+def test_arguments_nested_deeper_than_200_compile(tmp_path):
+    deep: object = 1
+    for _ in range(300):
+        deep = [deep]
+    nested: object = {"leaf": 2}
+    for _ in range(250):
+        nested = {"k": nested}
+    text = spec_toml("deep", ["A"], ["DONE"], {"A": {"ok": "DONE"}}, arguments={"A": {"list": deep, "table": nested}})
+    result = validate_text(text)
+    assert result.errors == 0 and result.spec.state_arguments("A")["list"] == deep
+    for item in files.plan(result.spec, str(tmp_path / "spec.toml"), tmp_path):
+        compile(item.text, str(item.path), "exec")

@@ -10,8 +10,8 @@ import click
 
 from smdl.cli.drift import check_file
 from smdl.diagram import EXTENSIONS, FORMATS
-
-EXIT_OK, EXIT_ERROR = 0, 2
+from smdl.diagram.layout import ENGINES
+from smdl.exit_codes import OK, USAGE
 
 
 class Options(NamedTuple):
@@ -21,6 +21,7 @@ class Options(NamedTuple):
     rankdir: str = "LR"
     lint: bool = True
     check: bool = False
+    engine: str = "auto"
     parent: str | None = None
 
 
@@ -31,8 +32,10 @@ class Options(NamedTuple):
 @click.option("--rankdir", type=click.Choice(["LR", "TB"]), default="LR", show_default=True, help="Layout direction: left to right or top to bottom.")
 @click.option("--lint/--no-lint", default=True, show_default=True, help="Mark unreachable, trapped and undefined states and edges, with a legend.")
 @click.option("--check", is_flag=True, help="Write nothing; exit 1 when FILE differs from what would be drawn now.")
+@click.option("--engine", type=click.Choice(list(ENGINES)), default="auto", show_default=True,
+              help="Graphviz layout: auto chooses by size (dot, then dot-fast, then sfdp for big machines).")
 @click.option("--parent", metavar="FILE", help="Draw SPEC merged over this parent spec (legacy YAML children).")
-def diagram(spec, output, format_, rankdir, lint, check, parent):
+def diagram(spec, output, format_, rankdir, lint, check, engine, parent):
     """Draw the state diagram of SPEC.
 
     A spec with errors is drawn with its problems marked (its findings are printed on
@@ -42,7 +45,7 @@ def diagram(spec, output, format_, rankdir, lint, check, parent):
     Exit codes: 0 written (or, with --check, up to date), 1 --check found FILE out of
     date, 2 usage, IO, unreadable spec or missing Graphviz.
     """
-    sys.exit(execute(Options(spec, output, format_, rankdir, lint, check, parent)))
+    sys.exit(execute(Options(spec, output, format_, rankdir, lint, check, engine, parent)))
 
 
 def output_format(options: Options):
@@ -65,6 +68,11 @@ def execute(options: Options) -> int:
         return _fail(problem)
     if options.check and options.output == "-":
         return _fail("--check needs the file to compare with: -o FILE")
+    if not options.check:
+        from smdl.fileio import same_file
+
+        if same_file(options.output, [options.spec] if options.parent is None else [options.spec, options.parent]):
+            return _fail(f"refusing to write the diagram over its spec `{options.spec}`: choose another -o FILE")
     from smdl.cli.common import print_diagnostics, validate_spec
 
     result = validate_spec(options.spec, options.parent)
@@ -79,7 +87,7 @@ def execute(options: Options) -> int:
 
     graph = build(result.spec, result.diagnostics, lint=options.lint, rankdir=options.rankdir)
     try:
-        data = render(graph, fmt)
+        data = render(graph, fmt, options.engine)
     except GraphvizError as error:
         return _fail(str(error))
     if options.check:
@@ -95,18 +103,17 @@ def _write(path: str, data: bytes) -> int:
         else:
             stream.write(data)
             stream.flush()
-        return EXIT_OK
+        return OK
     from smdl.fileio import write_atomic
 
     try:
-        # latin-1 maps each byte to one character and back: byte-exact for PNG and PDF too.
-        write_atomic(path, data.decode("latin-1"), encoding="latin-1")
+        write_atomic(path, data)
     except OSError as error:
         return _fail(f"cannot write {path}: {error.strerror}")
     click.echo(f"smdl: wrote {path}", err=True)
-    return EXIT_OK
+    return OK
 
 
 def _fail(message: str) -> int:
     click.echo(f"smdl: {message}", err=True)
-    return EXIT_ERROR
+    return USAGE

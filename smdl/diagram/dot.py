@@ -9,7 +9,7 @@ from __future__ import annotations
 import functools
 
 from smdl.diagram import graph as g
-from smdl.diagram.text import dot_html, dot_string
+from smdl.diagram.text import dot_html, dot_id, dot_string
 
 COLORS = {
     "state_fill": "#eaf1fb",
@@ -33,25 +33,54 @@ _LEGEND_STYLE = {
     g.TRAP: ("red", "red"),
     g.UNDEFINED: ("red", "red dangling edge"),
     g.UNDESCRIBED: ("red", "dashed red"),
+    g.SEVERAL_INITIAL: ("red", "red start arrows"),
+    g.NO_INITIAL: ("red", "no start arrow"),
 }
 
 
-def render_dot(graph) -> str:
-    """The DOT text of ``graph`` (deterministic: same graph, same text)."""
+def render_dot(graph, engine: str = "auto") -> str:
+    """The DOT text of ``graph`` (deterministic: same graph, same text).
+
+    ``engine`` picks the layout (see :mod:`smdl.diagram.layout`); it is written into the
+    text, so any Graphviz command renders the file the same way.
+    """
+    from smdl.diagram.layout import arrange
     from smdl.templating import render
 
-    nodes = [f"{node.id} [{_node_attrs(node)}];" for node in graph.nodes]
+    graph, layout = arrange(graph, engine)
+    nodes = _node_lines(graph.nodes)
     edges = [_edge_line(e) for e in graph.edges]
     return render(
         "diagram.dot.j2",
-        name=dot_string(graph.sm_id or "machine"),
+        name=dot_id(graph.sm_id or "machine"),
         rankdir=graph.rankdir,
+        layout="".join(f", {key}={_q(value)}" for key, value in layout.attrs),
         label=_label(graph),
         colors=COLORS,
         nodes=nodes,
-        sinks=[node.id for node in graph.nodes if node.kind == g.OUTCOME],
+        sinks=[node.id for node in graph.nodes if node.kind == g.OUTCOME and not node.copy],
         edges=edges,
     )
+
+
+def _node_lines(nodes) -> list:
+    """One statement per node; stable ids are id-safe, so they need no escaping.
+
+    The copies of an outcome (big layouts) share their attributes, computed once.
+    """
+    lines = []
+    copies: dict = {}
+    for node in nodes:
+        if not node.copy:
+            lines.append(f'{node.id} [{_node_attrs(node)}, id="{node.stable_id}"];')
+            continue
+        key = (node.kind, node.name, node.path, node.marks)
+        shared = copies.get(key)
+        if shared is None:
+            shared = copies[key] = (_node_attrs(node), node.css_class)
+        attrs, base = shared
+        lines.append(f'{node.id} [{attrs}, id="{base}-copy{node.copy}", class="{base}"];')
+    return lines
 
 
 def _attrs(pairs) -> str:
@@ -98,20 +127,23 @@ def _last_wins(pairs):
 
 
 def _edge_line(edge) -> str:
-    attrs = _edge_attrs(edge.source == "start", edge.labels, edge.marks)
+    attrs = _edge_attrs(edge.source == "start", edge.note or edge.labels, edge.marks)
     return f"{edge.source} -> {edge.target} [{attrs}];" if attrs else f"{edge.source} -> {edge.target};"
 
 
 @functools.lru_cache(maxsize=4096)
 def _edge_attrs(start: bool, labels: tuple, marks: frozenset) -> str:
-    """Attributes of an edge; cached, as the same outcome names label many edges."""
+    """Attributes of an edge; cached, as the same outcome names label many edges.
+
+    ``labels`` is the tuple of outcome names, or the edge's lint note as one string.
+    """
     c = COLORS
     pairs = []
     if labels:
-        pairs.append(("label", dot_string("\n".join(labels))))
+        pairs.append(("label", dot_string(labels if isinstance(labels, str) else "\n".join(labels))))
     if start:
         pairs += [("color", _q(c["state_line"])), ("penwidth", "1.4")]
-    if g.UNDEFINED in marks:
+    if marks & {g.UNDEFINED, g.SEVERAL_INITIAL}:
         pairs += [("color", _q(c["red"])), ("fontcolor", _q(c["red"])), ("penwidth", "1.6")]
     elif g.UNREACHABLE in marks:
         pairs += [("color", _q(c["grey"])), ("fontcolor", _q(c["grey"])), ("style", "dashed")]
