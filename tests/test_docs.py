@@ -37,16 +37,6 @@ class Known(NamedTuple):
 
 UNTAGGED = "the fence names no language: tag it ```text (synopsis, output) or ```console / ```sh (commands)"
 EXPECTED_FAILURES: list[Known] = [
-    Known("docs/commands/generate-tests.md", "smdl generate tests SPEC -o DIR", UNTAGGED),
-    Known("docs/commands/generate-tests.md", "pytest tests/generated", UNTAGGED),
-    Known("docs/commands/render-diagram.md", "smdl render diagram SPEC [-o FILE|-]", UNTAGGED),
-    Known("docs/commands/render-diagram.md", "-o docs/pick_and_place.svg", UNTAGGED),
-    Known(
-        "docs/performance.md",
-        "python benchmarks/bench_validate.py",
-        "runs every benchmark for many minutes and `--setup` installs packages: needs `<!-- doc-test: skip ... -->`",
-        run=False,
-    ),
 ]
 
 PAGES = {path.relative_to(ROOT).as_posix(): read_blocks(path, ROOT) for path in markdown_files(ROOT)}
