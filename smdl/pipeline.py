@@ -122,5 +122,12 @@ def locate(diagnostics, text: str, dialect=None, document=None) -> list:
 
 
 def _suppressed(diagnostic, locator) -> bool:
+    """Whether an inline comment silences ``diagnostic``; never a gate finding (SM001-SM099).
+
+    Gate findings made later checks skip: silencing one would show a file that was never
+    checked as clean (as ruff's ``noqa`` cannot hide a syntax error).
+    """
+    if diagnostic.code.startswith("SM0"):
+        return False
     codes = locator.suppressions(diagnostic.line)
     return "*" in codes or diagnostic.code in codes

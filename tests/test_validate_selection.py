@@ -110,3 +110,36 @@ def test_exit_zero_still_wins(tmp_path):
 @pytest.mark.parametrize("code, gate", [("SM001", True), ("SM005", True), ("SM099", True), ("SM101", False), ("SM112", False)])
 def test_is_gate(code, gate):
     assert lint.is_gate(code) is gate
+
+
+@pytest.mark.parametrize(
+    "comment",
+    ["# smdl: ignore", "# smdl: ignore[SM004]", "# smdl: ignore[SM004, SM106]"],
+)
+def test_an_inline_comment_never_hides_a_gate_finding(tmp_path, comment):
+    from smdl.pipeline import validate_text
+
+    text = YES.replace("initial_state = \"yes\"", f"initial_state = \"yes\"  {comment}")
+    assert f"initial_state = \"yes\"  {comment}" in text
+    result = validate_text(text, "x.toml")
+    assert [d.code for d in result.diagnostics] == ["SM004"]
+
+
+def test_an_inline_comment_still_hides_a_graph_finding():
+    from smdl.pipeline import validate_text
+
+    text = """sm_id = "m"
+states = ["A", "B"]
+outcomes = ["DONE"]
+[state_descriptions.A]  # nothing to silence here
+state_module_name = "m"
+state_class_name = "C"
+initial_state = true
+transitions = { done = "DONE" }
+[state_descriptions.B]  # smdl: ignore[SM106]
+state_module_name = "m"
+state_class_name = "C"
+transitions = { done = "DONE" }
+"""
+    assert validate_text(text, "x.toml").diagnostics == []
+    assert [d.code for d in validate_text(text.replace("# smdl: ignore[SM106]", ""), "x.toml").diagnostics] == ["SM106"]
