@@ -74,6 +74,12 @@ def _walk(top: str, order: int, index: dict) -> None:
         first = len(parts)
         while first > 0 and valid[first - 1]:
             first -= 1
+        # the folders this one's modules can be imported from: not inside a package
+        starts = [
+            (start, os.path.join(top, *parts[:start]) if start else top)
+            for start in range(first, len(parts) + 1)
+            if not (start > 0 and parts[:start] in packages)
+        ]
         for filename in sorted(files):
             if not filename.endswith(".py"):
                 continue
@@ -82,11 +88,10 @@ def _walk(top: str, order: int, index: dict) -> None:
                 continue
             names = parts if stem == "__init__" else (*parts, stem)
             path = os.path.join(folder, filename)
-            for start in range(first, len(parts) + 1):
+            for start, root in starts:
                 module_parts = names[start:]
-                if not module_parts or (start > 0 and parts[:start] in packages):
+                if not module_parts:
                     continue
-                root = os.path.join(top, *parts[:start]) if start else top
                 rank = (order, start, path)
                 module = ModuleFile(".".join(module_parts), path, root, stem == "__init__", rank)
                 index.setdefault(module.name, []).append(module)
