@@ -119,15 +119,11 @@ def _printable(text: str) -> bool:
 
 
 def did_you_mean(word, candidates, what: str = "") -> str:
-    """``"; did you mean `X`?"`` for the closest candidate, or ``""`` when none is close."""
-    if not candidates or not isinstance(word, str):
-        return ""
-    import difflib
+    """``"; did you mean `X`?"`` for the closest candidate, or ``""`` when none is close.
 
-    # A similarity ratio of 0.6 needs lengths within a factor of 0.43: skip the rest cheaply.
-    low, high = len(word) * 0.42, len(word) / 0.42
-    near = [c for c in candidates if isinstance(c, str) and low <= len(c) <= high]
-    match = difflib.get_close_matches(word, near[:5000] if len(near) > 5000 else near, n=1, cutoff=0.6)
-    if not match:
-        return ""
-    return f"; did you mean the {what} {name(match[0])}?" if what else f"; did you mean {name(match[0])}?"
+    For one word; a check with many findings builds one :class:`smdl.suggest.Suggester`
+    and asks it for each, so the names are indexed once.
+    """
+    from smdl.suggest import Suggester
+
+    return Suggester(candidates).hint(word, what)

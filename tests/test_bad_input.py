@@ -123,7 +123,7 @@ def test_hostile_names_get_readable_messages():
     assert validate_text(text).diagnostics == []
     broken = text.replace('= "DONE"', '= "DON\\nE"')
     found = validate_text(broken).diagnostics
-    assert sorted(d.code for d in found) == ["SM101", "SM107"]  # DONE is no longer reached
+    assert sorted(d.code for d in found) == ["SM101"]  # which says that DONE is no longer reached
     for diagnostic in found:
         assert "\n" not in diagnostic.message and len(diagnostic.message) < 400
     assert "`DON\\nE`" in next(d.message for d in found if d.code == "SM101")

@@ -11,10 +11,7 @@ ROPOD = "ropod_experiment_executor/config/experiment_definitions/"
 # (code, line) of every finding; from the corpus README's list of real defects.
 KNOWN_DEFECTS = {
     "hbrs/nav_dock_undock.toml.c069": [
-        ("SM107", 3),  # DONE can never be reached ...
-        ("SM101", 237),  # ... because UNDOCK.done = "GO_HOME" (the state is GO_TO_HOME)
-        ("SM106", 245),  # GET_PATH_PLAN_TO_HOME unreachable
-        ("SM106", 272),  # GO_TO_HOME unreachable
+        ("SM101", 237),  # UNDOCK.done = "GO_HOME"; it names what it cuts off (two states and DONE)
     ],
     "nav_dock_undock.toml": [("SM104", 2), ("SM104", 2)],
     "nav_dock_ride_undock.toml": [("SM103", 178)],

@@ -127,12 +127,13 @@ def test_lint_overlay_marks_findings_and_adds_a_legend():
     graph = g.build(result.spec, result.diagnostics)
     marks = {n.name: n.marks for n in graph.nodes}
     assert marks["GO_HOME"] == {g.UNDEFINED}
-    assert g.UNREACHABLE in marks["B"] and g.UNREACHABLE in marks["C"] and g.UNREACHABLE in marks["DONE"]
+    # B, C and DONE are cut off by the undefined target: named by its SM101, not SM106/SM107
+    assert not (marks["B"] | marks["C"] | marks["DONE"]) & {g.UNREACHABLE}
     assert g.TRAP in marks["LOOP"]
     assert not marks["A"] - {g.INITIAL}
     dangling = [e for e in graph.edges if e.target.startswith("m")]
     assert [(e.labels, e.marks) for e in dangling] == [(("done",), frozenset([g.UNDEFINED]))]
-    assert [m for m, _ in graph.legend] == [g.UNREACHABLE, g.TRAP, g.UNDEFINED]
+    assert [m for m, _ in graph.legend] == [g.TRAP, g.UNDEFINED]
     dot = render_text(graph, "dot")
     assert 'label="GO_HOME\\n(undefined)"' in dot and "undefined target (SM101)" in dot
     assert "classDef trap" in render_text(graph, "mermaid")

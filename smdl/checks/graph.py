@@ -48,6 +48,34 @@ class GraphFacts:
             if leaves:
                 self.exits.append(name)
         self._reachable = False
+        self._memo: dict = {}
+
+    def memo(self, key, compute):
+        """``compute()``, once per machine: results that several checks share."""
+        if key not in self._memo:
+            self._memo[key] = compute()
+        return self._memo[key]
+
+    @property
+    def meant(self) -> dict:
+        """``(state, outcome) -> name`` probably meant by each undefined target (None when unknown)."""
+        return self.memo("meant", self._meant)
+
+    def _meant(self) -> dict:
+        from smdl.suggest import Suggester
+
+        if not self.undefined:
+            return {}
+        spec = self.spec
+        suggester = Suggester([*spec.states, *spec.descriptions, *spec.outcomes])
+        return {(state, outcome): suggester.best(target) for state, outcome, target in self.undefined}
+
+    @property
+    def cut(self):
+        """What undefined targets of reachable states cut off (see :mod:`smdl.checks.cutoff`)."""
+        from smdl.checks.cutoff import CutOff
+
+        return self.memo("cut", lambda: CutOff(self))
 
     @property
     def reachable(self):

@@ -2,17 +2,19 @@
 
 from __future__ import annotations
 
-from smdl.diagnostics import OUTCOME, STATE, TABLE, VALUE, did_you_mean, name
+from smdl.diagnostics import OUTCOME, STATE, TABLE, VALUE, format_key, name
 from smdl.model import DESCRIPTIONS, NAMES, SUCCESS
 from smdl.rules import check
+from smdl.suggest import Suggester
 
 
 @check("SM104", "state-not-described", summary="State listed in `states` has no description", needs=(NAMES, DESCRIPTIONS))
 def listed_without_description(spec, facts):
     """
     A name in `states` has no `[state_descriptions.NAME]` table, so the machine cannot
-    build that state; a transition into it would fail at run time. Often the table's
-    header has a typo; smdl then names the described state that was probably meant.
+    build that state; a transition into it would fail at run time. Often the entry or
+    the table's header has a typo: when a described state that `states` does not list
+    has a near-identical name, this one finding names both (and that table is no SM105).
 
     Bad:
         states = ["GO_TO_TABLE", "PICK"]
@@ -24,23 +26,56 @@ def listed_without_description(spec, facts):
         [state_descriptions.GO_TO_TABLE]
         [state_descriptions.PICK]
     """
-    unlisted = [n for n in spec.descriptions if n not in spec.listed]
+    pairs = _pairs(spec, facts)
     seen = set()
     for index, state in enumerate(spec.states):
         if state in seen:
             continue
         seen.add(state)
         if state not in spec.descriptions:
-            message = f"State {name(state)} is listed in `states` but has no `[state_descriptions.{state}]` table"
-            hint = did_you_mean(state, unlisted, "described state")
-            yield listed_without_description.rule(message + hint, ("states", index), VALUE, subject=(STATE, state))
+            table = format_key(("state_descriptions", state))
+            if state in pairs:
+                other = format_key(("state_descriptions", pairs[state]))
+                message = (
+                    f"State {name(state)} is listed in `states` but has no table, and the table `[{other}]` "
+                    "is not listed; is one of the two names misspelt?"
+                )
+            else:
+                message = f"State {name(state)} is listed in `states` but has no `[{table}]` table"
+            yield listed_without_description.rule(message, ("states", index), VALUE, subject=(STATE, state))
+
+
+def _pairs(spec, facts) -> dict:
+    """Listed name without a description -> the unlisted described name it probably is.
+
+    A typo in one `states` entry (or in one table header) makes a listed name without
+    a table and a table without a listed name: one mistake, reported once, by SM104.
+    """
+
+    def compute():
+        unlisted = [n for n in spec.descriptions if n not in spec.listed]
+        if not unlisted:
+            return {}
+        suggester = Suggester(unlisted)
+        pairs, taken = {}, set()
+        for state in dict.fromkeys(spec.states):
+            if state not in spec.descriptions:
+                meant = suggester.best(state)
+                if meant is not None and meant not in taken:
+                    pairs[state] = meant
+                    taken.add(meant)
+        return pairs
+
+    return facts.memo("listed-described pairs", compute)
 
 
 @check("SM105", "state-not-listed", summary="State described but not listed in `states`", needs=(NAMES, DESCRIPTIONS))
 def described_not_listed(spec, facts):
     """
     A `[state_descriptions.NAME]` table describes a state that `states` does not list.
-    Either the list is incomplete or the table is left over from an older machine.
+    Either the list is incomplete or the table is left over from an older machine. (When
+    `states` lists a near-identical name that has no table, that is one typo, reported
+    once as SM104.)
 
     Bad:
         states = ["DOCK"]
@@ -52,12 +87,11 @@ def described_not_listed(spec, facts):
         [state_descriptions.DOCK]
         [state_descriptions.UNDOCK]
     """
-    undescribed = [n for n in spec.states if n not in spec.descriptions]
+    paired = set(_pairs(spec, facts).values())  # reported with their listed name, by SM104
     for state in spec.descriptions:
-        if state not in spec.listed:
+        if state not in spec.listed and state not in paired:
             message = f"State {name(state)} is described but not listed in `states`"
-            hint = did_you_mean(state, undescribed, "listed state")
-            yield described_not_listed.rule(message + hint, ("state_descriptions", state), TABLE, subject=(STATE, state))
+            yield described_not_listed.rule(message, ("state_descriptions", state), TABLE, subject=(STATE, state))
 
 
 @check("SM109", "state-and-outcome", summary="A name is both a state and an outcome", needs=(NAMES,))
@@ -122,9 +156,10 @@ def unknown_success_outcome(spec, facts):
         success_outcomes = ["DONE"]
     """
     declared = set(spec.outcomes)
+    suggester = Suggester(spec.outcomes)
     for index, outcome in enumerate(spec.success_outcomes or ()):
         if outcome not in declared:
             message = f"Success outcome {name(outcome)} is not one of the machine's `outcomes`"
-            hint = did_you_mean(outcome, spec.outcomes, "outcome")
+            hint = suggester.hint(outcome, "outcome")
             yield unknown_success_outcome.rule(message + hint, ("success_outcomes", index), VALUE, subject=(OUTCOME, outcome))
 

@@ -10,18 +10,16 @@ from smdl.rules import check
 _SHOWN = 5
 
 
-def _cause(facts) -> str:
-    """A hint naming undefined targets, which make states unreachable as a consequence."""
-    broken = facts.undefined
-    if not broken:
-        return ""
-    state, _, target = broken[0]
-    return f" (the undefined target {name(target)} of {name(state)} may be why)"
-
-
 def _listed(spec, state) -> bool:
     # A state described but not listed is already SM105; it gets no graph findings of its own.
     return state in spec.listed
+
+
+def _initials(spec) -> str:
+    initial = spec.initial_states
+    if len(initial) == 1:
+        return f"the initial state {name(initial[0])}"
+    return "the initial states " + ", ".join(name(s) for s in initial[:-1]) + f" and {name(initial[-1])}"
 
 
 @check(
@@ -35,6 +33,8 @@ def unreachable_state(spec, facts):
     """
     No sequence of transitions leads from the initial state to this state, so it can
     never run. Usually a transition that should lead to it has a typo or was removed.
+    While a reachable state has an undefined target (SM101), where the machine goes is
+    unknown: that SM101 names the states that cannot be reached, and SM106 is silent.
 
     Bad:
         [state_descriptions.DOCK.transitions]
@@ -48,15 +48,15 @@ def unreachable_state(spec, facts):
         [state_descriptions.UNDOCK.transitions]
         done = "DONE"
     """
-    seen = facts.reachable
-    if seen is None:
+    cut = facts.cut
+    if not cut.known or cut.quiet:  # unknown, or what is unreachable is named by an SM101
         return
-    cause = None
-    initial = name(spec.initial_state)
+    seen = facts.reachable
+    start = None
     for state in spec.descriptions:
         if state not in seen and _listed(spec, state):
-            cause = _cause(facts) if cause is None else cause
-            message = f"State {name(state)} is unreachable from the initial state {initial}{cause}"
+            start = _initials(spec) if start is None else start
+            message = f"State {name(state)} is unreachable from {start}"
             yield unreachable_state.rule(message, ("state_descriptions", state), TABLE, subject=(STATE, state))
 
 
@@ -70,7 +70,8 @@ def unreachable_state(spec, facts):
 def unreachable_outcome(spec, facts):
     """
     An outcome is declared in `outcomes`, but no transition of a reachable state leads
-    to it, so the machine can never end with it.
+    to it, so the machine can never end with it. Silent, like SM106, while a reachable
+    state has an undefined target: its SM101 names the outcomes that cannot be reached.
 
     Bad:
         outcomes = ["DONE", "FAILED", "TIMEOUT"]   # nothing leads to TIMEOUT
@@ -78,24 +79,20 @@ def unreachable_outcome(spec, facts):
     Good:
         outcomes = ["DONE", "FAILED"]
     """
-    seen = facts.reachable
-    if seen is None:
+    cut = facts.cut
+    if not cut.known or cut.quiet:  # unknown, or what is unreachable is named by an SM101
         return
-    targets = facts.outcome_targets
-    reached = {t for s in targets if s in seen for t in targets[s]}
+    seen = facts.reachable
+    reached = {t for s in seen for t in facts.outcome_targets.get(s, ())}
+    targeted = {t for ts in facts.outcome_targets.values() for t in ts}
     states = spec.listed | set(spec.descriptions)
     done = set()
-    cause = None
     for index, outcome in enumerate(spec.outcomes):
         if outcome in done or outcome in states:  # duplicates and state names are SM110 / SM109
             continue
         done.add(outcome)
         if outcome not in reached:
-            if any(outcome in ts for ts in targets.values()):
-                cause = _cause(facts) if cause is None else cause
-                why = f"only unreachable states lead to it{cause}"
-            else:
-                why = "no transition leads to it"
+            why = "only unreachable states lead to it" if outcome in targeted else "no transition leads to it"
             message = f"Outcome {name(outcome)} can never be reached: {why}"
             yield unreachable_outcome.rule(message, ("outcomes", index), VALUE, subject=(OUTCOME, outcome))
 
@@ -128,7 +125,7 @@ def trap_state(spec, facts):
     # Exits: a transition to an outcome, or (optimistically, as those are other
     # findings) to an undefined name or to a listed state without a description.
     alive = facts.can_end()
-    seen = facts.reachable
+    seen = facts.reachable  # an unreachable state is SM106 (or named by an SM101) only
     for state in spec.descriptions:
         if state in alive or not _listed(spec, state) or (seen is not None and state not in seen):
             continue

@@ -1,0 +1,139 @@
+"""Which known name a misspelt one probably meant ("did you mean"), at any number of names.
+
+The answer is difflib's closest match: similarity ratio at least 0.6, ties to the
+larger name, as ``difflib.get_close_matches(word, names, n=1)``. Comparing a word with
+every name is quadratic over a file with many findings, so a :class:`Suggester` is
+built once per list of names and compares each word with a bounded few:
+
+- every name of a similar length, when there are at most ``_EXACT`` of them (the
+  answer is then exactly difflib's);
+- otherwise the names one edit away (a character too many, missing, changed, or two
+  swapped: `STEP_0123` for `STEP_00123`), found in sorted views of the names by
+  their beginning and end; and when there are none, the names next to the word in
+  sorted order and in sorted order of the reversed names, which share its longest
+  beginning or end (`S50001` for `S50001_TYPO`).
+
+A name far from the word at both its ends is then missed; among more than a hundred
+names of one length, such a name is rarely what was meant.
+"""
+
+from __future__ import annotations
+
+import difflib
+from bisect import bisect_left
+
+_CUTOFF = 0.6
+_EXACT = 100  # names of a similar length compared one by one with the word
+_LONGEST = 120  # longer words get no suggestion: no one misspells a name that long by hand
+_NEIGHBOURS = 6  # names taken on each side of the word in each sorted order
+_SCAN = 128  # names of one length, beginning and end looked at, at most
+_LAST = "\U0010ffff"
+
+
+class Suggester:
+    """The closest of ``names`` to a word, for many words (build once, ask often)."""
+
+    def __init__(self, names):
+        self.names = list(dict.fromkeys(n for n in names if isinstance(n, str)))
+        self._lengths: dict[int, list[str]] = {}
+        for item in self.names:
+            self._lengths.setdefault(len(item), []).append(item)
+        self._index: _Index | None = None
+
+    def best(self, word):
+        """The name ``word`` most probably meant, or None when none is close enough."""
+        if not isinstance(word, str) or not self.names or len(word) > _LONGEST:
+            return None
+        window = self._window(len(word))
+        if sum(len(bucket) for bucket in window) <= _EXACT:
+            pool = [item for bucket in window for item in bucket]
+        else:
+            if self._index is None:
+                self._index = _Index(self.names, self._lengths)
+            pool = self._index.likely(word)
+        return _closest(word, pool)
+
+    def hint(self, word, what: str = "") -> str:
+        """``"; did you mean `X`?"`` for the closest name, or ``""`` when none is close."""
+        from smdl.diagnostics import name
+
+        match = self.best(word)
+        if match is None:
+            return ""
+        return f"; did you mean the {what} {name(match)}?" if what else f"; did you mean {name(match)}?"
+
+    def _window(self, length: int) -> list:
+        # A ratio of 0.6 needs the shorter name to be at least 3/7 of the longer one.
+        low, high = (length * 3 + 6) // 7, (length * 7) // 3
+        return [self._lengths[n] for n in range(low, high + 1) if n in self._lengths]
+
+
+class _Index:
+    """Sorted views of many names, to find the few a word is likely to mean."""
+
+    def __init__(self, names, lengths):
+        self.known = frozenset(names)
+        self.forward = sorted(names)
+        self.backward = sorted(item[::-1] for item in names)
+        self.by_length = {n: (sorted(group), sorted(item[::-1] for item in group)) for n, group in lengths.items()}
+
+    def likely(self, word) -> list:
+        """Names one edit away from ``word``; when there are none, its sorted neighbours."""
+        found = self._one_edit(word)
+        if not found:
+            found.update(_around(self.forward, word))
+            found.update(item[::-1] for item in _around(self.backward, word[::-1]))
+        return sorted(found)
+
+    def _one_edit(self, word) -> set:
+        size = len(word)
+        variants = [word[:i] + word[i + 1 :] for i in range(size)]  # one character too many
+        variants += [word[:i] + word[i + 1] + word[i] + word[i + 2 :] for i in range(size - 1)]  # two swapped
+        found = {v for v in variants if v in self.known}
+        for cut in range(size + 1):
+            head = word[:cut]
+            if cut < size:  # one character changed
+                found.update(self._shaped(size, head, word[cut + 1 :]))
+            found.update(self._shaped(size + 1, head, word[cut:]))  # one character missing
+        return found
+
+    def _shaped(self, length, head, tail) -> list:
+        """Names of ``length`` that start with ``head`` and end with ``tail`` (none when too many to look at)."""
+        views = self.by_length.get(length)
+        if views is None:
+            return []
+        forward, backward = views
+        first, last = _block(forward, head)
+        rfirst, rlast = _block(backward, tail[::-1])
+        if last - first <= rlast - rfirst:
+            return [item for item in forward[first:last] if item.endswith(tail)] if last - first <= _SCAN else []
+        if rlast - rfirst > _SCAN:
+            return []
+        return [item[::-1] for item in backward[rfirst:rlast] if item.endswith(head[::-1])]
+
+
+def _around(ordered, word) -> list:
+    at = bisect_left(ordered, word)
+    return ordered[max(0, at - _NEIGHBOURS) : at + _NEIGHBOURS]
+
+
+def _block(ordered, prefix) -> tuple:
+    """The range of ``ordered`` holding the items that start with ``prefix``."""
+    if not prefix:
+        return 0, len(ordered)
+    return bisect_left(ordered, prefix), bisect_left(ordered, prefix + _LAST)
+
+
+def _closest(word, pool):
+    """difflib's best match of ``word`` in ``pool``: highest ratio >= the cutoff, ties to the larger name."""
+    matcher = difflib.SequenceMatcher()
+    matcher.set_seq2(word)
+    best_score, best = _CUTOFF, None
+    for item in pool:
+        matcher.set_seq1(item)
+        if matcher.real_quick_ratio() < best_score or matcher.quick_ratio() < best_score:
+            continue
+        score = matcher.ratio()
+        if score > best_score or (score == best_score and (best is None or item > best)):
+            best_score, best = score, item
+    return best
