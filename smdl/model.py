@@ -1,18 +1,15 @@
-"""Stage 5: the model of a machine, built from a parsed document.
+"""The model of a machine, built from a parsed document after the schema check.
 
 The model is what every later stage reads (graph checks, runtime, code and diagram
 generators). It is built even from a document with schema problems, keeping what can
 be trusted: parts that failed the schema are marked unsound, and checks that depend
 on them are skipped, so a problem is reported once, by the stage that found it.
+(A test records the keys :func:`build` reads and compares them with the schema's.)
 """
 
 from __future__ import annotations
 
 from smdl.diagnostics import ERROR, WARNING
-
-# The keys the model reads; a test keeps them equal to the keys the schema allows.
-TOP_KEYS = ("sm_id", "states", "outcomes", "success_outcomes", "state_descriptions", "arguments")
-STATE_KEYS = ("state_module_name", "state_class_name", "initial_state", "transitions", "arguments")
 
 # Parts of a machine that checks may depend on (see MachineSpec.sound).
 NAMES = "names"  # the `states` and `outcomes` arrays
@@ -118,9 +115,10 @@ def build(document, diagnostics=()) -> MachineSpec:
         table = table if isinstance(table, dict) else {}
     for state_name, raw in table.items():
         state = _state(state_name, raw, broken.under(("state_descriptions", state_name)))
-        descriptions[state_name] = state
         if not state.sound:
             unsound.update((INITIAL, GRAPH))
+        if state_name:  # an empty name is no state (SM004); names checks must not see it
+            descriptions[state_name] = state
 
     arguments = document.get("arguments")
     if not isinstance(arguments, dict):
@@ -134,7 +132,7 @@ def _state(state_name, raw, has_problems) -> StateSpec:
     module = raw.get("state_module_name")
     class_name = raw.get("state_class_name")
     transitions = raw.get("transitions")
-    transitions = {k: v for k, v in transitions.items() if isinstance(v, str)} if isinstance(transitions, dict) else {}
+    transitions = {k: v for k, v in transitions.items() if k and isinstance(v, str)} if isinstance(transitions, dict) else {}
     arguments = raw.get("arguments")
     return StateSpec(
         state_name,

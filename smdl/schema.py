@@ -1,4 +1,4 @@
-"""Stage 4: check the parsed document against the JSON Schema in ``schemas/``.
+"""Check the parsed document against the JSON Schema in ``schemas/`` (before the model is built).
 
 Two validators read the same schema file. A compiled one (fastjsonschema) answers
 "valid or not" fast, which is all a clean file needs; only when it says no does the
@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import json
 
-from smdl.diagnostics import ERROR, TABLE, VALUE, did_you_mean, format_key, name
+from smdl.diagnostics import ERROR, KEY, TABLE, VALUE, did_you_mean, format_key, name
 from smdl.resources import schema_path
 from smdl.rules import define
 
@@ -147,7 +147,9 @@ def explain(document) -> list:
 def _translate(error):
     path = tuple(error.absolute_path)
     kind = error.validator
-    if kind == "additionalProperties":
+    if "propertyNames" in error.relative_schema_path:
+        yield _bad_key(path, error)
+    elif kind == "additionalProperties":
         allowed = sorted(error.schema.get("properties", {}))
         for key in sorted(set(error.instance) - set(allowed)):
             yield _unknown_key(path, key, allowed)
@@ -171,6 +173,21 @@ def _translate(error):
         yield WRONG_TYPE(f"{_where(path)} must be {form}, not {name(error.instance)}", path, VALUE)
     else:  # a keyword this translation does not know yet: still a finding, worded by jsonschema
         yield WRONG_TYPE(f"{_where(path)}: {error.message}", path, VALUE)
+
+
+# What the keys of a table name, for messages about a key of the wrong form.
+_KEY_MEANS = {"transitions": "an outcome name", "state_descriptions": "a state name"}
+
+
+def _bad_key(path, error):
+    """A key of the wrong form (``propertyNames``): the error's instance is the key itself."""
+    key = error.instance
+    what = _KEY_MEANS.get(path[-1] if path else "", "a key")
+    if error.validator == "minLength":
+        message = f"Empty key in table `{format_key(path)}`: {what} must not be empty"
+    else:
+        message = f"Key {name(key)} in table `{format_key(path)}` is not {what}: {error.message}"
+    return WRONG_TYPE(message, path + (key,), KEY)
 
 
 def _unknown_key(path, key, allowed):
@@ -223,14 +240,3 @@ def _describe(value) -> str:
     if isinstance(value, list):
         return "an array"
     return f"a {type(value).__name__.replace('datetime', 'date-time')}"
-
-
-# Keys each table of the language accepts, for the loader and the sync test.
-def allowed_keys() -> dict:
-    """``{"top": [...], "state": [...]}``: the keys the schema allows."""
-    schema = load_schema()
-    return {
-        "top": sorted(schema["properties"]),
-        "state": sorted(schema["definitions"]["state"]["properties"]),
-    }
-

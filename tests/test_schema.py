@@ -35,10 +35,37 @@ def test_every_key_has_a_title_and_description():
         assert sub.get("title") and sub.get("description"), path
 
 
-def test_loader_reads_exactly_the_keys_the_schema_allows():
-    allowed = schema.allowed_keys()
-    assert sorted(model.TOP_KEYS) == allowed["top"]
-    assert sorted(model.STATE_KEYS) == allowed["state"]
+class _Recording(dict):
+    """A table that notes every key the model asks it for."""
+
+    def __init__(self, data, asked):
+        super().__init__(data)
+        self.asked = asked
+
+    def get(self, key, default=None):
+        self.asked.add(key)
+        return super().get(key, default)
+
+    def __getitem__(self, key):
+        self.asked.add(key)
+        return super().__getitem__(key)
+
+    def __contains__(self, key):
+        self.asked.add(key)
+        return super().__contains__(key)
+
+
+def test_model_reads_exactly_the_keys_the_schema_allows():
+    top, state = set(), set()
+    raw = {"state_module_name": "m", "state_class_name": "C", "transitions": {"ok": "DONE"}}
+    document = _Recording(
+        {"sm_id": "a", "states": ["A", "B"], "outcomes": ["DONE"], "state_descriptions": {"A": _Recording(raw, state), "B": _Recording(raw, state)}},
+        top,
+    )
+    model.build(document)
+    definition = schema.load_schema()
+    assert top == set(definition["properties"])
+    assert state == set(definition["definitions"]["state"]["properties"])
 
 
 @pytest.mark.parametrize("path", valid_examples(), ids=lambda p: p.name)
@@ -62,8 +89,8 @@ def documents(draw):
     descriptions = {}
     for state_name in state_names:
         state = {
-            "state_module_name": draw(st.sampled_from(["pkg.mod", "pkg. mod", "", 3])),
-            "state_class_name": draw(st.sampled_from(["Cls", "a b", True])),
+            "state_module_name": draw(st.sampled_from(["pkg.mod", "pkg. mod", "", 3, "mod\n", "a.b\n\n", "\nmod"])),
+            "state_class_name": draw(st.sampled_from(["Cls", "a b", True, "Cls\n"])),
             "transitions": draw(st.one_of(st.dictionaries(names, names, max_size=2), values)),
         }
         if draw(st.booleans()):
@@ -99,3 +126,89 @@ def test_a_misspelt_required_key_is_one_finding():
     (finding,) = validate_text(text).diagnostics
     assert (finding.code, finding.line, finding.column) == ("SM005", 8, 1)
     assert "did you mean `transitions`?" in finding.message
+
+
+def _both(document) -> tuple:
+    """(fast validator's verdict, full validator's verdict)."""
+    return schema.is_valid(document), jsonschema.Draft7Validator(schema.load_schema()).is_valid(document)
+
+
+def _one_state(**state) -> dict:
+    described = {"state_module_name": "pkg.mod", "state_class_name": "Cls", "transitions": {"ok": "DONE"}, **state}
+    return {"sm_id": "a", "states": ["A"], "outcomes": ["DONE"], "state_descriptions": {"A": described}}
+
+
+@pytest.mark.parametrize("value", ["mod\n", "pkg.mod\n", "mod\n\n", "\nmod", "mo\nd", "mod\r\n", "mod "])
+def test_a_module_name_with_a_line_break_fails_in_both_validators(value):
+    assert _both(_one_state(state_module_name=value)) == (False, False)
+    assert _both(_one_state(state_class_name=value.replace(".", ""))) == (False, False)
+
+
+@pytest.mark.parametrize("value", ["mod", "pkg.mod", "_p.m2._x"])
+def test_a_dotted_module_name_passes_in_both_validators(value):
+    assert _both(_one_state(state_module_name=value)) == (True, True)
+
+
+def test_patterns_refuse_a_final_line_break_in_every_regex_dialect():
+    # Python's `$` matches before a final newline, ECMA 262's does not; the lookahead makes them agree.
+    import re
+
+    state = schema.load_schema()["definitions"]["state"]["properties"]
+    for key in ("state_module_name", "state_class_name"):
+        pattern = state[key]["pattern"]
+        assert pattern.endswith("$(?!\\n)"), key
+        assert re.search(pattern, "Mod") and not re.search(pattern, "Mod\n")
+
+
+@pytest.mark.parametrize(
+    "document",
+    [
+        _one_state(transitions={"": "DONE"}),
+        {**_one_state(), "state_descriptions": {"": _one_state()["state_descriptions"]["A"]}},
+    ],
+    ids=["transition", "state"],
+)
+def test_empty_names_fail_in_both_validators(document):
+    assert _both(document) == (False, False)
+
+
+def test_argument_names_are_not_constrained():
+    # The language says nothing about argument keys: they are passed through untouched.
+    assert _both(_one_state(arguments={"": 1})) == (True, True)
+
+
+def _findings(text):
+    from smdl.pipeline import validate_text
+
+    return [(d.code, d.line, d.column, d.message, d.key) for d in validate_text(text).diagnostics]
+
+
+HEAD = 'sm_id = "a"\nstates = ["A"]\noutcomes = ["DONE"]\n[state_descriptions.A]\nstate_module_name = "m"\nstate_class_name = "C"\ninitial_state = true\n'
+
+
+def test_an_empty_outcome_name_is_sm004_at_the_key():
+    (finding,) = _findings(HEAD + 'transitions = { "" = "DONE", ok = "DONE" }\n')
+    assert finding == (
+        "SM004",
+        8,
+        17,
+        "Empty key in table `state_descriptions.A.transitions`: an outcome name must not be empty",
+        ("state_descriptions", "A", "transitions", ""),
+    )
+
+
+def test_an_empty_state_name_is_sm004_at_its_header_and_no_names_finding():
+    text = HEAD + 'transitions = { ok = "DONE" }\n[state_descriptions.""]\nstate_module_name = "m"\nstate_class_name = "C"\n'
+    text += 'transitions = { ok = "DONE" }\n'
+    (finding,) = _findings(text)
+    assert finding[:4] == ("SM004", 9, 21, "Empty key in table `state_descriptions`: a state name must not be empty")
+
+
+def test_a_module_name_with_a_final_line_break_is_sm004():
+    text = HEAD.replace('state_module_name = "m"', 'state_module_name = "mod\\n"') + 'transitions = { ok = "DONE" }\n'
+    (finding,) = _findings(text)
+    assert finding[:3] == ("SM004", 5, 21)
+    assert finding[3] == (
+        "`state_descriptions.A.state_module_name` must be a dotted Python module name such as `pkg.module` "
+        "(no spaces or line breaks), not `mod\\n`"
+    )

@@ -1,4 +1,4 @@
-"""Stage 6: checks on the model of a machine.
+"""Graph checks on the model of a machine (after the schema check and the model).
 
 Each check is a function registered with :func:`smdl.rules.check`; this package
 imports them all, and :func:`run` calls every check whose needs are sound.
