@@ -42,7 +42,7 @@ def _header(names, listed=None):
     return ['sm_id = "bench"', "states = [" + ", ".join(f'"{s}"' for s in listed) + "]", 'outcomes = ["DONE", "FAILED"]']
 
 
-def one_typo(n: int) -> str:
+def one_typo(n: int, typo: bool = True) -> str:
     """A chain ``S0 -> S1 -> ... -> DONE``; one transition leads to ``S{n//2+1}_TYPO``."""
     names = [f"S{i}" for i in range(n)]
     lines = _header(names)
@@ -50,7 +50,7 @@ def one_typo(n: int) -> str:
         nxt = names[i + 1] if i + 1 < n else "DONE"
         transitions = [("succeeded", nxt), ("failed", "FAILED")]
         if i == n // 2:
-            transitions.append(("replan", f"{names[i + 1]}_TYPO"))
+            transitions.append(("replan", f"{names[i + 1]}_TYPO" if typo else names[i + 1]))
         _state(lines, state, transitions, initial=i == 0)
     return "\n".join(lines) + "\n"
 
@@ -101,6 +101,7 @@ def main() -> None:
     quick = "--quick" in sys.argv
     repeat = 1 if quick else 3
     size = 20_000 if quick else 100_000
+    measure(f"no typo, {size:,} states", one_typo(size, typo=False), repeat)
     _, found = measure(f"one typo, {size:,} states", one_typo(size), repeat)
     hint = [d.message for d in found if d.code == "SM101"]
     print(f"  hint: {hint[0] if hint else 'none'}")
@@ -109,8 +110,8 @@ def main() -> None:
         times = []
         for n in sizes:
             run, found = measure(f"{what}, {n:,} states", make(n), repeat)
-            hinted = sum("did you mean" in d.message for d in found)
-            print(f"  findings with a hint: {hinted} of {len(found)}")
+            hinted = sum("did you mean" in d.message or "misspelt?" in d.message for d in found)
+            print(f"  findings that name what was meant: {hinted} of {len(found)}")
             times.append(run)
         print(f"  growth {sizes[1] / sizes[0]:.0f}x states -> {times[1] / times[0]:.1f}x time")
 

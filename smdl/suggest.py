@@ -90,26 +90,49 @@ class _Index:
         variants = [word[:i] + word[i + 1 :] for i in range(size)]  # one character too many
         variants += [word[:i] + word[i + 1] + word[i] + word[i + 2 :] for i in range(size - 1)]  # two swapped
         found = {v for v in variants if v in self.known}
-        for cut in range(size + 1):
-            head = word[:cut]
-            if cut < size:  # one character changed
-                found.update(self._shaped(size, head, word[cut + 1 :]))
-            found.update(self._shaped(size + 1, head, word[cut:]))  # one character missing
+        self._shaped(found, word, size, 1)  # one character changed
+        self._shaped(found, word, size + 1, 0)  # one character missing
         return found
 
-    def _shaped(self, length, head, tail) -> list:
-        """Names of ``length`` that start with ``head`` and end with ``tail`` (none when too many to look at)."""
+    def _shaped(self, found, word, length, skip):
+        """Add the names of ``length`` that start with ``word[:cut]`` and end with ``word[cut + skip:]``.
+
+        For each cut, the smaller of the two groups is looked at, when it is small enough.
+        """
         views = self.by_length.get(length)
         if views is None:
-            return []
+            return
         forward, backward = views
-        first, last = _block(forward, head)
-        rfirst, rlast = _block(backward, tail[::-1])
-        if last - first <= rlast - rfirst:
-            return [item for item in forward[first:last] if item.endswith(tail)] if last - first <= _SCAN else []
-        if rlast - rfirst > _SCAN:
-            return []
-        return [item[::-1] for item in backward[rfirst:rlast] if item.endswith(head[::-1])]
+        heads = _prefix_ranges(forward, word)
+        tails = _prefix_ranges(backward, word[::-1])
+        size = len(word)
+        for cut in range(min(len(heads), size - skip + 1)):
+            back = size - cut - skip  # length of the tail
+            if back >= len(tails):
+                continue
+            first, last = heads[cut]
+            rfirst, rlast = tails[back]
+            if last - first <= rlast - rfirst:
+                if last - first <= _SCAN:
+                    tail = word[cut + skip :]
+                    found.update(item for item in forward[first:last] if item.endswith(tail))
+            elif rlast - rfirst <= _SCAN:
+                head = word[:cut][::-1]
+                found.update(item[::-1] for item in backward[rfirst:rlast] if item.endswith(head))
+
+
+def _prefix_ranges(ordered, word) -> list:
+    """``ranges[k]``: where the items starting with ``word[:k]`` are, for every k that has some."""
+    first, last = 0, len(ordered)
+    ranges = [(first, last)]
+    for k in range(1, len(word) + 1):
+        prefix = word[:k]
+        first = bisect_left(ordered, prefix, first, last)
+        last = bisect_left(ordered, prefix + _LAST, first, last)
+        if first == last:
+            break
+        ranges.append((first, last))
+    return ranges
 
 
 def _around(ordered, word) -> list:
@@ -117,23 +140,38 @@ def _around(ordered, word) -> list:
     return ordered[max(0, at - _NEIGHBOURS) : at + _NEIGHBOURS]
 
 
-def _block(ordered, prefix) -> tuple:
-    """The range of ``ordered`` holding the items that start with ``prefix``."""
-    if not prefix:
-        return 0, len(ordered)
-    return bisect_left(ordered, prefix), bisect_left(ordered, prefix + _LAST)
-
-
 def _closest(word, pool):
-    """difflib's best match of ``word`` in ``pool``: highest ratio >= the cutoff, ties to the larger name."""
+    """difflib's best match of ``word`` in ``pool``: highest ratio >= the cutoff, ties to the larger name.
+
+    Candidates are tried best bound first and the search stops when no bound can beat
+    the best ratio found, so difflib's ratio is computed for a few of them only.
+    """
+    size = len(word)
+    ranked = sorted(((_bound(size, item, word), item) for item in pool), reverse=True)
     matcher = difflib.SequenceMatcher()
     matcher.set_seq2(word)
     best_score, best = _CUTOFF, None
-    for item in pool:
+    for bound, item in ranked:
+        if bound < best_score:
+            break
+        if best is not None and bound == best_score and item < best:
+            continue  # could only tie, and a tie goes to the larger name
         matcher.set_seq1(item)
-        if matcher.real_quick_ratio() < best_score or matcher.quick_ratio() < best_score:
+        if matcher.quick_ratio() < best_score:
             continue
         score = matcher.ratio()
         if score > best_score or (score == best_score and (best is None or item > best)):
             best_score, best = score, item
     return best
+
+
+def _bound(size, item, word) -> float:
+    """An upper bound of difflib's ratio: matches are a common subsequence, so at most the
+    shorter length, and one less than the length when two different names are as long."""
+    other = len(item)
+    if other == size:
+        matches = size if item == word else size - 1
+    else:
+        matches = min(size, other)
+    total = size + other
+    return 2.0 * matches / total if total else 1.0

@@ -1,0 +1,88 @@
+"""Did-you-mean: difflib's answer for short lists, the right name among many, bounded work."""
+
+from __future__ import annotations
+
+import difflib
+import random
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from smdl import suggest
+from smdl.diagnostics import did_you_mean
+from smdl.suggest import Suggester
+
+words = st.text(alphabet="abAB_1é", max_size=7)
+
+
+def _difflib(word, names):
+    match = difflib.get_close_matches(word, list(dict.fromkeys(names)), n=1, cutoff=0.6)
+    return match[0] if match else None
+
+
+@settings(max_examples=500, deadline=None)
+@given(words, st.lists(words, max_size=12))
+def test_short_lists_get_exactly_difflibs_answer(word, names):
+    assert Suggester(names).best(word) == _difflib(word, names)
+
+
+@settings(max_examples=300, deadline=None)
+@given(words, st.lists(words, min_size=1, max_size=12))
+def test_bounded_search_finds_difflibs_best_in_any_pool(word, names):
+    # The bound-ordered search must give what comparing with every candidate gives.
+    assert suggest._closest(word, list(dict.fromkeys(names))) == _difflib(word, names)
+
+
+def test_the_best_match_among_100000_names_is_not_cut_away():
+    names = [f"S{i}" for i in range(100_000)]
+    assert did_you_mean("S50001_TYPO", names) == "; did you mean `S50001`?"
+    assert Suggester(names).best("S9999_TYPO") == "S9999"
+
+
+def _misspell(word, rng):
+    i = rng.randrange(1, len(word) - 1)
+    kind = rng.randrange(4)
+    if kind == 0:
+        return word[:i] + word[i + 1] + word[i] + word[i + 2 :]
+    if kind == 1:
+        return word[:i] + word[i + 1 :]
+    if kind == 2:
+        return word[:i] + "X" + word[i + 1 :]
+    return word[:i] + "Y" + word[i:]
+
+
+def test_one_edit_typos_among_many_similar_names_get_difflibs_answer():
+    rng = random.Random(11)
+    names = [f"STEP_{i:04d}_MOVE" for i in range(3_000)] + [f"GO_TO_{c}{i}" for c in "AB" for i in range(300)]
+    suggester = Suggester(names)
+    for _ in range(30):
+        word = _misspell(rng.choice(names), rng)
+        found, expected = suggester.best(word), _difflib(word, names)
+        # Equal names or, when difflib has several equally close names, an equally close one.
+        ratio = difflib.SequenceMatcher(None, found or "", word).ratio()
+        assert found == expected or ratio == difflib.SequenceMatcher(None, expected or "", word).ratio(), word
+
+
+def test_typos_at_the_start_or_end_among_many_names():
+    names = [f"NAV_{i:05d}_GOAL" for i in range(5_000)]
+    suggester = Suggester(names)
+    assert suggester.best("AV_01234_GOAL") == "NAV_01234_GOAL"
+    assert suggester.best("NAV_01234_GOA") == "NAV_01234_GOAL"
+    assert suggester.best("NAV_01234_GOALS") == "NAV_01234_GOAL"
+    assert suggester.best("NVA_01234_GOAL") == "NAV_01234_GOAL"
+
+
+def test_candidates_per_word_are_bounded():
+    names = [f"S{i}" for i in range(50_000)]
+    index = suggest._Index(names, {n: [x for x in names if len(x) == n] for n in {len(x) for x in names}})
+    for word in ("S12X45", "S1234_TYPO", "S", "SX"):
+        # one-edit names are at most one group per cut and length; neighbours a fixed few
+        assert len(index.likely(word)) <= (2 * len(word) + 3) * suggest._SCAN + 4 * suggest._NEIGHBOURS
+
+
+def test_no_suggestion_for_absurdly_long_words_or_odd_values():
+    names = ["x" * 500, "PICK"]
+    assert Suggester(names).best("x" * 499) is None
+    assert Suggester(names).best(3) is None
+    assert Suggester([]).best("PICK") is None
+    assert Suggester([1, None, "PICK"]).hint("PIKC", "state") == "; did you mean the state `PICK`?"
