@@ -132,7 +132,8 @@ def _state(state_name, raw, has_problems) -> StateSpec:
     module = raw.get("state_module_name")
     class_name = raw.get("state_class_name")
     transitions = raw.get("transitions")
-    transitions = {k: v for k, v in transitions.items() if k and isinstance(v, str)} if isinstance(transitions, dict) else {}
+    # An empty outcome name or target is SM004, not also a transition (SM101)
+    transitions = {k: v for k, v in transitions.items() if k and v and isinstance(v, str)} if isinstance(transitions, dict) else {}
     arguments = raw.get("arguments")
     return StateSpec(
         state_name,
