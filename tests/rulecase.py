@@ -66,4 +66,4 @@ def M(states, outcomes, *rows) -> str:
     """A spec: `sm_id` on line 1, `states` on 2, `outcomes` on 3, then one row per line."""
     listed = ", ".join(f'"{s}"' for s in states)
     declared = ", ".join(f'"{o}"' for o in outcomes)
-    return "\n".join([f'sm_id = "m"', f"states = [{listed}]", f"outcomes = [{declared}]", *rows]) + "\n"
+    return "\n".join(['sm_id = "m"', f"states = [{listed}]", f"outcomes = [{declared}]", *rows]) + "\n"

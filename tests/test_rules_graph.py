@@ -493,3 +493,27 @@ def test_every_graph_finding_has_its_subject():
 
 def test_sm102_subject_is_the_empty_initials():
     assert subjects(M(["A"], ["DONE"], S("A", 'ok = "DONE"'))) == [("SM102", (INITIALS,))]
+
+
+def test_sm101_list_leaves_out_unlisted_states_and_outcome_names_that_are_states():
+    # U is SM105 (not listed), B is both a state and an outcome (SM109): neither is named as cut off.
+    a = S("A", 'ok = "CC"', True)
+    rows = [a, S("B", 'ok = "DONE"'), S("C", 'ok = "B"'), S("U", 'ok = "DONE"')]
+    found = check(M(["A", "B", "C"], ["DONE", "B"], *rows), [("SM101", 4, col(a, '"CC"')), ("SM105", 7, T), ("SM109", 3, 21)])
+    sm101 = next(d for d in found if d.code == "SM101")
+    assert sm101.message.endswith("did you mean `C`? `B`, `C` and the outcome `DONE` cannot be reached, which may be because of it")
+
+
+def test_sm101_in_an_unreachable_state_names_nothing_while_a_reachable_one_does():
+    a = S("A", 'ok = "BB"', True)
+    c = S("C", 'ok = "DONEE"')
+    found = check(M(["A", "B", "C"], ["DONE"], a, B_DONE, c), [("SM101", 4, col(a, '"BB"')), ("SM101", 6, col(c, '"DONEE"'))])
+    assert found[0].message.endswith("`B`, `C` and the outcome `DONE` cannot be reached, which may be because of it")
+    assert found[1].message == "Transition `ok` of state `C` leads to `DONEE`, which is neither a state nor an outcome; did you mean `DONE`?"
+
+
+def test_sm108_names_every_state_of_the_loop():
+    rows = [S("A", 'ok = "B", done = "DONE"', True), S("B", 'x = "C", y = "D"'), S("C", 'ok = "D"'), S("D", 'ok = "B"')]
+    found = problems(M(["A", "B", "C", "D"], ["DONE"], *rows))
+    assert [d.message for d in found][0] == "No outcome can be reached from state `B`: its transitions only lead to `C`, `D`"
+    assert len(found) == 3

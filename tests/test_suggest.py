@@ -86,3 +86,9 @@ def test_no_suggestion_for_absurdly_long_words_or_odd_values():
     assert Suggester(names).best(3) is None
     assert Suggester([]).best("PICK") is None
     assert Suggester([1, None, "PICK"]).hint("PIKC", "state") == "; did you mean the state `PICK`?"
+
+
+def test_a_tie_goes_to_the_larger_name_even_when_it_is_tried_later():
+    # `abcaca` has the higher bound and is tried first; `bac` ties it and is the larger name.
+    assert _difflib("bacaac", ["abcaca", "bac"]) == "bac"
+    assert Suggester(["abcaca", "bac"]).best("bacaac") == "bac"
