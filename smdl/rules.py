@@ -51,8 +51,9 @@ def define(code, name, severity, summary, explanation="", check=None, needs=()) 
 def check(code, name, severity=ERROR, summary="", needs=()):
     """Register a graph check: ``fn(spec, facts) -> iterable of Diagnostic``.
 
-    ``facts`` is a :class:`smdl.checks.graph.GraphFacts`: successors, reachable states
-    and undefined targets, computed once for all checks.
+    ``facts`` is a :class:`smdl.checks.graph.GraphFacts`: successors, reachable states,
+    undefined targets with the names they probably meant, and what they cut off,
+    computed once for all checks.
 
     ``needs`` names the parts of the model the check relies on (see
     :meth:`smdl.model.MachineSpec.sound`); when any is unsound because of an earlier

@@ -517,3 +517,9 @@ def test_sm108_names_every_state_of_the_loop():
     found = problems(M(["A", "B", "C", "D"], ["DONE"], *rows))
     assert [d.message for d in found][0] == "No outcome can be reached from state `B`: its transitions only lead to `C`, `D`"
     assert len(found) == 3
+
+
+def test_sm105_sm106_sm107_subjects():
+    rows = [A_B, B_DONE, S("C", 'ok = "DONE"'), S("U", 'ok = "DONE"')]
+    got = subjects(M(["A", "B", "C"], ["DONE", "FAILED", "LATE"], *rows))
+    assert got == [("SM107", (OUTCOME, "LATE")), ("SM106", (STATE, "C")), ("SM105", (STATE, "U"))]
