@@ -11,10 +11,11 @@ built once per list of names and compares each word with a bounded few:
   swapped: `STEP_0123` for `STEP_00123`), found in sorted views of the names by
   their beginning and end; and when there are none, the names next to the word in
   sorted order and in sorted order of the reversed names, which share its longest
-  beginning or end (`S50001` for `S50001_TYPO`).
+  beginning or end, and the names it starts or ends with or holds but for a character
+  or two at both ends (`S50001` for `S50001_TYPO`, `S5` for `xS5y`).
 
-A name far from the word at both its ends is then missed; among more than a hundred
-names of one length, such a name is rarely what was meant.
+Among more than a hundred names of one length, a name with other differences at both
+ends (two edits or more) can then be missed: rarely what was meant.
 """
 
 from __future__ import annotations
@@ -81,6 +82,13 @@ class _Index:
         """Names one edit away from ``word``; when there are none, its sorted neighbours."""
         found = self._one_edit(word)
         if not found:
+            # names the word starts or ends with (`S7001` for `S7001_TYPO`: in sorted order
+            # `S70010` ... `S70019` come between them), then its neighbours both ways
+            known = self.known
+            found.update(part for part in (word[:k] for k in range(1, len(word))) if part in known)
+            found.update(part for part in (word[k:] for k in range(1, len(word))) if part in known)
+            size = len(word)  # and names inside it, a character or two off at both ends
+            found.update(part for part in (word[i:j] for i in (1, 2) for j in (size - 2, size - 1)) if part in known)
             found.update(_around(self.forward, word))
             found.update(item[::-1] for item in _around(self.backward, word[::-1]))
         return sorted(found)

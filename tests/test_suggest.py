@@ -36,7 +36,12 @@ def test_bounded_search_finds_difflibs_best_in_any_pool(word, names):
 def test_the_best_match_among_100000_names_is_not_cut_away():
     names = [f"S{i}" for i in range(100_000)]
     assert did_you_mean("S50001_TYPO", names) == "; did you mean `S50001`?"
-    assert Suggester(names).best("S9999_TYPO") == "S9999"
+    suggester = Suggester(names)
+    assert suggester.best("S9999_TYPO") == "S9999"
+    # `S70010` ... `S70019` sort between `S7001` and the word: still found
+    assert suggester.best("S7001_TYPO") == "S7001" == _difflib("S7001_TYPO", names)
+    assert suggester.best("TYPO_S7001") == "S7001"
+    assert suggester.best("xS7001y") == "S7001" == _difflib("xS7001y", names)
 
 
 def _misspell(word, rng):
