@@ -7,6 +7,8 @@ line 1 `sm_id`, 2 `states`, 3 `outcomes`, then one state per line from line 4.
 from __future__ import annotations
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from rulecase import M, S, check, problems, source, subjects
 
 from smdl.diagnostics import INITIALS, OUTCOME, STATE, TRANSITION
@@ -523,3 +525,33 @@ def test_sm105_sm106_sm107_subjects():
     rows = [A_B, B_DONE, S("C", 'ok = "DONE"'), S("U", 'ok = "DONE"')]
     got = subjects(M(["A", "B", "C"], ["DONE", "FAILED", "LATE"], *rows))
     assert got == [("SM107", (OUTCOME, "LATE")), ("SM106", (STATE, "C")), ("SM105", (STATE, "U"))]
+
+
+def _brute_heads(state, succ, keep):
+    seen, todo = {state}, [state]
+    while todo:
+        for nxt in succ.get(todo.pop(), ()):
+            if nxt not in seen:
+                seen.add(nxt)
+                todo.append(nxt)
+    return sorted(seen)[:keep]
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.dictionaries(st.sampled_from("ABCDEFGHIJKL"), st.lists(st.sampled_from("ABCDEFGHIJKL"), max_size=3), min_size=1))
+def test_smallest_reachable_equals_a_search_from_every_state(graph):
+    from smdl.checks.loops import smallest_reachable
+
+    succ = {node: [n for n in targets if n in graph] for node, targets in graph.items()}
+    got = smallest_reachable(list(succ), succ, 4)
+    assert got == {node: _brute_heads(node, succ, 4) for node in succ}
+
+
+def test_sm108_in_one_long_loop_names_the_first_states_and_counts_every_trap():
+    names = [f"S{i:04d}" for i in range(3_000)]
+    rows = [S(names[i], f'ok = "{names[(i + 1) % len(names)]}"', i == 0) for i in range(len(names))]
+    found = problems(M(names, ["DONE"], *rows))
+    assert [d.code for d in found] == ["SM107"] + ["SM108"] * len(names)
+    traps = [d for d in found if d.code == "SM108"]
+    assert traps[0].message == "No outcome can be reached from state `S0000`: its transitions only lead to `S0001`, `S0002`, `S0003`, `S0004`, `S0005`, …"
+    assert traps[3].message == "No outcome can be reached from state `S0003`: its transitions only lead to `S0000`, `S0001`, `S0002`, `S0004`, `S0005`, …"

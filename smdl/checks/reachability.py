@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from smdl.checks.graph import reachable
+from smdl.checks.loops import smallest_reachable
 from smdl.diagnostics import OUTCOME, STATE, TABLE, VALUE, WARNING, name
 from smdl.model import DESCRIPTIONS, GRAPH, INITIAL, NAMES
 from smdl.rules import check
@@ -126,19 +126,23 @@ def trap_state(spec, facts):
     # findings) to an undefined name or to a listed state without a description.
     alive = facts.can_end()
     seen = facts.reachable  # an unreachable state is SM106 (or named by an SM101) only
+    heads = None
     for state in spec.descriptions:
         if state in alive or not _listed(spec, state) or (seen is not None and state not in seen):
             continue
-        yield trap_state.rule(_trap_message(state, succ), ("state_descriptions", state), TABLE, subject=(STATE, state))
+        if heads is None:  # where each trap leads; every successor of a trap is a trap
+            heads = smallest_reachable([s for s in spec.descriptions if s not in alive], succ, _SHOWN + 2)
+        yield trap_state.rule(_trap_message(state, succ, heads[state]), ("state_descriptions", state), TABLE, subject=(STATE, state))
 
 
-def _trap_message(state, succ) -> str:
+def _trap_message(state, succ, heads) -> str:
+    """``heads``: the smallest names reachable from ``state``, itself included (at most ``_SHOWN + 2``)."""
     if not succ.get(state):
         return f"State {name(state)} has no transitions, so no outcome can be reached from it"
-    loop = sorted(reachable([state], succ) - {state})
+    loop = [s for s in heads if s != state]
     if not loop:
         return f"No outcome can be reached from state {name(state)}: every transition leads back to it"
-    shown = ", ".join(name(s) for s in loop[:_SHOWN]) + (", …" if len(loop) > _SHOWN else "")
+    shown = ", ".join(name(s) for s in loop[:_SHOWN]) + (", …" if len(heads) > _SHOWN + 1 else "")
     return f"No outcome can be reached from state {name(state)}: its transitions only lead to {shown}"
 
 
