@@ -49,8 +49,8 @@ def findings(text: str, path: str = "spec.yaml"):
 
 CASES = {
     "clean": (HEAD + A + B, []),
-    # SM101 at the transition's `state:` value
-    "undefined target": (HEAD + A.replace("state: B", "state: C") + B, [("SM107", 3, 12), ("SM101", 12, 24), ("SM106", 17, 15)]),
+    # SM101 at the transition's `state:` value (one root cause: nothing about what it cuts off)
+    "undefined target": (HEAD + A.replace("state: B", "state: C") + B, [("SM101", 12, 24)]),
     # SM104 / SM110 at the `states` entry
     "listed not described": (HEAD.replace("[A, B]", "[A, B, C]") + A + B, [("SM104", 2, 16)]),
     "listed twice": (HEAD.replace("[A, B]", "[A, B, A]") + A + B, [("SM110", 2, 16)]),
