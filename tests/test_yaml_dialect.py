@@ -49,7 +49,7 @@ def findings(text: str, path: str = "spec.yaml"):
 
 CASES = {
     "clean": (HEAD + A + B, []),
-    # SM101 at the transition's `state:` value (one root cause: nothing about what it cuts off)
+    # SM101 at the transition's `state:` value (one root cause: no SM106/SM107 for what it cuts off)
     "undefined target": (HEAD + A.replace("state: B", "state: C") + B, [("SM101", 12, 24)]),
     # SM104 / SM110 at the `states` entry
     "listed not described": (HEAD.replace("[A, B]", "[A, B, C]") + A + B, [("SM104", 2, 16)]),
