@@ -22,8 +22,8 @@ FILE = "file"  # the start of the file
 
 _Diagnostic = namedtuple(
     "_Diagnostic",
-    "line column end_line end_column code severity message key anchor subject related",
-    defaults=((), ()),
+    "line column end_line end_column code severity message key anchor subject related silenced",
+    defaults=((), (), ()),
 )
 
 # What a finding is about, for consumers that must not decode key paths or codes
@@ -43,16 +43,29 @@ class Diagnostic(_Diagnostic):
     ``subject`` says what the finding is about (see ``STATE`` ... ``INITIALS``), ``()``
     when nothing more than the key path can be said. ``related`` holds other places
     that explain it, as ``(path, line, column, message)`` tuples (for example the
-    class a spec names; SARIF ``relatedLocations``, a second text line).
+    class a spec names; SARIF ``relatedLocations``, a second text line). ``silenced``
+    names the codes this finding kept quiet in this file (an SM101 that cuts states off
+    stands for their SM106/SM107), so a selection of those codes still shows it.
     """
 
     __slots__ = ()
 
     @classmethod
-    def make(cls, code, severity, message, key=(), anchor=KEY, position=None, subject=(), related=()):
+    def make(cls, code, severity, message, key=(), anchor=KEY, position=None, subject=(), related=(), silenced=()):
         line, column, end_line, end_column = position or (0, 0, 0, 0)
         return cls(
-            line, column, end_line, end_column, code, severity, message, tuple(key), anchor, tuple(subject), tuple(related)
+            line,
+            column,
+            end_line,
+            end_column,
+            code,
+            severity,
+            message,
+            tuple(key),
+            anchor,
+            tuple(subject),
+            tuple(related),
+            tuple(silenced),
         )
 
     @property

@@ -71,7 +71,7 @@ def _execute(options: Options, stdin, stdout, stderr) -> int:
 
     results, skipped, internal = collect(options, stdin)
     for result in results:
-        result.diagnostics = [d for d in result.diagnostics if reported(d.code, options)]
+        result.diagnostics = [d for d in result.diagnostics if reported(d, options)]
 
     from smdl.report import Summary, formatter
 
@@ -210,9 +210,16 @@ def is_gate(code: str) -> bool:
     return code.startswith("SM0")
 
 
-def reported(code: str, options: Options) -> bool:
-    """Whether a finding is shown: always for gate findings, else by ``--select`` / ``--ignore``."""
-    return is_gate(code) or enabled(code, options)
+def reported(diagnostic, options: Options) -> bool:
+    """Whether a finding is shown: always for gate findings, else by ``--select`` / ``--ignore``.
+
+    A finding that kept a check quiet (``Diagnostic.silenced``: an SM101 for the states it
+    cuts off, SM102, SM104, SM111) is shown whenever that check is selected, so
+    ``--select SM106`` on a file with a typo reports the typo instead of "All checks passed".
+    """
+    if is_gate(diagnostic.code) or enabled(diagnostic.code, options):
+        return True
+    return any(enabled(silenced, options) for silenced in diagnostic.silenced)
 
 
 def enabled(code: str, options: Options) -> bool:

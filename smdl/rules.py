@@ -19,9 +19,9 @@ class Rule:
     (see :func:`explanation_sections`).
     """
 
-    __slots__ = ("code", "name", "severity", "summary", "explanation", "check", "needs")
+    __slots__ = ("code", "name", "severity", "summary", "explanation", "check", "needs", "silences")
 
-    def __init__(self, code, name, severity, summary, explanation, check=None, needs=()):
+    def __init__(self, code, name, severity, summary, explanation, check=None, needs=(), silences=()):
         if severity not in SEVERITIES:
             raise ValueError(f"unknown severity {severity!r}")
         self.code = code
@@ -31,24 +31,26 @@ class Rule:
         self.explanation = _dedent(explanation or "")
         self.check = check
         self.needs = tuple(needs)
+        self.silences = tuple(silences)
 
     def __repr__(self) -> str:
         return f"Rule({self.code} {self.name})"
 
-    def __call__(self, message, key=(), anchor=KEY, position=None, subject=(), related=()) -> Diagnostic:
-        """Make a diagnostic of this rule."""
-        return Diagnostic.make(self.code, self.severity, message, key, anchor, position, subject, related)
+    def __call__(self, message, key=(), anchor=KEY, position=None, subject=(), related=(), silenced=None) -> Diagnostic:
+        """Make a diagnostic of this rule; ``silenced`` defaults to the rule's ``silences``."""
+        silenced = self.silences if silenced is None else silenced
+        return Diagnostic.make(self.code, self.severity, message, key, anchor, position, subject, related, silenced)
 
 
-def define(code, name, severity, summary, explanation="", check=None, needs=()) -> Rule:
+def define(code, name, severity, summary, explanation="", check=None, needs=(), silences=()) -> Rule:
     if code in RULES:
         raise ValueError(f"rule {code} is defined twice")
-    rule = Rule(code, name, severity, summary, explanation, check, needs)
+    rule = Rule(code, name, severity, summary, explanation, check, needs, silences)
     RULES[code] = rule
     return rule
 
 
-def check(code, name, severity=ERROR, summary="", needs=()):
+def check(code, name, severity=ERROR, summary="", needs=(), silences=()):
     """Register a graph check: ``fn(spec, facts) -> iterable of Diagnostic``.
 
     ``facts`` is a :class:`smdl.checks.graph.GraphFacts`: successors, reachable states,
@@ -58,11 +60,15 @@ def check(code, name, severity=ERROR, summary="", needs=()):
     ``needs`` names the parts of the model the check relies on (see
     :meth:`smdl.model.MachineSpec.sound`); when any is unsound because of an earlier
     finding the check is skipped, so one root cause gives one diagnostic.
+    ``silences`` names the codes that a finding of this rule keeps quiet (SM102: no
+    SM106/SM107 without an initial state); a check may say per finding instead
+    (``rule(..., silenced=...)``). Selecting one of those codes shows the finding too, so
+    a selection never turns a silenced file into a clean one.
     The function's docstring is the rule's explanation.
     """
 
     def register(fn):
-        rule = define(code, name, severity, summary, fn.__doc__ or "", fn, needs)
+        rule = define(code, name, severity, summary, fn.__doc__ or "", fn, needs, silences)
         fn.rule = rule
         return fn
 

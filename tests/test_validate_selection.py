@@ -143,3 +143,47 @@ transitions = { done = "DONE" }
 """
     assert validate_text(text, "x.toml").diagnostics == []
     assert [d.code for d in validate_text(text.replace("# smdl: ignore[SM106]", ""), "x.toml").diagnostics] == ["SM106"]
+
+
+# A finding that keeps other checks quiet is shown when one of them is selected ----------------
+
+TYPO = POSTER.replace('succeeded = "SCAN_TABLE"', 'succeeded = "SCAN_TABEL"', 1)  # SM101; cuts off the rest
+UNDESCRIBED = POSTER.replace('states = ["GO_TO_TABLE"', 'states = ["GO_TO_TABLE", "WAIT"', 1)
+ENDLESS = POSTER.replace('outcomes = ["DONE", "FAILED"]', "outcomes = []", 1)
+
+
+def test_the_examples_have_the_findings_the_cases_assume(tmp_path):
+    assert codes(write(tmp_path, TYPO))[1] == ["SM101"]
+    assert "SM104" in codes(write(tmp_path, UNDESCRIBED))[1]
+    assert "SM111" in codes(write(tmp_path, ENDLESS))[1]
+    assert codes(write(tmp_path, POSTER.replace("initial_state = true", "", 1)))[1] == ["SM102"]
+
+
+@pytest.mark.parametrize(
+    ("text", "selection", "shown"),
+    [
+        (TYPO, ("--select", "SM106"), "SM101"),
+        (TYPO, ("--select", "SM107"), "SM101"),
+        (TYPO, ("--ignore", "SM101"), "SM101"),  # SM106 and SM107 are still asked for
+        (POSTER.replace("initial_state = true", "", 1), ("--select", "SM106"), "SM102"),
+        (UNDESCRIBED, ("--select", "SM105"), "SM104"),
+        (ENDLESS, ("--select", "SM108"), "SM111"),
+    ],
+)
+def test_a_finding_that_silences_a_selected_check_is_shown(tmp_path, text, selection, shown):
+    exit_code, found = codes(write(tmp_path, text), *selection)
+    assert shown in found
+
+
+@pytest.mark.parametrize(
+    ("text", "selection"),
+    [
+        (TYPO, ("--select", "SM108")),  # SM101 keeps SM108 working: nothing to show
+        (TYPO, ("--ignore", "SM101,SM106,SM107")),
+        (ENDLESS, ("--select", "SM106")),
+        (EXAMPLES.joinpath("invalid", "sm101_undefined_target.toml").read_text(), ("--select", "SM106")),  # cuts nothing off
+    ],
+)
+def test_a_silencing_finding_stays_hidden_when_nothing_it_silences_is_asked_for(tmp_path, text, selection):
+    exit_code, found = codes(write(tmp_path, text), *selection)
+    assert found == [] and exit_code == 0

@@ -7,7 +7,13 @@ from smdl.model import DESCRIPTIONS, INITIAL
 from smdl.rules import check
 
 
-@check("SM102", "no-initial-state", summary="No state has `initial_state = true`", needs=(DESCRIPTIONS, INITIAL))
+@check(
+    "SM102",
+    "no-initial-state",
+    summary="No state has `initial_state = true`",
+    needs=(DESCRIPTIONS, INITIAL),
+    silences=("SM106", "SM107"),
+)
 def no_initial_state(spec, facts):
     """
     No state is marked as the initial state, so the machine has nowhere to start.

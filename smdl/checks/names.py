@@ -8,7 +8,13 @@ from smdl.rules import check
 from smdl.suggest import Suggester
 
 
-@check("SM104", "state-not-described", summary="State listed in `states` has no description", needs=(NAMES, DESCRIPTIONS))
+@check(
+    "SM104",
+    "state-not-described",
+    summary="State listed in `states` has no description",
+    needs=(NAMES, DESCRIPTIONS),
+    silences=("SM105", "SM106", "SM107"),
+)
 def listed_without_description(spec, facts):
     """
     A name in `states` has no `[state_descriptions.NAME]` table, so the machine cannot

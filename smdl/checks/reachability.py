@@ -146,7 +146,7 @@ def _trap_message(state, succ, heads) -> str:
     return f"No outcome can be reached from state {name(state)}: its transitions only lead to {shown}"
 
 
-@check("SM111", "endless-machine", WARNING, "Machine declares no outcomes", needs=(NAMES,))
+@check("SM111", "endless-machine", WARNING, "Machine declares no outcomes", needs=(NAMES,), silences=("SM108",))
 def endless_machine(spec, facts):
     """
     `outcomes` is empty, so the machine can never end: it runs until it is stopped

@@ -8,7 +8,12 @@ from smdl.model import NAMES
 from smdl.rules import check
 
 
-@check("SM101", "undefined-target", summary="Transition target is neither a state nor an outcome", needs=(NAMES,))
+@check(
+    "SM101",
+    "undefined-target",
+    summary="Transition target is neither a state nor an outcome",
+    needs=(NAMES,),
+)
 def undefined_target(spec, facts):
     """
     A transition leads to a name that is neither a state of the machine nor one of
@@ -33,9 +38,13 @@ def undefined_target(spec, facts):
         meant = facts.meant.get((state, outcome))
         if meant is not None:
             message += f"; did you mean {name(meant)}?"
-        message += _consequence(cut, (state, outcome), meant is not None)
+        consequence = _consequence(cut, (state, outcome), meant is not None)
         yield undefined_target.rule(
-            message, ("state_descriptions", state, "transitions", outcome), VALUE, subject=(TRANSITION, state, outcome, target)
+            message + consequence,
+            ("state_descriptions", state, "transitions", outcome),
+            VALUE,
+            subject=(TRANSITION, state, outcome, target),
+            silenced=("SM106", "SM107") if consequence else (),
         )
 
 
