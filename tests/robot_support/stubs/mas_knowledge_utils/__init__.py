@@ -1,0 +1,1 @@
+"""Stub of the mas knowledge utilities package."""

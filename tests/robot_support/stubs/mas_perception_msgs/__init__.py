@@ -1,0 +1,1 @@
+"""Stub of the ROS package `mas_perception_msgs` (messages in `mas_perception_msgs.msg`)."""

@@ -1,0 +1,1 @@
+"""Stub of the ROS package `mdr_monitoring_msgs` (messages in `mdr_monitoring_msgs.msg`)."""
