@@ -1,0 +1,237 @@
+"""The real ROPOD specs and the real mas behaviours under ``smdl run``, on the ROS stubs.
+
+The specs and classes are read from ../shared/corpus unchanged; the fake robot of
+``robot_support/stubs`` answers their goals (see ``tests/test_robot_stubs.py``).
+"""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+from robot_support.fixtures import SPECS, require_corpus, robot_env, robot_paths, ros_session
+
+from smdl.cli import cli
+
+needs_runtime = pytest.mark.xfail(strict=True, reason="needs runtime work")
+
+
+def path_options() -> list[str]:
+    return [option for folder in robot_paths() for option in ("--path", folder)]
+
+
+def run_in_process(spec: Path, *options: str, **session):
+    """``smdl run`` through click, inside a fresh fake world; (result, events, world)."""
+    require_corpus()
+    with ros_session(**session) as world:
+        runner = CliRunner()
+        with runner.isolated_filesystem():
+            result = runner.invoke(
+                cli, ["run", str(spec), *path_options(), "--events", "events.jsonl", *options],
+                catch_exceptions=False,
+            )
+            events = [json.loads(line) for line in Path("events.jsonl").read_text(encoding="utf-8").splitlines()]
+        return result, events, world
+
+
+def entered(events) -> list[str]:
+    return [event["state"] for event in events if event["event"] == "state_entered"]
+
+
+def finished(events) -> dict:
+    (last,) = [event for event in events if event["event"] == "finished"]
+    return last
+
+
+def feedback_states(events, state: str) -> list[str]:
+    seen: list[str] = []
+    for event in events:
+        if event["event"] == "feedback" and event["state"] == state:
+            said = event["feedback"]["state"]
+            if not seen or seen[-1] != said:
+                seen.append(said)
+    return seen
+
+
+@needs_runtime
+def test_dock_reaches_done():
+    result, events, world = run_in_process(SPECS / "dock.toml")
+    assert result.exit_code == 0, result.stderr
+    assert "dock: FINISHED with outcome `DONE`" in result.stderr
+    assert entered(events) == ["DOCK"]
+    assert feedback_states(events, "DOCK") == ["ONGOING", "FINISHED"]
+    (server, _, goal), = world.robot.goals
+    assert (server, goal.action.areas[0].name, goal.action.areas[0].sub_areas[0].id) == (
+        "/collect_cart", "BRSU_C_L0_C11", "56")
+
+
+@needs_runtime
+def test_linear_motion_reaches_done():
+    result, events, world = run_in_process(SPECS / "linear_motion.toml")
+    assert result.exit_code == 0, result.stderr
+    assert entered(events) == ["GO_FORWARD", "GO_RIGHT", "GO_BACKWARD", "GO_LEFT"]
+    moving = [(t.linear.x, t.linear.y) for t in world.bus.messages("/ropod/cmd_vel") if t.linear.x or t.linear.y]
+    assert sorted(set(moving)) == [(-0.2, 0.0), (0.0, -0.2), (0.0, 0.2), (0.2, 0.0)]
+
+
+@needs_runtime
+def test_elevator_navigation_reaches_done():
+    result, events, world = run_in_process(SPECS / "elevator_navigation.toml")
+    assert result.exit_code == 0, result.stderr
+    assert entered(events) == ["ENTER_ELEVATOR", "RIDE_ELEVATOR", "EXIT_ELEVATOR"]
+    kinds = [goal.action.type for _, _, goal in world.robot.goals]
+    assert kinds == ["WAIT_FOR_ELEVATOR", "ENTER_ELEVATOR", "RIDE_ELEVATOR", "EXIT_ELEVATOR"]
+    assert world.robot.goals[0][2].action.elevator.elevator_id == 121
+
+
+@needs_runtime
+def test_area_navigation_reaches_done_with_userdata_between_the_states():
+    result, events, world = run_in_process(SPECS / "area_navigation.toml")
+    assert result.exit_code == 0, result.stderr
+    assert entered(events) == ["GET_PATH_PLAN", "GO_TO"]
+    (server, _, goal), = world.robot.goals
+    assert server == "/ropod/goto" and len(goal.action.areas) == 21
+    assert goal.action.areas[0].sub_areas[0].name == b"BRSU_C_L0_C9_LA1"
+    assert finished(events)["userdata"]["area_floor"] == 0
+
+
+@needs_runtime
+def test_a_failing_robot_ends_dock_with_failed():
+    result, events, _ = run_in_process(SPECS / "dock.toml", "--set", "DOCK.timeout_s=5", fail=["DOCK"])
+    assert result.exit_code == 1
+    assert finished(events)["outcome"] == "FAILED"
+
+
+@needs_runtime
+def test_dock_as_a_subprocess_with_only_path_options(tmp_path):
+    require_corpus()
+    events = tmp_path / "events.jsonl"
+    done = subprocess.run(
+        [sys.executable, "-m", "smdl", "run", str(SPECS / "dock.toml"), *path_options(), "--events", str(events)],
+        capture_output=True, text=True, env=robot_env(), timeout=60,
+    )
+    assert done.returncode == 0, done.stderr
+    assert finished([json.loads(line) for line in events.read_text().splitlines()])["outcome"] == "DONE"
+
+
+@needs_runtime
+def test_ctrl_c_stops_a_ropod_dock_within_a_second(tmp_path):
+    require_corpus()
+    events = tmp_path / "events.jsonl"
+    process = subprocess.Popen(
+        [sys.executable, "-m", "smdl", "run", str(SPECS / "dock.toml"), *path_options(), "--events", str(events)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        env=robot_env(clock="real", silent=["/collect_cart"]),
+    )
+    try:
+        deadline = time.monotonic() + 15
+        while time.monotonic() < deadline:  # wait until Dock is in its waiting loop (it sends feedback)
+            if events.exists() and '"event": "feedback"' in events.read_text(encoding="utf-8"):
+                break
+            time.sleep(0.02)
+        else:
+            pytest.fail("Dock never started waiting for the robot")
+        asked = time.monotonic()
+        process.send_signal(signal.SIGINT)
+        _, stderr = process.communicate(timeout=10)
+        stopped = time.monotonic() - asked
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 130, stderr
+    assert stopped < 1.0  # behaviour bound: without the experiment server it took the 120 s timeout
+    last = finished([json.loads(line) for line in events.read_text().splitlines()])
+    assert last["result"] == "PREEMPTED" and last["state"] == "DOCK"
+
+
+@needs_runtime
+def test_request_preempt_reaches_a_dock_through_its_experiment_server():
+    require_corpus()
+    import smdl
+
+    with ros_session(clock="real", silent=["/collect_cart"]):
+        machine = smdl.load(SPECS / "dock.toml")
+        timer = None
+
+        def on_event(event):
+            nonlocal timer
+            if event["event"] == "feedback" and timer is None:
+                timer = time.monotonic()
+                machine.request_preempt()
+
+        result = machine.run(on_event=on_event)
+        assert result.result == "PREEMPTED"
+        assert time.monotonic() - timer < 1.0
+
+
+PICK_AND_PLACE = """\
+# the states of mas_domestic_robotics' mdr_demo_simple_pick_and_place/config/pick_and_place_sm.yaml, in TOML
+sm_id = "mdr_demo_simple_pick_and_place"
+states = ["GO_TO_TABLE", "PERCEIVE_TABLE", "PICK_OBJECT", "PLACE_OBJECT"]
+outcomes = ["FAILED"]
+
+[state_descriptions.GO_TO_TABLE]
+state_module_name = "mdr_navigation_behaviours.move_base"
+state_class_name = "MoveBase"
+initial_state = true
+transitions = {succeeded = "PERCEIVE_TABLE", failed = "GO_TO_TABLE", failed_after_retrying = "FAILED"}
+arguments = {destination_locations = ["table"], number_of_retries = 3}
+
+[state_descriptions.PERCEIVE_TABLE]
+state_module_name = "mdr_perception_behaviours.perceive_planes"
+state_class_name = "PerceivePlanes"
+transitions = {succeeded = "PICK_OBJECT", failed = "PERCEIVE_TABLE", failed_after_retrying = "FAILED"}
+arguments = {number_of_retries = 3, plane_prefix = "table"}
+
+[state_descriptions.PICK_OBJECT]
+state_module_name = "mdr_manipulation_behaviours.pick_closest_from_surface"
+state_class_name = "PickClosestFromSurface"
+transitions = {succeeded = "PLACE_OBJECT", failed = "PICK_OBJECT", failed_after_retrying = "FAILED", find_objects_before_picking = "PERCEIVE_TABLE"}
+arguments = {number_of_retries = 3, picking_surface_prefix = "table"}
+
+[state_descriptions.PLACE_OBJECT]
+state_module_name = "mdr_manipulation_behaviours.place"
+state_class_name = "Place"
+transitions = {succeeded = "PERCEIVE_TABLE", failed = "PLACE_OBJECT", failed_after_retrying = "FAILED"}
+arguments = {number_of_retries = 3, placing_surface_prefix = "table"}
+"""
+
+
+def test_mas_pick_and_place_with_the_real_behaviours(tmp_path):
+    pytest.importorskip("numpy", reason="the mas picking behaviour imports numpy")
+    spec = tmp_path / "pick_and_place.toml"
+    spec.write_text(PICK_AND_PLACE, encoding="utf-8")
+    result, events, world = run_in_process(spec, fail=["place"])
+    assert entered(events) == ["GO_TO_TABLE", "PERCEIVE_TABLE", "PICK_OBJECT"] + ["PLACE_OBJECT"] * 4
+    assert finished(events)["outcome"] == "FAILED"
+    assert finished(events)["userdata"]["grasped_object"] == "cup"
+    assert world.robot.model.gripper == "cup"
+    assert result.exit_code == 0  # FAILED is the machine's only outcome, so it counts as success
+
+
+@needs_runtime
+def test_mas_pick_and_place_cycles_until_preempted(tmp_path):
+    pytest.importorskip("numpy", reason="the mas picking behaviour imports numpy")
+    import smdl
+
+    with ros_session() as world:
+        machine = smdl.loads(PICK_AND_PLACE)
+        places = []
+
+        def on_event(event):
+            if event["event"] == "state_entered" and event["state"] == "PLACE_OBJECT":
+                places.append(event)
+                if len(places) == 2:
+                    machine.request_preempt()
+
+        result = machine.run(on_event=on_event)
+        assert result.result == "PREEMPTED"
+        assert result.trace == ["GO_TO_TABLE", "PERCEIVE_TABLE", "PICK_OBJECT", "PLACE_OBJECT",
+                                "PERCEIVE_TABLE", "PICK_OBJECT", "PLACE_OBJECT"]
+        assert sorted(world.robot.model.surfaces["table"]) == ["cup", "mug"]  # both picked and put back

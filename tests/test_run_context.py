@@ -1,0 +1,266 @@
+"""Running existing classes unchanged: run context, experiment server, userdata view and keys,
+outcome checks, preemption that follows transitions, eager construction, legacy specs."""
+
+from __future__ import annotations
+
+import json
+import threading
+
+import pytest
+from click.testing import CliRunner
+from runtime_support.specs import spec_text
+
+import smdl
+from smdl.cli import cli
+from smdl.runtime import Machine
+
+needs_runtime = pytest.mark.xfail(strict=True, reason="needs runtime work")
+M = "robot_support.conventions"
+
+
+def machine(states, outcomes=("DONE", "FAILED"), arguments=None, **options) -> Machine:
+    return Machine(smdl.loads(spec_text("ctx", states, outcomes, arguments=arguments)).spec, **options)
+
+
+def run_cli(tmp_path, text, *options):
+    spec = tmp_path / "m.toml"
+    spec.write_text(text, encoding="utf-8")
+    return CliRunner().invoke(cli, ["run", str(spec), *options], catch_exceptions=False)
+
+
+# -- constructor parameters from the run context -------------------------------------------------
+
+@needs_runtime
+def test_ropod_convention_gets_name_and_experiment_server():
+    events = []
+    result = machine([("DOCK", M, "Ropod", {"done": "DONE"}, {"speed": 2})]).run(on_event=events.append)
+    assert result.result == "FINISHED", result.message
+    assert result.userdata["made"] == ["DOCK", ["sm_id", "speed", "state_name"]]
+    (feedback,) = [event for event in events if event["event"] == "feedback"]
+    assert feedback["state"] == "DOCK"
+    assert feedback["feedback"] == {"command_name": "DOCK", "state": "FINISHED"}
+
+
+@needs_runtime
+def test_mas_convention_gets_save_sm_state_false_and_its_names():
+    result = machine([("PICK", M, "Mas", {"done": "DONE"}, {})]).run()
+    assert result.userdata["made"] == [False, "ctx", "PICK"]
+
+
+@needs_runtime
+def test_user_context_fills_named_parameters_and_spec_arguments_win():
+    states = [("GO", M, "NeedsRobot", {"done": "DONE"}, {"speed": 0.5})]
+    missing = machine(states).run()
+    assert missing.result == "ERROR" and missing.trace == []
+    assert "state `GO`" in missing.message and "`robot`" in missing.message
+    given = machine(states, context={"robot": "frank", "speed": 9.0}).run()
+    assert given.userdata["made"] == ["frank", 0.5]  # the spec's argument beats the context
+    spec_wins = machine([("GO", M, "NeedsRobot", {"done": "DONE"}, {"robot": "tiago"})], context={"robot": "frank"})
+    assert spec_wins.run().userdata["made"] == ["tiago", 1.0]
+
+
+@needs_runtime
+def test_user_context_overrides_the_built_in_one():
+    result = machine([("PICK", M, "Mas", {"done": "DONE"}, {})], context={"save_sm_state": True}).run()
+    assert result.userdata["made"] == [True, "ctx", "PICK"]
+
+
+@needs_runtime
+def test_positional_only_parameters_are_filled_too():
+    assert machine([("P", M, "PositionalOnly", {"done": "DONE"}, {})]).run().userdata["made"] == "P"
+
+
+@needs_runtime
+def test_cli_context_option(tmp_path):
+    text = spec_text("ctx", [("GO", M, "NeedsRobot", {"done": "DONE"}, {})], ["DONE"])
+    result = run_cli(tmp_path, text, "--context", "robot=frank", "--context", "speed=2", "--events", "-")
+    assert result.exit_code == 0, result.stderr
+    last = json.loads(result.stdout.splitlines()[-1])
+    assert last["userdata"]["made"] == ["frank", 2]
+    bad = run_cli(tmp_path, text, "--context", "robot")
+    assert bad.exit_code == 2 and "NAME=VALUE" in bad.stderr
+
+
+# -- the experiment server -----------------------------------------------------------------------
+
+@needs_runtime
+def test_experiment_server_sees_a_preemption_request_at_once():
+    from smdl.runtime import ExperimentServer
+
+    server = ExperimentServer()
+    assert not server.is_preempt_requested()
+    for call in (server.set_succeeded, server.set_aborted, server.set_preempted):
+        call()
+
+
+class Weird:
+    __slots__ = ("left", "right")
+
+    def __init__(self):
+        self.left, self.right = self, b"\xff"
+
+
+class BadRepr:
+    def __repr__(self):
+        raise RuntimeError("no repr")
+
+
+@needs_runtime
+def test_feedback_of_any_shape_becomes_json_and_never_crashes():
+    from smdl.runtime import message_json
+
+    nested: dict = {}
+    cursor = nested
+    for _ in range(50):
+        cursor["deeper"] = {}
+        cursor = cursor["deeper"]
+    for value in (Weird(), BadRepr(), nested, {1: {2, 3}}, [float("nan")], object()):
+        converted = message_json(value)
+        json.dumps(converted, allow_nan=False)  # plain JSON, whatever came in
+    assert message_json(Weird())["left"] != {}  # slots are followed, the cycle is cut
+    assert len(json.dumps(message_json(nested))) < 400  # depth is bounded
+
+
+# -- userdata as SMACH has it --------------------------------------------------------------------
+
+@needs_runtime
+def test_userdata_view_has_the_smach_interface():
+    result = machine([("V", M, "ViewUser", {"done": "DONE"}, {})]).run(userdata={"a": 1})
+    assert result.userdata["report"] == {
+        "keys": ["a"], "has_a": True, "has_z": False, "get": "default", "item": 1, "attribute": 1,
+    }
+    assert result.userdata["b"] == 2
+
+
+@needs_runtime
+def test_undeclared_read_is_an_error_naming_state_and_key():
+    states = [("R", M, "Keys", {"done": "DONE"}, {"inputs": ["a"], "reads": ["a", "b"]})]
+    result = machine(states).run(userdata={"a": 1, "b": 2})
+    assert result.result == "ERROR"
+    assert "state `R`" in result.message and "`b`" in result.message
+
+
+@needs_runtime
+def test_undeclared_write_is_not_visible_to_later_states():
+    states = [
+        ("W", M, "Keys", {"done": "R"}, {"outputs": ["kept"], "writes": {"kept": 1, "dropped": 2}}),
+        ("R", M, "ViewUser", {"done": "DONE"}, {}),
+    ]
+    result = machine(states).run(userdata={"a": 0})
+    assert result.result == "FINISHED"
+    assert result.userdata["report"]["keys"] == ["a", "kept"]
+    assert "dropped" not in result.userdata
+
+
+# -- outcomes checked before the first state runs ------------------------------------------------
+
+@needs_runtime
+def test_outcome_mismatches_are_all_reported_before_anything_runs():
+    from robot_support import conventions
+
+    conventions.Declared.built = 0
+    states = [
+        ("A", M, "Declared", {"done": "B"}, {}),  # `failed` has no transition
+        ("B", M, "Declared", {"done": "DONE", "failed": "FAILED", "oops": "FAILED"}, {}),  # `oops` undeclared
+    ]
+    result = machine(states).run()
+    assert result.result == "ERROR" and result.trace == []
+    assert "state `A`" in result.message and "`failed`" in result.message
+    assert "state `B`" in result.message and "`oops`" in result.message
+    assert conventions.Declared.built == 0
+
+
+@needs_runtime
+def test_instance_outcomes_are_checked_before_running_when_construction_is_eager():
+    states = [("K", M, "Keys", {"done": "DONE", "other": "FAILED"}, {})]
+    result = machine(states, construct="eager").run()
+    assert result.result == "ERROR" and result.trace == []
+    assert "state `K`" in result.message and "`other`" in result.message
+
+
+# -- preemption that follows the transitions -----------------------------------------------------
+
+def preempt_soon(target: Machine) -> None:
+    threading.Timer(0.05, target.request_preempt).start()
+
+
+@needs_runtime
+def test_preempt_follow_takes_the_preempted_outcome_through_the_transitions():
+    states = [("LONG", M, "Preemptible", {"done": "DONE", "preempted": "STOPPED"}, {})]
+    ending = machine(states, outcomes=("DONE", "STOPPED"))
+    preempt_soon(ending)
+    assert ending.run().result == "PREEMPTED"  # the default
+    following = machine(states, outcomes=("DONE", "STOPPED"), preempt="follow")
+    preempt_soon(following)
+    result = following.run()
+    assert (result.result, result.outcome) == ("FAILED", "STOPPED")
+
+
+@needs_runtime
+def test_cli_preempt_option_is_checked(tmp_path):
+    text = spec_text("p", [("A", M, "Mas", {"done": "DONE"}, {})], ["DONE"])
+    assert run_cli(tmp_path, text, "--preempt", "follow").exit_code == 0
+    assert run_cli(tmp_path, text, "--preempt", "sometimes").exit_code == 2
+
+
+# -- construction --------------------------------------------------------------------------------
+
+@needs_runtime
+def test_eager_construction_builds_every_state_before_the_first_runs():
+    states = [("A", M, "Mas", {"done": "B"}, {}), ("B", M, "FailsToBuild", {"done": "DONE"}, {})]
+    lazy = machine(states).run()
+    assert lazy.result == "ERROR" and lazy.trace == ["A", "B"]
+    eager = machine(states, construct="eager").run()
+    assert eager.result == "ERROR" and eager.trace == []
+    assert "state `B`" in eager.message and "no gripper" in eager.message
+
+
+# -- legacy specs --------------------------------------------------------------------------------
+
+NO_INITIAL = """\
+sm_id = "legacy"
+states = ["A", "B", "GHOST"]
+outcomes = ["DONE"]
+[state_descriptions.A]
+state_module_name = "robot_support.conventions"
+state_class_name = "Mas"
+transitions = {done = "B"}
+[state_descriptions.B]
+state_module_name = "robot_support.conventions"
+state_class_name = "Mas"
+transitions = {done = "DONE"}
+"""
+
+
+@needs_runtime
+def test_legacy_runs_a_spec_without_initial_state_from_its_first_description(tmp_path):
+    assert run_cli(tmp_path, NO_INITIAL).exit_code == 2
+    result = run_cli(tmp_path, NO_INITIAL, "--legacy", "--events", "-")
+    assert result.exit_code == 0, result.stderr
+    entered = [json.loads(line)["state"] for line in result.stdout.splitlines()
+               if json.loads(line)["event"] == "state_entered"]
+    assert entered == ["A", "B"]
+    assert "warning" in result.stderr and "`A`" in result.stderr  # each deviation is said
+
+
+@needs_runtime
+def test_legacy_listed_but_undescribed_state_fails_only_when_reached(tmp_path):
+    text = NO_INITIAL.replace('transitions = {done = "DONE"}', 'transitions = {done = "GHOST"}')
+    result = run_cli(tmp_path, text, "--legacy")
+    assert result.exit_code == 3
+    assert "`GHOST`" in result.stderr
+
+
+@needs_runtime
+def test_legacy_several_initial_states_take_the_first_marked(tmp_path):
+    text = NO_INITIAL.replace('transitions = {done = "B"}', 'transitions = {done = "B"}\ninitial_state = false')
+    text = text.replace('[state_descriptions.B]\n', '[state_descriptions.B]\ninitial_state = true\n')
+    text = text.replace('states = ["A", "B", "GHOST"]', 'states = ["A", "B"]')
+    text += '[state_descriptions.C]\nstate_module_name = "robot_support.conventions"\n'
+    text += 'state_class_name = "Mas"\ninitial_state = true\ntransitions = {done = "DONE"}\n'
+    text = text.replace('states = ["A", "B"]', 'states = ["A", "B", "C"]')
+    result = run_cli(tmp_path, text, "--legacy", "--events", "-")
+    assert result.exit_code == 0, result.stderr
+    first = [json.loads(line) for line in result.stdout.splitlines()][1]
+    assert first["event"] == "state_entered" and first["state"] == "B"
+
