@@ -120,7 +120,8 @@ def test_json_document_shape():
     by_path = {f["path"]: f["diagnostics"] for f in document["files"]}
     assert by_path[POSTER] == []
     diagnostic = by_path[UNDEFINED][0]
-    assert set(diagnostic) == {"code", "severity", "message", "line", "column", "end_line", "end_column", "key"}
+    assert set(diagnostic) == {"code", "severity", "message", "line", "column", "end_line", "end_column", "key", "related"}
+    assert diagnostic["related"] == []
     assert diagnostic["key"] == "state_descriptions.UNDOCK.transitions.done"
     assert (diagnostic["line"], diagnostic["column"], diagnostic["end_line"], diagnostic["end_column"]) == (16, 24, 16, 33)
     assert document["summary"]["errors"] == 1
@@ -227,3 +228,14 @@ def test_schema_command_prints_the_shipped_schema():
 
     result = invoke("schema")
     assert json.loads(result.stdout) == json.loads(schema_path().read_text())
+
+
+def test_every_option_has_help():
+    for command in (["rules"], ["validate"], ["schema"]):
+        help_text = invoke(*command, "--help").stdout
+        assert "-h, --help" in help_text
+    rules_help = " ".join(invoke("rules", "--help").stdout.split())
+    assert "json: the same as a list of objects" in rules_help
+    validate_help = " ".join(invoke("validate", "--help").stdout.split())
+    assert "--specs-only" in validate_help and "always reported" in validate_help
+    assert "130 interrupted" in validate_help
