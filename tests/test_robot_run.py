@@ -19,29 +19,25 @@ from robot_support.fixtures import SPECS, require_corpus, robot_env, robot_paths
 
 from smdl.cli import cli
 
-needs_runtime = pytest.mark.xfail(strict=True, reason="needs runtime work")
-
 
 def path_options() -> list[str]:
     return [option for folder in robot_paths() for option in ("--path", folder)]
 
 
-def run_in_process(spec: Path, *options: str, **session):
+def run_in_process(spec: Path, folder: Path, *options: str, **session):
     """``smdl run`` through click, inside a fresh fake world; (result, events, world)."""
     require_corpus()
+    events = folder / "events.jsonl"
     with ros_session(**session) as world:
-        runner = CliRunner()
-        with runner.isolated_filesystem():
-            result = runner.invoke(
-                cli, ["run", str(spec), *path_options(), "--events", "events.jsonl", *options],
-                catch_exceptions=False,
-            )
-            events = [json.loads(line) for line in Path("events.jsonl").read_text(encoding="utf-8").splitlines()]
-        return result, events, world
+        result = CliRunner().invoke(
+            cli, ["run", str(spec), *path_options(), "--events", str(events), *options], catch_exceptions=False,
+        )
+    return result, [json.loads(line) for line in events.read_text(encoding="utf-8").splitlines()], world
 
 
 def entered(events) -> list[str]:
-    return [event["state"] for event in events if event["event"] == "state_entered"]
+    """The states that ran, in order (each step is one `transition` event)."""
+    return [event["state"] for event in events if event["event"] == "transition"]
 
 
 def finished(events) -> dict:
@@ -59,9 +55,8 @@ def feedback_states(events, state: str) -> list[str]:
     return seen
 
 
-@needs_runtime
-def test_dock_reaches_done():
-    result, events, world = run_in_process(SPECS / "dock.toml")
+def test_dock_reaches_done(tmp_path):
+    result, events, world = run_in_process(SPECS / "dock.toml", tmp_path)
     assert result.exit_code == 0, result.stderr
     assert "dock: FINISHED with outcome `DONE`" in result.stderr
     assert entered(events) == ["DOCK"]
@@ -71,18 +66,16 @@ def test_dock_reaches_done():
         "/collect_cart", "BRSU_C_L0_C11", "56")
 
 
-@needs_runtime
-def test_linear_motion_reaches_done():
-    result, events, world = run_in_process(SPECS / "linear_motion.toml")
+def test_linear_motion_reaches_done(tmp_path):
+    result, events, world = run_in_process(SPECS / "linear_motion.toml", tmp_path)
     assert result.exit_code == 0, result.stderr
     assert entered(events) == ["GO_FORWARD", "GO_RIGHT", "GO_BACKWARD", "GO_LEFT"]
     moving = [(t.linear.x, t.linear.y) for t in world.bus.messages("/ropod/cmd_vel") if t.linear.x or t.linear.y]
     assert sorted(set(moving)) == [(-0.2, 0.0), (0.0, -0.2), (0.0, 0.2), (0.2, 0.0)]
 
 
-@needs_runtime
-def test_elevator_navigation_reaches_done():
-    result, events, world = run_in_process(SPECS / "elevator_navigation.toml")
+def test_elevator_navigation_reaches_done(tmp_path):
+    result, events, world = run_in_process(SPECS / "elevator_navigation.toml", tmp_path)
     assert result.exit_code == 0, result.stderr
     assert entered(events) == ["ENTER_ELEVATOR", "RIDE_ELEVATOR", "EXIT_ELEVATOR"]
     kinds = [goal.action.type for _, _, goal in world.robot.goals]
@@ -90,9 +83,8 @@ def test_elevator_navigation_reaches_done():
     assert world.robot.goals[0][2].action.elevator.elevator_id == 121
 
 
-@needs_runtime
-def test_area_navigation_reaches_done_with_userdata_between_the_states():
-    result, events, world = run_in_process(SPECS / "area_navigation.toml")
+def test_area_navigation_reaches_done_with_userdata_between_the_states(tmp_path):
+    result, events, world = run_in_process(SPECS / "area_navigation.toml", tmp_path)
     assert result.exit_code == 0, result.stderr
     assert entered(events) == ["GET_PATH_PLAN", "GO_TO"]
     (server, _, goal), = world.robot.goals
@@ -101,14 +93,12 @@ def test_area_navigation_reaches_done_with_userdata_between_the_states():
     assert finished(events)["userdata"]["area_floor"] == 0
 
 
-@needs_runtime
-def test_a_failing_robot_ends_dock_with_failed():
-    result, events, _ = run_in_process(SPECS / "dock.toml", "--set", "DOCK.timeout_s=5", fail=["DOCK"])
+def test_a_failing_robot_ends_dock_with_failed(tmp_path):
+    result, events, _ = run_in_process(SPECS / "dock.toml", tmp_path, "--set", "DOCK.timeout_s=5", fail=["DOCK"])
     assert result.exit_code == 1
     assert finished(events)["outcome"] == "FAILED"
 
 
-@needs_runtime
 def test_dock_as_a_subprocess_with_only_path_options(tmp_path):
     require_corpus()
     events = tmp_path / "events.jsonl"
@@ -120,7 +110,6 @@ def test_dock_as_a_subprocess_with_only_path_options(tmp_path):
     assert finished([json.loads(line) for line in events.read_text().splitlines()])["outcome"] == "DONE"
 
 
-@needs_runtime
 def test_ctrl_c_stops_a_ropod_dock_within_a_second(tmp_path):
     require_corpus()
     events = tmp_path / "events.jsonl"
@@ -150,7 +139,6 @@ def test_ctrl_c_stops_a_ropod_dock_within_a_second(tmp_path):
     assert last["result"] == "PREEMPTED" and last["state"] == "DOCK"
 
 
-@needs_runtime
 def test_request_preempt_reaches_a_dock_through_its_experiment_server():
     require_corpus()
     import smdl
@@ -207,7 +195,7 @@ def test_mas_pick_and_place_with_the_real_behaviours(tmp_path):
     pytest.importorskip("numpy", reason="the mas picking behaviour imports numpy")
     spec = tmp_path / "pick_and_place.toml"
     spec.write_text(PICK_AND_PLACE, encoding="utf-8")
-    result, events, world = run_in_process(spec, fail=["place"])
+    result, events, world = run_in_process(spec, tmp_path, fail=["place"])
     assert entered(events) == ["GO_TO_TABLE", "PERCEIVE_TABLE", "PICK_OBJECT"] + ["PLACE_OBJECT"] * 4
     assert finished(events)["outcome"] == "FAILED"
     assert finished(events)["userdata"]["grasped_object"] == "cup"
@@ -215,7 +203,6 @@ def test_mas_pick_and_place_with_the_real_behaviours(tmp_path):
     assert result.exit_code == 0  # FAILED is the machine's only outcome, so it counts as success
 
 
-@needs_runtime
 def test_mas_pick_and_place_cycles_until_preempted(tmp_path):
     pytest.importorskip("numpy", reason="the mas picking behaviour imports numpy")
     import smdl
@@ -225,7 +212,7 @@ def test_mas_pick_and_place_cycles_until_preempted(tmp_path):
         places = []
 
         def on_event(event):
-            if event["event"] == "state_entered" and event["state"] == "PLACE_OBJECT":
+            if event["event"] == "transition" and event["target"] == "PLACE_OBJECT":
                 places.append(event)
                 if len(places) == 2:
                     machine.request_preempt()
@@ -234,4 +221,7 @@ def test_mas_pick_and_place_cycles_until_preempted(tmp_path):
         assert result.result == "PREEMPTED"
         assert result.trace == ["GO_TO_TABLE", "PERCEIVE_TABLE", "PICK_OBJECT", "PLACE_OBJECT",
                                 "PERCEIVE_TABLE", "PICK_OBJECT", "PLACE_OBJECT"]
-        assert sorted(world.robot.model.surfaces["table"]) == ["cup", "mug"]  # both picked and put back
+        # the cup (closest) was picked, put back, picked again; the preemption came before placing it again
+        assert (world.robot.model.surfaces["table"], world.robot.model.gripper) == (["mug"], "cup")
+        assert [message.name for message in world.robot.dispatched] == [
+            "move_base", "perceive_plane", "pickup", "place", "perceive_plane", "pickup"]

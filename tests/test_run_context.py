@@ -6,7 +6,6 @@ from __future__ import annotations
 import json
 import threading
 
-import pytest
 from click.testing import CliRunner
 from runtime_support.specs import spec_text
 
@@ -14,7 +13,6 @@ import smdl
 from smdl.cli import cli
 from smdl.runtime import Machine
 
-needs_runtime = pytest.mark.xfail(strict=True, reason="needs runtime work")
 M = "robot_support.conventions"
 
 
@@ -30,7 +28,6 @@ def run_cli(tmp_path, text, *options):
 
 # -- constructor parameters from the run context -------------------------------------------------
 
-@needs_runtime
 def test_ropod_convention_gets_name_and_experiment_server():
     events = []
     result = machine([("DOCK", M, "Ropod", {"done": "DONE"}, {"speed": 2})]).run(on_event=events.append)
@@ -41,13 +38,11 @@ def test_ropod_convention_gets_name_and_experiment_server():
     assert feedback["feedback"] == {"command_name": "DOCK", "state": "FINISHED"}
 
 
-@needs_runtime
 def test_mas_convention_gets_save_sm_state_false_and_its_names():
     result = machine([("PICK", M, "Mas", {"done": "DONE"}, {})]).run()
     assert result.userdata["made"] == [False, "ctx", "PICK"]
 
 
-@needs_runtime
 def test_user_context_fills_named_parameters_and_spec_arguments_win():
     states = [("GO", M, "NeedsRobot", {"done": "DONE"}, {"speed": 0.5})]
     missing = machine(states).run()
@@ -59,18 +54,15 @@ def test_user_context_fills_named_parameters_and_spec_arguments_win():
     assert spec_wins.run().userdata["made"] == ["tiago", 1.0]
 
 
-@needs_runtime
 def test_user_context_overrides_the_built_in_one():
     result = machine([("PICK", M, "Mas", {"done": "DONE"}, {})], context={"save_sm_state": True}).run()
     assert result.userdata["made"] == [True, "ctx", "PICK"]
 
 
-@needs_runtime
 def test_positional_only_parameters_are_filled_too():
     assert machine([("P", M, "PositionalOnly", {"done": "DONE"}, {})]).run().userdata["made"] == "P"
 
 
-@needs_runtime
 def test_cli_context_option(tmp_path):
     text = spec_text("ctx", [("GO", M, "NeedsRobot", {"done": "DONE"}, {})], ["DONE"])
     result = run_cli(tmp_path, text, "--context", "robot=frank", "--context", "speed=2", "--events", "-")
@@ -83,7 +75,6 @@ def test_cli_context_option(tmp_path):
 
 # -- the experiment server -----------------------------------------------------------------------
 
-@needs_runtime
 def test_experiment_server_sees_a_preemption_request_at_once():
     from smdl.runtime import ExperimentServer
 
@@ -105,7 +96,6 @@ class BadRepr:
         raise RuntimeError("no repr")
 
 
-@needs_runtime
 def test_feedback_of_any_shape_becomes_json_and_never_crashes():
     from smdl.runtime import message_json
 
@@ -123,7 +113,6 @@ def test_feedback_of_any_shape_becomes_json_and_never_crashes():
 
 # -- userdata as SMACH has it --------------------------------------------------------------------
 
-@needs_runtime
 def test_userdata_view_has_the_smach_interface():
     result = machine([("V", M, "ViewUser", {"done": "DONE"}, {})]).run(userdata={"a": 1})
     assert result.userdata["report"] == {
@@ -132,7 +121,6 @@ def test_userdata_view_has_the_smach_interface():
     assert result.userdata["b"] == 2
 
 
-@needs_runtime
 def test_undeclared_read_is_an_error_naming_state_and_key():
     states = [("R", M, "Keys", {"done": "DONE"}, {"inputs": ["a"], "reads": ["a", "b"]})]
     result = machine(states).run(userdata={"a": 1, "b": 2})
@@ -140,7 +128,6 @@ def test_undeclared_read_is_an_error_naming_state_and_key():
     assert "state `R`" in result.message and "`b`" in result.message
 
 
-@needs_runtime
 def test_undeclared_write_is_not_visible_to_later_states():
     states = [
         ("W", M, "Keys", {"done": "R"}, {"outputs": ["kept"], "writes": {"kept": 1, "dropped": 2}}),
@@ -154,7 +141,6 @@ def test_undeclared_write_is_not_visible_to_later_states():
 
 # -- outcomes checked before the first state runs ------------------------------------------------
 
-@needs_runtime
 def test_outcome_mismatches_are_all_reported_before_anything_runs():
     from robot_support import conventions
 
@@ -170,7 +156,6 @@ def test_outcome_mismatches_are_all_reported_before_anything_runs():
     assert conventions.Declared.built == 0
 
 
-@needs_runtime
 def test_instance_outcomes_are_checked_before_running_when_construction_is_eager():
     states = [("K", M, "Keys", {"done": "DONE", "other": "FAILED"}, {})]
     result = machine(states, construct="eager").run()
@@ -184,7 +169,6 @@ def preempt_soon(target: Machine) -> None:
     threading.Timer(0.05, target.request_preempt).start()
 
 
-@needs_runtime
 def test_preempt_follow_takes_the_preempted_outcome_through_the_transitions():
     states = [("LONG", M, "Preemptible", {"done": "DONE", "preempted": "STOPPED"}, {})]
     ending = machine(states, outcomes=("DONE", "STOPPED"))
@@ -196,7 +180,6 @@ def test_preempt_follow_takes_the_preempted_outcome_through_the_transitions():
     assert (result.result, result.outcome) == ("FAILED", "STOPPED")
 
 
-@needs_runtime
 def test_cli_preempt_option_is_checked(tmp_path):
     text = spec_text("p", [("A", M, "Mas", {"done": "DONE"}, {})], ["DONE"])
     assert run_cli(tmp_path, text, "--preempt", "follow").exit_code == 0
@@ -205,7 +188,6 @@ def test_cli_preempt_option_is_checked(tmp_path):
 
 # -- construction --------------------------------------------------------------------------------
 
-@needs_runtime
 def test_eager_construction_builds_every_state_before_the_first_runs():
     states = [("A", M, "Mas", {"done": "B"}, {}), ("B", M, "FailsToBuild", {"done": "DONE"}, {})]
     lazy = machine(states).run()
@@ -232,18 +214,16 @@ transitions = {done = "DONE"}
 """
 
 
-@needs_runtime
 def test_legacy_runs_a_spec_without_initial_state_from_its_first_description(tmp_path):
     assert run_cli(tmp_path, NO_INITIAL).exit_code == 2
     result = run_cli(tmp_path, NO_INITIAL, "--legacy", "--events", "-")
     assert result.exit_code == 0, result.stderr
-    entered = [json.loads(line)["state"] for line in result.stdout.splitlines()
-               if json.loads(line)["event"] == "state_entered"]
-    assert entered == ["A", "B"]
+    stepped = [json.loads(line)["state"] for line in result.stdout.splitlines()
+               if json.loads(line)["event"] == "transition"]
+    assert stepped == ["A", "B"]
     assert "warning" in result.stderr and "`A`" in result.stderr  # each deviation is said
 
 
-@needs_runtime
 def test_legacy_listed_but_undescribed_state_fails_only_when_reached(tmp_path):
     text = NO_INITIAL.replace('transitions = {done = "DONE"}', 'transitions = {done = "GHOST"}')
     result = run_cli(tmp_path, text, "--legacy")
@@ -251,7 +231,6 @@ def test_legacy_listed_but_undescribed_state_fails_only_when_reached(tmp_path):
     assert "`GHOST`" in result.stderr
 
 
-@needs_runtime
 def test_legacy_several_initial_states_take_the_first_marked(tmp_path):
     text = NO_INITIAL.replace('transitions = {done = "B"}', 'transitions = {done = "B"}\ninitial_state = false')
     text = text.replace('[state_descriptions.B]\n', '[state_descriptions.B]\ninitial_state = true\n')
@@ -262,5 +241,5 @@ def test_legacy_several_initial_states_take_the_first_marked(tmp_path):
     result = run_cli(tmp_path, text, "--legacy", "--events", "-")
     assert result.exit_code == 0, result.stderr
     first = [json.loads(line) for line in result.stdout.splitlines()][1]
-    assert first["event"] == "state_entered" and first["state"] == "B"
+    assert first["event"] == "transition" and first["state"] == "B"
 

@@ -9,11 +9,12 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from smdl.runtime.conventions import construction_problem, constructor_call, run_context
+import smdl
 from smdl.runtime.declared import class_outcomes, instance_outcomes, outcome_problems
-from smdl.runtime.engine import Userdata
 from smdl.runtime.experiment import ExperimentServer, message_json
 from smdl.runtime.keyed import KeyedView, UndeclaredKeyError, declared_keys
+from smdl.runtime.loading import construction_problem, constructor_call, run_context
+from smdl.runtime.table import Userdata
 
 SERVER = object()
 CONTEXT = run_context("sm", "DOCK", SERVER)
@@ -210,20 +211,29 @@ def test_declared_keys_only_for_objects_that_declare():
     assert declared_keys(Smach(inputs=["a"])) == (frozenset({"a"}), frozenset())
 
 
-class ClassDeclared:
+class ClassDeclared(smdl.State):
     outcomes = ("done", "failed")
 
 
-class EmptyDeclared:
-    outcomes = ()
+class EmptyDeclared(smdl.State):
+    pass
+
+
+class ListNamedOutcomes:
+    """Not a declaration: a scripted fake's list of what to return."""
+
+    outcomes = ["done", "done"]
 
 
 def test_declared_outcomes():
     assert class_outcomes(ClassDeclared) == ("done", "failed")
     assert class_outcomes(EmptyDeclared) is None  # smdl.State's default: nothing declared
     assert class_outcomes(Smach) is None  # per instance
+    assert class_outcomes(ListNamedOutcomes) is None
     assert instance_outcomes(Smach(outcomes={"b", "a"})) == ("a", "b")
     assert instance_outcomes(ClassDeclared()) == ("done", "failed")
+    assert instance_outcomes(ClassDeclared(outcomes=["x"])) == ("x",)
+    assert instance_outcomes(ListNamedOutcomes()) is None
     assert instance_outcomes(object()) is None
 
 

@@ -23,8 +23,22 @@ from smdl.cli import CONTEXT
 @click.option("--success", multiple=True, metavar="OUTCOME",
               help="An outcome that counts as success (repeatable; default: the spec's `success_outcomes`, "
                    "else DONE when declared, else every outcome).")
+@click.option("--context", "context", multiple=True, metavar="NAME=VALUE",
+              help="A run-context entry: constructor parameters named NAME get VALUE (JSON, else a string; "
+                   "repeatable). The spec's arguments win over it.")
+@click.option("--construct", type=click.Choice(["lazy", "eager"]), default="lazy", show_default=True,
+              help="Build each state on its first entry, or every state before the first runs.")
+@click.option("--preempt", type=click.Choice(["end", "follow"]), default="end", show_default=True,
+              help="On preemption end the run as PREEMPTED, or follow the preempted state's outcome "
+                   "through the transitions (as SMACH does).")
+@click.option("--ignore-userdata-keys", is_flag=True,
+              help="Give every state the whole userdata, even those that declare input and output keys.")
+@click.option("--legacy", is_flag=True,
+              help="Run a spec the original loaders accepted: no initial state, several initial states and "
+                   "listed but undescribed states are forgiven, each with a warning.")
 @click.option("-q", "--quiet", is_flag=True, help="No live progress and no summary line.")
-def run(spec, paths, userdata, assignments, events, success, quiet):
+def run(spec, paths, userdata, assignments, events, success, context, construct, preempt, ignore_userdata_keys,
+        legacy, quiet):
     """Run the machine in SPEC.
 
     A spec with errors is not run: its diagnostics are printed (exit 2). On a terminal
@@ -40,16 +54,17 @@ def run(spec, paths, userdata, assignments, events, success, quiet):
     from smdl.runtime.loop import run_machine
     from smdl.runtime.machine import Machine
 
-    machine = Machine(load_valid_spec(spec))
+    machine = Machine(load_legacy_spec(spec, quiet) if legacy else load_valid_spec(spec))
     folder = os.path.dirname(os.path.abspath(spec))
     options = RunOptions(
         userdata=userdata, assignments=assignments, events=events, success=success, quiet=quiet,
-        paths=[*paths, folder], protect=[spec],
+        paths=[*paths, folder], protect=[spec], context=context, construct=construct, preempt=preempt,
+        check_keys=not ignore_userdata_keys,
     )
     code = drive(
         machine.table,
-        lambda table, board, on_event, chosen: run_machine(
-            table, board, on_event, chosen, machine.states, machine.preemption
+        lambda table, board, on_event, chosen, settings: run_machine(
+            table, board, on_event, chosen, machine.states, machine.preemption, settings
         ),
         machine.preemption,
         options,
@@ -57,3 +72,24 @@ def run(spec, paths, userdata, assignments, events, success, quiet):
         stderr=sys.stderr,
     )
     sys.exit(code)
+
+
+def load_legacy_spec(path: str, quiet: bool):
+    """The spec of ``path`` under the original loaders' rules (``--legacy``), or print why not and exit 2."""
+    from smdl import exit_codes
+    from smdl.cli.common import print_diagnostics, validate_spec
+    from smdl.legacy_run import FORGIVEN, legacy_spec
+
+    result = validate_spec(path)
+    spec, warnings, errors = legacy_spec(result)
+    if spec is None:
+        print_diagnostics(result)
+        click.echo(f"smdl: {path} has errors that --legacy does not forgive; fix them first", err=True)
+        sys.exit(exit_codes.USAGE)
+    if not quiet:
+        for warning in warnings:
+            click.echo(f"smdl: warning: {warning}", err=True)
+    result.diagnostics = [d for d in result.diagnostics if d.code not in FORGIVEN]
+    if result.diagnostics and not quiet:
+        print_diagnostics(result)
+    return spec

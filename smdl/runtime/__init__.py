@@ -10,10 +10,12 @@ See ``docs/runtime.md``.
 
 from smdl.runtime.errors import SpecError
 from smdl.runtime.events import EventWriter, event_json
+from smdl.runtime.experiment import ExperimentServer, message_json
+from smdl.runtime.keyed import UndeclaredKeyError
 from smdl.runtime.loading import constructor_arguments
 from smdl.runtime.machine import Machine, load, loads, table_of
 from smdl.runtime.state import State
-from smdl.runtime.table import ERROR, FAILED, FINISHED, PREEMPTED, Result, Userdata
+from smdl.runtime.table import ERROR, FAILED, FINISHED, PREEMPTED, Result, Settings, Userdata
 
 __all__ = [
     "ERROR",
@@ -21,14 +23,18 @@ __all__ = [
     "FINISHED",
     "PREEMPTED",
     "EventWriter",
+    "ExperimentServer",
     "Machine",
     "Result",
+    "Settings",
     "SpecError",
     "State",
+    "UndeclaredKeyError",
     "Userdata",
     "constructor_arguments",
     "event_json",
     "load",
     "loads",
+    "message_json",
     "table_of",
 ]

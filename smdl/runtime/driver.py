@@ -15,11 +15,11 @@ from typing import Any
 from smdl.exit_codes import FINDINGS, INTERRUPTED, OK, RUN_ERROR, USAGE
 from smdl.fileio import same_file
 from smdl.runtime.events import EventWriter, OnEvent, fan_out
-from smdl.runtime.table import FAILED, FINISHED, PREEMPTED, Preemption, Result, Table, check_success
+from smdl.runtime.table import FAILED, FINISHED, PREEMPTED, Preemption, Result, Settings, Table, check_success
 from smdl.runtime.terminal import CtrlC, Progress, is_terminal
 from smdl.runtime.text import describe
 
-Runner = Callable[[Table, Any, OnEvent, Sequence[str] | None], Result]
+Runner = Callable[[Table, Any, OnEvent, Sequence[str] | None, Settings], Result]
 
 
 class RunOptions:
@@ -28,7 +28,8 @@ class RunOptions:
     ``protect`` names files the events must never overwrite (the spec, the executor).
     """
 
-    __slots__ = ("assignments", "events", "paths", "protect", "quiet", "success", "userdata")
+    __slots__ = ("assignments", "check_keys", "construct", "context", "events", "paths", "preempt", "protect",
+                 "quiet", "success", "userdata")
 
     def __init__(
         self,
@@ -39,6 +40,10 @@ class RunOptions:
         quiet: bool = False,
         paths: Sequence[str] = (),
         protect: Sequence[str] = (),
+        context: Sequence[str] = (),
+        construct: str = "lazy",
+        preempt: str = "end",
+        check_keys: bool = True,
     ) -> None:
         self.userdata = userdata
         self.assignments = tuple(assignments)
@@ -47,6 +52,10 @@ class RunOptions:
         self.quiet = quiet
         self.paths = tuple(paths)
         self.protect = tuple(protect)
+        self.context = tuple(context)
+        self.construct = construct
+        self.preempt = preempt
+        self.check_keys = check_keys
 
 
 class UsageProblem(Exception):
@@ -95,6 +104,22 @@ def parse_assignments(items: Iterable[str], states: Iterable[str]) -> dict[str, 
     return overrides
 
 
+def parse_context(items: Iterable[str]) -> dict[str, Any]:
+    """``--context NAME=VALUE`` options; VALUE is JSON when it parses, else a string."""
+    context: dict[str, Any] = {}
+    for item in items:
+        name, equals, raw = item.partition("=")
+        if not equals or not name.isidentifier():
+            raise UsageProblem(f"--context {item!r}: expected NAME=VALUE, NAME a Python identifier")
+        try:
+            context[name] = _json(raw, f"--context {name}")
+        except json.JSONDecodeError:
+            context[name] = raw
+        except ValueError as exc:  # an int with too many digits
+            raise UsageProblem(f"--context {name}: {exc}") from None
+    return context
+
+
 def exit_code(result: Result) -> int:
     """0 a success outcome, 1 another outcome, 3 an error, 130 preempted."""
     return {FINISHED: OK, FAILED: FINDINGS, PREEMPTED: INTERRUPTED}.get(result.result, RUN_ERROR)
@@ -111,14 +136,16 @@ def summary_line(table: Table, result: Result) -> str:
     return head
 
 
-def _prepare(table: Table, options: RunOptions) -> tuple[Table, dict[str, Any], tuple[str, ...] | None]:
+def _prepare(table: Table, options: RunOptions) -> tuple[Table, dict[str, Any], tuple[str, ...] | None, Settings]:
     board = parse_userdata(options.userdata)
     overrides = parse_assignments(options.assignments, table.plan)
+    context = parse_context(options.context)
     try:
         chosen = check_success(options.success, table.outcomes) if options.success else None
+        settings = Settings(context, options.construct, options.preempt, options.check_keys)
     except ValueError as exc:
         raise UsageProblem(str(exc)) from None
-    return (table.with_arguments(overrides) if overrides else table), board, chosen
+    return (table.with_arguments(overrides) if overrides else table), board, chosen, settings
 
 
 def _open_events(target: str | None, protect: Sequence[str], stdout: Any) -> tuple[Any, OnEvent]:
@@ -164,7 +191,7 @@ def drive(
     out = stdout if stdout is not None else sys.stdout
     err = stderr if stderr is not None else sys.stderr
     try:
-        table, board, chosen = _prepare(table, options)
+        table, board, chosen, settings = _prepare(table, options)
         handle, writer = _open_events(options.events, options.protect, out)
     except UsageProblem as exc:
         err.write(f"smdl: {exc}\n")
@@ -177,7 +204,7 @@ def drive(
     problem: str | None = None
     try:
         with CtrlC(preemption, err):
-            result = runner(table, board, fan_out(writer, progress), chosen)
+            result = runner(table, board, fan_out(writer, progress), chosen, settings)
     except KeyboardInterrupt:
         result = None
     except OSError as exc:  # the events file (or the terminal) became unwritable during the run
@@ -222,6 +249,15 @@ def argument_parser(prog: str | None, description: str) -> argparse.ArgumentPars
     )
     parser.add_argument("--path", dest="paths", metavar="DIR", action="append", default=[],
                         help="add DIR to the Python path to find state modules (repeatable)")
+    parser.add_argument("--context", metavar="NAME=VALUE", action="append", default=[],
+                        help="a run-context entry: constructor parameters NAME get VALUE (JSON, else a string); "
+                             "repeatable")
+    parser.add_argument("--construct", choices=Settings.CONSTRUCT, default="lazy",
+                        help="build each state on its first entry (lazy) or all before the first runs (eager)")
+    parser.add_argument("--preempt", choices=Settings.PREEMPT, default="end",
+                        help="on preemption end the run (end) or follow the state's outcome (follow, as SMACH)")
+    parser.add_argument("--ignore-userdata-keys", action="store_true",
+                        help="give every state the whole userdata, even those that declare their keys")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress and no summary line")
     return parser
 
@@ -231,4 +267,6 @@ def run_options(namespace: argparse.Namespace, protect: Sequence[str] = ()) -> R
     return RunOptions(
         userdata=namespace.userdata, assignments=namespace.assignments, events=namespace.events,
         success=namespace.success, quiet=namespace.quiet, paths=namespace.paths, protect=protect,
+        context=namespace.context, construct=namespace.construct, preempt=namespace.preempt,
+        check_keys=not namespace.ignore_userdata_keys,
     )

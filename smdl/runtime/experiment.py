@@ -3,14 +3,15 @@
 The commands poll ``is_preempt_requested()`` in their waiting loops and send progress
 with ``publish_feedback(msg)``; the rest is the SimpleActionServer interface they could
 call. Feedback becomes a monitoring event, the message turned into JSON as far as it goes.
+Standard library only: generated executors embed this module.
 """
 
 import math
 from collections.abc import Callable, Mapping
 from typing import Any
 
-MAX_DEPTH = 8
-MAX_ITEMS = 200
+FEEDBACK_DEPTH = 8
+FEEDBACK_ITEMS = 200
 
 
 class ExperimentServer:
@@ -53,18 +54,26 @@ class ExperimentServer:
         self._end("PREEMPTED", result, text)
 
 
-def message_json(value: Any, depth: int = MAX_DEPTH) -> Any:
+def message_type(value: Any) -> str:
+    """A message's type name: ROS's ``pkg/Name`` where the class has one, else the class name."""
+    kind = getattr(type(value), "_type", None)
+    return kind if type(kind) is str else type(value).__qualname__
+
+
+def message_json(value: Any, depth: int = FEEDBACK_DEPTH) -> Any:
     """``value`` as plain JSON data: mappings, sequences, slots and attributes followed to ``depth``.
 
     Never raises: what cannot be followed (a cycle, too deep, no attributes) becomes a short
     text; non-finite floats and bytes become text too.
     """
-    return _convert(value, depth, set())
+    return _feedback_value(value, depth, set())
 
 
-def _convert(value: Any, depth: int, path: set) -> Any:
-    if value is None or isinstance(value, (bool, int, str)):
+def _feedback_value(value: Any, depth: int, path: set) -> Any:
+    if value is None or isinstance(value, (bool, int)):
         return value
+    if isinstance(value, str):
+        return str.__str__(value)
     if isinstance(value, float):
         return value if math.isfinite(value) else repr(value)
     if isinstance(value, (bytes, bytearray)):
@@ -75,19 +84,19 @@ def _convert(value: Any, depth: int, path: set) -> Any:
         return f"<{type(value).__name__}>"
     path = path | {id(value)}
     if isinstance(value, Mapping):
-        items = list(value.items())[:MAX_ITEMS]
-        return {str(key): _convert(item, depth - 1, path) for key, item in items}
+        items = list(value.items())[:FEEDBACK_ITEMS]
+        return {str(key): _feedback_value(item, depth - 1, path) for key, item in items}
     if isinstance(value, (list, tuple)):
-        return [_convert(item, depth - 1, path) for item in value[:MAX_ITEMS]]
+        return [_feedback_value(item, depth - 1, path) for item in value[:FEEDBACK_ITEMS]]
     if isinstance(value, (set, frozenset)):
-        return sorted((_convert(item, depth - 1, path) for item in list(value)[:MAX_ITEMS]), key=repr)
-    fields = _fields(value)
+        return sorted((_feedback_value(item, depth - 1, path) for item in list(value)[:FEEDBACK_ITEMS]), key=repr)
+    fields = _message_fields(value)
     if fields is not None:
-        return {name: _convert(item, depth - 1, path) for name, item in fields}
-    return _text(value)
+        return {name: _feedback_value(item, depth - 1, path) for name, item in fields}
+    return _short_repr(value)
 
 
-def _fields(value: Any) -> list[tuple[str, Any]] | None:
+def _message_fields(value: Any) -> list[tuple[str, Any]] | None:
     """Public slots (ROS messages) or instance attributes; None for an object with neither."""
     names: list[str] = []
     for klass in type(value).__mro__:
@@ -101,15 +110,15 @@ def _fields(value: Any) -> list[tuple[str, Any]] | None:
     if not public:
         return None
     fields = []
-    for name in public[:MAX_ITEMS]:
+    for name in public[:FEEDBACK_ITEMS]:
         try:
             fields.append((name, getattr(value, name)))
-        except Exception:  # noqa: BLE001 -- an unreadable attribute is left out
+        except Exception:  # noqa: BLE001, S112 -- an unreadable attribute is left out
             continue
     return fields
 
 
-def _text(value: Any) -> str:
+def _short_repr(value: Any) -> str:
     try:
         return repr(value)[:200]
     except Exception:  # noqa: BLE001 -- a repr that raises still gives a name

@@ -3,7 +3,8 @@
 A state object that declares its keys (SMACH's ``get_registered_input_keys()`` and
 ``get_registered_output_keys()``) gets a view of the blackboard: reading a key it does
 not declare as input is an error naming the state and the key; writing a key it does
-not declare as output is dropped, so no other state sees it (as SMACH does).
+not declare as output is dropped, so no other state sees it (as SMACH does). Standard
+library only: generated executors embed this module.
 """
 
 from collections.abc import Callable

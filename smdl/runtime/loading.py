@@ -1,7 +1,8 @@
 """Finding and building the states of a plan: import, look up, check the signature, construct.
 
-Constructor parameters are filled by name from a run context (today ``sm_id`` and
-``state_name``); the spec's arguments go in as keyword arguments. Every fault of user
+Constructor parameters are filled by name from a run context (``name``, ``state_name``,
+``sm_id``, ``experiment_server``, ``save_sm_state`` and the user's entries); the spec's
+arguments go in as keyword arguments and win. Every fault of user
 code (an import that raises, even ``SystemExit``; a module ``__getattr__`` that raises;
 a constructor that raises) becomes a problem or a :class:`StateFault`, never an escaping
 exception. Standard library only: generated executors embed this module.
@@ -13,10 +14,15 @@ import traceback
 from collections.abc import Mapping
 from typing import Any
 
+from smdl.runtime.experiment import ExperimentServer
 from smdl.runtime.table import Plan
 from smdl.runtime.text import describe
 
 _NAMED = (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)
+# The names every run context holds (a user's context may add more or replace these),
+# and those that also go into ``**kwargs``.
+CONTEXT_NAMES = ("name", "state_name", "sm_id", "experiment_server", "save_sm_state")
+KWARGS_NAMES = ("sm_id", "state_name")
 
 
 class StateFault(Exception):
@@ -53,8 +59,15 @@ def _class_problem(module: Any, module_name: str, class_name: str) -> tuple[Any,
     return cls, None
 
 
-def load_classes(plan: Plan, ready: Mapping[str, Any]) -> tuple[dict[str, Any], list[str]]:
-    """Import every state class before any state runs; all problems are reported at once."""
+def load_classes(
+    plan: Plan, ready: Mapping[str, Any], context: Mapping[str, Any] | None = None
+) -> tuple[dict[str, Any], list[str]]:
+    """Import every state class before any state runs; all problems are reported at once.
+
+    Each class's signature is checked against the state's arguments and ``context`` (the
+    run context's names: a parameter neither supplies is a problem).
+    """
+    names = context if context is not None else run_context("", "")
     modules: dict[str, Any] = {}
     classes: dict[str, Any] = {}
     problems: list[str] = []
@@ -65,7 +78,7 @@ def load_classes(plan: Plan, ready: Mapping[str, Any]) -> tuple[dict[str, Any], 
             modules[module_name] = _import(module_name)
         cls, problem = _class_problem(modules[module_name], module_name, class_name)
         if problem is None:
-            mismatch = _arguments_mismatch(cls, arguments)
+            mismatch = construction_problem(cls, arguments, {**names, "name": name, "state_name": name})
             problem = f"`{module_name}.{class_name}` {mismatch}" if mismatch else None
         if problem is not None:
             problems.append(f"state `{name}`: {problem}")
@@ -74,27 +87,84 @@ def load_classes(plan: Plan, ready: Mapping[str, Any]) -> tuple[dict[str, Any], 
     return classes, problems
 
 
-def constructor_kwargs(cls: Any, arguments: Mapping[str, Any], context: Mapping[str, Any]) -> dict[str, Any]:
-    """The spec's arguments plus each ``context`` entry the constructor accepts by name.
+def run_context(sm_id: str, state_name: str, server: Any = None, extra: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """The run context of one state: the built-in names, then the user's entries on top."""
+    context: dict[str, Any] = {
+        "name": state_name,
+        "state_name": state_name,
+        "sm_id": sm_id,
+        "experiment_server": server if server is not None else ExperimentServer(),
+        "save_sm_state": False,
+    }
+    if extra:
+        context.update(extra)
+    return context
 
-    A context entry is given when the constructor has a parameter of that name (or
-    ``**kwargs``) and the arguments do not already hold it: the spec wins.
+
+def constructor_call(cls: Any, arguments: Mapping[str, Any], context: Mapping[str, Any]) -> tuple[list, dict]:
+    """Positional and keyword arguments for ``cls(...)``.
+
+    The spec's ``arguments`` always win; the context fills, by name, the parameters the
+    arguments leave open (positional-only ones positionally), and gives ``**kwargs`` only
+    :data:`KWARGS_NAMES` (the mas classes read ``sm_id`` and ``state_name`` from there).
     """
     kwargs = dict(arguments)
     parameters = _parameters(cls)
     if parameters is None:
-        return kwargs
-    open_ended = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in parameters.values())
-    for key, value in context.items():
-        named = key in parameters and parameters[key].kind in _NAMED
-        if key not in kwargs and (open_ended or named):
-            kwargs[key] = value
-    return kwargs
+        return [], kwargs
+    positional: list = []
+    named = set()
+    open_ended = False
+    for index, parameter in enumerate(parameters.values()):
+        if parameter.kind is inspect.Parameter.VAR_KEYWORD:
+            open_ended = True
+        elif parameter.kind is inspect.Parameter.POSITIONAL_ONLY:
+            if len(positional) < index:
+                continue  # an earlier one could not be filled: these cannot be reached
+            if parameter.name in kwargs:
+                positional.append(kwargs.pop(parameter.name))
+            elif parameter.name in context:
+                positional.append(context[parameter.name])
+        elif parameter.kind in _NAMED:
+            named.add(parameter.name)
+            if parameter.name not in kwargs and parameter.name in context:
+                kwargs[parameter.name] = context[parameter.name]
+    if open_ended:
+        for key in KWARGS_NAMES:
+            if key not in kwargs and key not in named and key in context:
+                kwargs[key] = context[key]
+    return positional, kwargs
+
+
+def construction_problem(cls: Any, arguments: Mapping[str, Any], context: Mapping[str, Any]) -> str | None:
+    """Why ``cls`` cannot be built from ``arguments`` and ``context`` (None when it can)."""
+    parameters = _parameters(cls)
+    if parameters is None:
+        return None
+    positional, kwargs = constructor_call(cls, arguments, context)
+    missing = [
+        p.name for index, p in enumerate(parameters.values())
+        if p.default is inspect.Parameter.empty
+        and p.kind not in (inspect.Parameter.VAR_POSITIONAL, inspect.Parameter.VAR_KEYWORD)
+        and p.name not in kwargs
+        and not (p.kind is inspect.Parameter.POSITIONAL_ONLY and index < len(positional))
+    ]
+    if missing:
+        names = ", ".join(f"`{name}`" for name in missing)
+        return f"needs {names}, which neither the spec's arguments nor the run context supply"
+    try:
+        inspect.signature(cls).bind(*positional, **kwargs)
+    except TypeError as exc:
+        return f"cannot take the spec's arguments ({exc})"
+    except Exception:  # noqa: BLE001 -- see _parameters: then nothing can be checked
+        return None
+    return None
 
 
 def constructor_arguments(cls: Any, arguments: Mapping[str, Any], sm_id: str, state_name: str) -> dict[str, Any]:
-    """The state's arguments plus ``sm_id`` and ``state_name`` where the constructor accepts them."""
-    return constructor_kwargs(cls, arguments, {"sm_id": sm_id, "state_name": state_name})
+    """The keyword arguments smdl builds ``cls`` with: the state's arguments, then the run
+    context's names the constructor takes (a fresh :class:`ExperimentServer` among them)."""
+    return constructor_call(cls, arguments, run_context(sm_id, state_name))[1]
 
 
 def _parameters(cls: Any) -> Mapping[str, inspect.Parameter] | None:
@@ -104,39 +174,36 @@ def _parameters(cls: Any) -> Mapping[str, inspect.Parameter] | None:
         return None
 
 
-def _arguments_mismatch(cls: Any, arguments: Mapping[str, Any]) -> str | None:
-    try:
-        signature = inspect.signature(cls)
-    except Exception:  # noqa: BLE001 -- see _parameters: then nothing can be checked
-        return None
-    try:
-        signature.bind(**constructor_arguments(cls, arguments, "", ""))
-    except TypeError as exc:
-        return f"cannot take the spec's arguments ({exc})"
-    return None
-
-
 class Builder:
-    """Builds each state of a plan from its loaded class, on first entry.
+    """Builds each state of a plan from its loaded class, on first entry (or all at once).
 
     The run loop only asks ``build(name)`` for an object with ``execute(userdata)``; what
-    the object is (a user's class, later a nested machine) is decided here. ``context``
-    holds the run-wide values constructor parameters may take by name (``sm_id``; more
-    later), and each state also gets its own ``state_name``.
+    the object is (a user's class, later a nested machine) is decided here. Constructor
+    parameters come from the run context of :func:`run_context`: this run's ``sm_id``
+    and ``experiment_server``, the state's own ``name``, then the user's ``extra`` entries.
     """
 
-    __slots__ = ("classes", "context", "plan")
+    __slots__ = ("classes", "extra", "plan", "server", "sm_id")
 
-    def __init__(self, plan: Plan, classes: Mapping[str, Any], context: Mapping[str, Any]) -> None:
+    def __init__(
+        self, plan: Plan, classes: Mapping[str, Any], sm_id: str, server: Any = None,
+        extra: Mapping[str, Any] | None = None,
+    ) -> None:
         self.plan = plan
         self.classes = classes
-        self.context = dict(context)
+        self.sm_id = sm_id
+        self.server = server if server is not None else ExperimentServer()
+        self.extra = dict(extra or {})
+
+    def context(self, name: str) -> dict[str, Any]:
+        return run_context(self.sm_id, name, self.server, self.extra)
 
     def __call__(self, name: str) -> Any:
         module_name, class_name, arguments = self.plan[name]
         cls = self.classes[name]
         try:
-            return cls(**constructor_kwargs(cls, arguments, {**self.context, "state_name": name}))
+            positional, kwargs = constructor_call(cls, arguments, self.context(name))
+            return cls(*positional, **kwargs)
         except KeyboardInterrupt:
             raise
         except BaseException as exc:  # noqa: BLE001 -- a state's fault ends the run as data

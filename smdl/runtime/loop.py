@@ -17,7 +17,10 @@ from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
 from smdl.runtime.events import OnEvent
-from smdl.runtime.loading import Builder, StateFault, load_classes
+from smdl.runtime.experiment import ExperimentServer, message_json, message_type
+from smdl.runtime.keyed import KeyedView, declared_keys
+from smdl.runtime.loading import Builder, StateFault, load_classes, run_context
+from smdl.runtime.prepare import build_all, call_quietly, declared_problems, first_entry
 from smdl.runtime.table import (
     ERROR,
     FAILED,
@@ -25,6 +28,7 @@ from smdl.runtime.table import (
     PREEMPTED,
     Preemption,
     Result,
+    Settings,
     Table,
     Userdata,
     check_success,
@@ -36,15 +40,51 @@ Ending = tuple[str | None, str | None, str | None, str | None]
 
 
 class Run:
-    """What the states of one run share: the blackboard, the events and preemption."""
+    """What the states of one run share: the blackboard, the events, preemption, settings."""
 
-    __slots__ = ("board", "control", "emit", "seq")
+    __slots__ = ("board", "control", "dropped", "emit", "seq", "settings", "trace")
 
-    def __init__(self, board: Userdata, emit: OnEvent, control: Preemption) -> None:
+    def __init__(
+        self, board: Userdata, emit: OnEvent, control: Preemption, settings: Settings | None = None,
+        trace: list[str] | None = None,
+    ) -> None:
         self.board = board
         self.emit = emit
         self.control = control
         self.seq = itertools.count()
+        self.settings = settings if settings is not None else Settings()
+        self.trace = trace if trace is not None else []
+        self.dropped: set[tuple[str, str]] = set()
+
+    def view(self, name: str, state: Any) -> Any:
+        """The blackboard as state ``name`` sees it: through its declared keys, if it declares any."""
+        if self.settings.check_keys:
+            keys = declared_keys(state)
+            if keys is not None:
+                return KeyedView(self.board, name, keys[0], keys[1], self.drop)
+        return self.board
+
+    def drop(self, state: str, key: str) -> None:
+        """An undeclared write was dropped: say so once per state and key (a ``warning`` event)."""
+        if (state, key) in self.dropped:
+            return
+        self.dropped.add((state, key))
+        self.warn(state, f"state `{state}` wrote userdata key `{key}`, which it does not declare as an "
+                         "output key; the value is dropped, as SMACH does")
+
+    def warn(self, state: str | None, message: str) -> None:
+        if self.emit is not None:
+            self.emit({"event": "warning", "seq": next(self.seq), "stamp": time.time(), "state": state,
+                       "message": message})
+
+    def feedback(self, message: Any) -> None:
+        """What a state sent with ``experiment_server.publish_feedback(msg)``: a ``feedback`` event."""
+        if self.emit is not None:
+            self.emit({
+                "event": "feedback", "seq": next(self.seq), "stamp": time.time(),
+                "state": self.trace[-1] if self.trace else None, "type": message_type(message),
+                "feedback": message_json(message),
+            })
 
     def fault(self, state: str | None, message: str, details: str | None) -> Ending:
         """Report an error (an ``error`` event) and end the loop with it."""
@@ -106,29 +146,35 @@ def run_steps(table: Table, run: Run, instances: dict[str, Any], build: Callable
     emit = run.emit
     protos = table.transition_events() if emit is not None else {}
     seq = run.seq
-    board = run.board
+    views: dict[str, Any] = {}  # state name -> the userdata its execute() gets
     control = run.control
+    follow = run.settings.preempt == "follow"
     append = trace.append
     clock = time.time
     name = table.initial
     entered = clock()
     while True:
         append(name)
-        state = instances[name]
-        if state is None:  # first entry: build it
+        board = views.get(name)
+        if board is None:  # first entry: build it, check it, give it its view of the userdata
             try:
-                state = instances[name] = build(name)
+                state, board = first_entry(table, instances, build, run.view, name)
             except StateFault as fault:
                 return run.fault(name, fault.message, fault.details)
+            views[name] = board
+        else:
+            state = instances[name]
         if control.requested:
-            return _preempted(run, instances, name, None, None)
+            if not follow:
+                return _preempted(run, instances, name, None, None)
+            call_quietly(state, "request_preempt")  # SMACH: the next state is preempted before it runs
         try:
             returned = state.execute(board)
         except KeyboardInterrupt:
             raise
         except BaseException as exc:  # noqa: BLE001 -- SystemExit and GeneratorExit from a state too
             return run.fault(name, f"state `{name}` raised {describe(exc)}", traceback.format_exc())
-        if control.requested:
+        if control.requested and not follow:
             return _preempted(run, instances, name, returned, entered)
         try:
             if emit is None:
@@ -150,6 +196,8 @@ def run_steps(table: Table, run: Run, instances: dict[str, Any], build: Callable
             entered = left
         if target in ends:
             return target, None, None, name
+        if follow and control.requested and call_quietly(state, "preempt_requested") is False:
+            control.requested = False  # the state serviced the request: the run goes on as usual
         name = target
 
 
@@ -160,19 +208,22 @@ def run_machine(
     success: Iterable[str] | None = None,
     states: Mapping[str, Any] | None = None,
     preemption: Preemption | None = None,
+    settings: Settings | None = None,
 ) -> Result:
     """Run ``table`` once from its initial state; never raises for a fault of a state.
 
-    ``states`` maps state names to ready objects (neither imported nor constructed).
-    A KeyboardInterrupt from a state ends the run as PREEMPTED: the final events are
-    emitted, then it propagates.
+    ``states`` maps state names to ready objects (neither imported nor constructed);
+    ``settings`` says how existing classes are treated (run context, construction,
+    preemption, userdata keys). A KeyboardInterrupt from a state ends the run as
+    PREEMPTED: the final events are emitted, then it propagates.
     """
     board = userdata if isinstance(userdata, Userdata) else Userdata(userdata)
     successes = frozenset(check_success(table.success if success is None else success, table.outcomes))
     control = preemption if preemption is not None else Preemption()
-    run = Run(board, on_event, control)
-    run_id = uuid.uuid4().hex
+    settings = settings if settings is not None else Settings()
     trace: list[str] = []
+    run = Run(board, on_event, control, settings, trace)
+    run_id = uuid.uuid4().hex
     instances: dict[str, Any] = dict(states) if states else {}
     started = time.perf_counter()
 
@@ -193,18 +244,26 @@ def run_machine(
             "event": "started", "seq": next(run.seq), "stamp": time.time(), "run_id": run_id,
             "sm_id": table.sm_id, "initial": table.initial, "transitions": table.structure(),
         })
+    server = ExperimentServer(lambda: control.requested, run.feedback)
     try:
-        classes, problems = load_classes(table.plan, instances)
+        classes, problems = load_classes(
+            table.plan, instances, run_context(table.sm_id, "", server, settings.context))
     except KeyboardInterrupt:
         end((None, PREEMPTED, "interrupted while importing the state classes", None))
         raise
+    problems = problems or declared_problems(table, classes, instances)
     if problems:
         return end(run.fault(None, "; ".join(problems), None))
     for described in table.transitions:
         instances.setdefault(described, None)  # None until built on first entry
+    build = Builder(table.plan, classes, table.sm_id, server, settings.context)
     control.running = (trace, instances)
     try:
-        ending = run_steps(table, run, instances, Builder(table.plan, classes, {"sm_id": table.sm_id}), trace)
+        fault = build_all(table, instances, build) if settings.construct == "eager" else None
+        if fault is not None:
+            ending = run.fault(None, fault.message, fault.details)
+        else:
+            ending = run_steps(table, run, instances, build, trace)
     except KeyboardInterrupt:
         last = trace[-1] if trace else None
         end((None, PREEMPTED, f"interrupted in state `{last}`", last))

@@ -6,9 +6,10 @@ from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
 from smdl.runtime.errors import SpecError
-from smdl.runtime.loading import load_classes
+from smdl.runtime.loading import load_classes, run_context
 from smdl.runtime.loop import run_machine
-from smdl.runtime.table import Preemption, Result, Table
+from smdl.runtime.prepare import declared_problems
+from smdl.runtime.table import Preemption, Result, Settings, Table
 
 
 def table_of(spec) -> Table:
@@ -26,7 +27,10 @@ class Machine:
 
     ``states`` maps state names to ready objects with ``execute(userdata) -> str``;
     those states are neither imported nor constructed. ``arguments`` maps state names
-    to constructor arguments that override the spec's.
+    to constructor arguments that override the spec's. ``context`` adds run-context
+    entries (constructor parameters filled by name); ``construct`` (``lazy``/``eager``),
+    ``preempt`` (``end``/``follow``) and ``check_keys`` are explained in docs/runtime.md.
+    ValueError for an unknown ``construct`` or ``preempt``.
     """
 
     def __init__(
@@ -34,11 +38,16 @@ class Machine:
         spec,
         states: Mapping[str, Any] | None = None,
         arguments: Mapping[str, Mapping[str, Any]] | None = None,
+        context: Mapping[str, Any] | None = None,
+        construct: str = "lazy",
+        preempt: str = "end",
+        check_keys: bool = True,
     ) -> None:
         self.spec = spec
         self.states = dict(states or {})
         table = table_of(spec)
         self.table = table.with_arguments(arguments) if arguments else table
+        self.settings = Settings(context, construct, preempt, check_keys)
         self.preemption = Preemption()
 
     @property
@@ -46,8 +55,11 @@ class Machine:
         return self.spec.sm_id
 
     def check(self) -> list[str]:
-        """Import every state class now; the problems a run would report (empty when none)."""
-        return load_classes(self.table.plan, self.states)[1]
+        """Import every state class now; the problems a run would report before its first state
+        (empty when none): imports, signatures, outcomes declared on the classes."""
+        context = run_context(self.sm_id, "", None, self.settings.context)
+        classes, problems = load_classes(self.table.plan, self.states, context)
+        return problems or declared_problems(self.table, classes, self.states)
 
     def run(
         self,
@@ -61,7 +73,7 @@ class Machine:
         :class:`~smdl.runtime.Userdata` (used as is). ``success`` overrides the spec's
         success outcomes (ValueError for an undeclared one).
         """
-        return run_machine(self.table, userdata, on_event, success, self.states, self.preemption)
+        return run_machine(self.table, userdata, on_event, success, self.states, self.preemption, self.settings)
 
     def request_preempt(self) -> None:
         """Ask the running state to stop; the run then ends as PREEMPTED. Thread-safe."""

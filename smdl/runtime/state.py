@@ -15,6 +15,7 @@ class State:
     """
 
     outcomes: tuple[str, ...] = ()
+    _smdl_state = True  # lets the runtime read ``outcomes`` on the class before building it
 
     def __init__(self, outcomes: Iterable[str] | None = None, **kwargs: Any) -> None:
         if outcomes is not None:
@@ -22,6 +23,10 @@ class State:
         self.sm_id = kwargs.get("sm_id", "")
         self.state_name = kwargs.get("state_name", "")
         self._preempt_requested = False
+
+    def get_registered_outcomes(self) -> tuple[str, ...]:
+        """The declared outcomes, as SMACH asks for them (checked against the transitions)."""
+        return tuple(self.outcomes)
 
     def execute(self, userdata: Any) -> str:
         raise NotImplementedError(f"{type(self).__name__}.execute(userdata) is not written")

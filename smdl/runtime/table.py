@@ -52,6 +52,10 @@ class Userdata:
     def get(self, key: str, default: Any = None) -> Any:
         return self.__dict__.get(key, default)
 
+    def keys(self) -> list[str]:
+        """The entries' names, as SMACH's ``userdata.keys()`` gives them."""
+        return list(self.__dict__)
+
     def as_dict(self) -> dict[str, Any]:
         """A shallow copy of every entry (what the ``finished`` event reports)."""
         return dict(self.__dict__)
@@ -183,6 +187,38 @@ class Preemption:
                     ask()
             except Exception:  # noqa: BLE001, S110 -- the flag is set: the run still ends PREEMPTED
                 pass
+
+
+class Settings:
+    """How a run treats the teams' existing classes (see docs/runtime.md).
+
+    ``context``: the user's run-context entries (constructor parameters filled by name).
+    ``construct``: ``lazy`` (each state on first entry) or ``eager`` (all before the
+    first runs). ``preempt``: ``end`` (a preempted run ends PREEMPTED) or ``follow`` (the
+    preempted state's outcome is followed through the transitions, as SMACH does).
+    ``check_keys``: hold states that declare userdata keys to them.
+    """
+
+    __slots__ = ("check_keys", "construct", "context", "preempt")
+
+    CONSTRUCT = ("lazy", "eager")
+    PREEMPT = ("end", "follow")
+
+    def __init__(
+        self,
+        context: Mapping[str, Any] | None = None,
+        construct: str = "lazy",
+        preempt: str = "end",
+        check_keys: bool = True,
+    ) -> None:
+        for option, value, allowed in (("construct", construct, self.CONSTRUCT), ("preempt", preempt, self.PREEMPT)):
+            if value not in allowed:
+                choices = " or ".join(f"`{name}`" for name in allowed)
+                raise ValueError(f"{option} must be {choices}, not {value!r}")
+        self.context = dict(context or {})
+        self.construct = construct
+        self.preempt = preempt
+        self.check_keys = bool(check_keys)
 
 
 def check_success(success: Iterable[str], outcomes: Sequence[str]) -> tuple[str, ...]:

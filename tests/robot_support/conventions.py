@@ -3,6 +3,8 @@
 Each records what its constructor was given, so tests can see how smdl filled it.
 """
 
+import smdl
+
 
 class Ropod:
     """ROPOD's convention: ``Cls(name, experiment_server, **kwargs)``."""
@@ -91,13 +93,14 @@ class ViewUser:
         return "done"
 
 
-class Declared:
-    """Outcomes declared on the class, as an ``smdl.State`` subclass would."""
+class Declared(smdl.State):
+    """Outcomes declared on the class of an ``smdl.State`` subclass."""
 
     outcomes = ("done", "failed")
     built = 0
 
     def __init__(self, **kwargs):
+        super().__init__(**kwargs)
         type(self).built += 1
 
     def execute(self, userdata):

@@ -140,6 +140,10 @@ class Userdata:
     def get(self, key: str, default: Any = None) -> Any:
         return self.__dict__.get(key, default)
 
+    def keys(self) -> list[str]:
+        """The entries' names, as SMACH's ``userdata.keys()`` gives them."""
+        return list(self.__dict__)
+
     def as_dict(self) -> dict[str, Any]:
         """A shallow copy of every entry (what the ``finished`` event reports)."""
         return dict(self.__dict__)
@@ -273,6 +277,38 @@ class Preemption:
                 pass
 
 
+class Settings:
+    """How a run treats the teams' existing classes (see docs/runtime.md).
+
+    ``context``: the user's run-context entries (constructor parameters filled by name).
+    ``construct``: ``lazy`` (each state on first entry) or ``eager`` (all before the
+    first runs). ``preempt``: ``end`` (a preempted run ends PREEMPTED) or ``follow`` (the
+    preempted state's outcome is followed through the transitions, as SMACH does).
+    ``check_keys``: hold states that declare userdata keys to them.
+    """
+
+    __slots__ = ("check_keys", "construct", "context", "preempt")
+
+    CONSTRUCT = ("lazy", "eager")
+    PREEMPT = ("end", "follow")
+
+    def __init__(
+        self,
+        context: Mapping[str, Any] | None = None,
+        construct: str = "lazy",
+        preempt: str = "end",
+        check_keys: bool = True,
+    ) -> None:
+        for option, value, allowed in (("construct", construct, self.CONSTRUCT), ("preempt", preempt, self.PREEMPT)):
+            if value not in allowed:
+                choices = " or ".join(f"`{name}`" for name in allowed)
+                raise ValueError(f"{option} must be {choices}, not {value!r}")
+        self.context = dict(context or {})
+        self.construct = construct
+        self.preempt = preempt
+        self.check_keys = bool(check_keys)
+
+
 def check_success(success: Iterable[str], outcomes: Sequence[str]) -> tuple[str, ...]:
     """The success outcomes as a tuple; raises ValueError for one that is not declared."""
     chosen = tuple(success)
@@ -283,10 +319,270 @@ def check_success(success: Iterable[str], outcomes: Sequence[str]) -> tuple[str,
     return chosen
 
 
+# -- smdl.runtime.experiment ---------------------------------------------------------------------
+
+
+FEEDBACK_DEPTH = 8
+FEEDBACK_ITEMS = 200
+
+
+class ExperimentServer:
+    """One run's server: preemption is read from the run's flag, feedback goes to its events."""
+
+    def __init__(
+        self,
+        preempt_requested: Callable[[], bool] | None = None,
+        on_feedback: Callable[[Any], Any] | None = None,
+    ) -> None:
+        self._preempt_requested = preempt_requested
+        self._on_feedback = on_feedback
+        self.status: str | None = None  # SUCCEEDED, ABORTED or PREEMPTED once a state says so
+        self.result: Any = None
+        self.text = ""
+
+    def is_preempt_requested(self) -> bool:
+        return bool(self._preempt_requested()) if self._preempt_requested is not None else False
+
+    def publish_feedback(self, feedback: Any) -> None:
+        if self._on_feedback is not None:
+            self._on_feedback(feedback)
+
+    def is_active(self) -> bool:
+        return self.status is None
+
+    def is_new_goal_available(self) -> bool:
+        return False
+
+    def _end(self, status: str, result: Any, text: str) -> None:
+        self.status, self.result, self.text = status, result, text
+
+    def set_succeeded(self, result: Any = None, text: str = "") -> None:
+        self._end("SUCCEEDED", result, text)
+
+    def set_aborted(self, result: Any = None, text: str = "") -> None:
+        self._end("ABORTED", result, text)
+
+    def set_preempted(self, result: Any = None, text: str = "") -> None:
+        self._end("PREEMPTED", result, text)
+
+
+def message_type(value: Any) -> str:
+    """A message's type name: ROS's ``pkg/Name`` where the class has one, else the class name."""
+    kind = getattr(type(value), "_type", None)
+    return kind if type(kind) is str else type(value).__qualname__
+
+
+def message_json(value: Any, depth: int = FEEDBACK_DEPTH) -> Any:
+    """``value`` as plain JSON data: mappings, sequences, slots and attributes followed to ``depth``.
+
+    Never raises: what cannot be followed (a cycle, too deep, no attributes) becomes a short
+    text; non-finite floats and bytes become text too.
+    """
+    return _feedback_value(value, depth, set())
+
+
+def _feedback_value(value: Any, depth: int, path: set) -> Any:
+    if value is None or isinstance(value, (bool, int)):
+        return value
+    if isinstance(value, str):
+        return str.__str__(value)
+    if isinstance(value, float):
+        return value if math.isfinite(value) else repr(value)
+    if isinstance(value, (bytes, bytearray)):
+        return bytes(value).decode("utf-8", "backslashreplace")
+    if id(value) in path:
+        return f"<cycle: {type(value).__name__}>"
+    if depth <= 0:
+        return f"<{type(value).__name__}>"
+    path = path | {id(value)}
+    if isinstance(value, Mapping):
+        items = list(value.items())[:FEEDBACK_ITEMS]
+        return {str(key): _feedback_value(item, depth - 1, path) for key, item in items}
+    if isinstance(value, (list, tuple)):
+        return [_feedback_value(item, depth - 1, path) for item in value[:FEEDBACK_ITEMS]]
+    if isinstance(value, (set, frozenset)):
+        return sorted((_feedback_value(item, depth - 1, path) for item in list(value)[:FEEDBACK_ITEMS]), key=repr)
+    fields = _message_fields(value)
+    if fields is not None:
+        return {name: _feedback_value(item, depth - 1, path) for name, item in fields}
+    return _short_repr(value)
+
+
+def _message_fields(value: Any) -> list[tuple[str, Any]] | None:
+    """Public slots (ROS messages) or instance attributes; None for an object with neither."""
+    names: list[str] = []
+    for klass in type(value).__mro__:
+        slots = klass.__dict__.get("__slots__", ())
+        names.extend([slots] if isinstance(slots, str) else slots)
+    try:
+        names.extend(vars(value))
+    except TypeError:
+        pass
+    public = [name for name in dict.fromkeys(names) if not name.startswith("_")]
+    if not public:
+        return None
+    fields = []
+    for name in public[:FEEDBACK_ITEMS]:
+        try:
+            fields.append((name, getattr(value, name)))
+        except Exception:  # noqa: BLE001, S112 -- an unreadable attribute is left out
+            continue
+    return fields
+
+
+def _short_repr(value: Any) -> str:
+    try:
+        return repr(value)[:200]
+    except Exception:  # noqa: BLE001 -- a repr that raises still gives a name
+        return f"<{type(value).__name__}>"
+
+
+# -- smdl.runtime.keyed --------------------------------------------------------------------------
+
+
+class UndeclaredKeyError(LookupError):
+    """A state read a userdata key it does not declare as input."""
+
+
+def declared_keys(state: Any) -> tuple[frozenset, frozenset] | None:
+    """(input keys, output keys) when ``state`` declares them, else None."""
+    inputs = getattr(state, "get_registered_input_keys", None)
+    outputs = getattr(state, "get_registered_output_keys", None)
+    if not callable(inputs) and not callable(outputs):
+        return None
+    return (
+        frozenset(inputs()) if callable(inputs) else frozenset(),
+        frozenset(outputs()) if callable(outputs) else frozenset(),
+    )
+
+
+class KeyedView:
+    """The blackboard through one state's declared keys."""
+
+    __slots__ = ("_board", "_inputs", "_on_dropped", "_outputs", "_state")
+
+    def __init__(
+        self,
+        board: Any,
+        state: str,
+        inputs: frozenset,
+        outputs: frozenset,
+        on_dropped: Callable[[str, str], Any] | None = None,
+    ) -> None:
+        object.__setattr__(self, "_board", board)
+        object.__setattr__(self, "_state", state)
+        object.__setattr__(self, "_inputs", inputs)
+        object.__setattr__(self, "_outputs", outputs)
+        object.__setattr__(self, "_on_dropped", on_dropped)
+
+    def _check(self, key: str) -> None:
+        if key not in self._inputs:
+            declared = ", ".join(f"`{name}`" for name in sorted(self._inputs)) or "none"
+            raise UndeclaredKeyError(
+                f"state `{self._state}` read userdata key `{key}`, which it does not declare "
+                f"as an input key (its input keys: {declared})"
+            )
+
+    def __getattr__(self, key: str) -> Any:
+        if key.startswith("__"):
+            raise AttributeError(key)
+        self._check(key)
+        return getattr(self._board, key)
+
+    def __getitem__(self, key: str) -> Any:
+        self._check(key)
+        return self._board[key]
+
+    def get(self, key: str, default: Any = None) -> Any:
+        self._check(key)
+        return self._board.get(key, default)
+
+    def __setattr__(self, key: str, value: Any) -> None:
+        self[key] = value
+
+    def __setitem__(self, key: str, value: Any) -> None:
+        if key not in self._outputs:
+            if self._on_dropped is not None:
+                self._on_dropped(self._state, key)
+            return
+        self._board[key] = value
+
+    def __contains__(self, key: object) -> bool:
+        return key in self._inputs and key in self._board
+
+    def keys(self) -> list[str]:
+        return [key for key in self._board if key in self._inputs]
+
+    def __iter__(self) -> Any:
+        return iter(self.keys())
+
+    def __len__(self) -> int:
+        return len(self.keys())
+
+    def __repr__(self) -> str:
+        return f"KeyedView({self._state!r}, inputs={sorted(self._inputs)}, outputs={sorted(self._outputs)})"
+
+
+# -- smdl.runtime.declared -----------------------------------------------------------------------
+
+
+def class_outcomes(cls: Any) -> tuple[str, ...] | None:
+    """Outcomes declared on the class itself (before any instance exists), else None."""
+    try:
+        if getattr(cls, "_smdl_state", False) is not True:
+            return None  # SMACH states declare theirs per instance: known once built
+        return _outcome_names(getattr(cls, "outcomes", None))
+    except Exception:  # noqa: BLE001 -- a class that cannot be asked declares nothing
+        return None
+
+
+def instance_outcomes(state: Any) -> tuple[str, ...] | None:
+    """Outcomes a built state declares, else None (also when asking it raises)."""
+    try:
+        registered = getattr(state, "get_registered_outcomes", None)
+        if callable(registered):  # SMACH keeps them in a set: sorted, for stable messages
+            return _outcome_names(sorted(registered()))
+        return None
+    except Exception:  # noqa: BLE001 -- a broken declaration declares nothing
+        return None
+
+
+def _outcome_names(value: Any) -> tuple[str, ...] | None:
+    if isinstance(value, (list, tuple, set, frozenset)) and value and all(type(v) is str for v in value):
+        return tuple(sorted(value)) if isinstance(value, (set, frozenset)) else tuple(value)
+    return None
+
+
+def state_problems(name: str, state: Any, row: Mapping[str, str], what: str) -> list[str]:
+    """The outcome problems of a built state (none when it declares nothing)."""
+    declared = instance_outcomes(state)
+    return outcome_problems(name, what, declared, row) if declared else []
+
+
+def outcome_problems(state: str, what: str, declared: Iterable[str], row: Mapping[str, str]) -> list[str]:
+    """A transition for an undeclared outcome, and a declared outcome without a transition."""
+    declared = tuple(declared)
+    listed = ", ".join(f"`{name}`" for name in declared)
+    problems = [
+        f"state `{state}`: transition for outcome `{outcome}`, which `{what}` never declares "
+        f"(it declares {listed})"
+        for outcome in row if outcome not in declared
+    ]
+    problems += [
+        f"state `{state}`: `{what}` declares outcome `{outcome}`, but the state has no transition for it"
+        for outcome in declared if outcome not in row
+    ]
+    return problems
+
+
 # -- smdl.runtime.loading ------------------------------------------------------------------------
 
 
 _NAMED = (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)
+# The names every run context holds (a user's context may add more or replace these),
+# and those that also go into ``**kwargs``.
+CONTEXT_NAMES = ("name", "state_name", "sm_id", "experiment_server", "save_sm_state")
+KWARGS_NAMES = ("sm_id", "state_name")
 
 
 class StateFault(Exception):
@@ -323,8 +619,15 @@ def _class_problem(module: Any, module_name: str, class_name: str) -> tuple[Any,
     return cls, None
 
 
-def load_classes(plan: Plan, ready: Mapping[str, Any]) -> tuple[dict[str, Any], list[str]]:
-    """Import every state class before any state runs; all problems are reported at once."""
+def load_classes(
+    plan: Plan, ready: Mapping[str, Any], context: Mapping[str, Any] | None = None
+) -> tuple[dict[str, Any], list[str]]:
+    """Import every state class before any state runs; all problems are reported at once.
+
+    Each class's signature is checked against the state's arguments and ``context`` (the
+    run context's names: a parameter neither supplies is a problem).
+    """
+    names = context if context is not None else run_context("", "")
     modules: dict[str, Any] = {}
     classes: dict[str, Any] = {}
     problems: list[str] = []
@@ -335,7 +638,7 @@ def load_classes(plan: Plan, ready: Mapping[str, Any]) -> tuple[dict[str, Any], 
             modules[module_name] = _import(module_name)
         cls, problem = _class_problem(modules[module_name], module_name, class_name)
         if problem is None:
-            mismatch = _arguments_mismatch(cls, arguments)
+            mismatch = construction_problem(cls, arguments, {**names, "name": name, "state_name": name})
             problem = f"`{module_name}.{class_name}` {mismatch}" if mismatch else None
         if problem is not None:
             problems.append(f"state `{name}`: {problem}")
@@ -344,27 +647,84 @@ def load_classes(plan: Plan, ready: Mapping[str, Any]) -> tuple[dict[str, Any], 
     return classes, problems
 
 
-def constructor_kwargs(cls: Any, arguments: Mapping[str, Any], context: Mapping[str, Any]) -> dict[str, Any]:
-    """The spec's arguments plus each ``context`` entry the constructor accepts by name.
+def run_context(sm_id: str, state_name: str, server: Any = None, extra: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """The run context of one state: the built-in names, then the user's entries on top."""
+    context: dict[str, Any] = {
+        "name": state_name,
+        "state_name": state_name,
+        "sm_id": sm_id,
+        "experiment_server": server if server is not None else ExperimentServer(),
+        "save_sm_state": False,
+    }
+    if extra:
+        context.update(extra)
+    return context
 
-    A context entry is given when the constructor has a parameter of that name (or
-    ``**kwargs``) and the arguments do not already hold it: the spec wins.
+
+def constructor_call(cls: Any, arguments: Mapping[str, Any], context: Mapping[str, Any]) -> tuple[list, dict]:
+    """Positional and keyword arguments for ``cls(...)``.
+
+    The spec's ``arguments`` always win; the context fills, by name, the parameters the
+    arguments leave open (positional-only ones positionally), and gives ``**kwargs`` only
+    :data:`KWARGS_NAMES` (the mas classes read ``sm_id`` and ``state_name`` from there).
     """
     kwargs = dict(arguments)
     parameters = _parameters(cls)
     if parameters is None:
-        return kwargs
-    open_ended = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in parameters.values())
-    for key, value in context.items():
-        named = key in parameters and parameters[key].kind in _NAMED
-        if key not in kwargs and (open_ended or named):
-            kwargs[key] = value
-    return kwargs
+        return [], kwargs
+    positional: list = []
+    named = set()
+    open_ended = False
+    for index, parameter in enumerate(parameters.values()):
+        if parameter.kind is inspect.Parameter.VAR_KEYWORD:
+            open_ended = True
+        elif parameter.kind is inspect.Parameter.POSITIONAL_ONLY:
+            if len(positional) < index:
+                continue  # an earlier one could not be filled: these cannot be reached
+            if parameter.name in kwargs:
+                positional.append(kwargs.pop(parameter.name))
+            elif parameter.name in context:
+                positional.append(context[parameter.name])
+        elif parameter.kind in _NAMED:
+            named.add(parameter.name)
+            if parameter.name not in kwargs and parameter.name in context:
+                kwargs[parameter.name] = context[parameter.name]
+    if open_ended:
+        for key in KWARGS_NAMES:
+            if key not in kwargs and key not in named and key in context:
+                kwargs[key] = context[key]
+    return positional, kwargs
+
+
+def construction_problem(cls: Any, arguments: Mapping[str, Any], context: Mapping[str, Any]) -> str | None:
+    """Why ``cls`` cannot be built from ``arguments`` and ``context`` (None when it can)."""
+    parameters = _parameters(cls)
+    if parameters is None:
+        return None
+    positional, kwargs = constructor_call(cls, arguments, context)
+    missing = [
+        p.name for index, p in enumerate(parameters.values())
+        if p.default is inspect.Parameter.empty
+        and p.kind not in (inspect.Parameter.VAR_POSITIONAL, inspect.Parameter.VAR_KEYWORD)
+        and p.name not in kwargs
+        and not (p.kind is inspect.Parameter.POSITIONAL_ONLY and index < len(positional))
+    ]
+    if missing:
+        names = ", ".join(f"`{name}`" for name in missing)
+        return f"needs {names}, which neither the spec's arguments nor the run context supply"
+    try:
+        inspect.signature(cls).bind(*positional, **kwargs)
+    except TypeError as exc:
+        return f"cannot take the spec's arguments ({exc})"
+    except Exception:  # noqa: BLE001 -- see _parameters: then nothing can be checked
+        return None
+    return None
 
 
 def constructor_arguments(cls: Any, arguments: Mapping[str, Any], sm_id: str, state_name: str) -> dict[str, Any]:
-    """The state's arguments plus ``sm_id`` and ``state_name`` where the constructor accepts them."""
-    return constructor_kwargs(cls, arguments, {"sm_id": sm_id, "state_name": state_name})
+    """The keyword arguments smdl builds ``cls`` with: the state's arguments, then the run
+    context's names the constructor takes (a fresh :class:`ExperimentServer` among them)."""
+    return constructor_call(cls, arguments, run_context(sm_id, state_name))[1]
 
 
 def _parameters(cls: Any) -> Mapping[str, inspect.Parameter] | None:
@@ -374,44 +734,118 @@ def _parameters(cls: Any) -> Mapping[str, inspect.Parameter] | None:
         return None
 
 
-def _arguments_mismatch(cls: Any, arguments: Mapping[str, Any]) -> str | None:
-    try:
-        signature = inspect.signature(cls)
-    except Exception:  # noqa: BLE001 -- see _parameters: then nothing can be checked
-        return None
-    try:
-        signature.bind(**constructor_arguments(cls, arguments, "", ""))
-    except TypeError as exc:
-        return f"cannot take the spec's arguments ({exc})"
-    return None
-
-
 class Builder:
-    """Builds each state of a plan from its loaded class, on first entry.
+    """Builds each state of a plan from its loaded class, on first entry (or all at once).
 
     The run loop only asks ``build(name)`` for an object with ``execute(userdata)``; what
-    the object is (a user's class, later a nested machine) is decided here. ``context``
-    holds the run-wide values constructor parameters may take by name (``sm_id``; more
-    later), and each state also gets its own ``state_name``.
+    the object is (a user's class, later a nested machine) is decided here. Constructor
+    parameters come from the run context of :func:`run_context`: this run's ``sm_id``
+    and ``experiment_server``, the state's own ``name``, then the user's ``extra`` entries.
     """
 
-    __slots__ = ("classes", "context", "plan")
+    __slots__ = ("classes", "extra", "plan", "server", "sm_id")
 
-    def __init__(self, plan: Plan, classes: Mapping[str, Any], context: Mapping[str, Any]) -> None:
+    def __init__(
+        self, plan: Plan, classes: Mapping[str, Any], sm_id: str, server: Any = None,
+        extra: Mapping[str, Any] | None = None,
+    ) -> None:
         self.plan = plan
         self.classes = classes
-        self.context = dict(context)
+        self.sm_id = sm_id
+        self.server = server if server is not None else ExperimentServer()
+        self.extra = dict(extra or {})
+
+    def context(self, name: str) -> dict[str, Any]:
+        return run_context(self.sm_id, name, self.server, self.extra)
 
     def __call__(self, name: str) -> Any:
         module_name, class_name, arguments = self.plan[name]
         cls = self.classes[name]
         try:
-            return cls(**constructor_kwargs(cls, arguments, {**self.context, "state_name": name}))
+            positional, kwargs = constructor_call(cls, arguments, self.context(name))
+            return cls(*positional, **kwargs)
         except KeyboardInterrupt:
             raise
         except BaseException as exc:  # noqa: BLE001 -- a state's fault ends the run as data
             message = f"state `{name}`: constructing `{module_name}.{class_name}` raised {describe(exc)}"
             raise StateFault(message, traceback.format_exc()) from None
+
+
+# -- smdl.runtime.prepare ------------------------------------------------------------------------
+
+
+UNDESCRIBED = object()  # a transition target that is neither described nor an outcome (--legacy)
+
+
+def what_builds(table: Table, name: str, state: Any) -> str:
+    """``module.Class`` of state ``name`` (the object's class name for a ready object)."""
+    module_name, class_name, _ = table.plan.get(name, ("", type(state).__qualname__, {}))
+    return f"{module_name}.{class_name}" if module_name else class_name
+
+
+def call_quietly(state: Any, method: str) -> Any:
+    """``state.method()`` if it has one; None, also when it raises (preemption must go on)."""
+    try:
+        call = getattr(state, method, None)
+        return call() if callable(call) else None
+    except Exception:  # noqa: BLE001 -- a state's preemption hooks cannot stop the run's own
+        return None
+
+
+def first_entry(table: Table, instances: dict[str, Any], build: Callable[[str], Any],
+                view: Callable[[str, Any], Any], name: str) -> tuple[Any, Any]:
+    """The state object at its first entry (built if need be, its outcomes checked) and the
+    userdata it is given. Raises StateFault for anything wrong with it."""
+    state = instances.get(name, UNDESCRIBED)
+    if state is UNDESCRIBED:
+        raise StateFault(f"state `{name}` is listed in `states` but never described: it cannot run")
+    if state is None:
+        state = instances[name] = build(name)
+        problems = state_problems(name, state, table.transitions[name], what_builds(table, name, state))
+        if problems:
+            raise StateFault("; ".join(problems))
+    try:
+        return state, view(name, state)
+    except Exception as exc:  # noqa: BLE001 -- its get_registered_*_keys() raised
+        raise StateFault(f"state `{name}`: reading its userdata keys raised {describe(exc)}",
+                         traceback.format_exc()) from None
+
+
+def declared_problems(table: Table, classes: Mapping[str, Any], ready: Mapping[str, Any]) -> list[str]:
+    """Outcomes declared on the classes (and by ready objects) that disagree with the transitions."""
+    problems: list[str] = []
+    for name, row in table.transitions.items():
+        if name in ready:
+            problems += state_problems(name, ready[name], row, what_builds(table, name, ready[name]))
+        elif name in classes:
+            declared = class_outcomes(classes[name])
+            if declared:
+                problems += outcome_problems(name, what_builds(table, name, None), declared, row)
+    return problems
+
+
+def build_all(table: Table, instances: dict[str, Any], build: Callable[[str], Any]) -> StateFault | None:
+    """``construct = "eager"``: build every state now and check what each declares.
+
+    All faults and problems are gathered into one StateFault (None when every state is fine).
+    """
+    faults: list[StateFault] = []
+    problems: list[str] = []
+    for name in table.transitions:
+        if instances.get(name) is not None:
+            continue
+        try:
+            instances[name] = build(name)
+        except StateFault as fault:
+            faults.append(fault)
+            continue
+        problems += state_problems(name, instances[name], table.transitions[name], what_builds(table, name, None))
+    if faults:
+        details = faults[0].details if len(faults) == 1 else None
+        return StateFault("; ".join(fault.message for fault in faults), details)
+    if problems:
+        return StateFault("; ".join(problems))
+    return None
 
 
 # -- smdl.runtime.events -------------------------------------------------------------------------
@@ -529,15 +963,51 @@ Ending = tuple[str | None, str | None, str | None, str | None]
 
 
 class Run:
-    """What the states of one run share: the blackboard, the events and preemption."""
+    """What the states of one run share: the blackboard, the events, preemption, settings."""
 
-    __slots__ = ("board", "control", "emit", "seq")
+    __slots__ = ("board", "control", "dropped", "emit", "seq", "settings", "trace")
 
-    def __init__(self, board: Userdata, emit: OnEvent, control: Preemption) -> None:
+    def __init__(
+        self, board: Userdata, emit: OnEvent, control: Preemption, settings: Settings | None = None,
+        trace: list[str] | None = None,
+    ) -> None:
         self.board = board
         self.emit = emit
         self.control = control
         self.seq = itertools.count()
+        self.settings = settings if settings is not None else Settings()
+        self.trace = trace if trace is not None else []
+        self.dropped: set[tuple[str, str]] = set()
+
+    def view(self, name: str, state: Any) -> Any:
+        """The blackboard as state ``name`` sees it: through its declared keys, if it declares any."""
+        if self.settings.check_keys:
+            keys = declared_keys(state)
+            if keys is not None:
+                return KeyedView(self.board, name, keys[0], keys[1], self.drop)
+        return self.board
+
+    def drop(self, state: str, key: str) -> None:
+        """An undeclared write was dropped: say so once per state and key (a ``warning`` event)."""
+        if (state, key) in self.dropped:
+            return
+        self.dropped.add((state, key))
+        self.warn(state, f"state `{state}` wrote userdata key `{key}`, which it does not declare as an "
+                         "output key; the value is dropped, as SMACH does")
+
+    def warn(self, state: str | None, message: str) -> None:
+        if self.emit is not None:
+            self.emit({"event": "warning", "seq": next(self.seq), "stamp": time.time(), "state": state,
+                       "message": message})
+
+    def feedback(self, message: Any) -> None:
+        """What a state sent with ``experiment_server.publish_feedback(msg)``: a ``feedback`` event."""
+        if self.emit is not None:
+            self.emit({
+                "event": "feedback", "seq": next(self.seq), "stamp": time.time(),
+                "state": self.trace[-1] if self.trace else None, "type": message_type(message),
+                "feedback": message_json(message),
+            })
 
     def fault(self, state: str | None, message: str, details: str | None) -> Ending:
         """Report an error (an ``error`` event) and end the loop with it."""
@@ -599,29 +1069,35 @@ def run_steps(table: Table, run: Run, instances: dict[str, Any], build: Callable
     emit = run.emit
     protos = table.transition_events() if emit is not None else {}
     seq = run.seq
-    board = run.board
+    views: dict[str, Any] = {}  # state name -> the userdata its execute() gets
     control = run.control
+    follow = run.settings.preempt == "follow"
     append = trace.append
     clock = time.time
     name = table.initial
     entered = clock()
     while True:
         append(name)
-        state = instances[name]
-        if state is None:  # first entry: build it
+        board = views.get(name)
+        if board is None:  # first entry: build it, check it, give it its view of the userdata
             try:
-                state = instances[name] = build(name)
+                state, board = first_entry(table, instances, build, run.view, name)
             except StateFault as fault:
                 return run.fault(name, fault.message, fault.details)
+            views[name] = board
+        else:
+            state = instances[name]
         if control.requested:
-            return _preempted(run, instances, name, None, None)
+            if not follow:
+                return _preempted(run, instances, name, None, None)
+            call_quietly(state, "request_preempt")  # SMACH: the next state is preempted before it runs
         try:
             returned = state.execute(board)
         except KeyboardInterrupt:
             raise
         except BaseException as exc:  # noqa: BLE001 -- SystemExit and GeneratorExit from a state too
             return run.fault(name, f"state `{name}` raised {describe(exc)}", traceback.format_exc())
-        if control.requested:
+        if control.requested and not follow:
             return _preempted(run, instances, name, returned, entered)
         try:
             if emit is None:
@@ -643,6 +1119,8 @@ def run_steps(table: Table, run: Run, instances: dict[str, Any], build: Callable
             entered = left
         if target in ends:
             return target, None, None, name
+        if follow and control.requested and call_quietly(state, "preempt_requested") is False:
+            control.requested = False  # the state serviced the request: the run goes on as usual
         name = target
 
 
@@ -653,19 +1131,22 @@ def run_machine(
     success: Iterable[str] | None = None,
     states: Mapping[str, Any] | None = None,
     preemption: Preemption | None = None,
+    settings: Settings | None = None,
 ) -> Result:
     """Run ``table`` once from its initial state; never raises for a fault of a state.
 
-    ``states`` maps state names to ready objects (neither imported nor constructed).
-    A KeyboardInterrupt from a state ends the run as PREEMPTED: the final events are
-    emitted, then it propagates.
+    ``states`` maps state names to ready objects (neither imported nor constructed);
+    ``settings`` says how existing classes are treated (run context, construction,
+    preemption, userdata keys). A KeyboardInterrupt from a state ends the run as
+    PREEMPTED: the final events are emitted, then it propagates.
     """
     board = userdata if isinstance(userdata, Userdata) else Userdata(userdata)
     successes = frozenset(check_success(table.success if success is None else success, table.outcomes))
     control = preemption if preemption is not None else Preemption()
-    run = Run(board, on_event, control)
-    run_id = uuid.uuid4().hex
+    settings = settings if settings is not None else Settings()
     trace: list[str] = []
+    run = Run(board, on_event, control, settings, trace)
+    run_id = uuid.uuid4().hex
     instances: dict[str, Any] = dict(states) if states else {}
     started = time.perf_counter()
 
@@ -686,18 +1167,26 @@ def run_machine(
             "event": "started", "seq": next(run.seq), "stamp": time.time(), "run_id": run_id,
             "sm_id": table.sm_id, "initial": table.initial, "transitions": table.structure(),
         })
+    server = ExperimentServer(lambda: control.requested, run.feedback)
     try:
-        classes, problems = load_classes(table.plan, instances)
+        classes, problems = load_classes(
+            table.plan, instances, run_context(table.sm_id, "", server, settings.context))
     except KeyboardInterrupt:
         end((None, PREEMPTED, "interrupted while importing the state classes", None))
         raise
+    problems = problems or declared_problems(table, classes, instances)
     if problems:
         return end(run.fault(None, "; ".join(problems), None))
     for described in table.transitions:
         instances.setdefault(described, None)  # None until built on first entry
+    build = Builder(table.plan, classes, table.sm_id, server, settings.context)
     control.running = (trace, instances)
     try:
-        ending = run_steps(table, run, instances, Builder(table.plan, classes, {"sm_id": table.sm_id}), trace)
+        fault = build_all(table, instances, build) if settings.construct == "eager" else None
+        if fault is not None:
+            ending = run.fault(None, fault.message, fault.details)
+        else:
+            ending = run_steps(table, run, instances, build, trace)
     except KeyboardInterrupt:
         last = trace[-1] if trace else None
         end((None, PREEMPTED, f"interrupted in state `{last}`", last))
@@ -798,7 +1287,7 @@ def is_terminal(stream: Any) -> bool:
 # -- smdl.runtime.driver -------------------------------------------------------------------------
 
 
-Runner = Callable[[Table, Any, OnEvent, Sequence[str] | None], Result]
+Runner = Callable[[Table, Any, OnEvent, Sequence[str] | None, Settings], Result]
 
 
 class RunOptions:
@@ -807,7 +1296,8 @@ class RunOptions:
     ``protect`` names files the events must never overwrite (the spec, the executor).
     """
 
-    __slots__ = ("assignments", "events", "paths", "protect", "quiet", "success", "userdata")
+    __slots__ = ("assignments", "check_keys", "construct", "context", "events", "paths", "preempt", "protect",
+                 "quiet", "success", "userdata")
 
     def __init__(
         self,
@@ -818,6 +1308,10 @@ class RunOptions:
         quiet: bool = False,
         paths: Sequence[str] = (),
         protect: Sequence[str] = (),
+        context: Sequence[str] = (),
+        construct: str = "lazy",
+        preempt: str = "end",
+        check_keys: bool = True,
     ) -> None:
         self.userdata = userdata
         self.assignments = tuple(assignments)
@@ -826,6 +1320,10 @@ class RunOptions:
         self.quiet = quiet
         self.paths = tuple(paths)
         self.protect = tuple(protect)
+        self.context = tuple(context)
+        self.construct = construct
+        self.preempt = preempt
+        self.check_keys = check_keys
 
 
 class UsageProblem(Exception):
@@ -874,6 +1372,22 @@ def parse_assignments(items: Iterable[str], states: Iterable[str]) -> dict[str, 
     return overrides
 
 
+def parse_context(items: Iterable[str]) -> dict[str, Any]:
+    """``--context NAME=VALUE`` options; VALUE is JSON when it parses, else a string."""
+    context: dict[str, Any] = {}
+    for item in items:
+        name, equals, raw = item.partition("=")
+        if not equals or not name.isidentifier():
+            raise UsageProblem(f"--context {item!r}: expected NAME=VALUE, NAME a Python identifier")
+        try:
+            context[name] = _json(raw, f"--context {name}")
+        except json.JSONDecodeError:
+            context[name] = raw
+        except ValueError as exc:  # an int with too many digits
+            raise UsageProblem(f"--context {name}: {exc}") from None
+    return context
+
+
 def exit_code(result: Result) -> int:
     """0 a success outcome, 1 another outcome, 3 an error, 130 preempted."""
     return {FINISHED: OK, FAILED: FINDINGS, PREEMPTED: INTERRUPTED}.get(result.result, RUN_ERROR)
@@ -890,14 +1404,16 @@ def summary_line(table: Table, result: Result) -> str:
     return head
 
 
-def _prepare(table: Table, options: RunOptions) -> tuple[Table, dict[str, Any], tuple[str, ...] | None]:
+def _prepare(table: Table, options: RunOptions) -> tuple[Table, dict[str, Any], tuple[str, ...] | None, Settings]:
     board = parse_userdata(options.userdata)
     overrides = parse_assignments(options.assignments, table.plan)
+    context = parse_context(options.context)
     try:
         chosen = check_success(options.success, table.outcomes) if options.success else None
+        settings = Settings(context, options.construct, options.preempt, options.check_keys)
     except ValueError as exc:
         raise UsageProblem(str(exc)) from None
-    return (table.with_arguments(overrides) if overrides else table), board, chosen
+    return (table.with_arguments(overrides) if overrides else table), board, chosen, settings
 
 
 def _open_events(target: str | None, protect: Sequence[str], stdout: Any) -> tuple[Any, OnEvent]:
@@ -943,7 +1459,7 @@ def drive(
     out = stdout if stdout is not None else sys.stdout
     err = stderr if stderr is not None else sys.stderr
     try:
-        table, board, chosen = _prepare(table, options)
+        table, board, chosen, settings = _prepare(table, options)
         handle, writer = _open_events(options.events, options.protect, out)
     except UsageProblem as exc:
         err.write(f"smdl: {exc}\n")
@@ -956,7 +1472,7 @@ def drive(
     problem: str | None = None
     try:
         with CtrlC(preemption, err):
-            result = runner(table, board, fan_out(writer, progress), chosen)
+            result = runner(table, board, fan_out(writer, progress), chosen, settings)
     except KeyboardInterrupt:
         result = None
     except OSError as exc:  # the events file (or the terminal) became unwritable during the run
@@ -1001,6 +1517,15 @@ def argument_parser(prog: str | None, description: str) -> argparse.ArgumentPars
     )
     parser.add_argument("--path", dest="paths", metavar="DIR", action="append", default=[],
                         help="add DIR to the Python path to find state modules (repeatable)")
+    parser.add_argument("--context", metavar="NAME=VALUE", action="append", default=[],
+                        help="a run-context entry: constructor parameters NAME get VALUE (JSON, else a string); "
+                             "repeatable")
+    parser.add_argument("--construct", choices=Settings.CONSTRUCT, default="lazy",
+                        help="build each state on its first entry (lazy) or all before the first runs (eager)")
+    parser.add_argument("--preempt", choices=Settings.PREEMPT, default="end",
+                        help="on preemption end the run (end) or follow the state's outcome (follow, as SMACH)")
+    parser.add_argument("--ignore-userdata-keys", action="store_true",
+                        help="give every state the whole userdata, even those that declare their keys")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress and no summary line")
     return parser
 
@@ -1010,6 +1535,8 @@ def run_options(namespace: argparse.Namespace, protect: Sequence[str] = ()) -> R
     return RunOptions(
         userdata=namespace.userdata, assignments=namespace.assignments, events=namespace.events,
         success=namespace.success, quiet=namespace.quiet, paths=namespace.paths, protect=protect,
+        context=namespace.context, construct=namespace.construct, preempt=namespace.preempt,
+        check_keys=not namespace.ignore_userdata_keys,
     )
 
 
@@ -1050,9 +1577,16 @@ def execute(
     on_event: OnEvent = None,
     success: Iterable[str] | None = None,
     states: Mapping[str, Any] | None = None,
+    context: Mapping[str, Any] | None = None,
+    settings: Settings | None = None,
 ) -> Result:
-    """Run the machine once and return the whole Result (outcome, result, trace, duration)."""
-    return run_machine(TABLE, userdata, on_event, success, states, PREEMPTION)
+    """Run the machine once and return the whole Result (outcome, result, trace, duration).
+
+    ``context`` adds run-context entries (constructor parameters filled by name);
+    ``settings`` (a Settings) says all of it, construction and preemption included.
+    """
+    chosen = settings if settings is not None else Settings(context)
+    return run_machine(TABLE, userdata, on_event, success, states, PREEMPTION, chosen)
 
 
 def run(
@@ -1061,9 +1595,10 @@ def run(
     on_event: OnEvent = None,
     success: Iterable[str] | None = None,
     states: Mapping[str, Any] | None = None,
+    context: Mapping[str, Any] | None = None,
 ) -> str:
     """Run the machine once; its outcome, or ``ERROR`` / ``PREEMPTED`` when it ended without one."""
-    result = execute(userdata, on_event=on_event, success=success, states=states)
+    result = execute(userdata, on_event=on_event, success=success, states=states, context=context)
     return result.outcome if result.outcome is not None else result.result
 
 
@@ -1072,12 +1607,14 @@ def request_preempt() -> None:
     PREEMPTION.request()
 
 
-def _run_table(table: Table, board: Any, on_event: OnEvent, chosen: Iterable[str] | None) -> Result:
-    return run_machine(table, board, on_event, chosen, None, PREEMPTION)
+def _run_table(
+    table: Table, board: Any, on_event: OnEvent, chosen: Iterable[str] | None, settings: Settings
+) -> Result:
+    return run_machine(table, board, on_event, chosen, None, PREEMPTION, settings)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """The command line: ``--userdata``, ``--set``, ``--events``, ``--success``, ``--path``, ``--quiet``."""
+    """The command line: the options of ``smdl run`` that need no spec (``--help`` lists them)."""
     parser = argument_parser(None, "Run the state machine of this file (generated by smdl; see SM_ID and SPEC).")
     options = run_options(parser.parse_args(argv), protect=[__file__])
     return drive(TABLE, _run_table, PREEMPTION, options)
