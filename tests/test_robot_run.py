@@ -13,6 +13,7 @@ import sys
 import time
 from pathlib import Path
 
+import jsonschema
 import pytest
 from click.testing import CliRunner
 from robot_support.fixtures import SPECS, require_corpus, robot_env, robot_paths, ros_session
@@ -55,12 +56,26 @@ def feedback_states(events, state: str) -> list[str]:
     return seen
 
 
+def check_events(events) -> None:
+    """Every event validates against the shipped schema; seq counts 0, 1, 2, ..."""
+    schema = json.loads((Path(__file__).resolve().parents[1] / "schemas" / "smdl-events.schema.json").read_text())
+    validator = jsonschema.Draft7Validator(schema)
+    assert [event["seq"] for event in events] == list(range(len(events)))
+    for event in events:
+        assert not list(validator.iter_errors(event)), event
+
+
 def test_dock_reaches_done(tmp_path):
     result, events, world = run_in_process(SPECS / "dock.toml", tmp_path)
+    check_events(events)
     assert result.exit_code == 0, result.stderr
     assert "dock: FINISHED with outcome `DONE`" in result.stderr
     assert entered(events) == ["DOCK"]
     assert feedback_states(events, "DOCK") == ["ONGOING", "FINISHED"]
+    feedback = next(event for event in events if event["event"] == "feedback")
+    assert feedback["type"] == "ropod_ros_msgs/ExecuteExperimentFeedback"
+    assert set(feedback["feedback"]) == {"command_name", "state", "stamp"}
+    assert set(feedback["feedback"]["stamp"]) == {"secs", "nsecs"}
     (server, _, goal), = world.robot.goals
     assert (server, goal.action.areas[0].name, goal.action.areas[0].sub_areas[0].id) == (
         "/collect_cart", "BRSU_C_L0_C11", "56")
@@ -85,6 +100,7 @@ def test_elevator_navigation_reaches_done(tmp_path):
 
 def test_area_navigation_reaches_done_with_userdata_between_the_states(tmp_path):
     result, events, world = run_in_process(SPECS / "area_navigation.toml", tmp_path)
+    check_events(events)
     assert result.exit_code == 0, result.stderr
     assert entered(events) == ["GET_PATH_PLAN", "GO_TO"]
     (server, _, goal), = world.robot.goals
@@ -196,6 +212,7 @@ def test_mas_pick_and_place_with_the_real_behaviours(tmp_path):
     spec = tmp_path / "pick_and_place.toml"
     spec.write_text(PICK_AND_PLACE, encoding="utf-8")
     result, events, world = run_in_process(spec, tmp_path, fail=["place"])
+    check_events(events)
     assert entered(events) == ["GO_TO_TABLE", "PERCEIVE_TABLE", "PICK_OBJECT"] + ["PLACE_OBJECT"] * 4
     assert finished(events)["outcome"] == "FAILED"
     assert finished(events)["userdata"]["grasped_object"] == "cup"

@@ -5,7 +5,9 @@ from __future__ import annotations
 
 import json
 import threading
+from pathlib import Path
 
+import jsonschema
 from click.testing import CliRunner
 from runtime_support.specs import spec_text
 
@@ -133,10 +135,21 @@ def test_undeclared_write_is_not_visible_to_later_states():
         ("W", M, "Keys", {"done": "R"}, {"outputs": ["kept"], "writes": {"kept": 1, "dropped": 2}}),
         ("R", M, "ViewUser", {"done": "DONE"}, {}),
     ]
-    result = machine(states).run(userdata={"a": 0})
+    events = []
+    result = machine(states).run(userdata={"a": 0}, on_event=events.append)
     assert result.result == "FINISHED"
     assert result.userdata["report"]["keys"] == ["a", "kept"]
     assert "dropped" not in result.userdata
+    (warning,) = [event for event in events if event["event"] == "warning"]
+    assert warning["state"] == "W" and "`dropped`" in warning["message"]
+    schema = json.loads((Path(__file__).resolve().parents[1] / "schemas" / "smdl-events.schema.json").read_text())
+    jsonschema.Draft7Validator(schema).validate(warning)
+
+
+def test_ignoring_userdata_keys_gives_the_whole_blackboard():
+    states = [("R", M, "Keys", {"done": "DONE"}, {"inputs": ["a"], "reads": ["b"], "writes": {"c": 3}})]
+    result = machine(states, check_keys=False).run(userdata={"a": 1, "b": 2})
+    assert result.result == "FINISHED" and result.userdata["c"] == 3
 
 
 # -- outcomes checked before the first state runs ------------------------------------------------

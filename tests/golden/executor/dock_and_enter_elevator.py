@@ -1069,7 +1069,7 @@ def run_steps(table: Table, run: Run, instances: dict[str, Any], build: Callable
     emit = run.emit
     protos = table.transition_events() if emit is not None else {}
     seq = run.seq
-    views: dict[str, Any] = {}  # state name -> the userdata its execute() gets
+    ready: dict[str, tuple[Any, Any]] = {}  # state name -> (its object, the userdata its execute() gets)
     control = run.control
     follow = run.settings.preempt == "follow"
     append = trace.append
@@ -1078,15 +1078,13 @@ def run_steps(table: Table, run: Run, instances: dict[str, Any], build: Callable
     entered = clock()
     while True:
         append(name)
-        board = views.get(name)
-        if board is None:  # first entry: build it, check it, give it its view of the userdata
+        try:
+            state, board = ready[name]
+        except KeyError:  # first entry: build it, check it, give it its view of the userdata
             try:
-                state, board = first_entry(table, instances, build, run.view, name)
+                state, board = ready[name] = first_entry(table, instances, build, run.view, name)
             except StateFault as fault:
                 return run.fault(name, fault.message, fault.details)
-            views[name] = board
-        else:
-            state = instances[name]
         if control.requested:
             if not follow:
                 return _preempted(run, instances, name, None, None)
