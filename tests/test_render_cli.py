@@ -90,7 +90,7 @@ def test_check_reports_drift_and_writes_nothing(tmp_path):
     before = out.read_text()
     drift = invoke(PICK, "-o", str(out), "--check")
     assert drift.exit_code == 1
-    assert f"{out}: out of date" in drift.stderr and '+  s2 [label="PICK"];' in drift.stderr
+    assert f"{out}: out of date" in drift.stderr and '+  s2 [label="PICK", id="state-PICK"];' in drift.stderr
     assert out.read_text() == before
     assert invoke(PICK, "-o", str(out), "--check", "--rankdir", "TB").exit_code == 1
 
@@ -123,3 +123,77 @@ def test_unparsable_spec_cannot_be_drawn(tmp_path):
 def test_unwritable_output_is_reported(tmp_path):
     result = invoke(PICK, "-o", str(tmp_path / "no" / "such" / "d.dot"))
     assert result.exit_code == 2 and "cannot write" in result.stderr
+
+
+def test_pdf_dates_are_normalised():
+    from smdl.diagram.graphviz import normalise_pdf
+
+    made = b"<< /Producer (cairo)\n   /CreationDate (D:20261215032947Z)\n   /ModDate (D:20261215032948+01'00') >>"
+    assert normalise_pdf(made) == b"<< /Producer (cairo)\n   /CreationDate (D:19700101000000Z)\n   /ModDate (D:19700101000000+01'00') >>"
+    assert normalise_pdf(b"%PDF no dates") == b"%PDF no dates"
+
+
+@needs_dot
+def test_pdf_check_does_not_depend_on_the_second_it_was_drawn(tmp_path, monkeypatch):
+    """The clock is faked: every `dot` run stamps its PDF one second later than the one before."""
+    import re
+    import subprocess
+
+    from smdl.diagram import graphviz
+
+    real_run = subprocess.run
+    seconds = iter(range(10, 60))
+
+    def later_each_time(*args, **kwargs):
+        done = real_run(*args, **kwargs)
+        stamp = b"D:20260101000%03d" % next(seconds)
+        done.stdout = re.sub(rb"D:\d{14}", stamp, done.stdout)
+        return done
+
+    monkeypatch.setattr(graphviz.subprocess, "run", later_each_time)
+    out = tmp_path / "d.pdf"
+    assert invoke(PICK, "-o", str(out)).exit_code == 0
+    assert re.findall(rb"/CreationDate \(D:(\d{14})", out.read_bytes()) == [b"19700101000000"]
+    check = invoke(PICK, "-o", str(out), "--check")
+    assert check.exit_code == 0 and "up to date" in check.stderr, check.stderr
+
+
+@pytest.mark.parametrize("fmt", ["dot", "mermaid"])
+def test_output_equal_to_the_spec_is_refused(tmp_path, fmt):
+    spec = tmp_path / "s.toml"
+    spec.write_text(POSTERS[0].read_text())
+    before = spec.read_bytes()
+    (tmp_path / "link.toml").symlink_to(spec)
+    for target in (str(spec), str(tmp_path / "." / "s.toml"), str(tmp_path / "link.toml")):
+        result = invoke(str(spec), "-f", fmt, "-o", target)
+        assert result.exit_code == 2 and "refusing to write the diagram over its spec" in result.stderr
+        assert spec.read_bytes() == before
+    assert invoke(str(spec), "-f", fmt, "-o", str(spec), "--check").exit_code == 1  # comparing writes nothing
+
+
+@pytest.mark.parametrize("length", [242, 250, 255])
+def test_longest_file_names_can_be_written(tmp_path, length):
+    out = tmp_path / ("d" * (length - 4) + ".dot")
+    assert len(out.name.encode()) == length
+    result = invoke(PICK, "-o", str(out))
+    assert result.exit_code == 0, result.stderr
+    assert out.read_text() == (GOLDEN / "pick_and_place.dot").read_text()
+    assert [p.name for p in tmp_path.iterdir()] == [out.name]  # no temporary file left
+
+
+def test_write_atomic_writes_bytes_as_they_are(tmp_path):
+    from smdl.fileio import write_atomic
+
+    data = bytes(range(256))
+    write_atomic(tmp_path / "b.bin", data)
+    assert (tmp_path / "b.bin").read_bytes() == data
+    write_atomic(tmp_path / "t.txt", "ü\r\n")
+    assert (tmp_path / "t.txt").read_bytes() == "ü\r\n".encode()
+
+
+def test_engine_option_forces_a_layout():
+    assert invoke(PICK, "--engine", "dot").stdout == (GOLDEN / "pick_and_place.dot").read_text()
+    forced = invoke(PICK, "--engine", "sfdp")
+    assert forced.exit_code == 0 and 'layout="sfdp"' in forced.stdout and 'overlap="prism"' in forced.stdout
+    bad = invoke(PICK, "--engine", "neato")
+    assert bad.exit_code == 2 and "--engine" in bad.stderr

@@ -1,4 +1,5 @@
-"""The real ROPOD specs and the real mas behaviours under ``smdl run``, on the ROS stubs.
+"""The real ROPOD specs and mas' real pick-and-place (its legacy YAML spec, its behaviours)
+under ``smdl run``, on the ROS stubs.
 
 The specs and classes are read from ../shared/corpus unchanged; the fake robot of
 ``robot_support/stubs`` answers their goals (see ``tests/test_robot_stubs.py``).
@@ -16,7 +17,7 @@ from pathlib import Path
 import jsonschema
 import pytest
 from click.testing import CliRunner
-from robot_support.fixtures import SPECS, require_corpus, robot_env, robot_paths, ros_session
+from robot_support.fixtures import MAS_SPECS, SPECS, require_corpus, robot_env, robot_paths, ros_session
 
 from smdl.cli import cli
 
@@ -174,44 +175,13 @@ def test_request_preempt_reaches_a_dock_through_its_experiment_server():
         assert time.monotonic() - timer < 1.0
 
 
-PICK_AND_PLACE = """\
-# the states of mas_domestic_robotics' mdr_demo_simple_pick_and_place/config/pick_and_place_sm.yaml, in TOML
-sm_id = "mdr_demo_simple_pick_and_place"
-states = ["GO_TO_TABLE", "PERCEIVE_TABLE", "PICK_OBJECT", "PLACE_OBJECT"]
-outcomes = ["FAILED"]
-
-[state_descriptions.GO_TO_TABLE]
-state_module_name = "mdr_navigation_behaviours.move_base"
-state_class_name = "MoveBase"
-initial_state = true
-transitions = {succeeded = "PERCEIVE_TABLE", failed = "GO_TO_TABLE", failed_after_retrying = "FAILED"}
-arguments = {destination_locations = ["table"], number_of_retries = 3}
-
-[state_descriptions.PERCEIVE_TABLE]
-state_module_name = "mdr_perception_behaviours.perceive_planes"
-state_class_name = "PerceivePlanes"
-transitions = {succeeded = "PICK_OBJECT", failed = "PERCEIVE_TABLE", failed_after_retrying = "FAILED"}
-arguments = {number_of_retries = 3, plane_prefix = "table"}
-
-[state_descriptions.PICK_OBJECT]
-state_module_name = "mdr_manipulation_behaviours.pick_closest_from_surface"
-state_class_name = "PickClosestFromSurface"
-transitions = {succeeded = "PLACE_OBJECT", failed = "PICK_OBJECT", failed_after_retrying = "FAILED", find_objects_before_picking = "PERCEIVE_TABLE"}
-arguments = {number_of_retries = 3, picking_surface_prefix = "table"}
-
-[state_descriptions.PLACE_OBJECT]
-state_module_name = "mdr_manipulation_behaviours.place"
-state_class_name = "Place"
-transitions = {succeeded = "PERCEIVE_TABLE", failed = "PLACE_OBJECT", failed_after_retrying = "FAILED"}
-arguments = {number_of_retries = 3, placing_surface_prefix = "table"}
-"""
+PICK_AND_PLACE = MAS_SPECS / "mdr_planning" / "mdr_scenarios" / "mdr_demos" / "mdr_demo_simple_pick_and_place" \
+    / "config" / "pick_and_place_sm.yaml"
 
 
 def test_mas_pick_and_place_with_the_real_behaviours(tmp_path):
     pytest.importorskip("numpy", reason="the mas picking behaviour imports numpy")
-    spec = tmp_path / "pick_and_place.toml"
-    spec.write_text(PICK_AND_PLACE, encoding="utf-8")
-    result, events, world = run_in_process(spec, tmp_path, fail=["place"])
+    result, events, world = run_in_process(PICK_AND_PLACE, tmp_path, fail=["place"])
     check_events(events)
     assert entered(events) == ["GO_TO_TABLE", "PERCEIVE_TABLE", "PICK_OBJECT"] + ["PLACE_OBJECT"] * 4
     assert finished(events)["outcome"] == "FAILED"
@@ -220,12 +190,13 @@ def test_mas_pick_and_place_with_the_real_behaviours(tmp_path):
     assert result.exit_code == 0  # FAILED is the machine's only outcome, so it counts as success
 
 
-def test_mas_pick_and_place_cycles_until_preempted(tmp_path):
+def test_mas_pick_and_place_cycles_until_preempted():
     pytest.importorskip("numpy", reason="the mas picking behaviour imports numpy")
     import smdl
 
+    require_corpus()
     with ros_session() as world:
-        machine = smdl.loads(PICK_AND_PLACE)
+        machine = smdl.load(PICK_AND_PLACE)
         places = []
 
         def on_event(event):

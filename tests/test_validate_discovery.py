@@ -66,10 +66,12 @@ def smdl_process(*args, **kwargs):
         (["sm_id"], False),
     ],
 )
-def test_is_spec_document(document, spec):
-    from smdl.detect import is_spec_document
+@pytest.mark.parametrize("dialect", ["toml", "yaml"])
+def test_is_spec_document(document, spec, dialect):
+    from smdl.dialects import DIALECTS
 
-    assert is_spec_document(document) is spec
+    (chosen,) = [d for d in DIALECTS if d.name == dialect]
+    assert chosen.is_spec(document) is spec
 
 
 @pytest.mark.parametrize(
@@ -327,15 +329,21 @@ def test_ctrl_c_on_a_real_process(args):
 
 
 @pytest.mark.parametrize("name", ["machine.yaml", "machine.YML"])
-def test_a_yaml_spec_says_the_dialect_is_not_read_yet(tmp_path, name):
+def test_a_yaml_spec_is_read_as_the_legacy_dialect(tmp_path, name):
     path = tmp_path / name
     path.write_text("sm_id: demo\nstates: [A]\n")
     result = invoke(path)
     assert result.exit_code == 1
-    lines = result.stdout.splitlines()
-    assert len(lines) == 1
-    assert lines[0].startswith(f"{path}:1:1: SM001 The legacy YAML dialect")
-    assert "TOML" in lines[0] and "SM002" not in result.stdout
+    assert "SM002" not in result.stdout and "SM001" not in result.stdout
+    assert "SM003" in result.stdout  # a YAML spec missing `outcomes` and `state_descriptions`
+
+
+def test_broken_yaml_in_a_directory_is_a_spec_when_a_line_starts_with_a_key(tmp_path):
+    (tmp_path / "ci.yaml").write_text("jobs: [\n")
+    (tmp_path / "spec.yaml").write_text("sm_id: demo\nstates: [\n")
+    result = invoke(tmp_path)
+    assert "spec.yaml" in result.stdout and "SM002" in result.stdout
+    assert "ci.yaml" not in result.stdout
 
 
 # Hypothesis: detection agrees with its rule on any text ---------------------------------------
@@ -352,12 +360,13 @@ toml_like = st.lists(
 def test_detection_follows_its_rule(text):
     import tomli
 
-    from smdl.detect import is_spec_document, mentions_spec_key
+    from smdl.detect import SPEC_KEYS, mentions_spec_key
     from smdl.lint import validate_source
 
-    result = validate_source(text, "x.toml", is_spec_document, mentions_spec_key)
+    result = validate_source(text, "x.toml", only_specs=True)
     try:
-        expected = is_spec_document(tomli.loads(text))
+        document = tomli.loads(text)
+        expected = any(key in document for key in SPEC_KEYS)
     except tomli.TOMLDecodeError:
         expected = mentions_spec_key(text)
     except RecursionError:

@@ -379,7 +379,4 @@ def add_findings(result, project) -> None:
 
     with _no_gc():  # the parsed modules are many small objects, as a parsed spec is
         found = run(result.spec, project)
-    if found:
-        from smdl.pipeline import locate
-
-        result.diagnostics = locate([*result.diagnostics, *found], result.text)
+    result.add(found)

@@ -37,8 +37,9 @@ from smdl.cli import CONTEXT
               help="Run a spec the original loaders accepted: no initial state, several initial states and "
                    "listed but undescribed states are forgiven, each with a warning.")
 @click.option("-q", "--quiet", is_flag=True, help="No live progress and no summary line.")
+@click.option("--parent", metavar="FILE", help="Run SPEC merged over this parent spec (legacy YAML children).")
 def run(spec, paths, userdata, assignments, events, success, context, construct, preempt, ignore_userdata_keys,
-        legacy, quiet):
+        legacy, quiet, parent):
     """Run the machine in SPEC.
 
     A spec with errors is not run: its diagnostics are printed (exit 2). On a terminal
@@ -54,7 +55,7 @@ def run(spec, paths, userdata, assignments, events, success, context, construct,
     from smdl.runtime.loop import run_machine
     from smdl.runtime.machine import Machine
 
-    machine = Machine(load_legacy_spec(spec, quiet) if legacy else load_valid_spec(spec))
+    machine = Machine(load_legacy_spec(spec, quiet, parent) if legacy else load_valid_spec(spec, parent))
     folder = os.path.dirname(os.path.abspath(spec))
     options = RunOptions(
         userdata=userdata, assignments=assignments, events=events, success=success, quiet=quiet,
@@ -74,13 +75,13 @@ def run(spec, paths, userdata, assignments, events, success, context, construct,
     sys.exit(code)
 
 
-def load_legacy_spec(path: str, quiet: bool):
+def load_legacy_spec(path: str, quiet: bool, parent: str | None = None):
     """The spec of ``path`` under the original loaders' rules (``--legacy``), or print why not and exit 2."""
     from smdl import exit_codes
     from smdl.cli.common import print_diagnostics, validate_spec
     from smdl.legacy_run import FORGIVEN, legacy_spec
 
-    result = validate_spec(path)
+    result = validate_spec(path, parent)
     spec, warnings, errors = legacy_spec(result)
     if spec is None:
         print_diagnostics(result)

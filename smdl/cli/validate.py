@@ -35,11 +35,12 @@ def _codes(values):
 @click.option("--source", "sources", multiple=True, metavar="DIR",
               help="Check specs against the state classes under DIR (read, never imported); repeatable. "
                    "Default: `[tool.smdl] source` in pyproject.toml.")
-def validate(paths, format_, select, ignore, strict, exit_zero, specs_only, color, stdin_filename, sources):
+@click.option("--parent", metavar="FILE", help="Check each spec merged over this parent spec (legacy YAML children).")
+def validate(paths, format_, select, ignore, strict, exit_zero, specs_only, color, stdin_filename, sources, parent):
     """Check state machine specs: schema, names and graph.
 
-    PATHS are spec files, directories (searched recursively for TOML files with any of
-    `sm_id`, `states`, `outcomes`, `state_descriptions`) or - for standard input. Each
+    PATHS are spec files, directories (searched recursively for TOML and legacy YAML files
+    with any of `sm_id`, `states`, `outcomes`, `state_descriptions`) or - for standard input. Each
     file is checked once, however often it is named.
 
     Exit codes: 0 no errors, 1 errors (or warnings with --strict), 2 usage, IO or
@@ -59,5 +60,6 @@ def validate(paths, format_, select, ignore, strict, exit_zero, specs_only, colo
         stdin_filename=stdin_filename,
         specs_only=specs_only,
         source_roots=source_roots(sources, paths),
+        parent=parent,
     )
     sys.exit(execute(options))
