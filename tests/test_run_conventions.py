@@ -244,3 +244,10 @@ def test_outcome_problems_name_both_directions():
         "state `A`: `m.C` declares outcome `failed`, but the state has no transition for it",
     ]
     assert outcome_problems("A", "m.C", ("done",), {"done": "B"}) == []
+
+
+def test_source_checks_know_the_same_run_context_names():
+    from smdl.checks.code import CONTEXT
+    from smdl.runtime.loading import CONTEXT_NAMES
+
+    assert frozenset(CONTEXT_NAMES) == CONTEXT == frozenset(run_context("sm", "S"))
