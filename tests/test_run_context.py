@@ -8,7 +8,10 @@ import threading
 from pathlib import Path
 
 import jsonschema
+import pytest
 from click.testing import CliRunner
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from runtime_support.specs import spec_text
 
 import smdl
@@ -256,3 +259,33 @@ def test_legacy_several_initial_states_take_the_first_marked(tmp_path):
     first = [json.loads(line) for line in result.stdout.splitlines()][1]
     assert first["event"] == "transition" and first["state"] == "B"
 
+
+
+def test_ctrl_c_during_eager_construction_ends_preempted_with_the_final_event():
+    states = [("A", M, "Mas", {"done": "B"}, {}), ("B", M, "InterruptedWhileBuilt", {"done": "DONE"}, {})]
+    events = []
+    with pytest.raises(KeyboardInterrupt):
+        machine(states, construct="eager").run(on_event=events.append)
+    assert events[-1]["event"] == "finished" and events[-1]["result"] == "PREEMPTED"
+    assert events[-1]["message"] == "interrupted while constructing the states"
+
+
+@settings(deadline=None, suppress_health_check=list(HealthCheck), max_examples=200)
+@given(st.lists(st.text(max_size=30), max_size=4))
+def test_context_options_are_parsed_or_refused_with_a_message(items):
+    from smdl.runtime.driver import UsageProblem, parse_context
+
+    try:
+        parsed = parse_context(items)
+    except UsageProblem as exc:
+        assert str(exc).startswith("--context ")
+        return
+    assert set(parsed) == {item.partition("=")[0] for item in items}
+    assert all(name.isidentifier() for name in parsed)
+
+
+def test_machine_refuses_unknown_settings():
+    with pytest.raises(ValueError, match="construct must be `lazy` or `eager`, not 'sometimes'"):
+        machine([("A", M, "Mas", {"done": "DONE"}, {})], construct="sometimes")
+    with pytest.raises(ValueError, match="preempt must be `end` or `follow`"):
+        machine([("A", M, "Mas", {"done": "DONE"}, {})], preempt="never")

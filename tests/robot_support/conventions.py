@@ -137,3 +137,13 @@ class FailsToBuild:
 
     def execute(self, userdata):
         return "done"
+
+
+class InterruptedWhileBuilt:
+    """A constructor interrupted by Ctrl-C (a ROPOD command sleeps in its constructor)."""
+
+    def __init__(self, **kwargs):
+        raise KeyboardInterrupt
+
+    def execute(self, userdata):
+        return "done"

@@ -1187,7 +1187,8 @@ def run_machine(
             ending = run_steps(table, run, instances, build, trace)
     except KeyboardInterrupt:
         last = trace[-1] if trace else None
-        end((None, PREEMPTED, f"interrupted in state `{last}`", last))
+        where = f"in state `{last}`" if last is not None else "while constructing the states"
+        end((None, PREEMPTED, f"interrupted {where}", last))
         raise
     finally:
         control.running = None
