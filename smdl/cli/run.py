@@ -44,8 +44,8 @@ def run(spec, paths, userdata, assignments, events, success, context, construct,
 
     A spec with errors is not run: its diagnostics are printed (exit 2). On a terminal
     the current state, the time in it and the transitions so far are shown live. The
-    first Ctrl-C asks the running state to stop (the run ends as PREEMPTED), a second
-    one stops at once.
+    first Ctrl-C asks the running state to stop (the run ends as PREEMPTED, or with
+    --preempt follow goes where the state's outcome leads), a second one stops at once.
 
     Exit codes: 0 a success outcome, 1 another outcome, 2 invalid spec or usage,
     3 an error during the run, 130 preempted by Ctrl-C.
