@@ -232,8 +232,16 @@ def _unknown_key(path, key, allowed):
     hint = did_you_mean(key, allowed)
     message = f"Unknown key {name(key)} {where}{hint}"
     if not hint and path and path[0] == "state_descriptions" and len(path) == 2:
-        message += f"; arguments of a state go in `[{current_words().format_key(path + ('arguments',))}]`"
+        message += _arguments_hint(path)
     return UNKNOWN_KEY(message, path + (key,))
+
+
+def _arguments_hint(path) -> str:
+    """Where a state's arguments belong, in the dialect's own form."""
+    words = current_words()
+    if words.language == "TOML":
+        return f"; arguments of a state go in `[{words.format_key(path + ('arguments',))}]`"
+    return f"; arguments of a state go in its `arguments` {words.array}"
 
 
 def _missing_message(path, key):

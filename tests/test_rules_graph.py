@@ -197,7 +197,7 @@ def test_sm102_names_the_first_described_state():
 def test_sm102_without_any_state():
     check(
         'sm_id = "m"\nstates = []\noutcomes = ["DONE"]\n[state_descriptions]\n',
-        [("SM102", 4, 1, "No state has `initial_state = true`: the machine describes no states")],  # and no SM107 without a start
+        [("SM102", 4, 1, "The machine describes no states, so it has no initial state")],  # and no SM107 without a start
     )
 
 

@@ -189,3 +189,16 @@ def test_positions_are_in_characters():
 def test_boolean_names_say_how_to_quote():
     result = validate_file("s.yaml", text=HEAD + A.replace("name: failed", "name: no") + B)
     assert "quote it: `'no'`" in result.diagnostics[0].message
+
+
+def test_messages_speak_yaml():
+    from smdl.pipeline import validate_text
+
+    unknown = validate_text(HEAD + A.replace("state_class_name:", "speed: 3\n        state_class_name:", 1) + B, "x.yaml")
+    (finding,) = [d for d in unknown.diagnostics if d.code == "SM005"]
+    assert "arguments of a state go in its `arguments` list" in finding.message
+    assert "[state_descriptions" not in finding.message
+    empty = validate_text("sm_id: x\nstates: []\noutcomes: [DONE]\nstate_descriptions: []\n", "x.yaml")
+    assert [(d.code, d.message) for d in empty.diagnostics] == [
+        ("SM102", "The machine describes no states, so it has no initial state")
+    ]

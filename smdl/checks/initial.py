@@ -36,7 +36,7 @@ def no_initial_state(spec, facts):
         first = name(next(iter(spec.descriptions)))
         message = f"No state has `initial_state = true`; mark the state the machine starts in (the first described is {first})"
     else:
-        message = "No state has `initial_state = true`: the machine describes no states"
+        message = "The machine describes no states, so it has no initial state"
     yield no_initial_state.rule(message, ("state_descriptions",), HEADER, subject=(INITIALS,))
 
 
