@@ -226,3 +226,20 @@ def test_toml_values(value, text):
     import tomli
 
     assert tomli.loads(f"v = {text}")["v"] == value
+
+
+def test_convert_and_export_refuse_to_overwrite_their_inputs(tmp_path):
+    from click.testing import CliRunner
+
+    from smdl.cli import cli
+
+    spec = tmp_path / "s.yaml"
+    spec.write_text("sm_id: x\nstates: [A]\noutcomes: [DONE]\nstate_descriptions:\n  - state:\n      name: A\n"
+                    "      state_module_name: m\n      state_class_name: C\n      transitions:\n"
+                    "        - transition:\n            name: done\n            state: DONE\n")
+    original = spec.read_text()
+    for command in (["convert"], ["export", "scxml"]):
+        result = CliRunner().invoke(cli, [*command, str(spec), "-o", str(spec)], catch_exceptions=False)
+        assert result.exit_code == 2, result.output
+        assert "is the spec itself: refusing to overwrite it" in result.stderr
+        assert spec.read_text() == original

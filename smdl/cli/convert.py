@@ -33,24 +33,8 @@ def convert(spec, output, parent, check):
         raise SystemExit(exit_codes.USAGE) from None
     for note in notes:
         click.echo(f"smdl convert: note: {note}", err=True)
-    if check:
-        if output == "-":
-            raise click.UsageError("--check needs -o OUT.toml: the file to compare with")
-        from smdl.cli.drift import check_file
+    from smdl.cli.output import deliver, refuse_input
 
-        raise SystemExit(check_file(output, text.encode("utf-8"), "convert it again"))
-    if output == "-":
-        click.echo(text, nl=False)
-        return
-    from smdl.fileio import same_file, write_atomic
-
-    clash = same_file(output, [spec] + ([parent] if parent else []))
-    if clash:
-        click.echo(f"smdl convert: error: refusing to overwrite the input {clash}", err=True)
-        raise SystemExit(exit_codes.USAGE)
-    try:
-        write_atomic(output, text)
-    except OSError as exc:
-        click.echo(f"smdl convert: error: cannot write {output}: {exc.strerror or exc}", err=True)
-        raise SystemExit(exit_codes.USAGE) from None
-    click.echo(f"smdl: wrote {output}", err=True)
+    if not check:
+        refuse_input("convert", output, [spec, parent])
+    deliver("convert", text, output, check, "convert it again")

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import click
 
-from smdl import exit_codes
 from smdl.cli import CONTEXT
 
 
@@ -30,27 +29,10 @@ def scxml(spec, output, parent, check):
     import os
 
     from smdl.cli.common import load_valid_spec
+    from smdl.cli.output import deliver, refuse_input
     from smdl.export.scxml import to_scxml
 
+    if not check:
+        refuse_input("export", output, [spec, parent])
     text = to_scxml(load_valid_spec(spec, parent), os.path.basename(spec))
-    if check:
-        if output == "-":
-            raise click.UsageError("--check needs -o OUT.scxml: the file to compare with")
-        from smdl.cli.drift import check_file
-
-        raise SystemExit(check_file(output, text.encode("utf-8"), "export it again"))
-    if output == "-":
-        click.echo(text, nl=False)
-        return
-    from smdl.fileio import same_file, write_atomic
-
-    clash = same_file(output, [spec] + ([parent] if parent else []))
-    if clash:
-        click.echo(f"smdl export: error: refusing to overwrite the input {clash}", err=True)
-        raise SystemExit(exit_codes.USAGE)
-    try:
-        write_atomic(output, text)
-    except OSError as exc:
-        click.echo(f"smdl export: error: cannot write {output}: {exc.strerror or exc}", err=True)
-        raise SystemExit(exit_codes.USAGE) from None
-    click.echo(f"smdl: wrote {output}", err=True)
+    deliver("export", text, output, check, "export it again")

@@ -5,7 +5,6 @@ from __future__ import annotations
 import click
 
 from smdl.cli import CONTEXT
-from smdl.exit_codes import USAGE
 
 
 @click.command(context_settings=CONTEXT)
@@ -25,28 +24,10 @@ def executor(spec, output, check, parent):
     A spec with errors is not compiled: its diagnostics are printed (exit 2).
     """
     from smdl.cli.common import load_valid_spec
+    from smdl.cli.output import deliver, refuse_input
     from smdl.codegen.executor import generate_executor
-    from smdl.fileio import same_file
 
-    inputs = [spec] if parent is None else [spec, parent]
-    if output != "-" and not check and same_file(output, inputs) is not None:
-        click.echo(f"smdl: -o {output} is the spec itself: refusing to overwrite it", err=True)
-        raise SystemExit(USAGE)
+    if not check:
+        refuse_input("generate executor", output, [spec, parent])
     text = generate_executor(load_valid_spec(spec, parent), spec)
-    if check:
-        if output == "-":
-            raise click.UsageError("--check needs -o FILE.py: the file to compare with")
-        from smdl.cli.drift import check_file
-
-        raise SystemExit(check_file(output, text.encode("utf-8"), "regenerate it"))
-    if output == "-":
-        click.echo(text, nl=False)
-        return
-    from smdl.fileio import write_atomic
-
-    try:
-        write_atomic(output, text)
-    except OSError as exc:
-        click.echo(f"smdl: cannot write {output}: {exc.strerror or exc}", err=True)
-        raise SystemExit(USAGE) from None
-    click.echo(f"smdl: wrote {output}", err=True)
+    deliver("generate executor", text, output, check, "regenerate it")
