@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import re
 
-# The language's top-level keys; composition will add `extends` and `machines`.
-SPEC_KEYS = ("sm_id", "states", "outcomes", "state_descriptions")
+# The language's top-level keys (`extends` and `machines`: composed specs and libraries).
+SPEC_KEYS = ("sm_id", "states", "outcomes", "state_descriptions", "extends", "machines")
 
 # A top-level key at the start of a line: `states = [`, `"sm_id" =`, `[state_descriptions.A]`, `states:`.
 _KEY_AT_LINE_START = re.compile(

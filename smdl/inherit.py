@@ -98,26 +98,30 @@ class Resolution:
         self.from_child: set = set()  # neutral key paths whose value the child wrote
 
 
-def merge(parent: dict, child: dict, initial: str = MARKS) -> Resolution:
-    """Resolve ``child`` over ``parent`` (both neutral documents, parent already resolved)."""
+def merge(parent: dict, child: dict, initial: str = MARKS, inherit_id: bool = True) -> Resolution:
+    """Resolve ``child`` over ``parent`` (both neutral documents, parent already resolved).
+
+    ``inherit_id`` False: the child's ``sm_id`` is never the parent's (composition, R2).
+    """
     out = Resolution()
     doc = out.document
     for key in ("sm_id", "success_outcomes"):
         if key in child:
             doc[key] = child[key]
             out.from_child.add((key,))
-        elif key in parent:
+        elif key in parent and (inherit_id or key != "sm_id"):
             doc[key] = parent[key]
     for key in ("states", "outcomes"):
         doc[key] = _union(parent.get(key), child.get(key))
         if key in child:
             out.from_child.add((key,))
-    arguments = _table(parent.get("arguments"))
-    arguments.update(_table(child.get("arguments")))
-    if arguments or "arguments" in parent or "arguments" in child:
-        doc["arguments"] = arguments
-    for key in _table(child.get("arguments")):
-        out.from_child.add(("arguments", key))
+    for table in ("arguments", "parameters"):  # merged key by key, values replaced whole
+        merged = _table(parent.get(table))
+        merged.update(_table(child.get(table)))
+        if merged or table in parent or table in child:
+            doc[table] = merged
+        for key in _table(child.get(table)):
+            out.from_child.add((table, key))
     for key, value in child.items():  # anything else the child says (the schema judges it)
         if key not in doc and key != "state_descriptions":
             doc[key] = value
@@ -164,6 +168,10 @@ def _descriptions(parent, child, out: Resolution, initial: str) -> dict:
         if "remove" in body:
             _remove(state, body, states, out)
             continue
+        if "replace" in body:
+            body = _replace(state, body, states, out)
+            if body is None:
+                continue
         out.from_child.add(path)
         for key in body:
             out.from_child.add(path + (key,))
@@ -173,6 +181,7 @@ def _descriptions(parent, child, out: Resolution, initial: str) -> dict:
             states[state] = dict(body)
             continue
         merged = states[state]
+        _drop_other_body(merged, body)
         for key, value in body.items():
             if key in ("transitions", "arguments") and isinstance(value, dict) and isinstance(merged.get(key), dict):
                 merged[key] = {**merged[key], **value}
@@ -185,6 +194,40 @@ def _descriptions(parent, child, out: Resolution, initial: str) -> dict:
         if bodies:
             bodies[0]["initial_state"] = True
     return states
+
+
+_BODY_KEYS = {"leaf": ("state_module_name", "state_class_name"), "machine": ("machine",), "concurrence": ("concurrence",)}
+
+
+def _kinds(body) -> set:
+    return {kind for kind, keys in _BODY_KEYS.items() if any(key in body for key in keys)}
+
+
+def _drop_other_body(merged: dict, body: dict):
+    """A child that gives a body of another kind drops the parent's body (R2)."""
+    given = _kinds(body)
+    if given and not given & _kinds(merged):
+        for kind in _kinds(merged):
+            for key in _BODY_KEYS[kind]:
+                merged.pop(key, None)
+
+
+def _replace(state, body, states, out: Resolution):
+    """``replace = true``: the child's table, without it, is the whole state (None: reported)."""
+    rest = {key: value for key, value in body.items() if key != "replace"}
+    if body["replace"] is not True:  # `replace = false` is the schema's SM004: merge as usual
+        return rest
+    path = ("state_descriptions", state)
+    if state not in states:
+        message = f"State {name(state)} is marked `replace`, but the parent machine has no such state"
+        out.diagnostics.append(NOT_INHERITED(message, path + ("replace",), KEY, subject=(STATE, state)))
+    out.from_child.add(path)
+    out.from_child.update(path + (key,) for key in body)
+    for key in ("transitions", "arguments"):
+        if isinstance(rest.get(key), dict):
+            out.from_child.update(path + (key, k) for k in rest[key])
+    states[state] = rest
+    return None
 
 
 def _remove(state, body, states, out: Resolution):
@@ -224,19 +267,27 @@ def _report_dangling(out: Resolution):
                 out.dangling.add(path)
 
 
-def standalone(document: dict) -> Resolution:
-    """A machine without a parent: every ``remove`` is SM115 and its state is dropped."""
+def standalone(document: dict, hint: str = "give the parent with `--parent FILE`") -> Resolution:
+    """A machine without a parent: every ``remove`` is SM115 and its state is dropped.
+
+    So is every ``replace = true``, its state kept as written (composition only).
+    """
     out = Resolution()
     out.document = dict(document)
     table = document.get("state_descriptions")
-    if not isinstance(table, dict) or not any(isinstance(b, dict) and "remove" in b for b in table.values()):
+    if not isinstance(table, dict) or not any(isinstance(b, dict) and ("remove" in b or "replace" in b) for b in table.values()):
         return out
     kept = {}
     for state, body in table.items():
+        if isinstance(body, dict) and body.get("replace") is True and "remove" not in body:
+            message = f"State {name(state)} is marked `replace`, but this machine has no parent to replace it in ({hint})"
+            out.diagnostics.append(NOT_INHERITED(message, ("state_descriptions", state, "replace"), KEY, subject=(STATE, state)))
+            kept[state] = {k: v for k, v in body.items() if k != "replace"}
+            continue
         if isinstance(body, dict) and "remove" in body:
             message = f"State {name(state)} is marked `remove`, but this machine has no parent to remove it from"
             if body["remove"] is True:
-                message += " (give the parent with `--parent FILE`)"
+                message += f" ({hint})"
             out.diagnostics.append(NOT_INHERITED(message, ("state_descriptions", state, "remove"), KEY, subject=(STATE, state)))
             out.removed[state] = ("state_descriptions", state, "remove")
             continue

@@ -123,12 +123,17 @@ def collect(options: Options, stdin=None):
         from smdl.source import Project
 
         project = Project(options.source_roots)  # one per run: each module is parsed once
+    from smdl.compose import Session
+
+    session = Session()  # composed specs: each file read and reported once per run
     for found in discover(options.paths, skipped):
         try:
+            if found.path != STDIN and session.has_reported(found.path):
+                continue  # already validated as a file another spec references
             if found.path == STDIN:
                 result = _validate_stdin(options, stdin)
             else:
-                result = validate_file(found.path, found.explicit and not options.specs_only, options.parent)
+                result = validate_file(found.path, found.explicit and not options.specs_only, options.parent, session)
             if project is not None and result is not None:
                 from smdl.checks.code import add_findings
 
@@ -141,10 +146,11 @@ def collect(options: Options, stdin=None):
             skipped.append(found.path)
         else:
             results.append(result)
+            results.extend(result.others)  # the files a composed spec references, each once per run
     return results, skipped, internal
 
 
-def validate_file(path: str, must_check: bool, parent=None):
+def validate_file(path: str, must_check: bool, parent=None, session=None):
     """Validate a file; ``None`` when it need not be a spec (found in a walk, or ``--specs-only``) and is not one.
 
     The dialect is chosen by the file's name (TOML unless a dialect claims it); with
@@ -164,10 +170,10 @@ def validate_file(path: str, must_check: bool, parent=None):
         if must_check or mentions_spec_key(data.decode("utf-8", errors="replace")):
             return FileResult(path, diagnostics)
         return None
-    return validate_source(source.text, path, only_specs=not must_check)
+    return validate_source(source.text, path, only_specs=not must_check, session=session)
 
 
-def validate_source(text: str, path: str, only_specs: bool = False):
+def validate_source(text: str, path: str, only_specs: bool = False, session=None):
     """Parse once and validate; with ``only_specs``, ``None`` for a file that is not a spec.
 
     A document is a spec when its dialect says so (any top-level key of the language); text
@@ -185,6 +191,13 @@ def validate_source(text: str, path: str, only_specs: bool = False):
             return FileResult(path, locate(diagnostics, text, dialect), text=text, dialect=dialect)
         if only_specs and not dialect.is_spec(document):
             return None
+        if dialect.name == "toml" and not diagnostics:
+            from smdl.compose import uses_composition
+
+            if uses_composition(document):
+                from smdl.pipeline import composed
+
+                return composed(path, text, session)
         spec, diagnostics = analyse(document, dialect, diagnostics)
     located = locate(diagnostics, text, dialect, document)
     return FileResult(path, located, spec, text=text, dialect=dialect, document=document)

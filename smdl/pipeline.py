@@ -15,9 +15,10 @@ from smdl.dialects import choose
 class FileResult:
     """What validation found in one file."""
 
-    __slots__ = ("path", "diagnostics", "spec", "io_error", "text", "dialect", "document")
+    __slots__ = ("path", "diagnostics", "spec", "io_error", "text", "dialect", "document", "others")
 
     def __init__(self, path, diagnostics, spec=None, io_error=False, text="", dialect=None, document=None):
+        self.others: list = []  # results of the files a composed spec references (smdl.compose)
         self.path = path
         self.diagnostics = diagnostics
         self.spec = spec
@@ -57,10 +58,30 @@ def validate_text(text: str, path: str = "<string>", dialect=None) -> FileResult
     with _no_gc():
         document, diagnostics = dialect.parse(text)
         spec = None
+        if document is not None and not diagnostics and dialect.name == "toml" and _composed(document):
+            return composed(path, text)
         if document is not None:
             spec, diagnostics = analyse(document, dialect, diagnostics)
     located = locate(diagnostics, text, dialect, document)
     return FileResult(path, located, spec, text=text, dialect=dialect, document=document)
+
+
+def _composed(document) -> bool:
+    from smdl.compose import uses_composition
+
+    return uses_composition(document)
+
+
+def composed(path: str, text: str, session=None) -> FileResult:
+    """Validate a spec that uses composition: its result, ``others`` the referenced files' results."""
+    from smdl.compose import Session
+
+    session = session or Session()
+    root, others = session.validate(path, text)
+    if root is None:  # reported earlier in this session: nothing new to say about it
+        root = FileResult(path, [], text=text)
+    root.others = others
+    return root
 
 
 class _no_gc:

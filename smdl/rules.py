@@ -72,6 +72,7 @@ def all_rules() -> list:
     """Every registered rule, sorted by code (imports every stage that defines rules)."""
     import smdl.checks  # noqa: F401  (registers the graph checks)
     import smdl.checks.code  # noqa: F401  (the --source checks)
+    import smdl.compose.references  # noqa: F401  (references: SM113, SM114)
     import smdl.inherit  # noqa: F401  (inheritance: SM115-SM117)
     import smdl.parse  # noqa: F401
     import smdl.read  # noqa: F401

@@ -188,7 +188,8 @@ def _translate(error):
         for key in sorted(set(error.instance) - set(allowed)):
             yield _unknown_key(path, key, allowed)
     elif kind == "required":
-        unknown = set(error.instance) - set(error.schema.get("properties", {}))
+        # A conditional branch (`if`/`else`) names no properties: judge against every key of the language.
+        unknown = set(error.instance) - set(error.schema.get("properties") or _every_key())
         for key in error.validator_value:
             # A misspelt required key (`trasitions`) is one finding: SM005 says what was meant.
             if key not in error.instance and not _misspelt(key, unknown):
@@ -205,8 +206,33 @@ def _translate(error):
         field = next((part for part in reversed(path) if isinstance(part, str)), "")
         form = _FORMS.get(field, f"of the form `{error.validator_value}`")
         yield WRONG_TYPE(f"{_where(path)} must be {form}, not {name(error.instance)}", path, VALUE)
+    elif kind == "enum":
+        choices = ", ".join(f"`{_literal(v)}`" for v in error.validator_value)
+        only = "can only be" if len(error.validator_value) == 1 else "must be one of"
+        yield WRONG_TYPE(f"{_where(path)} {only} {choices}, not {_describe(error.instance)}", path, VALUE)
     else:  # a keyword this translation does not know yet: still a finding, worded by jsonschema
         yield WRONG_TYPE(f"{_where(path)}: {error.message}", path, VALUE)
+
+
+def _literal(value) -> str:
+    return "true" if value is True else "false" if value is False else str(value)
+
+
+def _every_key() -> frozenset:
+    """Every property name the schema defines anywhere (cached)."""
+    if "keys" not in _schema_cache:
+        keys: set = set()
+        stack = [load_schema()]
+        while stack:
+            node = stack.pop()
+            if isinstance(node, dict):
+                if isinstance(node.get("properties"), dict):
+                    keys.update(node["properties"])
+                stack.extend(node.values())
+            elif isinstance(node, list):
+                stack.extend(node)
+        _schema_cache["keys"] = frozenset(keys)
+    return _schema_cache["keys"]
 
 
 def _unknown_key(path, key, allowed):
@@ -268,5 +294,7 @@ def allowed_keys() -> dict:
     return {
         "top": sorted(schema["properties"]),
         "state": sorted(schema["definitions"]["state"]["properties"]),
+        "branch": sorted(schema["definitions"]["branch"]["properties"]),
+        "machine": sorted(schema["definitions"]["machineBody"]["properties"]),
     }
 

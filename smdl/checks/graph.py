@@ -15,7 +15,8 @@ class GraphFacts:
     """Facts about one machine's graph, computed in one pass and shared by all checks.
 
     Each transition target is a described state (an edge), a machine outcome, a listed
-    state without a description (SM104) or an undefined name (SM101).
+    state without a description (SM104) or an undefined name (SM101). A transition of
+    a composite state for an outcome its machine can never reach is no edge.
     """
 
     def __init__(self, spec):
@@ -32,7 +33,12 @@ class GraphFacts:
         for name, state in described.items():
             edges = []
             leaves = False
+            possible = state.possible  # a composite's outcomes that can happen (None: any)
             for outcome, target in state.transitions.items():
+                if possible is not None and outcome not in possible:
+                    if target not in described and target not in outcomes and target not in listed:
+                        self.undefined.append((name, outcome, target))
+                    continue
                 if target in described:
                     edges.append(target)
                     pred.setdefault(target, []).append(name)

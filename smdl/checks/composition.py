@@ -1,0 +1,246 @@
+"""Checks on composite states: bodies, nested machines' outcomes, parameters (SM118-SM123).
+
+They read the unbound spec of one machine whose composite states are linked to the
+specs they run (:mod:`smdl.compose`); a state whose reference could not be resolved
+has no linked machine and gets no finding here (SM113 is the root cause). A flat
+spec has no composite state and no parameters, so these checks end at once.
+"""
+
+from __future__ import annotations
+
+from smdl.diagnostics import KEY, STATE, TABLE, TRANSITION, VALUE, WARNING, did_you_mean, name
+from smdl.model import DESCRIPTIONS, LEAF, MACHINE
+from smdl.rules import check
+
+
+def composites(spec):
+    """``(key path, StateSpec, is_branch)`` of every composite state and of every branch, in order."""
+    stack = [(("state_descriptions", n), s, False) for n, s in spec.descriptions.items() if s.kind != LEAF]
+    stack.reverse()
+    while stack:
+        key, state, is_branch = stack.pop()
+        yield key, state, is_branch
+        if state.concurrence is not None and len(state.bodies) <= 1:
+            inner = [(key + ("concurrence", "branches", b), s, True) for b, s in state.concurrence.branches.items()]
+            stack.extend(reversed(inner))
+
+
+def _single(state) -> bool:
+    return len(state.bodies) <= 1 and state.sound
+
+
+@check("SM118", "several-bodies", summary="A state or branch has more than one body", needs=(DESCRIPTIONS,))
+def several_bodies(spec, facts):
+    """
+    A state runs exactly one thing: a class (`state_module_name` and
+    `state_class_name`), a nested `machine`, or a `concurrence`. This table gives
+    more than one, so what it would run is ambiguous.
+
+    Bad:
+        [state_descriptions.PICK]
+        state_module_name = "mdr_manipulation_behaviours.pick"
+        state_class_name = "Pick"
+        machine = "pick.toml"
+
+    Good:
+        [state_descriptions.PICK]
+        machine = "pick.toml"
+    """
+    if not spec.is_composite:
+        return
+    for key, state, is_branch in composites(spec):
+        if len(state.bodies) > 1:
+            what = "Branch" if is_branch else "State"
+            given = {"leaf": "a class", "machine": "a `machine`", "concurrence": "a `concurrence`"}
+            listed = " and ".join(given[k] for k in state.bodies)
+            message = f"{what} {name(state.name)} has {listed}; a state runs exactly one of them"
+            yield several_bodies.rule(message, key, TABLE, subject=(STATE, key[1]))
+
+
+def _outcomes(state):
+    if state.kind == MACHINE:
+        return None if state.machine is None else state.machine.outcomes
+    if state.concurrence.default_outcome and state.concurrence.branches:
+        return state.concurrence.outcomes
+    return None
+
+
+def _what(state) -> str:
+    if state.kind == MACHINE:
+        return f"its machine {name(state.machine.sm_id)}"
+    return "its concurrence"
+
+
+@check("SM119", "unmapped-outcome", summary="An outcome of a nested machine or concurrence has no transition", needs=(DESCRIPTIONS,))
+def unmapped_outcome(spec, facts):
+    """
+    A state that runs a nested machine or a concurrence ends with one of that
+    machine's `outcomes` (or one of the concurrence's outcomes: its `outcome_map`
+    keys and `default_outcome`). Every one of them needs a transition, or the parent
+    machine cannot go on when it happens.
+
+    Bad:
+        [state_descriptions.PICK]
+        machine = "pick.toml"     # outcomes: PICKED, NOTHING_TO_PICK, FAILED
+        transitions = { PICKED = "PLACE", FAILED = "FAILED" }
+
+    Good:
+        [state_descriptions.PICK]
+        machine = "pick.toml"
+        transitions = { PICKED = "PLACE", NOTHING_TO_PICK = "DONE", FAILED = "FAILED" }
+    """
+    if not spec.is_composite:
+        return
+    for state in spec.descriptions.values():
+        if state.kind == LEAF or not _single(state):
+            continue
+        outcomes = _outcomes(state)
+        if outcomes is None:
+            continue
+        missing = [o for o in dict.fromkeys(outcomes) if o not in state.transitions]
+        if missing:
+            shown = ", ".join(name(o) for o in missing)
+            plural = "outcomes" if len(missing) > 1 else "outcome"
+            message = f"State {name(state.name)} has no transition for {plural} {shown} of {_what(state)}"
+            yield unmapped_outcome.rule(message, ("state_descriptions", state.name), TABLE, subject=(STATE, state.name))
+
+
+@check("SM120", "not-an-outcome", summary="A transition of a machine or concurrence state is not one of its outcomes", needs=(DESCRIPTIONS,))
+def not_an_outcome(spec, facts):
+    """
+    The transitions of a state that runs a nested machine or a concurrence are keyed
+    by that machine's outcomes (or the concurrence's). A key that is none of them can
+    never be taken: usually a typo, or the outcome of a class the state used to run.
+
+    Bad:
+        [state_descriptions.PICK]
+        machine = "pick.toml"
+        transitions = { succeeded = "PLACE", PICKED = "PLACE", NOTHING_TO_PICK = "DONE", FAILED = "FAILED" }
+
+    Good:
+        [state_descriptions.PICK]
+        machine = "pick.toml"
+        transitions = { PICKED = "PLACE", NOTHING_TO_PICK = "DONE", FAILED = "FAILED" }
+    """
+    if not spec.is_composite:
+        return
+    for state in spec.descriptions.values():
+        if state.kind == LEAF or not _single(state):
+            continue
+        outcomes = _outcomes(state)
+        if outcomes is None:
+            continue
+        for outcome, target in state.transitions.items():
+            if outcome not in outcomes:
+                message = (
+                    f"Transition {name(outcome)} of state {name(state.name)} is not an outcome of {_what(state)}"
+                    f"{did_you_mean(outcome, list(outcomes), 'outcome')}"
+                )
+                key = ("state_descriptions", state.name, "transitions", outcome)
+                yield not_an_outcome.rule(message, key, KEY, subject=(TRANSITION, state.name, outcome, target))
+
+
+@check("SM121", "not-a-parameter", summary="An argument of a machine state is not a parameter of its machine", needs=(DESCRIPTIONS,))
+def not_a_parameter(spec, facts):
+    """
+    On a state (or branch) that runs a nested machine, `arguments` are that machine's
+    `[parameters]` values, not constructor arguments; each key must be a parameter
+    the machine declares. A `--param NAME=VALUE` of `smdl run` must name a parameter
+    of the root machine.
+
+    Bad:
+        [state_descriptions.PICK]
+        machine = "pick.toml"                  # [parameters] surface, number_of_retries
+        arguments = { surfce = "shelf" }
+
+    Good:
+        [state_descriptions.PICK]
+        machine = "pick.toml"
+        arguments = { surface = "shelf" }
+    """
+    if not spec.is_composite:
+        return
+    for key, state, is_branch in composites(spec):
+        if state.kind != MACHINE or state.machine is None or not _single(state):
+            continue
+        declared = state.machine.parameters or {}
+        for argument in state.arguments:
+            if argument not in declared:
+                what = "Branch" if is_branch else "State"
+                has = f"its parameters are {', '.join(name(p) for p in declared)}" if declared else "it declares no `[parameters]`"
+                hint = did_you_mean(argument, list(declared), "parameter")
+                message = f"Argument {name(argument)} of {what.lower()} {name(state.name)} is not a parameter of machine {name(state.machine.sm_id)}{hint or '; ' + has}"
+                yield not_a_parameter.rule(message, key + ("arguments", argument), KEY, subject=(STATE, key[1]))
+
+
+def parameter_references(spec):
+    """``(key path of the `param` value, name)`` of every ``{ param = "N" }`` in the machine's arguments."""
+    roots = [(("arguments",), spec.arguments)]
+    for key, state in [(("state_descriptions", n), s) for n, s in spec.descriptions.items()]:
+        roots.append((key + ("arguments",), state.arguments))
+    for key, state, _ in composites(spec):
+        if key[-2:-1] == ("branches",):
+            roots.append((key + ("arguments",), state.arguments))
+    stack = list(reversed(roots))
+    while stack:
+        key, value = stack.pop()
+        if isinstance(value, dict):
+            if len(value) == 1 and "param" in value and isinstance(value["param"], str):
+                yield key + ("param",), value["param"]
+                continue
+            stack.extend(reversed([(key + (k,), v) for k, v in value.items()]))
+        elif isinstance(value, list):
+            stack.extend(reversed([(key + (i,), v) for i, v in enumerate(value)]))
+
+
+@check("SM122", "undeclared-parameter", summary="`{ param = \"N\" }` names a parameter its machine does not declare", needs=(DESCRIPTIONS,))
+def undeclared_parameter(spec, facts):
+    """
+    In a machine with `[parameters]`, an argument value `{ param = "NAME" }` is
+    replaced by that parameter's value, so NAME must be one of the machine's own
+    parameters (references are lexical: a nested machine does not see its user's
+    parameters; pass them on with `arguments`).
+
+    Bad:
+        [parameters]
+        surface = "table"
+        [state_descriptions.LOOK.arguments]
+        target = { param = "surfce" }
+
+    Good:
+        [parameters]
+        surface = "table"
+        [state_descriptions.LOOK.arguments]
+        target = { param = "surface" }
+    """
+    if spec.parameters is None:
+        return
+    for key, parameter in parameter_references(spec):
+        if parameter not in spec.parameters:
+            hint = did_you_mean(parameter, list(spec.parameters), "parameter")
+            message = f"Parameter {name(parameter)} is not declared in this machine's `[parameters]`{hint}"
+            yield undeclared_parameter.rule(message, key, VALUE)
+
+
+@check("SM123", "unused-parameter", WARNING, "A declared parameter is never referenced in its machine", needs=(DESCRIPTIONS,))
+def unused_parameter(spec, facts):
+    """
+    A parameter in `[parameters]` is not used by any `{ param = "NAME" }` of the
+    machine, so setting it from a using state has no effect.
+
+    Bad:
+        [parameters]
+        surface = "table"
+        speed = 0.5            # never referenced
+
+    Good:
+        [parameters]
+        surface = "table"
+    """
+    if not spec.parameters:
+        return
+    used = {parameter for _, parameter in parameter_references(spec)}
+    for parameter in spec.parameters:
+        if parameter not in used:
+            message = f"Parameter {name(parameter)} is never referenced by a `{{ param = \"{parameter}\" }}` in this machine"
+            yield unused_parameter.rule(message, ("parameters", parameter), KEY)

@@ -1,0 +1,187 @@
+"""References between machines (rule R1) and the files they name, each read once.
+
+A reference string splits at its first `#`: ``"#N"`` is ``[machines.N]`` of the file
+that writes it, ``"p.toml"`` the root machine of ``p.toml``, ``"p.toml#N"`` its
+``[machines.N]``. Paths are relative to the directory of the referring file. A
+:class:`Files` reads every file once per run, keyed by its real path, so a file that
+changes while smdl runs is seen in one state only, and positions always come from the
+text that was parsed. What cannot be loaded is a reason string, which the resolver
+turns into SM113 at the reference.
+"""
+
+from __future__ import annotations
+
+import os
+
+from smdl.diagnostics import ERROR, did_you_mean, name
+from smdl.rules import define
+
+UNRESOLVED = define(
+    "SM113",
+    "unresolved-reference",
+    ERROR,
+    "`extends` or `machine` reference cannot be resolved",
+    """
+    A reference names a machine smdl cannot load: the file is missing or unreadable,
+    is a directory, is not TOML, is not a spec or a library of machines, or has no
+    `[machines.NAME]` for `#NAME`. Paths are relative to the file that writes them.
+    The state that uses the reference gets no other finding: fix the reference first.
+
+    Bad:
+        [state_descriptions.PICK]
+        machine = "pick.toml#grasp_carefuly"
+        transitions = { PICKED = "DONE", FAILED = "FAILED" }
+
+    Good:
+        [state_descriptions.PICK]
+        machine = "pick.toml#grasp_carefully"
+        transitions = { PICKED = "DONE", FAILED = "FAILED" }
+    """,
+)
+
+CYCLE = define(
+    "SM114",
+    "reference-cycle",
+    ERROR,
+    "Reference cycle: a machine extends or contains itself",
+    """
+    A machine extends or contains itself, directly or through other machines and
+    files, so it would be infinitely large. The message prints the chain of
+    references; break it at the reference marked.
+
+    Bad:
+        [machines.search]
+        states = ["LOOK"]
+        outcomes = ["FOUND"]
+        [machines.search.state_descriptions.LOOK]
+        machine = "#search"
+        initial_state = true
+        transitions = { FOUND = "FOUND" }
+
+    Good:
+        [machines.search.state_descriptions.LOOK]
+        state_module_name = "perception.look"
+        state_class_name = "Look"
+        initial_state = true
+        transitions = { found = "FOUND" }
+    """,
+)
+
+ROOT = "root"  # the body of a machine reference without `#NAME`
+
+
+def split(reference: str):
+    """``(path or "", name or None)`` of a reference string: ``"p.toml#N"`` -> ``("p.toml", "N")``."""
+    path, hash_, machine = reference.partition("#")
+    return path, (machine if hash_ else None)
+
+
+class Loaded:
+    """One file read and parsed for composition: its text, document and parse findings."""
+
+    __slots__ = ("real", "path", "text", "dialect", "document", "diagnostics", "bodies", "order", "reason", "_locator")
+
+    def __init__(self, real, path):
+        self.real = real  # the real path: the key of the file in a run
+        self.path = path  # how reports name it (relative to where the user started)
+        self.text = ""
+        self.dialect = None
+        self.document = None  # None when it did not parse
+        self.diagnostics: list = []  # findings in this file (located at the end)
+        self.bodies: dict = {}  # body prefix (key path) -> Body, filled by smdl.compose.bodies
+        self.order = 0  # load order in the run
+        self.reason = ""  # why it cannot be referenced ("" when it can)
+        self._locator = None
+
+    @property
+    def locator(self):
+        if self._locator is None:
+            self._locator = self.dialect.locator(self.text, self.document)
+        return self._locator
+
+    def __repr__(self) -> str:
+        return f"Loaded({self.path!r})"
+
+
+class Files:
+    """Every file of one run, by real path: each is read and parsed once."""
+
+    def __init__(self):
+        self.by_real: dict = {}
+
+    def load(self, path: str, text: str | None = None) -> Loaded:
+        """The file at ``path`` (read unless ``text`` is given); never raises for bad input."""
+        real = _real(path)
+        found = self.by_real.get(real)
+        if found is not None:
+            return found
+        loaded = Loaded(real, path)
+        loaded.order = len(self.by_real)
+        self.by_real[real] = loaded
+        _read(loaded, text)
+        return loaded
+
+    def known(self, path: str):
+        return self.by_real.get(_real(path))
+
+
+def _real(path: str) -> str:
+    try:
+        return os.path.realpath(path)
+    except (OSError, ValueError):
+        return os.path.abspath(path)
+
+
+def _read(loaded: Loaded, text):
+    from smdl import read
+    from smdl.dialects import choose, for_path
+    from smdl.dialects.toml import TOML
+
+    if text is None:
+        if not os.path.lexists(loaded.path):
+            loaded.reason = "does not exist"
+            return
+        if os.path.isdir(loaded.real):
+            loaded.reason = "is a directory"
+            return
+        data, diagnostics, _ = read.read_bytes(loaded.path)
+        if data is None:
+            loaded.reason = diagnostics[0].message[:1].lower() + diagnostics[0].message[1:] if diagnostics else "cannot be read"
+            loaded.diagnostics = diagnostics
+            return
+        source, diagnostics = read.decode(loaded.path, data)
+        if source is None:
+            loaded.reason = "is not UTF-8 text"
+            loaded.diagnostics = diagnostics
+            return
+        text = source.text
+    loaded.text = text
+    claimed = for_path(loaded.path)
+    loaded.dialect = choose(loaded.path) if claimed is None or claimed is TOML else claimed
+    if loaded.dialect is not TOML:
+        loaded.reason = f"is a {loaded.dialect.name.upper()} file; only TOML specs can be referenced"
+        return
+    document, diagnostics = TOML.parse(text)
+    loaded.document = document
+    loaded.diagnostics = list(diagnostics)
+    if document is None:
+        first = diagnostics[0]
+        loaded.reason = f"is not valid TOML (line {first.line}: {first.message})"
+    elif not (TOML.is_spec(document) or "machines" in document or "extends" in document):
+        loaded.reason = "is neither a spec nor a library of machines"
+
+
+def describe(reference: str, loaded: Loaded | None, machine: str | None) -> str:
+    """Why a reference cannot be resolved, as a message (SM113)."""
+    if loaded is not None and loaded.reason:
+        return f"Reference {name(reference)} cannot be resolved: `{loaded.path}` {loaded.reason}"
+    assert loaded is not None and loaded.document is not None
+    machines = loaded.document.get("machines")
+    names = list(machines) if isinstance(machines, dict) else []
+    where = "this file" if not split(reference)[0] else f"`{loaded.path}`"
+    return (
+        f"Reference {name(reference)} cannot be resolved: {where} has no `[machines.{machine}]`"
+        f"{did_you_mean(machine, names, 'machine')}"
+    )
+
+

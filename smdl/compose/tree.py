@@ -1,0 +1,87 @@
+"""The bound tree of a root machine (rules R3 and R4), built without recursion.
+
+Each use of a machine becomes its own :class:`smdl.model.MachineSpec` with its
+``path`` (state names from the root), its parameter binding applied: the machine's
+defaults overlaid by the using state's arguments (themselves bound in the user's
+machine), and every ``{ param = "N" }`` of its arguments replaced, recursively into
+arrays and tables. A ``machine`` state's ``arguments`` are that binding.
+"""
+
+from __future__ import annotations
+
+from smdl.model import CONCURRENCE, MACHINE, ConcurrenceSpec, MachineSpec, StateSpec
+
+LIMIT = 100_000  # machines in one tree: reuse can grow a tree exponentially
+
+
+class TooLarge(Exception):
+    """The tree would hold more than :data:`LIMIT` machines."""
+
+
+def instantiate(spec: MachineSpec, binding: dict | None = None) -> MachineSpec:
+    """The bound tree of the unbound ``spec`` (a resolved body's), with ``binding`` for its parameters."""
+    made = 0
+    root_binding = dict(spec.parameters or {})
+    root_binding.update(binding or {})
+    root = _copy(spec, (), root_binding)
+    work = [(root, spec, root_binding)]
+    while work:
+        bound, source, values = work.pop()
+        for state_name, state in source.descriptions.items():
+            copy = bound.descriptions[state_name]
+            for nested_copy, nested, path in _nested(copy, state, bound.path + (state_name,)):
+                made += 1
+                if made > LIMIT:
+                    raise TooLarge(path)
+                child_values = dict(nested.machine.parameters or {})
+                child_values.update(nested_copy.arguments)
+                nested_copy.arguments = child_values
+                nested_copy.machine = _copy(nested.machine, path, child_values)
+                work.append((nested_copy.machine, nested.machine, child_values))
+    return root
+
+
+def _nested(copy, state, path):
+    """``(bound StateSpec, unbound StateSpec, path)`` of the machine states within ``state``."""
+    pairs = [(copy, state, path)]
+    while pairs:
+        bound, source, where = pairs.pop()
+        if source.kind == MACHINE and source.machine is not None:
+            yield bound, source, where
+        elif source.kind == CONCURRENCE:
+            for branch_name, branch in source.concurrence.branches.items():
+                pairs.append((bound.concurrence.branches[branch_name], branch, where + (branch_name,)))
+
+
+def _copy(spec: MachineSpec, path, values) -> MachineSpec:
+    bind = spec.parameters is not None
+    descriptions = {n: _state(s, values, bind) for n, s in spec.descriptions.items()}
+    arguments = substitute(spec.arguments, values) if bind else spec.arguments
+    copy = MachineSpec(spec.sm_id, spec.states, spec.outcomes, descriptions, arguments, spec.success_outcomes, spec.unsound, values if bind else spec.parameters)
+    copy.path = path
+    copy.source_path = spec.source_path
+    return copy
+
+
+def _state(state: StateSpec, values, bind) -> StateSpec:
+    arguments = substitute(state.arguments, values) if bind else dict(state.arguments)
+    copy = StateSpec(state.name, state.module, state.class_name, state.initial, state.transitions, arguments, state.sound, state.kind)
+    copy.reference, copy.bodies, copy.possible = state.reference, state.bodies, state.possible
+    copy.machine = state.machine  # replaced by the bound copy for machine states
+    if state.concurrence is not None:
+        source = state.concurrence
+        branches = {n: _state(b, values, bind) for n, b in source.branches.items()}
+        copy.concurrence = ConcurrenceSpec(branches, source.outcome_map, source.default_outcome, source.preempt)
+        copy.concurrence.singles = source.singles
+    return copy
+
+
+def substitute(value, values):
+    """``value`` with every ``{ param = "N" }`` (N bound) replaced by ``values[N]``."""
+    if isinstance(value, dict):
+        if len(value) == 1 and isinstance(value.get("param"), str) and value["param"] in values:
+            return values[value["param"]]
+        return {k: substitute(v, values) for k, v in value.items()}
+    if isinstance(value, list):
+        return [substitute(v, values) for v in value]
+    return value
