@@ -88,7 +88,7 @@ MARKS = "marks"  # TOML: `initial_state` marks, the child's clearing inherited o
 class Resolution:
     """A resolved machine: its neutral document, findings, and where each part came from."""
 
-    __slots__ = ("document", "diagnostics", "removed", "dangling", "from_child")
+    __slots__ = ("document", "diagnostics", "removed", "dangling", "from_child", "removed_names")
 
     def __init__(self):
         self.document: dict = {}
@@ -96,6 +96,7 @@ class Resolution:
         self.removed: dict = {}  # removed state -> key path of its `remove` in the child
         self.dangling: set = set()  # transition key paths reported as SM117 (no SM101 for them)
         self.from_child: set = set()  # neutral key paths whose value the child wrote
+        self.removed_names: set = set()  # states dropped because `replace` named no inherited state
 
 
 def merge(parent: dict, child: dict, initial: str = MARKS, inherit_id: bool = True) -> Resolution:
@@ -126,8 +127,9 @@ def merge(parent: dict, child: dict, initial: str = MARKS, inherit_id: bool = Tr
         if key not in doc and key != "state_descriptions":
             doc[key] = value
     doc["state_descriptions"] = _descriptions(parent, child, out, initial)
-    if out.removed:
-        doc["states"] = [s for s in doc["states"] if not (isinstance(s, str) and s in out.removed)]
+    if out.removed or out.removed_names:
+        gone = out.removed.keys() | out.removed_names
+        doc["states"] = [s for s in doc["states"] if not (isinstance(s, str) and s in gone)]
         _report_dangling(out)
     return out
 
@@ -218,9 +220,11 @@ def _replace(state, body, states, out: Resolution):
     if body["replace"] is not True:  # `replace = false` is the schema's SM004: merge as usual
         return rest
     path = ("state_descriptions", state)
-    if state not in states:
+    if state not in states:  # reported once: no findings about a state that was never meant to be new
         message = f"State {name(state)} is marked `replace`, but the parent machine has no such state"
         out.diagnostics.append(NOT_INHERITED(message, path + ("replace",), KEY, subject=(STATE, state)))
+        out.removed_names.add(state)
+        return None
     out.from_child.add(path)
     out.from_child.update(path + (key,) for key in body)
     for key in ("transitions", "arguments"):

@@ -147,6 +147,8 @@ def collect(options: Options, stdin=None):
         else:
             results.append(result)
             results.extend(result.others)  # the files a composed spec references, each once per run
+            if found.path != STDIN:
+                session.mark_reported(found.path)
     return results, skipped, internal
 
 

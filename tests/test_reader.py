@@ -49,7 +49,9 @@ def test_a_document_with_any_top_level_key_is_a_spec(document, spec):
 
 
 def test_spec_keys_are_keys_the_schema_requires():
-    assert set(SPEC_KEYS) == set(schema.load_schema()["required"])
+    # a complete spec's required keys, plus the keys of composed specs and libraries
+    complete = schema.load_schema()["allOf"][1]["else"]["else"]["required"]
+    assert set(SPEC_KEYS) == {*complete, "extends", "machines"}
 
 
 def test_validate_path_and_text_take_a_dialect(tmp_path):

@@ -63,6 +63,12 @@ class Session:
 
         return _real(path) in self.reported
 
+    def mark_reported(self, path: str) -> None:
+        """A file validated outside composition (a flat spec): not reported again when referenced."""
+        from smdl.compose.references import _real
+
+        self.reported.add(_real(path))
+
     def validate(self, path: str, text: str | None = None):
         """``(root result or None if already reported, results of other newly loaded files)``."""
         root = self.run.load(path, text)

@@ -33,10 +33,10 @@ def resolve_body(body) -> list:
     if "sm_id" not in body.raw and body.name is not None:
         document["sm_id"] = body.name  # never inherited; a named or inline machine's name
     body.resolution = resolution
-    found = list(resolution.diagnostics)
-    if parent is not None:
-        found.extend(_incomplete(body.raw, parent.resolution.document))
-    spec = model.build(document, [*_schema_share(body), *found])
+    incomplete = _incomplete(body.raw, parent.resolution.document) if parent is not None else []
+    # SM115-SM117 leave the rest of the machine sound: they do not make checks skip it
+    spec = model.build(document, [*_schema_share(body), *incomplete])
+    found = [*resolution.diagnostics, *incomplete]
     spec.source_path = body.file.path
     body.spec = spec
     _link(body, spec, parent)
@@ -75,7 +75,7 @@ def _incomplete(raw, parent_document) -> list:
     inherited = inherited if isinstance(inherited, dict) else {}
     found = []
     for state, table in (own.items() if isinstance(own, dict) else ()):
-        if not isinstance(table, dict) or "remove" in table:
+        if not isinstance(table, dict) or "remove" in table or (table.get("replace") is True and not isinstance(inherited.get(state), dict)):
             continue
         before = inherited.get(state)
         kinds = model.body_kinds(table)

@@ -23,13 +23,17 @@ def explain(found, body, spec, facts) -> list:
             diagnostic = diagnostic._replace(message=_trap(spec.descriptions[state]))
         elif diagnostic.code == "SM106" and state is not None:
             cause = next(((s, o) for s, o, t in dead if t == state), None)
+            if cause is not None and not _declared(spec.descriptions[cause[0]], cause[1]):
+                continue  # entered only by a transition that is no outcome at all: SM120 says so
             if cause is not None:
                 diagnostic = diagnostic._replace(
                     message=f"{diagnostic.message} (only outcome {name(cause[1])} of {name(cause[0])} leads to it, and {_what(spec.descriptions[cause[0]])} can never end with it)"
                 )
         elif diagnostic.code == "SM102" and removed_initial:
             diagnostic = diagnostic._replace(
-                message=f"{diagnostic.message}; the parent's initial state {name(removed_initial)} was removed, so mark another one"
+                message=f"No state has `initial_state = true`: the parent's initial state {name(removed_initial)} is removed here; mark another one",
+                key=body.resolution.removed[removed_initial],
+                anchor="key",
             )
         out.append(diagnostic)
     return out
@@ -42,6 +46,12 @@ def _dead_transitions(spec) -> list:
             continue
         dead.extend((state.name, o, t) for o, t in state.transitions.items() if o not in state.possible)
     return dead
+
+
+def _declared(state, outcome) -> bool:
+    if state.kind == "machine":
+        return state.machine is None or outcome in state.machine.outcomes
+    return state.concurrence is None or outcome in state.concurrence.outcomes
 
 
 def _what(state) -> str:

@@ -58,9 +58,21 @@ def own_key(body, key, value=None):
         if isinstance(own, list) and value in own:
             return (key[0], own.index(value)) + key[2:]
         return None
-    if key in body.resolution.from_child:
+    written = body.resolution.from_child
+    if key in written:
         return key
+    if len(key) > 2 and key[:-1] in written and not _exists(body.resolution.document, key):
+        return key  # a key missing from a table the body wrote (SM003)
     return key if len(key) == 1 and key[0] in ("states", "outcomes") and key in body.resolution.from_child else None
+
+
+def _exists(document, key) -> bool:
+    value = document
+    for part in key:
+        if not isinstance(value, dict) or part not in value:
+            return False
+        value = value[part]
+    return True
 
 
 def _with_remove(diagnostic, body):
