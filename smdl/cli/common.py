@@ -36,10 +36,33 @@ def load_valid_spec(path: str, parent: str | None = None):
     Warnings are printed but do not stop the command.
     """
     result = validate_spec(path, parent)
+    if result.spec is None and not result.errors:
+        click.echo(f"smdl: {path} is a library of machines (only `[machines]`): it has no root machine to use", err=True)
+        sys.exit(exit_codes.USAGE)
     if result.errors or result.spec is None:
         print_diagnostics(result)
         click.echo(f"smdl: {path} has errors; fix them first (`smdl validate {path}`)", err=True)
         sys.exit(exit_codes.USAGE)
     if result.diagnostics:
         print_diagnostics(result)
+    refuse_composite(result.spec)
     return result.spec
+
+
+def refuse_composite(spec) -> None:
+    """Exit 2 with one line when ``spec`` nests machines: the command does not run them yet."""
+    if spec is None or not spec.is_composite:
+        return
+    click.echo(f"smdl: nested machines and concurrent states are not supported by `{command_name()}` yet", err=True)
+    sys.exit(exit_codes.USAGE)
+
+
+def command_name() -> str:
+    """The running command as a user types it: ``smdl generate executor``."""
+    context = click.get_current_context(silent=True)
+    names = []
+    while context is not None:
+        names.append(context.info_name or "")
+        context = context.parent
+    names.reverse()
+    return " ".join(["smdl", *names[1:]]) if names else "smdl"

@@ -81,6 +81,9 @@ def execute(options: Options) -> int:
         return _fail(f"{options.spec} cannot be drawn: it could not be read as a spec")
     if result.diagnostics:
         print_diagnostics(result)
+    from smdl.cli.common import refuse_composite
+
+    refuse_composite(result.spec)
     from smdl.diagram import render
     from smdl.diagram.graph import build
     from smdl.diagram.graphviz import GraphvizError

@@ -9,7 +9,12 @@ from runtime_support.specs import toml_value as _value
 from smdl.diagnostics import quote
 
 ROOT = Path(__file__).resolve().parent.parent.parent
-EXAMPLES = sorted(p for p in (ROOT / "examples").rglob("*.toml") if "invalid" not in p.relative_to(ROOT / "examples").parts)
+# Composed examples reference other files (they cannot be copied alone) and nest machines,
+# which test generation does not cover yet.
+EXAMPLES = sorted(
+    p for p in (ROOT / "examples").rglob("*.toml")
+    if not {"invalid", "composition"} & set(p.relative_to(ROOT / "examples").parts)
+)
 POSTERS = [ROOT / "examples" / "pick_and_place.toml", ROOT / "examples" / "dock_and_enter_elevator.toml"]
 CORPUS = ROOT.parent / "shared" / "corpus" / "ropod_experiment_executor"
 
