@@ -223,6 +223,7 @@ def _replace(state, body, states, out: Resolution):
     if state not in states:  # reported once: no findings about a state that was never meant to be new
         message = f"State {name(state)} is marked `replace`, but the parent machine has no such state"
         out.diagnostics.append(NOT_INHERITED(message, path + ("replace",), KEY, subject=(STATE, state)))
+        out.from_child.update((path, path + ("replace",)))
         out.removed_names.add(state)
         return None
     out.from_child.add(path)

@@ -57,6 +57,13 @@ def validate_file(path: str, parent: str | None = None, text: str | None = None)
     child, ended = load_source(path, text)
     if ended is not None:
         return ended
+    if parent is None and child.dialect.name == "toml" and not child.diagnostics:
+        from smdl.compose import uses_composition
+
+        if uses_composition(child.document):
+            from smdl.pipeline import composed
+
+            return composed(path, child.text)
     if parent is None:
         resolution = inherit.standalone(child.document)
         return _analyse(child, resolution, child.diagnostics)

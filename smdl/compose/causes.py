@@ -14,6 +14,9 @@ from smdl.model import LEAF
 def explain(found, body, spec, facts) -> list:
     dead = _dead_transitions(spec)
     removed_initial = _removed_initial(body)
+    removed = body.resolution.removed if body.resolution is not None else {}
+    if removed:
+        found = [_removed_cause(d, removed) for d in found]
     if not dead and not removed_initial:
         return found
     out = []
@@ -37,6 +40,17 @@ def explain(found, body, spec, facts) -> list:
             )
         out.append(diagnostic)
     return out
+
+
+def _removed_cause(diagnostic, removed):
+    """An undefined target that is a removed state is named as such (SM106/SM107 hints)."""
+    if diagnostic.code not in ("SM106", "SM107"):
+        return diagnostic
+    for state in removed:
+        hint = f"(the undefined target {name(state)}"
+        if hint in diagnostic.message:
+            return diagnostic._replace(message=diagnostic.message.replace(hint, f"(the removed state {name(state)}, still a target"))
+    return diagnostic
 
 
 def _dead_transitions(spec) -> list:
