@@ -27,6 +27,8 @@ def resolve_body(body) -> list:
     else:
         resolution = inherit.standalone(body.raw, "add `extends` to name the parent")
         resolution.diagnostics = [d for d in resolution.diagnostics if _value_is_true(body.raw, d.key)]
+        if resolution.removed and isinstance(resolution.document.get("states"), list):  # SM115 only, no SM104
+            resolution.document["states"] = [s for s in resolution.document["states"] if s not in resolution.removed]
     document = resolution.document
     document.pop("machines", None)
     document.pop("extends", None)
@@ -127,11 +129,15 @@ def _attach(state, owner, site):
             state.machine, state.possible = None, None  # unresolved: reported at the reference
             return
         state.machine = target.spec
-        state.possible = target.reachable_outcomes
+        # a transition for a name that is no outcome at all is SM120's: no unreachability behind it
+        state.possible = target.reachable_outcomes | {o for o in state.transitions if o not in target.spec.outcomes}
     elif state.kind == CONCURRENCE:
         for branch_name, branch in state.concurrence.branches.items():
             _attach(branch, owner, site + (branch_name,))
-        state.possible = concurrence_outcomes(state.concurrence)
+        possible = concurrence_outcomes(state.concurrence)
+        if possible is not None:
+            possible = possible | {o for o in state.transitions if o not in state.concurrence.outcomes}
+        state.possible = possible
 
 
 def branch_can_end(branch) -> bool:
@@ -139,14 +145,21 @@ def branch_can_end(branch) -> bool:
 
 
 def satisfiable(entry, branches) -> bool:
-    """Whether an outcome-map entry can be satisfied, given what each branch can return."""
+    """Whether an outcome-map entry can be satisfied, given what each branch can return.
+
+    A malformed entry (SM125, SM126) counts as satisfiable: its finding is the root cause.
+    """
     if not entry:
-        return False
+        return True
     for branch_name, outcomes in entry.items():
         branch = branches.get(branch_name)
         if branch is None or not outcomes:
-            return False
-        if branch.possible is not None and not set(outcomes) & branch.possible:
+            return True
+        if branch.kind == MACHINE and branch.machine is not None and not set(outcomes) <= set(branch.machine.outcomes):
+            return True
+    for branch_name, outcomes in entry.items():
+        possible = branches[branch_name].possible
+        if possible is not None and not set(outcomes) & possible:
             return False
     return True
 

@@ -8,7 +8,7 @@ as a related location; a finding the parent has itself is not repeated for the c
 
 from __future__ import annotations
 
-from smdl.diagnostics import KEY, VALUE
+from smdl.diagnostics import HEADER, KEY, TABLE, VALUE
 
 
 def place(body, found, run) -> None:
@@ -16,6 +16,8 @@ def place(body, found, run) -> None:
     parent = body.extends.target if body.extends is not None else None
     out = body.file.diagnostics
     for diagnostic in found:
+        if diagnostic.anchor == HEADER and body.prefix:  # a nested body's own table header, or the nearest
+            diagnostic = diagnostic._replace(anchor=TABLE)
         key = tuple(diagnostic.key)
         body.own_findings.add((diagnostic.code, key))
         value = _name_at(resolution.document, key)
