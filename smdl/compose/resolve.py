@@ -133,7 +133,12 @@ class Run:
 
     def _cycle(self, body, ref, chain):
         ref.broken = True
-        labels = " → ".join(f"`{b.label}`" for b in [*chain, chain[0]])
+        loop = [*chain, chain[0]]
+        if len(loop) > 8:  # a long chain: its ends say where it starts and closes
+            shown = [f"`{b.label}`" for b in loop[:4]] + ["…"] + [f"`{b.label}`" for b in loop[-3:]]
+        else:
+            shown = [f"`{b.label}`" for b in loop]
+        labels = " → ".join(shown)
         how = "extends" if ref.kind == "extends" else "contains"
         message = f"Reference cycle: {name(body.label)} {how} {name(ref.text or ref.target.label)}, which leads back to it ({labels})"
         body.file.diagnostics.append(CYCLE(message, ref.key, VALUE))
