@@ -175,22 +175,42 @@ def not_a_parameter(spec, facts):
 
 def parameter_references(spec):
     """``(key path of the `param` value, name)`` of every ``{ param = "N" }`` in the machine's arguments."""
+    cached = _REFERENCES.get(id(spec))
+    if cached is not None and cached[0] is spec:
+        return cached[1]
+    found = list(_parameter_references(spec))
+    _REFERENCES.clear()  # only the machine being checked is kept
+    _REFERENCES[id(spec)] = (spec, found)
+    return found
+
+
+_REFERENCES: dict = {}
+
+
+def _parameter_references(spec):
     roots = [(("arguments",), spec.arguments)]
-    for key, state in [(("state_descriptions", n), s) for n, s in spec.descriptions.items()]:
-        roots.append((key + ("arguments",), state.arguments))
-    for key, state, _ in composites(spec):
-        if key[-2:-1] == ("branches",):
-            roots.append((key + ("arguments",), state.arguments))
-    stack = list(reversed(roots))
+    for state_name, state in spec.descriptions.items():
+        if state.arguments:
+            roots.append((("state_descriptions", state_name, "arguments"), state.arguments))
+    if spec.is_composite:
+        roots.extend((key + ("arguments",), s.arguments) for key, s, is_branch in composites(spec) if is_branch)
+    for key, table in roots:
+        for name_, value in table.items():
+            if isinstance(value, (dict, list)):
+                yield from _in_value(key + (name_,), value)
+
+
+def _in_value(key, value):
+    stack = [(key, value)]
     while stack:
         key, value = stack.pop()
         if isinstance(value, dict):
-            if len(value) == 1 and "param" in value and isinstance(value["param"], str):
+            if len(value) == 1 and isinstance(value.get("param"), str):
                 yield key + ("param",), value["param"]
                 continue
-            stack.extend(reversed([(key + (k,), v) for k, v in value.items()]))
+            stack.extend(reversed([(key + (k,), v) for k, v in value.items() if isinstance(v, (dict, list))]))
         elif isinstance(value, list):
-            stack.extend(reversed([(key + (i,), v) for i, v in enumerate(value)]))
+            stack.extend(reversed([(key + (i,), v) for i, v in enumerate(value) if isinstance(v, (dict, list))]))
 
 
 @check("SM122", "undeclared-parameter", summary="`{ param = \"N\" }` names a parameter its machine does not declare", needs=(DESCRIPTIONS,))

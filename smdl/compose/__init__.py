@@ -71,6 +71,12 @@ class Session:
 
     def validate(self, path: str, text: str | None = None):
         """``(root result or None if already reported, results of other newly loaded files)``."""
+        from smdl.pipeline import _no_gc
+
+        with _no_gc():
+            return self._validate(path, text)
+
+    def _validate(self, path, text):
         root = self.run.load(path, text)
         files = sorted(self.run.files.by_real.values(), key=lambda f: f.order)
         others = []

@@ -1,0 +1,134 @@
+"""Benchmark of validating composed specs, with ratios against floors measured in the same run.
+
+    python benchmarks/bench_compose.py [--quick] [--baseline REF]
+
+1. A composed machine of 10,000 leaf states spread over 100 files (a root whose 100
+   states each run the root machine of one file of 100 states, with parameters) is
+   validated from disk, compared with `tomli.loads` of the same 101 texts.
+   Target: <= 2.5x.
+2. A flat spec of 10,000 states is validated by this checkout and by REF (default
+   `main`, exported with `git archive` into a temporary folder and run in a
+   subprocess), each timed the same way. Target: this checkout <= 1.05x REF.
+This machine is noisy: read the ratios, not the absolute times.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+import tomli  # noqa: E402
+from bench_validate import make_spec  # noqa: E402
+from timing import best_of  # noqa: E402
+
+FILES = 100
+STATES = 100
+
+
+def sub_machine(index: int) -> str:
+    """One file: a chain of STATES leaf states with retries, using its two parameters."""
+    lines = [f'sm_id = "part_{index}"', "states = [" + ", ".join(f'"S{i}"' for i in range(STATES)) + "]",
+             'outcomes = ["DONE", "FAILED"]', "", "[parameters]", 'surface = "table"', "retries = 3", ""]
+    for i in range(STATES):
+        nxt = f"S{i + 1}" if i + 1 < STATES else "DONE"
+        lines += [f"[state_descriptions.S{i}]", 'state_module_name = "robot_states.manipulation"', 'state_class_name = "Pick"']
+        if i == 0:
+            lines.append("initial_state = true")
+        lines.append(f'transitions = {{ succeeded = "{nxt}", failed = "S{i}", failed_after_retrying = "FAILED" }}')
+        lines.append('arguments = { surface = { param = "surface" }, number_of_retries = { param = "retries" } }')
+        lines.append("")
+    return "\n".join(lines)
+
+
+def root_machine() -> str:
+    lines = ['sm_id = "composed"', "states = [" + ", ".join(f'"USE_{i}"' for i in range(FILES)) + "]",
+             'outcomes = ["DONE", "FAILED"]', ""]
+    for i in range(FILES):
+        nxt = f"USE_{i + 1}" if i + 1 < FILES else "DONE"
+        lines += [f"[state_descriptions.USE_{i}]", f'machine = "parts/part_{i}.toml"']
+        if i == 0:
+            lines.append("initial_state = true")
+        lines += [f'transitions = {{ DONE = "{nxt}", FAILED = "FAILED" }}', f'arguments = {{ surface = "shelf_{i}" }}', ""]
+    return "\n".join(lines)
+
+
+def write_composed(folder: Path) -> list:
+    (folder / "parts").mkdir(parents=True, exist_ok=True)
+    texts = [root_machine()]
+    (folder / "root.toml").write_text(texts[0], encoding="utf-8")
+    for i in range(FILES):
+        text = sub_machine(i)
+        (folder / "parts" / f"part_{i}.toml").write_text(text, encoding="utf-8")
+        texts.append(text)
+    return texts
+
+
+_FLAT_TIMER = """
+import sys, time
+sys.path.insert(0, sys.argv[1])
+from smdl.pipeline import validate_text
+text = open(sys.argv[2], encoding="utf-8").read()
+times = []
+for _ in range(int(sys.argv[3])):
+    start = time.perf_counter()
+    result = validate_text(text, "flat.toml")
+    times.append(time.perf_counter() - start)
+    assert not result.diagnostics
+print(min(times))
+"""
+
+
+def flat_time(tree: Path, spec: Path, repeat: int) -> float:
+    done = subprocess.run([sys.executable, "-c", _FLAT_TIMER, str(tree), str(spec), str(repeat)], capture_output=True, text=True, check=True)
+    return float(done.stdout.strip())
+
+
+def export(ref: str, folder: Path) -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    archive = subprocess.run(["git", "-C", str(ROOT), "archive", ref, "smdl", "schemas", "templates"], capture_output=True, check=True)
+    subprocess.run(["tar", "-x", "-C", str(folder)], input=archive.stdout, check=True)
+    return folder
+
+
+def main(argv=None) -> int:
+    argv = list(argv if argv is not None else sys.argv[1:])
+    quick = "--quick" in argv
+    ref = argv[argv.index("--baseline") + 1] if "--baseline" in argv else "main"
+    repeat = 3 if quick else 7
+    from smdl.compose import validate
+
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        texts = write_composed(folder / "composed")
+        floor = best_of(repeat, lambda: [tomli.loads(t) for t in texts])
+        results = validate(str(folder / "composed" / "root.toml"))
+        assert len(results) == FILES + 1 and not any(r.diagnostics for r in results), "the composed machine must be clean"
+        leaves = sum(1 for m in results[0].spec.walk() for s in m.descriptions.values() if s.kind == "leaf")
+        assert leaves == FILES * STATES
+        composed = best_of(repeat, lambda: validate(str(folder / "composed" / "root.toml")))
+        print(f"composed: {leaves} leaf states in {FILES + 1} files: validate {composed * 1000:.1f} ms, "
+              f"tomli.loads {floor * 1000:.1f} ms, ratio {composed / floor:.2f}x (target <= 2.5x)")
+
+        spec = folder / "flat.toml"
+        spec.write_text(make_spec(10_000), encoding="utf-8")
+        base = export(ref, folder / "baseline")
+        rounds = 2 if quick else 3
+        ours, theirs = [], []
+        for _ in range(rounds):  # interleaved, so drift of the machine's load hits both alike
+            theirs.append(flat_time(base, spec, repeat))
+            ours.append(flat_time(ROOT, spec, repeat))
+        mine, baseline = min(ours), min(theirs)
+        print(f"flat: 10,000 states: this checkout {mine * 1000:.1f} ms, {ref} {baseline * 1000:.1f} ms, "
+              f"ratio {mine / baseline:.3f}x (target <= 1.05x)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,116 @@
+"""Composed specs through the commands: validate reports each file once; others refuse composites."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+
+from conftest import EXAMPLES
+
+COMPOSITION = EXAMPLES / "composition"
+
+
+def smdl(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "smdl", *args], capture_output=True, text=True, cwd=cwd)
+
+
+def test_validate_dir_reports_every_file_once(tmp_path):
+    shutil.copytree(COMPOSITION, tmp_path / "c")
+    done = smdl("validate", "c", "--format", "json", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    paths = [f["path"] for f in json.loads(done.stdout)["files"]]
+    assert sorted(paths) == sorted(f"c/{p.name}" for p in COMPOSITION.glob("*.toml"))
+
+
+def test_a_library_is_a_spec_in_a_directory_walk(tmp_path):
+    (tmp_path / "lib.toml").write_text('[machines.m]\nstates = ["S"]\noutcomes = ["OK"]\n', encoding="utf-8")
+    done = smdl("validate", ".", "--format", "json", cwd=tmp_path)
+    (only,) = json.loads(done.stdout)["files"]
+    assert only["path"] == "./lib.toml" and [d["code"] for d in only["diagnostics"]] == ["SM003"]
+
+
+def test_findings_in_a_referenced_file_come_with_the_use_in_sarif(tmp_path):
+    (tmp_path / "sub.toml").write_text(
+        'sm_id = "sub"\nstates = ["S"]\noutcomes = ["OK", "NEVER"]\n[state_descriptions.S]\nstate_module_name = "m.x"\n'
+        'state_class_name = "X"\ninitial_state = true\ntransitions = { ok = "OK" }\n', encoding="utf-8")
+    (tmp_path / "root.toml").write_text(
+        'sm_id = "root"\nstates = ["S"]\noutcomes = ["DONE"]\n[state_descriptions.S]\nmachine = "sub.toml"\n'
+        'initial_state = true\ntransitions = { OK = "DONE", NEVER = "DONE" }\n', encoding="utf-8")
+    done = smdl("validate", "root.toml", "sub.toml", "--format", "sarif", cwd=tmp_path)
+    (result,) = json.loads(done.stdout)["runs"][0]["results"]
+    assert result["ruleId"] == "SM107"
+    assert result["locations"][0]["physicalLocation"]["artifactLocation"]["uri"].endswith("sub.toml")
+    related = result["relatedLocations"][0]["physicalLocation"]
+    assert related["artifactLocation"]["uri"].endswith("root.toml") and related["region"]["startLine"] == 5
+    text = smdl("validate", "root.toml", cwd=tmp_path)
+    assert "sub.toml:3:19: SM107" in text.stdout and "root.toml:5:11: note: `sub.toml` is used here" in text.stdout
+
+
+def test_commands_refuse_composite_specs_with_one_line(tmp_path):
+    commands = [
+        ("run", "pick_and_place.toml"),
+        ("render", "diagram", "pick_and_place.toml", "-o", str(tmp_path / "x.svg")),
+        ("generate", "executor", "move_while_scanning.toml", "-o", str(tmp_path / "x.py")),
+        ("generate", "tests", "inline_nested.toml", "-o", str(tmp_path / "t")),
+    ]
+    for command in commands:
+        done = smdl(*command, cwd=COMPOSITION)
+        name = " ".join(command[:2] if command[0] != "run" else command[:1])
+        assert done.returncode == 2, (command, done.stderr)
+        assert done.stderr == f"smdl: nested machines and concurrent states are not supported by `smdl {name}` yet\n"
+        assert "Traceback" not in done.stderr
+
+
+def test_a_spec_that_only_extends_works_in_every_command(tmp_path):
+    lucy = COMPOSITION / "pick_bottle_lucy.toml"
+    for command in (("render", "diagram", str(lucy), "-o", str(tmp_path / "x.svg")), ("generate", "executor", str(lucy), "-o", str(tmp_path / "x.py")),
+                    ("generate", "tests", str(lucy), "-o", str(tmp_path / "tests"))):
+        done = smdl(*command)
+        assert done.returncode == 0, (command, done.stderr)
+    plan = (tmp_path / "x.py").read_text(encoding="utf-8")
+    assert "'GRASP_OBJECT': ('lucy_manipulation.grasp', 'Pick', {'number_of_retries': 5, 'object': 'bottle', 'grasp_type': 'top'})" in plan
+    assert "'FIND_OBJECT'" not in plan
+
+
+def test_the_resolved_child_is_the_design_s(tmp_path):
+    from smdl.pipeline import validate_path
+
+    spec = validate_path(str(COMPOSITION / "pick_bottle_lucy.toml")).spec
+    assert spec.sm_id == "pick_bottle_lucy" and spec.states == ("GO_TO_TABLE", "GRASP_OBJECT", "HANDOVER")
+    assert spec.outcomes == ("DONE", "FAILED", "HANDED_OVER") and spec.initial_state == "GO_TO_TABLE"
+    assert spec.descriptions["GO_TO_TABLE"].transitions == {"succeeded": "GRASP_OBJECT", "failed": "GO_TO_TABLE", "failed_after_retrying": "FAILED"}
+    grasp = spec.descriptions["GRASP_OBJECT"]
+    assert (grasp.module, grasp.class_name, grasp.arguments) == ("lucy_manipulation.grasp", "Pick", {"object": "bottle", "grasp_type": "top"})
+    assert spec.arguments == {"number_of_retries": 5} and not spec.is_composite
+
+
+def test_the_tree_of_a_composed_spec_is_bound():
+    from smdl.pipeline import validate_path
+
+    spec = validate_path(str(COMPOSITION / "move_while_scanning.toml")).spec
+    assert spec.is_composite and spec.path == ()
+    conc = spec.descriptions["MOVE_WHILE_SCANNING"].concurrence
+    assert conc.outcomes == ("found", "arrived", "failed") and conc.preempt == "on_decision"
+    scan = conc.branches["SCAN"].machine
+    assert scan.path == ("MOVE_WHILE_SCANNING", "SCAN") and scan.parameters == {"object_class": "cup"}
+    assert scan.descriptions["DETECT"].arguments == {"object_class": "cup"}
+    pick = spec.descriptions["PICK"].machine
+    assert pick.path == ("PICK",) and pick.source_path.endswith("pick.toml")
+    assert pick.descriptions["LOOK_AT_SURFACE"].arguments == {"target": "kitchen_counter"}
+    assert pick.descriptions["GRASP"].arguments["number_of_retries"] == 3
+    paths = sorted("/".join(m.path) for m in spec.walk())
+    assert paths == ["", "MOVE_WHILE_SCANNING/SCAN", "PICK", "SEARCH_AT_GOAL"]
+
+
+def test_in_file_extends_and_inline():
+    from smdl.pipeline import validate_path
+
+    spec = validate_path(str(COMPOSITION / "in_file_extends.toml")).spec
+    careful = spec.descriptions["PICK_GLASS"].machine
+    assert careful.sm_id == "pick_carefully"
+    assert careful.descriptions["GRASP"].arguments == {"number_of_retries": 10, "max_velocity": 0.1}
+    assert careful.descriptions["GRASP"].transitions["succeeded"] == "PICKED"
+    inline = validate_path(str(COMPOSITION / "inline_nested.toml")).spec.descriptions["PICK"]
+    assert inline.reference is None and inline.machine.sm_id == "PICK"
