@@ -14,7 +14,6 @@ This machine is noisy: read the ratios, not the absolute times.
 
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 import tempfile

@@ -281,7 +281,7 @@ def concurrence(raw) -> ConcurrenceSpec:
         branches[branch_name].transitions = {}
         branches[branch_name].initial = False
     outcome_map = {}
-    singles = set()
+    singles: set = set()
     entries = raw.get("outcome_map")
     for outcome, entry in (entries.items() if isinstance(entries, dict) else ()):
         if isinstance(entry, dict):

@@ -223,7 +223,7 @@ def test_composition_case(tmp_path, case):
     files, expected = CASES[case]
     _, found = run_case(tmp_path, files)
     assert [f[:4] for f in found] == sorted(e[:4] for e in expected), found
-    for (_, _, _, _, message), (_, _, _, _, part) in zip(found, sorted(expected)):
+    for (_, _, _, _, message), (_, _, _, _, part) in zip(found, sorted(expected), strict=True):
         assert part in message
 
 

@@ -93,7 +93,7 @@ def discover(loaded) -> dict:
 def _references(body) -> list:
     """Fill in ``body.refs``; return the inline bodies found."""
     raw = body.raw
-    inline = []
+    inline: list = []
     extends = raw.get("extends")
     if isinstance(extends, str):
         body.extends = Ref("extends", extends, body.prefix + ("extends",), ())
@@ -101,7 +101,7 @@ def _references(body) -> list:
     table = raw.get("state_descriptions")
     if not isinstance(table, dict):
         return inline
-    stack = [((state,), body.prefix + ("state_descriptions", state), value) for state, value in table.items()]
+    stack: list = [((state,), body.prefix + ("state_descriptions", state), value) for state, value in table.items()]
     while stack:
         site, key, value = stack.pop(0)
         if not isinstance(value, dict):

@@ -54,7 +54,7 @@ def _removed_cause(diagnostic, removed):
 
 
 def _dead_transitions(spec) -> list:
-    dead = []
+    dead: list = []
     for state in spec.descriptions.values():
         if state.possible is None:
             continue
