@@ -22,8 +22,8 @@ FILE = "file"  # the start of the file
 
 _Diagnostic = namedtuple(
     "_Diagnostic",
-    "line column end_line end_column code severity message key anchor subject related",
-    defaults=((), ()),
+    "line column end_line end_column code severity message key anchor subject related silenced",
+    defaults=((), (), ()),
 )
 
 # What a finding is about, for consumers that must not decode key paths or codes
@@ -43,16 +43,29 @@ class Diagnostic(_Diagnostic):
     ``subject`` says what the finding is about (see ``STATE`` ... ``INITIALS``), ``()``
     when nothing more than the key path can be said. ``related`` holds other places
     that explain it, as ``(path, line, column, message)`` tuples (for example the
-    class a spec names; SARIF ``relatedLocations``, a second text line).
+    class a spec names; SARIF ``relatedLocations``, a second text line). ``silenced``
+    names the codes this finding kept quiet in this file (an SM101 that cuts states off
+    stands for their SM106/SM107), so a selection of those codes still shows it.
     """
 
     __slots__ = ()
 
     @classmethod
-    def make(cls, code, severity, message, key=(), anchor=KEY, position=None, subject=(), related=()):
+    def make(cls, code, severity, message, key=(), anchor=KEY, position=None, subject=(), related=(), silenced=()):
         line, column, end_line, end_column = position or (0, 0, 0, 0)
         return cls(
-            line, column, end_line, end_column, code, severity, message, tuple(key), anchor, tuple(subject), tuple(related)
+            line,
+            column,
+            end_line,
+            end_column,
+            code,
+            severity,
+            message,
+            tuple(key),
+            anchor,
+            tuple(subject),
+            tuple(related),
+            tuple(silenced),
         )
 
     @property
@@ -119,15 +132,11 @@ def _printable(text: str) -> bool:
 
 
 def did_you_mean(word, candidates, what: str = "") -> str:
-    """``"; did you mean `X`?"`` for the closest candidate, or ``""`` when none is close."""
-    if not candidates or not isinstance(word, str):
-        return ""
-    import difflib
+    """``"; did you mean `X`?"`` for the closest candidate, or ``""`` when none is close.
 
-    # A similarity ratio of 0.6 needs lengths within a factor of 0.43: skip the rest cheaply.
-    low, high = len(word) * 0.42, len(word) / 0.42
-    near = [c for c in candidates if isinstance(c, str) and low <= len(c) <= high]
-    match = difflib.get_close_matches(word, near[:5000] if len(near) > 5000 else near, n=1, cutoff=0.6)
-    if not match:
-        return ""
-    return f"; did you mean the {what} {name(match[0])}?" if what else f"; did you mean {name(match[0])}?"
+    For one word; a check with many findings builds one :class:`smdl.suggest.Suggester`
+    and asks it for each, so the names are indexed once.
+    """
+    from smdl.suggest import Suggester
+
+    return Suggester(candidates).hint(word, what)

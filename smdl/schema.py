@@ -1,9 +1,9 @@
-"""Check the parsed (neutral) document against the JSON Schema in ``schemas/``.
+"""Check the parsed (neutral) document against the JSON Schema in ``schemas/`` (before the model is built).
 
 Two validators read the same schema. A compiled one answers "valid or not" fast,
 which is all a clean file needs: it is generated from the schema by fastjsonschema
 into :mod:`smdl._schema_validator` and shipped, so start-up neither imports
-fastjsonschema nor compiles (``python -m smdl.schema --regenerate`` after editing the
+fastjsonschema nor compiles (``python -m smdl.schema_compile`` after editing the
 schema; a test keeps the two in sync). Only when it says no does the full jsonschema
 validator run to list every problem, which is translated here into SM003 (missing
 key), SM004 (wrong type or form) and SM005 (unknown key), worded in the dialect's
@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from contextvars import ContextVar
 
-from smdl.diagnostics import ERROR, TABLE, VALUE, did_you_mean, name
+from smdl.diagnostics import ERROR, KEY, TABLE, VALUE, did_you_mean, name
 from smdl.rules import define
 
 MISSING_KEY = define(
@@ -183,7 +183,9 @@ def explain(document, words=None) -> list:
 def _translate(error):
     path = tuple(error.absolute_path)
     kind = error.validator
-    if kind == "additionalProperties":
+    if "propertyNames" in error.relative_schema_path:
+        yield _bad_key(path, error)
+    elif kind == "additionalProperties":
         allowed = sorted(error.schema.get("properties", {}))
         for key in sorted(set(error.instance) - set(allowed)):
             yield _unknown_key(path, key, allowed)
@@ -235,13 +237,37 @@ def _every_key() -> frozenset:
     return _schema_cache["keys"]
 
 
+# What the keys of a table name, for messages about a key of the wrong form.
+_KEY_MEANS = {"transitions": "an outcome name", "state_descriptions": "a state name"}
+
+
+def _bad_key(path, error):
+    """A key of the wrong form (``propertyNames``): the error's instance is the key itself."""
+    key = error.instance
+    words = current_words()
+    what = _KEY_MEANS.get(path[-1] if path else "", "a key")
+    if error.validator == "minLength":
+        message = f"Empty key in {words.table} `{words.format_key(path)}`: {what} must not be empty"
+    else:
+        message = f"Key {name(key)} in {words.table} `{words.format_key(path)}` is not {what}: {error.message}"
+    return WRONG_TYPE(message, path + (key,), KEY)
+
+
 def _unknown_key(path, key, allowed):
     where = f"in {current_words().table} `{current_words().format_key(path)}`" if path else "at the top level"
     hint = did_you_mean(key, allowed)
     message = f"Unknown key {name(key)} {where}{hint}"
     if not hint and path and path[0] == "state_descriptions" and len(path) == 2:
-        message += f"; arguments of a state go in `[{current_words().format_key(path + ('arguments',))}]`"
+        message += _arguments_hint(path)
     return UNKNOWN_KEY(message, path + (key,))
+
+
+def _arguments_hint(path) -> str:
+    """Where a state's arguments belong, in the dialect's own form."""
+    words = current_words()
+    if words.language == "TOML":
+        return f"; arguments of a state go in `[{words.format_key(path + ('arguments',))}]`"
+    return f"; arguments of a state go in its `arguments` {words.array}"
 
 
 def _missing_message(path, key):
@@ -285,16 +311,3 @@ def _describe(value) -> str:
     if isinstance(value, list):
         return current_words().a(current_words().array)
     return f"a {type(value).__name__.replace('datetime', 'date-time')}"
-
-
-# Keys each table of the language accepts, for the loader and the sync test.
-def allowed_keys() -> dict:
-    """``{"top": [...], "state": [...]}``: the keys the schema allows."""
-    schema = load_schema()
-    return {
-        "top": sorted(schema["properties"]),
-        "state": sorted(schema["definitions"]["state"]["properties"]),
-        "branch": sorted(schema["definitions"]["branch"]["properties"]),
-        "machine": sorted(schema["definitions"]["machineBody"]["properties"]),
-    }
-

@@ -7,7 +7,13 @@ from smdl.model import DESCRIPTIONS, INITIAL
 from smdl.rules import check
 
 
-@check("SM102", "no-initial-state", summary="No state has `initial_state = true`", needs=(DESCRIPTIONS, INITIAL))
+@check(
+    "SM102",
+    "no-initial-state",
+    summary="No state has `initial_state = true`",
+    needs=(DESCRIPTIONS, INITIAL),
+    silences=("SM106", "SM107"),
+)
 def no_initial_state(spec, facts):
     """
     No state is marked as the initial state, so the machine has nowhere to start.
@@ -30,7 +36,7 @@ def no_initial_state(spec, facts):
         first = name(next(iter(spec.descriptions)))
         message = f"No state has `initial_state = true`; mark the state the machine starts in (the first described is {first})"
     else:
-        message = "No state has `initial_state = true`: the machine describes no states"
+        message = "The machine describes no states, so it has no initial state"
     yield no_initial_state.rule(message, ("state_descriptions",), HEADER, subject=(INITIALS,))
 
 
