@@ -128,7 +128,7 @@ CASES = {
     "remove with keys": ({"r.toml": 'extends = "p.toml"\nsm_id = "r"\n[state_descriptions.C]\nremove = true\narguments = {}\n[state_descriptions.B.transitions]\nok="DONE"\n', "p.toml": PARENT}, [("r.toml", "SM116", 5, 1, "`arguments`")]),
     "dangling inherited": (
         {"r.toml": 'extends = "p.toml"\nsm_id = "r"\n[state_descriptions.C]\nremove = true\n', "p.toml": PARENT},
-        [("r.toml", "SM107", 1, 11, "`DONE`"), ("r.toml", "SM117", 4, 1, "leads to `C`")],
+        [("r.toml", "SM117", 4, 1, "leads to `C`")],  # no SM106/SM107 behind it
     ),
     "dangling own, fixed by override": (
         {"r.toml": 'extends = "p.toml"\nsm_id = "r"\n[state_descriptions.C]\nremove = true\n[state_descriptions.B]\ntransitions = { ok = "DONE" }\n', "p.toml": PARENT},

@@ -64,8 +64,9 @@ def test_model_reads_exactly_the_keys_the_schema_allows():
     )
     model.build(document)
     definition = schema.load_schema()
-    assert top == set(definition["properties"])
-    assert state == set(definition["definitions"]["state"]["properties"])
+    # `extends`, `machines`, `remove` and `replace` are resolved before the model (smdl.compose, smdl.inherit)
+    assert top == set(definition["properties"]) - {"extends", "machines"}
+    assert state == set(definition["definitions"]["state"]["properties"]) - {"remove", "replace"}
 
 
 @pytest.mark.parametrize("path", valid_examples(), ids=lambda p: p.name)
