@@ -263,3 +263,35 @@ def test_reading_each_file_once(tmp_path, monkeypatch):
     files = {"r.toml": root(["S", "T"], '[state_descriptions.S]\nmachine = "sub.toml"\ninitial_state = true\ntransitions = { OK = "T", FAIL = "FAILED" }\n[state_descriptions.T]\nmachine = "./sub.toml"\ntransitions = { OK = "DONE", FAIL = "FAILED" }\n'), "sub.toml": SUB}
     run_case(tmp_path, files)
     assert [p.rsplit("/", 1)[-1] for p in calls] == ["r.toml", "sub.toml"]
+
+
+# The good counterpart of each new code's bad example: a clean example that uses the feature.
+GOOD = {
+    "SM113": ("pick_and_place.toml", 'machine = "pick.toml"'),
+    "SM114": ("in_file_extends.toml", 'extends = "#pick"'),
+    "SM115": ("pick_bottle_lucy.toml", "remove = true"),
+    "SM116": ("pick_bottle_lucy.toml", "remove = true"),
+    "SM117": ("pick_bottle_lucy.toml", 'transitions = { succeeded = "GRASP_OBJECT" }'),
+    "SM118": ("inline_nested.toml", "[state_descriptions.PICK.machine]"),
+    "SM119": ("pick_and_place.toml", 'NOTHING_TO_PICK = "DONE"'),
+    "SM120": ("move_while_scanning.toml", 'transitions = { found = "PICK"'),
+    "SM121": ("pick_and_place.toml", 'arguments = { surface = "table", number_of_retries = 5 }'),
+    "SM122": ("pick.toml", '{ param = "surface" }'),
+    "SM123": ("scan.toml", '{ param = "object_class" }'),
+    "SM124": ("move_while_scanning.toml", "concurrence.branches.MOVE]"),
+    "SM125": ("move_while_scanning.toml", 'found   = { SCAN = "OBJECT_FOUND" }'),
+    "SM126": ("move_while_scanning.toml", 'SCAN = "OBJECT_FOUND"'),
+    "SM127": ("move_while_scanning.toml", 'arrived = { MOVE = "succeeded" }'),
+}
+
+
+def test_every_new_code_has_a_clean_good_example():
+    from conftest import EXAMPLES
+
+    from smdl.rules import all_rules
+
+    assert set(GOOD) == {r.code for r in all_rules() if "SM113" <= r.code <= "SM127"}
+    for code, (name, used) in GOOD.items():
+        path = EXAMPLES / "composition" / name
+        assert used in path.read_text(encoding="utf-8"), code
+        assert [d for r in validate(str(path)) for d in r.diagnostics] == [], code
