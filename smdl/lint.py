@@ -148,7 +148,7 @@ def collect(options: Options, stdin=None):
             results.append(result)
             results.extend(result.others)  # the files a composed spec references, each once per run
             if found.path != STDIN:
-                session.mark_reported(found.path)
+                session.mark_reported(found.path, result.text)
     return results, skipped, internal
 
 

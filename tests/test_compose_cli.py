@@ -114,3 +114,21 @@ def test_in_file_extends_and_inline():
     assert careful.descriptions["GRASP"].transitions["succeeded"] == "PICKED"
     inline = validate_path(str(COMPOSITION / "inline_nested.toml")).spec.descriptions["PICK"]
     assert inline.reference is None and inline.machine.sm_id == "PICK"
+
+
+def test_validate_reads_each_file_once_even_a_flat_one_referenced_later(tmp_path, monkeypatch):
+    from smdl import lint, read
+
+    (tmp_path / "a_flat.toml").write_text(
+        'sm_id = "flat"\nstates = ["S"]\noutcomes = ["OK"]\n[state_descriptions.S]\nstate_module_name = "m.x"\n'
+        'state_class_name = "X"\ninitial_state = true\ntransitions = { ok = "OK" }\n', encoding="utf-8")
+    (tmp_path / "b_root.toml").write_text(
+        'sm_id = "root"\nstates = ["S"]\noutcomes = ["DONE"]\n[state_descriptions.S]\nmachine = "a_flat.toml"\n'
+        'initial_state = true\ntransitions = { OK = "DONE" }\n', encoding="utf-8")
+    calls = []
+    original = read.read_bytes
+    monkeypatch.setattr(read, "read_bytes", lambda path: calls.append(path) or original(path))
+    results, skipped, internal = lint.collect(lint.Options([str(tmp_path)]))
+    assert sorted(p.rsplit("/", 1)[-1] for p in calls) == ["a_flat.toml", "b_root.toml"]
+    assert [r.path.rsplit("/", 1)[-1] for r in results] == ["a_flat.toml", "b_root.toml"]
+    assert not skipped and not internal and all(r.diagnostics == [] for r in results)

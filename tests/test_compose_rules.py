@@ -295,3 +295,13 @@ def test_every_new_code_has_a_clean_good_example():
         path = EXAMPLES / "composition" / name
         assert used in path.read_text(encoding="utf-8"), code
         assert [d for r in validate(str(path)) for d in r.diagnostics] == [], code
+
+
+def test_the_parts_the_bad_examples_reference_are_clean():
+    """A bad example's finding must be its own: the files it references have none."""
+    from conftest import EXAMPLES
+
+    parts = sorted((EXAMPLES / "invalid" / "parts").glob("*.toml"))
+    assert parts
+    for path in parts:
+        assert [d for r in validate(str(path)) for d in r.diagnostics] == [], path.name

@@ -63,11 +63,13 @@ class Session:
 
         return _real(path) in self.reported
 
-    def mark_reported(self, path: str) -> None:
-        """A file validated outside composition (a flat spec): not reported again when referenced."""
+    def mark_reported(self, path: str, text: str | None = None) -> None:
+        """A file validated outside composition (a flat spec): not reported, nor read, again when referenced."""
         from smdl.compose.references import _real
 
         self.reported.add(_real(path))
+        if text:
+            self.run.files.remember(path, text)
 
     def validate(self, path: str, text: str | None = None):
         """``(root result or None if already reported, results of other newly loaded files)``."""

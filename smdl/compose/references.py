@@ -108,6 +108,13 @@ class Files:
 
     def __init__(self):
         self.by_real: dict = {}
+        self.texts: dict = {}  # real path -> text already read in this run (by the flat pipeline)
+
+    def remember(self, path: str, text: str) -> None:
+        """A file this run has read already: a reference to it uses this text, not a second read."""
+        real = _real(path)
+        if real not in self.by_real:
+            self.texts[real] = text
 
     def load(self, path: str, text: str | None = None) -> Loaded:
         """The file at ``path`` (read unless ``text`` is given); never raises for bad input."""
@@ -115,6 +122,8 @@ class Files:
         found = self.by_real.get(real)
         if found is not None:
             return found
+        if text is None:
+            text = self.texts.pop(real, None)
         loaded = Loaded(real, path)
         loaded.order = len(self.by_real)
         self.by_real[real] = loaded
