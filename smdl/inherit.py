@@ -129,7 +129,8 @@ def merge(parent: dict, child: dict, initial: str = MARKS, inherit_id: bool = Tr
     doc["state_descriptions"] = _descriptions(parent, child, out, initial)
     if out.removed or out.removed_names:
         gone = out.removed.keys() | out.removed_names
-        doc["states"] = [s for s in doc["states"] if not (isinstance(s, str) and s in gone)]
+        if isinstance(doc["states"], list):  # neither file may list states (SM003 says so)
+            doc["states"] = [s for s in doc["states"] if not (isinstance(s, str) and s in gone)]
         _report_dangling(out)
     return out
 

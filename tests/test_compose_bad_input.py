@@ -155,3 +155,17 @@ def test_random_composed_documents_never_raise_and_findings_are_in_their_files(t
             assert 1 <= d.column <= len(lines[d.line - 1]) + 1, (result.path, d)
             for path, line, column, _ in d.related:
                 assert os.path.exists(path) and line >= 1 and column >= 1
+
+
+def test_a_removal_in_machines_that_list_no_states_is_a_finding_not_a_crash(tmp_path):
+    # found by the hypothesis test above: neither parent nor child has `states`
+    (tmp_path / "f.toml").write_text(
+        '[machines.m]\noutcomes = ["OK"]\n[machines.m.state_descriptions.A]\nstate_module_name = "m.x"\n'
+        'state_class_name = "X"\ntransitions = { OK = "OK" }\n'
+        '[machines.n]\nextends = "#m"\noutcomes = ["OK"]\n[machines.n.state_descriptions.A]\nremove = true\n'
+    )
+    from smdl.lint import Options, collect
+
+    results, _, internal = collect(Options([str(tmp_path / "f.toml")]))
+    assert internal == []
+    assert results and all(d.code.startswith("SM") for r in results for d in r.diagnostics)
