@@ -51,7 +51,6 @@ def test_findings_in_a_referenced_file_come_with_the_use_in_sarif(tmp_path):
 def test_commands_refuse_composite_specs_with_one_line(tmp_path):
     commands = [
         ("run", "pick_and_place.toml"),
-        ("render", "diagram", "pick_and_place.toml", "-o", str(tmp_path / "x.svg")),
         ("generate", "executor", "move_while_scanning.toml", "-o", str(tmp_path / "x.py")),
         ("generate", "tests", "inline_nested.toml", "-o", str(tmp_path / "t")),
     ]

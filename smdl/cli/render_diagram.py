@@ -23,6 +23,7 @@ class Options(NamedTuple):
     check: bool = False
     engine: str = "auto"
     parent: str | None = None
+    depth: int | None = None
 
 
 @click.command()
@@ -35,7 +36,9 @@ class Options(NamedTuple):
 @click.option("--engine", type=click.Choice(list(ENGINES)), default="auto", show_default=True,
               help="Graphviz layout: auto chooses by size (dot, then dot-fast, then sfdp for big machines).")
 @click.option("--parent", metavar="FILE", help="Draw SPEC merged over this parent spec (legacy YAML children).")
-def diagram(spec, output, format_, rankdir, lint, check, engine, parent):
+@click.option("--depth", type=click.IntRange(min=0), metavar="N",
+              help="Draw nested machines and concurrences deeper than N levels as single boxes (default: all levels).")
+def diagram(spec, output, format_, rankdir, lint, check, engine, parent, depth):
     """Draw the state diagram of SPEC.
 
     A spec with errors is drawn with its problems marked (its findings are printed on
@@ -45,7 +48,7 @@ def diagram(spec, output, format_, rankdir, lint, check, engine, parent):
     Exit codes: 0 written (or, with --check, up to date), 1 --check found FILE out of
     date, 2 usage, IO, unreadable spec or missing Graphviz.
     """
-    sys.exit(execute(Options(spec, output, format_, rankdir, lint, check, engine, parent)))
+    sys.exit(execute(Options(spec, output, format_, rankdir, lint, check, engine, parent, depth)))
 
 
 def output_format(options: Options):
@@ -81,14 +84,10 @@ def execute(options: Options) -> int:
         return _fail(f"{options.spec} cannot be drawn: it could not be read as a spec")
     if result.diagnostics:
         print_diagnostics(result)
-    from smdl.cli.common import refuse_composite
-
-    refuse_composite(result.spec)
     from smdl.diagram import render
-    from smdl.diagram.graph import build
     from smdl.diagram.graphviz import GraphvizError
 
-    graph = build(result.spec, result.diagnostics, lint=options.lint, rankdir=options.rankdir)
+    graph = _graph(result, options)
     try:
         data = render(graph, fmt, options.engine)
     except GraphvizError as error:
@@ -96,6 +95,18 @@ def execute(options: Options) -> int:
     if options.check:
         return check_file(options.output, data, "redraw it")
     return _write(options.output, data)
+
+
+def _graph(result, options: Options):
+    """The picture of a validated spec: flat as in wave 1, composed with clusters."""
+    if result.spec.is_composite:
+        from smdl.diagram.compose import build as build_composed
+
+        results = [result, *result.others]
+        return build_composed(result.spec, results, lint=options.lint, rankdir=options.rankdir, depth=options.depth)
+    from smdl.diagram.graph import build
+
+    return build(result.spec, result.diagnostics, lint=options.lint, rankdir=options.rankdir)
 
 
 def _write(path: str, data: bytes) -> int:

@@ -26,20 +26,31 @@ EXTENSIONS = {
 
 def render_text(graph, fmt: str, engine: str = "auto") -> str:
     """The diagram of ``graph`` as DOT, Mermaid or Markdown text (``engine``: the DOT layout)."""
+    from smdl.diagram.compose import ComposedGraph
+
+    composed = isinstance(graph, ComposedGraph)
     if fmt == "dot":
+        if composed:
+            from smdl.diagram import dot_compose
+
+            return dot_compose.render_dot(graph, engine)
         from smdl.diagram.dot import render_dot
 
         return render_dot(graph, engine)
     from smdl.diagram.mermaid import render_markdown, render_mermaid
 
+    if composed:
+        from smdl.diagram import mermaid_compose
+
+        text = mermaid_compose.render_mermaid(graph)
+        return text if fmt == "mermaid" else "```mermaid\n" + text + "```\n"
     return render_mermaid(graph) if fmt == "mermaid" else render_markdown(graph)
 
 
 def render(graph, fmt: str, engine: str = "auto") -> bytes:
     """The diagram of ``graph`` in ``fmt``, as the bytes of the file to write."""
     if fmt in GRAPHVIZ_FORMATS:
-        from smdl.diagram.dot import render_dot
         from smdl.diagram.graphviz import run_dot
 
-        return run_dot(render_dot(graph, engine), fmt)
+        return run_dot(render_text(graph, "dot", engine), fmt)
     return render_text(graph, fmt, engine).encode("utf-8")

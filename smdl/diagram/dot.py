@@ -92,13 +92,18 @@ def _q(text: str) -> str:
 
 
 def _node_attrs(node) -> str:
+    return _attrs(_node_pairs(node))
+
+
+def _node_pairs(node) -> list:
+    """The attributes of a node as ``(name, value)`` pairs, each name once."""
     c = COLORS
     marks = node.marks
     if node.kind == g.STATE and not marks:
-        return f"label={dot_string(node.name)}"
+        return [("label", dot_string(node.name))]
     if node.kind == g.START:
-        return _attrs([("shape", "point"), ("width", "0.16"), ("style", "filled"), ("fillcolor", _q(c["state_line"])), ("color", _q(c["state_line"])), ("label", '""')])
-    label = node.name
+        return [("shape", "point"), ("width", "0.16"), ("style", "filled"), ("fillcolor", _q(c["state_line"])), ("color", _q(c["state_line"])), ("label", '""')]
+    label = node.label or node.name
     if g.UNDEFINED in marks:
         label += "\n(undefined)"
     elif g.UNDESCRIBED in marks:
@@ -116,7 +121,7 @@ def _node_attrs(node) -> str:
         pairs += [("style", _q(style)), ("fillcolor", _q(c["grey_fill"])), ("color", _q(c["grey"])), ("fontcolor", _q(c["grey"]))]
     if marks & {g.UNDEFINED, g.UNDESCRIBED}:
         pairs += [("style", _q("rounded,dashed,filled")), ("fillcolor", _q("#ffffff")), ("color", _q(c["red"])), ("fontcolor", _q(c["red"]))]
-    return _attrs(_last_wins(pairs))
+    return _last_wins(pairs)
 
 
 def _last_wins(pairs):

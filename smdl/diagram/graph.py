@@ -87,6 +87,8 @@ class Node(NamedTuple):
     marks: frozenset = frozenset()
     path: tuple = ()  # names of the enclosing machines' states, for nested machines (empty: top level)
     copy: int = 0  # > 0: the N-th drawing of an outcome drawn once per incoming edge (smdl.diagram.layout)
+    label: str = ""  # the text drawn, when not the name (a collapsed composite); rows of an outcome map
+    rows: tuple = ()  # an outcome map node (smdl.diagram.compose): (port, text) per entry
 
     @property
     def stable_id(self) -> str:
@@ -106,6 +108,8 @@ class Edge(NamedTuple):
     labels: tuple  # outcome names, in document order
     marks: frozenset = frozenset()
     note: str = ""  # a lint note drawn on the edge instead of labels (an initial arrow of SM103)
+    lhead: str = ""  # the cluster the edge enters (DOT `lhead`, composed machines)
+    port: str = ""  # the port of the source node it leaves (an outcome map's entry)
 
     @property
     def loop(self) -> bool:
