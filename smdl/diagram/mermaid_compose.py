@@ -87,7 +87,7 @@ def _items(items, ids, blocks, where, members) -> list:
                 record = next(n for n in item.items if isinstance(n, g.Node) and n.kind == c.OUTCOME_MAP)
                 note = blocks.setdefault(where, [])
                 note.append(f"note right of {cid}")
-                note.extend(f"{INDENT}{mermaid_text(text)}" for _, text in record.rows)
+                note.extend(f"{INDENT}{_note_line(text)}" for _, text in record.rows)
                 note.append("end note")
             else:
                 start = [("line", f"[*] --> {ids.of_cluster.get(s, s)}") for s in item.start]
@@ -111,6 +111,12 @@ def _edge(edge, ids):
     target = ids.of_cluster[edge.lhead] if edge.lhead else edge.target
     where = _common(ids.container.get(source, ()), ids.container.get(target, ()))
     return f"{source} --> {target}{_edge_label((edge.note,) if edge.note else edge.labels)}", where
+
+
+def _note_line(text: str) -> str:
+    """A line of a note: names escaped, and never read as the note's ``end note``."""
+    line = mermaid_text(text)
+    return "#101;" + line[1:] if line[:3].lower() == "end" else line
 
 
 def _common(a, b) -> tuple:
