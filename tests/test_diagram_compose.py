@@ -346,3 +346,91 @@ def test_flat_specs_are_drawn_by_the_flat_renderer():
     assert result.spec is not None and not result.spec.is_composite
     text = render_text(g.build(result.spec, result.diagnostics), "dot")
     assert "compound" not in text and "cluster_" not in text
+
+
+def _drawable():
+    """Every composed example and bad example whose root machine could be built."""
+    folders = [COMPOSITION, os.path.join(ROOT, "examples", "invalid"), os.path.join(ROOT, "examples", "invalid", "parts")]
+    found = []
+    for folder in folders:
+        for name in sorted(os.listdir(folder)):
+            if name.endswith(".toml"):
+                found.append(os.path.join(folder, name))
+    return found
+
+
+@needs_dot
+def test_every_composed_and_bad_example_is_drawn_and_parsed():
+    drawn = 0
+    for path in _drawable():
+        result = validate_path(path)
+        if result.spec is None or not result.spec.is_composite:
+            continue
+        drawn += 1
+        for depth in (None, 0):
+            graph = c.build(result.spec, [result, *result.others], depth=depth)
+            dot_json(render_text(graph, "dot"))
+            assert render_text(graph, "mermaid").startswith("%% State diagram")
+    assert drawn >= 10
+
+
+NESTED = """sm_id = "nested_conc"
+states = ["BOTH", "NOINIT"]
+outcomes = ["DONE", "FAILED"]
+[state_descriptions.BOTH]
+initial_state = true
+transitions = { ok = "NOINIT", bad = "FAILED" }
+[state_descriptions.BOTH.concurrence]
+default_outcome = "bad"
+[state_descriptions.BOTH.concurrence.branches.INNER.concurrence]
+default_outcome = "no"
+[state_descriptions.BOTH.concurrence.branches.INNER.concurrence.branches.B]
+state_module_name = "m"
+state_class_name = "B"
+[state_descriptions.BOTH.concurrence.branches.INNER.concurrence.branches.C]
+machine = "#small"
+[state_descriptions.BOTH.concurrence.branches.INNER.concurrence.outcome_map]
+yes = { B = "succeeded", C = "OK" }
+[state_descriptions.BOTH.concurrence.branches.A]
+state_module_name = "m"
+state_class_name = "A"
+[state_descriptions.BOTH.concurrence.outcome_map]
+ok = { A = "succeeded", INNER = "yes" }
+[state_descriptions.NOINIT]
+machine = "#noinit"
+transitions = { OK = "DONE" }
+[machines.small]
+states = ["S"]
+outcomes = ["OK"]
+[machines.small.state_descriptions.S]
+state_module_name = "m"
+state_class_name = "S"
+initial_state = true
+transitions = { succeeded = "OK" }
+[machines.noinit]
+states = ["S"]
+outcomes = ["OK"]
+[machines.noinit.state_descriptions.S]
+state_module_name = "m"
+state_class_name = "S"
+transitions = { succeeded = "OK" }
+"""
+
+
+@needs_dot
+def test_nested_concurrences_and_a_machine_without_initial_state(tmp_path):
+    (tmp_path / "n.toml").write_text(NESTED, encoding="utf-8")
+    graph = graph_of(tmp_path / "n.toml")
+    data = dot_json(render_text(graph, "dot"))
+    found = edges(data)
+    # the inner concurrence's outcome map feeds the outer one's; an ∧ joins the branches of one entry
+    assert {("outcome_map-BOTH.INNER", "outcome_map-BOTH", "", "", port) for port in ("p0", "p1")} <= set(found)
+    assert ("fork-BOTH", "fork-BOTH.INNER", "", "cluster_BOTH.INNER", "") in found
+    rows = next(n.rows for n in graph.nodes if n.stable_id == "outcome_map-BOTH")
+    assert rows == (("p0", "ok ← A=succeeded ∧ INNER=yes"), ("p1", "else → bad"))
+    # no initial state inside NOINIT (SM102): edges still enter its cluster, at its first state
+    assert ("outcome_map-BOTH", "state-NOINIT.S", "ok", "cluster_NOINIT", "p0") in found
+    mermaid = render_text(graph, "mermaid").splitlines()
+    # the inner note sits in the region of the inner concurrence (the first one), not after the last region
+    note, separator = mermaid.index("        note right of c1"), mermaid.index("        --")
+    assert note < separator

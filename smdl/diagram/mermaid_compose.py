@@ -16,6 +16,7 @@ from smdl.diagram.mermaid import _CLASSES, _class_of, _edge_label, _label, _lege
 from smdl.diagram.text import mermaid_text
 
 INDENT = "    "
+_COMPOSITE = (("composite", "stroke-width:3px"),)  # a composite drawn as one box (--depth)
 
 
 class _Ids:
@@ -55,7 +56,7 @@ def render_mermaid(graph) -> str:
         if line is not None:
             blocks.setdefault(where, []).append(line)
     body = _assemble(lines, blocks, ())
-    classes = [{"name": name, "style": style, "ids": ",".join(members[name])} for name, style in _CLASSES if name in members]
+    classes = [{"name": name, "style": style, "ids": ",".join(members[name])} for name, style in _CLASSES + _COMPOSITE if name in members]
     return render(
         "diagram.mermaid.j2",
         direction=graph.rankdir,
@@ -85,19 +86,18 @@ def _items(items, ids, blocks, where, members) -> list:
                     entry = ids.of_cluster[branch.name] if isinstance(branch, c.Cluster) else branch.id
                     regions.append([*region, ("line", f"[*] --> {entry}")])
                 record = next(n for n in item.items if isinstance(n, g.Node) and n.kind == c.OUTCOME_MAP)
-                note = blocks.setdefault(where, [])
-                note.append(f"note right of {cid}")
-                note.extend(f"{INDENT}{_note_line(text)}" for _, text in record.rows)
-                note.append("end note")
+                note = [f"note right of {cid}", *(f"{INDENT}{_note_line(text)}" for _, text in record.rows), "end note"]
             else:
                 start = [("line", f"[*] --> {ids.of_cluster.get(s, s)}") for s in item.start]
                 regions = [[*_items(item.items, ids, blocks, inner, members), *start]]
+                note = []
             out.append(("line", f'state "{label}" as {cid}'))
             out.append(("block", cid, regions))
+            out.extend(("line", line) for line in note)
         elif item.kind != g.START:
-            text = item.label.replace("\n", ", ") if item.kind == c.COLLAPSED else _label(item)
+            text = item.label.replace("\n", " — ") if item.kind == c.COLLAPSED else _label(item)
             out.append(("line", f'state "{mermaid_text(text)}" as {item.id}'))
-            name = _class_of(item)
+            name = _class_of(item) or ("composite" if item.kind == c.COLLAPSED else None)
             if name:
                 members.setdefault(name, []).append(item.id)
     return out
