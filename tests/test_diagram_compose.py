@@ -10,11 +10,14 @@ import sys
 from xml.etree import ElementTree
 
 import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
 
 from smdl.diagram import compose as c
 from smdl.diagram import graph as g
 from smdl.diagram import render_text
-from smdl.pipeline import validate_path
+from smdl.diagnostics import quote
+from smdl.pipeline import validate_path, validate_text
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 COMPOSITION = os.path.join(ROOT, "examples", "composition")
@@ -434,3 +437,70 @@ def test_nested_concurrences_and_a_machine_without_initial_state(tmp_path):
     # the inner note sits in the region of the inner concurrence (the first one), not after the last region
     note, separator = mermaid.index("        note right of c1"), mermaid.index("        --")
     assert note < separator
+
+
+HOSTILE_TEXT = st.one_of(st.sampled_from(HOSTILE_NAMES), st.text(st.characters(blacklist_categories=["Cs"]), min_size=1, max_size=10))
+
+
+def _random_composite(names) -> str:
+    """A root with an inline machine whose states are ``names`` and a concurrence whose branches are too."""
+    states = list(dict.fromkeys(names))
+    rows = ['sm_id = "random"', 'states = ["PICK", "BOTH"]', 'outcomes = ["DONE"]',
+            "[state_descriptions.PICK]", "initial_state = true", 'transitions = { OK = "BOTH" }',
+            "[state_descriptions.PICK.machine]", f"states = [{', '.join(quote(s) for s in states)}]", 'outcomes = ["OK"]']
+    for number, state in enumerate(states):
+        target = states[number + 1] if number + 1 < len(states) else "OK"
+        rows += [f"[state_descriptions.PICK.machine.state_descriptions.{quote(state)}]", 'state_module_name = "m"',
+                 'state_class_name = "C"', *(["initial_state = true"] if number == 0 else []), f"transitions = {{ succeeded = {quote(target)} }}"]
+    rows += ["[state_descriptions.BOTH]", f"transitions = {{ {quote(states[0])} = \"DONE\", other = \"DONE\" }}",
+             "[state_descriptions.BOTH.concurrence]", 'default_outcome = "other"']
+    for state in states:
+        rows += [f"[state_descriptions.BOTH.concurrence.branches.{quote(state)}]", 'state_module_name = "m"', 'state_class_name = "C"']
+    rows += ["[state_descriptions.BOTH.concurrence.outcome_map]", f"{quote(states[0])} = {{ {quote(states[0])} = {quote(states[-1])} }}"]
+    return "\n".join(rows) + "\n"
+
+
+@needs_dot
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.lists(HOSTILE_TEXT, min_size=1, max_size=4))
+def test_any_names_inside_composites_are_drawn_by_graphviz_and_mermaid(names):
+    result = validate_text(_random_composite(names))
+    assume(result.spec is not None and result.spec.is_composite)
+    graph = c.build(result.spec, [result])
+    data = dot_json(render_text(graph, "dot"))
+    drawn = nodes(data)
+    for state in dict.fromkeys(names):
+        if state in result.spec.descriptions["PICK"].machine.descriptions:
+            assert g.stable_id(g.STATE, ("PICK", state)) in drawn
+        assert g.stable_id(g.STATE, ("BOTH", state)) in drawn
+    ids = [o["id"] for o in data["objects"] if "id" in o]
+    assert len(ids) == len(set(ids))
+    mermaid = render_text(graph, "mermaid").splitlines()
+    assert sum(1 for line in mermaid if line.strip() == "end note") == 1  # only the outcome map's own
+    for line in mermaid:
+        if line.lstrip().startswith('state "'):
+            assert line.count('"') == 2, line
+
+
+MERMAID_DIR = os.environ.get("SMDL_MERMAID_DIR", "")  # a folder with node_modules/mermaid and node_modules/jsdom
+
+
+@pytest.mark.skipif(not (shutil.which("node") and os.path.isdir(os.path.join(MERMAID_DIR, "node_modules", "mermaid"))),
+                    reason="set SMDL_MERMAID_DIR to a folder where `npm install mermaid jsdom` was run, to parse Mermaid output")
+def test_mermaid_parses_every_composed_picture(tmp_path):
+    (tmp_path / "n.toml").write_text(NESTED, encoding="utf-8")
+    pictures = {f"{name}-{depth}": example(name, "mermaid", depth=depth) for name in COMPOSED for depth in (None, 0, 1)}
+    pictures["nested"] = render_text(graph_of(tmp_path / "n.toml"), "mermaid")
+    hostile = validate_path(str(_hostile_spec(tmp_path)))
+    pictures["hostile"] = render_text(c.build(hostile.spec, [hostile]), "mermaid")
+    files = []
+    for name, text in pictures.items():
+        (tmp_path / f"{name}.mmd").write_text(text, encoding="utf-8")
+        files.append(str(tmp_path / f"{name}.mmd"))
+    (tmp_path / "broken.mmd").write_text("stateDiagram-v2\n    state c0 {\n    s1 -->\n", encoding="utf-8")
+    script = open(os.path.join(ROOT, "tests", "mermaid_parse.mjs"), encoding="utf-8").read()
+    run = [shutil.which("node") or "node", "--input-type=module", "-"]
+    broken = subprocess.run([*run, str(tmp_path / "broken.mmd")], input=script, cwd=MERMAID_DIR, capture_output=True, text=True, timeout=120, check=False)
+    assert broken.returncode == 1 and "FAIL" in broken.stdout  # the parser does reject bad text
+    done = subprocess.run([*run, *files], input=script, cwd=MERMAID_DIR, capture_output=True, text=True, timeout=120, check=False)
+    assert done.returncode == 0, done.stdout + done.stderr
