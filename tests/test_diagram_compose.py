@@ -13,10 +13,10 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
+from smdl.diagnostics import quote
 from smdl.diagram import compose as c
 from smdl.diagram import graph as g
 from smdl.diagram import render_text
-from smdl.diagnostics import quote
 from smdl.pipeline import validate_path, validate_text
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
