@@ -504,3 +504,12 @@ def test_mermaid_parses_every_composed_picture(tmp_path):
     assert broken.returncode == 1 and "FAIL" in broken.stdout  # the parser does reject bad text
     done = subprocess.run([*run, *files], input=script, cwd=MERMAID_DIR, capture_output=True, text=True, timeout=120, check=False)
     assert done.returncode == 0, done.stdout + done.stderr
+
+
+def test_a_library_is_refused_with_a_message_that_says_so(tmp_path):
+    library = tmp_path / "lib.toml"
+    library.write_text('[machines.a]\nstates = ["S"]\noutcomes = ["OK"]\n[machines.a.state_descriptions.S]\nstate_module_name = "m"\n'
+                       'state_class_name = "S"\ninitial_state = true\ntransitions = { succeeded = "OK" }\n', encoding="utf-8")
+    done = subprocess.run([sys.executable, "-m", "smdl", "render", "diagram", str(library)], capture_output=True, text=True, check=False)
+    assert done.returncode == 2 and done.stdout == ""
+    assert done.stderr == f"smdl: {library} is a library of machines (only `[machines]`): it has no root machine to draw\n"

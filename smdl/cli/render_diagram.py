@@ -81,6 +81,8 @@ def execute(options: Options) -> int:
     result = validate_spec(options.spec, options.parent)
     if result.spec is None:
         print_diagnostics(result)
+        if not result.errors and result.document is not None:
+            return _fail(f"{options.spec} is a library of machines (only `[machines]`): it has no root machine to draw")
         return _fail(f"{options.spec} cannot be drawn: it could not be read as a spec")
     if result.diagnostics:
         print_diagnostics(result)
