@@ -49,15 +49,14 @@ def test_findings_in_a_referenced_file_come_with_the_use_in_sarif(tmp_path):
 
 
 def test_commands_refuse_composite_specs_with_one_line(tmp_path):
-    commands = [
-        ("run", "pick_and_place.toml"),
+    commands = [  # `smdl run` runs them (tests/test_runtime_compose.py)
         ("render", "diagram", "pick_and_place.toml", "-o", str(tmp_path / "x.svg")),
         ("generate", "executor", "move_while_scanning.toml", "-o", str(tmp_path / "x.py")),
         ("generate", "tests", "inline_nested.toml", "-o", str(tmp_path / "t")),
     ]
     for command in commands:
         done = smdl(*command, cwd=COMPOSITION)
-        name = " ".join(command[:2] if command[0] != "run" else command[:1])
+        name = " ".join(command[:2])
         assert done.returncode == 2, (command, done.stderr)
         assert done.stderr == f"smdl: nested machines and concurrent states are not supported by `smdl {name}` yet\n"
         assert "Traceback" not in done.stderr

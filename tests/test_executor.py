@@ -338,6 +338,8 @@ def run_both(spec, tmp_path, scripts=None, userdata=None, success=None, module=N
 @pytest.mark.parametrize("path", valid_examples(), ids=lambda p: str(p.relative_to(ROOT / "examples")))
 def test_differential_every_example_with_scripted_states(path, tmp_path):
     spec = spec_of(path)
+    if spec.is_composite:  # the runtime runs nested machines (path events); the executor does not yet
+        pytest.skip("composed spec: the executor does not run nested machines yet")
     module = build_executor(spec, tmp_path)
     first = spec.initial_state
     outcomes_of_first = list(spec.descriptions[first].transitions)

@@ -30,10 +30,11 @@ def print_diagnostics(result, stream=None) -> None:
     stream.write(formatter("text")([result], Summary([result], []), color))
 
 
-def load_valid_spec(path: str, parent: str | None = None):
+def load_valid_spec(path: str, parent: str | None = None, composite: bool = False):
     """The :class:`smdl.model.MachineSpec` of ``path``, or print its errors and exit 2.
 
-    Warnings are printed but do not stop the command.
+    Warnings are printed but do not stop the command. ``composite``: the command runs
+    nested machines and concurrences (else they are refused with one line).
     """
     result = validate_spec(path, parent)
     if result.spec is None and not result.errors:
@@ -45,7 +46,8 @@ def load_valid_spec(path: str, parent: str | None = None):
         sys.exit(exit_codes.USAGE)
     if result.diagnostics:
         print_diagnostics(result)
-    refuse_composite(result.spec)
+    if not composite:
+        refuse_composite(result.spec)
     return result.spec
 
 

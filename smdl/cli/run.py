@@ -15,6 +15,8 @@ from smdl.cli import CONTEXT
 @click.option("--path", "paths", multiple=True, metavar="DIR",
               help="Add DIR to the Python path to find state modules (repeatable). "
                    "The spec's own folder is always added.")
+@click.option("--param", "params", multiple=True, metavar="NAME=VALUE",
+              help="Bind a parameter of the root machine; VALUE is JSON, else a string (repeatable).")
 @click.option("--userdata", metavar="JSON", help="Initial userdata, a JSON object.")
 @click.option("--set", "assignments", multiple=True, metavar="STATE.ARGUMENT=VALUE",
               help="Override a state's constructor argument; VALUE is JSON, else a string (repeatable).")
@@ -38,7 +40,7 @@ from smdl.cli import CONTEXT
                    "listed but undescribed states are forgiven, each with a warning.")
 @click.option("-q", "--quiet", is_flag=True, help="No live progress and no summary line.")
 @click.option("--parent", metavar="FILE", help="Run SPEC merged over this parent spec (legacy YAML children).")
-def run(spec, paths, userdata, assignments, events, success, context, construct, preempt, ignore_userdata_keys,
+def run(spec, paths, params, userdata, assignments, events, success, context, construct, preempt, ignore_userdata_keys,
         legacy, quiet, parent):
     """Run the machine in SPEC.
 
@@ -52,10 +54,12 @@ def run(spec, paths, userdata, assignments, events, success, context, construct,
     """
     from smdl.cli.common import load_valid_spec
     from smdl.runtime.driver import RunOptions, drive
-    from smdl.runtime.loop import run_machine
     from smdl.runtime.machine import Machine
 
-    machine = Machine(load_legacy_spec(spec, quiet, parent) if legacy else load_valid_spec(spec, parent))
+    tree = load_legacy_spec(spec, quiet, parent) if legacy else load_valid_spec(spec, parent, composite=True)
+    if params:
+        tree = bind_parameters(spec, tree, params)
+    machine = Machine(tree)
     folder = os.path.dirname(os.path.abspath(spec))
     options = RunOptions(
         userdata=userdata, assignments=assignments, events=events, success=success, quiet=quiet,
@@ -64,9 +68,7 @@ def run(spec, paths, userdata, assignments, events, success, context, construct,
     )
     code = drive(
         machine.table,
-        lambda table, board, on_event, chosen, settings: run_machine(
-            table, board, on_event, chosen, machine.states, machine.preemption, settings
-        ),
+        machine.runner(),
         machine.preemption,
         options,
         stdout=sys.stdout,
@@ -94,3 +96,34 @@ def load_legacy_spec(path: str, quiet: bool, parent: str | None = None):
     if result.diagnostics and not quiet:
         print_diagnostics(result)
     return spec
+
+
+def bind_parameters(path: str, spec, items):
+    """The tree of ``path`` with the root's parameters bound by ``--param NAME=VALUE``, or exit 2.
+
+    The validated tree has its defaults substituted already, so the resolved (unbound)
+    root is read once more and bound again with the given values.
+    """
+    from smdl import exit_codes
+    from smdl.compose import Session
+    from smdl.compose.bodies import ROOT_BODY
+    from smdl.compose.tree import instantiate
+    from smdl.runtime.driver import UsageProblem, parse_context
+
+    declared = dict(spec.parameters or {})
+    try:
+        values = parse_context(items)
+    except UsageProblem as exc:
+        click.echo(f"smdl: {str(exc).replace('--context', '--param')}", err=True)
+        sys.exit(exit_codes.USAGE)
+    for name in values:
+        if name not in declared:
+            known = ", ".join(f"`{n}`" for n in declared) or "none"
+            click.echo(f"smdl: --param `{name}`: machine `{spec.sm_id}` declares no parameter `{name}` "
+                       f"(its parameters: {known})", err=True)
+            sys.exit(exit_codes.USAGE)
+    body = Session().run.load(path).bodies.get(ROOT_BODY)
+    if body is None or body.spec is None:
+        click.echo(f"smdl: {path}: cannot bind parameters of this spec", err=True)
+        sys.exit(exit_codes.USAGE)
+    return instantiate(body.spec, values)

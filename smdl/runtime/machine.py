@@ -10,6 +10,7 @@ from smdl.runtime.loading import load_classes, run_context
 from smdl.runtime.loop import run_machine
 from smdl.runtime.prepare import declared_problems
 from smdl.runtime.table import Preemption, Result, Settings, Table
+from smdl.runtime.tree import TreeTable, path_keys
 
 
 def table_of(spec) -> Table:
@@ -27,7 +28,9 @@ class Machine:
 
     ``states`` maps state names to ready objects with ``execute(userdata) -> str``;
     those states are neither imported nor constructed. ``arguments`` maps state names
-    to constructor arguments that override the spec's. ``context`` adds run-context
+    to constructor arguments that override the spec's. In a composed spec both take
+    paths too (``"PICK/GRASP"`` or ``("PICK", "GRASP")``), and a ready object may replace
+    a whole nested machine. ``context`` adds run-context
     entries (constructor parameters filled by name); ``construct`` (``lazy``/``eager``),
     ``preempt`` (``end``/``follow``) and ``check_keys`` are explained in docs/runtime.md.
     ValueError for an unknown ``construct`` or ``preempt``.
@@ -44,9 +47,13 @@ class Machine:
         check_keys: bool = True,
     ) -> None:
         self.spec = spec
-        self.states = dict(states or {})
-        table = table_of(spec)
-        self.table = table.with_arguments(arguments) if arguments else table
+        self.states = path_keys(states)
+        self.table: Table | TreeTable
+        if getattr(spec, "is_composite", False):
+            self.table = TreeTable(spec, arguments)
+        else:
+            table = table_of(spec)
+            self.table = table.with_arguments(path_keys(arguments)) if arguments else table
         self.settings = Settings(context, construct, preempt, check_keys)
         self.preemption = Preemption()
 
@@ -57,6 +64,10 @@ class Machine:
     def check(self) -> list[str]:
         """Import every state class now; the problems a run would report before its first state
         (empty when none): imports, signatures, outcomes declared on the classes."""
+        if isinstance(self.table, TreeTable):
+            from smdl.runtime.composed import check_tree
+
+            return check_tree(self.table, self.states, self.settings)
         context = run_context(self.sm_id, "", None, self.settings.context)
         classes, problems = load_classes(self.table.plan, self.states, context)
         return problems or declared_problems(self.table, classes, self.states)
@@ -71,9 +82,15 @@ class Machine:
 
         ``userdata`` is a mapping (copied into a fresh blackboard) or a
         :class:`~smdl.runtime.Userdata` (used as is). ``success`` overrides the spec's
-        success outcomes (ValueError for an undeclared one).
+        success outcomes (ValueError for an undeclared one). The result's ``path_trace``
+        lists the path of every state entered, at every depth.
         """
-        return run_machine(self.table, userdata, on_event, success, self.states, self.preemption, self.settings)
+        from smdl.runtime.composed import flat_result, run_tree
+
+        if isinstance(self.table, TreeTable):
+            return run_tree(self.table, userdata, on_event, success, self.states, self.preemption, self.settings)
+        return flat_result(
+            run_machine(self.table, userdata, on_event, success, self.states, self.preemption, self.settings))
 
     def request_preempt(self) -> None:
         """Ask the running state to stop; the run then ends as PREEMPTED. Thread-safe."""
@@ -81,6 +98,16 @@ class Machine:
 
     def __repr__(self) -> str:
         return f"Machine({self.sm_id!r}, {len(self.table.plan)} states)"
+
+    def runner(self):
+        """``runner(table, userdata, on_event, success, settings)`` for the command-line driver."""
+        from smdl.runtime.composed import run_tree
+
+        def run(table, board, on_event, chosen, settings):
+            go = run_tree if isinstance(table, TreeTable) else run_machine
+            return go(table, board, on_event, chosen, self.states, self.preemption, settings)
+
+        return run
 
 
 def load(path) -> Machine:

@@ -1,0 +1,155 @@
+"""The engine's view of a composed machine: one :class:`Table` per machine, keyed by path.
+
+A composed spec becomes a tree of :class:`Node` objects (one per machine use, since each
+use has its own parameter binding); a :class:`TreeTable` holds the root node and a flat
+``plan`` of every leaf at every depth keyed by its path shown as ``"PICK/GRASP"``, so the
+command-line driver's ``--set PICK/GRASP.arg=value`` and class loading work on it
+unchanged. Not embedded in generated executors (see ``smdl/codegen/embed.py``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from smdl.runtime.table import Table
+
+LEAF, MACHINE, CONCURRENCE = "leaf", "machine", "concurrence"
+Path = tuple[str, ...]
+
+
+def path_key(path: Any) -> str:
+    """A state address as text: ``("PICK", "GRASP")`` and ``"PICK/GRASP"`` give ``"PICK/GRASP"``."""
+    if isinstance(path, str):
+        return path
+    return "/".join(path)
+
+
+def path_keys(mapping: Mapping[Any, Any] | None) -> dict[str, Any]:
+    """``mapping`` with its keys (names, paths as tuples or ``"A/B"`` text) as ``"A/B"`` text."""
+    return {path_key(key): value for key, value in (mapping or {}).items()}
+
+
+class Branch:
+    """One branch of a concurrence: a leaf (its plan entry is in the tree's plan) or a machine."""
+
+    __slots__ = ("kind", "name", "node", "path")
+
+    def __init__(self, name: str, path: Path, kind: str, node: Node | None) -> None:
+        self.name = name
+        self.path = path
+        self.kind = kind
+        self.node = node
+
+
+class Concurrence:
+    """A concurrence state: its branches in document order, the outcome map, default and preemption."""
+
+    __slots__ = ("branches", "default", "outcome_map", "path", "preempt")
+
+    def __init__(self, path: Path, branches: dict[str, Branch], outcome_map: Mapping[str, Mapping[str, Any]],
+                 default: str, preempt: str) -> None:
+        self.path = path
+        self.branches = branches
+        self.outcome_map = outcome_map
+        self.default = default
+        self.preempt = preempt
+
+    @property
+    def outcomes(self) -> tuple[str, ...]:
+        return (*self.outcome_map, self.default)
+
+
+class Node:
+    """One machine of the tree: its table (leaves in ``table.plan``), the kind of each state and
+    the nested machines and concurrences of its composite states."""
+
+    __slots__ = ("concurrences", "kinds", "machines", "path", "table")
+
+    def __init__(self, path: Path, table: Table, kinds: dict[str, str], machines: dict[str, Node],
+                 concurrences: dict[str, Concurrence]) -> None:
+        self.path = path
+        self.table = table
+        self.kinds = kinds
+        self.machines = machines
+        self.concurrences = concurrences
+
+    @property
+    def sm_id(self) -> str:
+        return self.table.sm_id
+
+    def walk(self) -> list[Node]:
+        """This node and every node below it, branches included."""
+        found, stack = [], [self]
+        while stack:
+            node = stack.pop()
+            found.append(node)
+            stack.extend(node.machines.values())
+            for concurrence in node.concurrences.values():
+                stack.extend(b.node for b in concurrence.branches.values() if b.node is not None)
+        return found
+
+
+class TreeTable:
+    """A composed machine as the engine sees it; duck-types :class:`Table` for the driver."""
+
+    def __init__(self, spec: Any, overrides: Mapping[str, Mapping[str, Any]] | None = None) -> None:
+        self.spec = spec
+        self.overrides = {key: dict(value) for key, value in path_keys(overrides).items()}
+        self.plan: dict[str, tuple[str, str, Mapping[str, Any]]] = {}
+        self.root = self._node(spec, ())
+        table = self.root.table
+        self.sm_id, self.initial, self.outcomes, self.success = table.sm_id, table.initial, table.outcomes, table.success
+        self.transitions = table.transitions
+
+    def with_arguments(self, overrides: Mapping[str, Mapping[str, Any]]) -> TreeTable:
+        """A copy whose leaves get ``overrides[path]`` on top of their arguments."""
+        merged = {key: dict(value) for key, value in self.overrides.items()}
+        for key, value in path_keys(overrides).items():
+            merged.setdefault(key, {}).update(value)
+        return TreeTable(self.spec, merged)
+
+    def structure(self) -> list[dict[str, str]]:
+        return self.root.table.structure()
+
+    def machines(self) -> dict[str, list[dict[str, str]]]:
+        """Each machine's transitions keyed by its path (``""`` for the root), for ``started``."""
+        return {path_key(node.path): node.table.structure() for node in self.root.walk()}
+
+    def leaf(self, path: Path, spec_state: Any, arguments: Mapping[str, Any]) -> None:
+        merged = dict(arguments)
+        merged.update(self.overrides.get(path_key(path), {}))
+        self.plan[path_key(path)] = (spec_state.module, spec_state.class_name, merged)
+
+    def _node(self, spec: Any, path: Path) -> Node:
+        kinds: dict[str, str] = {}
+        machines: dict[str, Node] = {}
+        concurrences: dict[str, Concurrence] = {}
+        local: dict[str, tuple[str, str, Mapping[str, Any]]] = {}
+        for name, state in spec.descriptions.items():
+            where = (*path, name)
+            kinds[name] = state.kind
+            if state.kind == MACHINE:
+                machines[name] = self._node(state.machine, where)
+            elif state.kind == CONCURRENCE:
+                concurrences[name] = self._concurrence(state.concurrence, where, spec)
+            else:
+                self.leaf(where, state, spec.state_arguments(name))
+                local[name] = self.plan[path_key(where)]
+        transitions = {name: dict(state.transitions) for name, state in spec.descriptions.items()}
+        table = Table(spec.sm_id, spec.initial_state, spec.outcomes, transitions, local,
+                      spec.default_success_outcomes())
+        return Node(path, table, kinds, machines, concurrences)
+
+    def _concurrence(self, concurrence: Any, path: Path, owner: Any) -> Concurrence:
+        branches: dict[str, Branch] = {}
+        for name, branch in concurrence.branches.items():
+            where = (*path, name)
+            if branch.kind == MACHINE:
+                branches[name] = Branch(name, where, MACHINE, self._node(branch.machine, where))
+            else:
+                arguments = dict(owner.arguments)
+                arguments.update(branch.arguments)
+                self.leaf(where, branch, arguments)
+                branches[name] = Branch(name, where, LEAF, None)
+        return Concurrence(path, branches, concurrence.outcome_map, concurrence.default_outcome, concurrence.preempt)
