@@ -35,17 +35,24 @@ from smdl.runtime.tree import Path, TreeTable, path_keys
 class PathResult(Result):
     """A :class:`Result` that also lists the path of every state entered, at every depth."""
 
-    __slots__ = ("path_trace",)
+    __slots__ = ("_paths",)
 
-    def __init__(self, result: Result, path_trace: list[Path]) -> None:
+    def __init__(self, result: Result, path_trace: list[Path] | None) -> None:
         super().__init__(result.outcome, result.result, result.trace, result.duration_s, result.message,
                          result.userdata, result.run_id)
-        self.path_trace = path_trace
+        self._paths = path_trace
+
+    @property
+    def path_trace(self) -> list[Path]:
+        """Every state entered, as its path (a flat run's are its names, made when first asked)."""
+        if self._paths is None:
+            self._paths = [(name,) for name in self.trace]
+        return self._paths
 
 
 def flat_result(result: Result) -> PathResult:
     """A flat run's result: its paths are its names."""
-    return PathResult(result, [(name,) for name in result.trace])
+    return PathResult(result, None)
 
 
 def _ready(table: TreeTable, states: Mapping[Any, Any] | None) -> tuple[dict[str, Any], dict[str, Any]]:
