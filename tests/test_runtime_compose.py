@@ -349,3 +349,57 @@ def test_cli_unknown_param_is_a_usage_error(tmp_path, fakes, text, message):
 def test_cli_param_needs_name_equals_value(tmp_path, fakes):
     ran = invoke(write(tmp_path, PARAMETERISED), "--param", "label")
     assert ran.exit_code == 2 and "--param 'label': expected NAME=VALUE" in ran.output
+
+
+# -- every design example (the concurrence one is in test_runtime_compose_concurrent.py) --------
+
+class FirstOutcome:
+    """Always returns the first outcome of its state's transitions."""
+
+    def __init__(self, row):
+        self.outcome = next(iter(row))
+
+    def execute(self, userdata):
+        return self.outcome
+
+
+def first_outcome_states(machine):
+    from smdl.runtime.tree import TreeTable
+
+    if not isinstance(machine.table, TreeTable):
+        return {name: FirstOutcome(row) for name, row in machine.table.transitions.items()}
+    return {(*node.path, name): FirstOutcome(row) for node in machine.table.root.walk()
+            for name, row in node.table.transitions.items() if node.kinds[name] == "leaf"}
+
+
+@pytest.mark.parametrize(("name", "outcome", "paths"), [
+    ("in_file_extends.toml", "DONE", ["PICK_CUP", "PICK_CUP/GRASP", "PICK_GLASS", "PICK_GLASS/GRASP"]),
+    ("inline_nested.toml", "DONE", ["PICK", "PICK/GRASP"]),
+    ("pick.toml", "PICKED", ["LOOK_AT_SURFACE", "FIND_OBJECTS", "GRASP"]),
+    ("pick_and_place.toml", "DONE", ["GO_TO_TABLE", "PICK", "PICK/LOOK_AT_SURFACE", "PICK/FIND_OBJECTS",
+                                     "PICK/GRASP", "PLACE", "PLACE/PLACE_OBJECT", "PLACE/RETREAT"]),
+    ("pick_bottle.toml", "DONE", ["GO_TO_TABLE", "FIND_OBJECT", "GRASP_OBJECT"]),
+    ("pick_bottle_lucy.toml", "HANDED_OVER", ["GO_TO_TABLE", "GRASP_OBJECT", "HANDOVER"]),
+    ("scan.toml", "OBJECT_FOUND", ["LOOK", "DETECT"]),
+])
+def test_every_design_example_runs_with_scripted_states(name, outcome, paths):
+    spec = spec_of(EXAMPLES / name)
+    machine = Machine(spec)
+    events = []
+    ran = Machine(spec, states=first_outcome_states(machine)).run(on_event=events.append)
+    assert (ran.result, ran.outcome) == (FINISHED, outcome)
+    assert ["/".join(path) for path in ran.path_trace] == paths
+    valid(events)
+    assert any("path" in e for e in events) == spec.is_composite  # flat runs keep their events
+
+
+@pytest.mark.parametrize(("name", "path", "expected"), [
+    ("pick_and_place.toml", "PICK/GRASP", {"picking_surface_prefix": "table", "number_of_retries": 5}),
+    ("pick_and_place.toml", "PLACE/PLACE_OBJECT", {"placing_surface_prefix": "table", "number_of_retries": 3}),
+    ("in_file_extends.toml", "PICK_CUP/GRASP", {"number_of_retries": 3}),
+    ("in_file_extends.toml", "PICK_GLASS/GRASP", {"number_of_retries": 10, "max_velocity": 0.1}),
+    ("move_while_scanning.toml", "PICK/GRASP", {"picking_surface_prefix": "kitchen_counter", "number_of_retries": 3}),
+    ("move_while_scanning.toml", "MOVE_WHILE_SCANNING/SCAN/DETECT", {"object_class": "cup"}),
+])
+def test_each_leaf_gets_its_bound_arguments_by_path(name, path, expected):
+    assert dict(Machine(spec_of(EXAMPLES / name)).table.plan[path][2]) == expected
