@@ -25,6 +25,18 @@ def composites(spec):
             stack.extend(reversed(inner))
 
 
+def _composite_states(spec):
+    """``(state, its outcomes)`` for each machine or concurrence state with one body whose outcomes are known."""
+    if not spec.is_composite:
+        return
+    for state in spec.descriptions.values():
+        if state.kind == LEAF or not _single(state):
+            continue
+        outcomes = _outcomes(state)
+        if outcomes is not None:
+            yield state, outcomes
+
+
 def _single(state) -> bool:
     return len(state.bodies) <= 1 and state.sound
 
@@ -89,14 +101,7 @@ def unmapped_outcome(spec, facts):
         machine = "pick.toml"
         transitions = { PICKED = "PLACE", NOTHING_TO_PICK = "DONE", FAILED = "FAILED" }
     """
-    if not spec.is_composite:
-        return
-    for state in spec.descriptions.values():
-        if state.kind == LEAF or not _single(state):
-            continue
-        outcomes = _outcomes(state)
-        if outcomes is None:
-            continue
+    for state, outcomes in _composite_states(spec):
         missing = [o for o in dict.fromkeys(outcomes) if o not in state.transitions]
         if missing:
             shown = ", ".join(name(o) for o in missing)
@@ -122,14 +127,7 @@ def not_an_outcome(spec, facts):
         machine = "pick.toml"
         transitions = { PICKED = "PLACE", NOTHING_TO_PICK = "DONE", FAILED = "FAILED" }
     """
-    if not spec.is_composite:
-        return
-    for state in spec.descriptions.values():
-        if state.kind == LEAF or not _single(state):
-            continue
-        outcomes = _outcomes(state)
-        if outcomes is None:
-            continue
+    for state, outcomes in _composite_states(spec):
         for outcome, target in state.transitions.items():
             if outcome not in outcomes:
                 message = (
