@@ -49,7 +49,7 @@ def test_findings_in_a_referenced_file_come_with_the_use_in_sarif(tmp_path):
 
 
 def test_commands_refuse_composite_specs_with_one_line(tmp_path):
-    commands = [  # `smdl run` and `smdl render diagram` take them (test_runtime_compose.py, test_diagram_compose.py)
+    commands = [  # `smdl run`, `smdl render diagram` and `smdl export scxml` take them (test_runtime_compose.py, test_diagram_compose.py, test_scxml_compose.py)
         ("generate", "executor", "move_while_scanning.toml", "-o", str(tmp_path / "x.py")),
         ("generate", "tests", "inline_nested.toml", "-o", str(tmp_path / "t")),
     ]

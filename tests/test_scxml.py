@@ -21,7 +21,7 @@ CORPUS = ROOT.parent / "shared" / "corpus"
 
 
 def valid_specs():
-    """Every example and corpus spec without errors (the export needs a valid machine)."""
+    """Every flat example and corpus spec without errors (composed ones: tests/test_scxml_compose.py)."""
     paths = [p for p in (ROOT / "examples").rglob("*") if p.suffix in (".toml", ".yaml") and "invalid" not in p.parts]
     if CORPUS.is_dir():
         for folder in ("mas_domestic_robotics", "mas_execution_manager", "ropod_experiment_executor"):
@@ -29,7 +29,7 @@ def valid_specs():
     specs = []
     for path in sorted(paths):
         result = validate_path(str(path))
-        if result.spec is not None and not result.errors:
+        if result.spec is not None and not result.errors and not result.spec.is_composite:
             specs.append(pytest.param(result.spec, id=str(path.relative_to(path.parents[1]))))
     return specs
 

@@ -24,9 +24,13 @@ def scxml(spec, output, parent, check):
     Each state invokes its class (`<invoke type="smdl:python">` with one `<param>` per
     argument); a returned outcome is the event `outcome.NAME`; machine outcomes are
     `<final>` states; the event `smdl.preempt` ends the run in `smdl.PREEMPTED`.
+    A nested machine is a compound `<state>`, a concurrence a `<parallel>`.
     A spec with errors is not exported: its diagnostics are printed (exit 2).
     """
     import os
+    import sys
+
+    from smdl import exit_codes
 
     from smdl.cli.common import load_valid_spec
     from smdl.cli.output import deliver, refuse_input
@@ -34,5 +38,12 @@ def scxml(spec, output, parent, check):
 
     if not check:
         refuse_input("export", output, [spec, parent])
-    text = to_scxml(load_valid_spec(spec, parent), os.path.basename(spec))
+    from smdl.export.scxml_tree import ExportError
+
+    machine = load_valid_spec(spec, parent, composite=True)
+    try:
+        text = to_scxml(machine, os.path.basename(spec))
+    except ExportError as error:
+        click.echo(f"smdl: {error}", err=True)
+        sys.exit(exit_codes.USAGE)
     deliver("export", text, output, check, "export it again")

@@ -88,6 +88,13 @@ def to_scxml(spec, source_name: str = "") -> str:
         f'<scxml xmlns="{SCXML_NS}" xmlns:smdl="{SMDL_NS}" version="1.0" name={attr(xml_id(spec.sm_id))} '
         f'initial={attr(xml_id(spec.initial_state))} datamodel="ecmascript" smdl:success_outcomes={attr(success)}>'
     )
+    if spec.is_composite:
+        from smdl.export.scxml_tree import machine_body
+
+        machine_body(lines, spec, "", 1)
+        lines.append(f'  <final id="{PREEMPTED}"/>')
+        lines.append("</scxml>")
+        return "\n".join(lines) + "\n"
     for state_name, state in spec.descriptions.items():
         lines.append(f"  <state id={attr(xml_id(state_name))}>")
         invoke = f"<invoke type=\"smdl:python\" smdl:class={attr(state.module + ':' + state.class_name)}"
