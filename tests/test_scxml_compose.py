@@ -150,3 +150,118 @@ def test_machine_state_mapping(tmp_path):
     assert final.find(f"{NS}donedata/{NS}content").get("expr") == '"PICKED"'
     leave = pick.find(f"{NS}transition[@target='PLACE']")
     assert leave.get("event") == "done.state.PICK" and leave.get("cond") == '_event.data === "PICKED"'
+
+
+def concurrence_spec(preempt):
+    """A root concurrence `P` of two leaf branches (hostile names: a dot, a space) and its map."""
+    text = f"""\
+sm_id = "c"
+states = ["P"]
+outcomes = ["BOTH", "EITHER x", "OTHER"]
+
+[state_descriptions.P]
+initial_state = true
+transitions = {{ both = "BOTH", "either.x" = "EITHER x", "b only" = "BOTH", else = "OTHER" }}
+
+[state_descriptions.P.concurrence]
+default_outcome = "else"
+preempt = "{preempt}"
+
+[state_descriptions.P.concurrence.branches."a.b"]
+state_module_name = "pkg.mod"
+state_class_name = "A"
+
+[state_descriptions.P.concurrence.branches."B b"]
+state_module_name = "pkg.mod"
+state_class_name = "B"
+
+[state_descriptions.P.concurrence.outcome_map]
+both = {{ "a.b" = "a1", "B b" = "b 1" }}
+"either.x" = {{ "a.b" = ["a2", "a1"] }}
+"b only" = {{ "B b" = "b2", "a.b" = "a3" }}
+"""
+    result = validate_text(text, "c.toml")
+    assert not result.errors, result.diagnostics
+    return result.spec
+
+
+A_OUTCOMES, B_OUTCOMES = ("a1", "a2", "a3"), ("b 1", "b2")  # outcomes the map names (see scxml_tree's limits)
+
+
+def run_concurrence(spec, a, b, b_waits=False):
+    """smdl's runtime with fakes by path; with ``b_waits`` the second branch ends only when preempted."""
+    stopped = threading.Event()
+
+    class A:
+        def execute(self, userdata):
+            return a
+
+    class B:
+        def execute(self, userdata):
+            if b_waits:
+                assert stopped.wait(10)
+            return b
+
+        def request_preempt(self):
+            stopped.set()
+
+    return Machine(spec, states={("P", "a.b"): A(), ("P", "B b"): B()}).run()
+
+
+def scxml_end(text, tmp_path, *outcomes):
+    machine = load(text, tmp_path)
+    for outcome in outcomes:
+        machine.send(event(outcome))
+    return {s.id for s in machine.configuration}, machine.is_terminated
+
+
+@pytest.mark.parametrize("a, b", list(itertools.product(A_OUTCOMES, B_OUTCOMES)))
+def test_a_never_preempting_concurrence_ends_like_the_runtime(a, b, tmp_path):
+    spec = concurrence_spec("never")
+    text = to_scxml(spec, "c.toml")
+    check_structure(text)
+    result = run_concurrence(spec, a, b)
+    for order in ((a, b), (b, a)):  # the map waits for both, whatever the order
+        assert scxml_end(text, tmp_path, *order) == ({xml_id(result.outcome)}, True)
+    configuration, done = scxml_end(text, tmp_path, a)
+    assert not done and "P" in configuration  # one branch ended: still waiting
+
+
+@pytest.mark.parametrize("a", ("a1", "a2", "b2"))
+def test_an_on_decision_concurrence_ends_like_the_runtime(a, tmp_path):
+    spec = concurrence_spec("on_decision")
+    text = to_scxml(spec, "c.toml")
+    check_structure(text)
+    decides = a in ("a1", "a2")  # only `either.x` can decide with one branch ended
+    result = run_concurrence(spec, a if decides else "a2", "b2", b_waits=decides)
+    if decides:  # the first branch decided: the other was preempted (exiting P cancels it)
+        assert scxml_end(text, tmp_path, a) == ({xml_id(result.outcome)}, True)
+    else:  # `B b` ends first without a decision; then `a.b` decides
+        assert scxml_end(text, tmp_path, "b2")[1] is False
+        assert scxml_end(text, tmp_path, "b2", "a2") == ({xml_id(result.outcome)}, True)
+
+
+def test_concurrence_mapping_is_the_design_s():
+    root = ET.fromstring(to_scxml(spec_of("move_while_scanning.toml")).encode("utf-8"))
+    parallel = root.find(f"{NS}parallel[@id='MOVE_WHILE_SCANNING']")
+    regions = [r.get("id") for r in parallel.findall(f"{NS}state")]
+    assert regions == ["MOVE_WHILE_SCANNING.MOVE", "MOVE_WHILE_SCANNING.SCAN"]
+    rules = [(t.get("event"), t.get("cond"), t.get("target")) for t in parallel.findall(f"{NS}transition")]
+    assert rules == [
+        (None, '(In("MOVE_WHILE_SCANNING.SCAN.OBJECT_FOUND"))', "PICK"),
+        (None, '(In("MOVE_WHILE_SCANNING.MOVE.succeeded"))', "SEARCH_AT_GOAL"),
+        (None, '(In("MOVE_WHILE_SCANNING.MOVE.failed") || In("MOVE_WHILE_SCANNING.MOVE.failed_after_retrying"))', "FAILED"),
+        ("done.state.MOVE_WHILE_SCANNING", None, "FAILED"),
+        (PREEMPT_EVENT, None, PREEMPTED),
+    ]
+    never = ET.fromstring(to_scxml(concurrence_spec("never")).encode("utf-8"))
+    guarded = never.findall(f"{NS}parallel/{NS}transition")
+    assert [t.get("event") for t in guarded[:4]] == ["done.state.P"] * 4 and guarded[3].get("cond") is None
+    assert guarded[0].get("cond") == '(In("P.a_x002E_b.a1")) && (In("P.B_x0020_b.b_x0020_1"))'
+
+
+def test_export_cli_takes_composed_specs(tmp_path):
+    out = tmp_path / "m.scxml"
+    done = CliRunner().invoke(cli, ["export", "scxml", str(COMPOSITION / "pick_and_place.toml"), "-o", str(out)])
+    assert done.exit_code == 0, done.stderr
+    assert '<state id="PICK" initial="PICK.LOOK_AT_SURFACE">' in out.read_text(encoding="utf-8")

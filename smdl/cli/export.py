@@ -31,7 +31,6 @@ def scxml(spec, output, parent, check):
     import sys
 
     from smdl import exit_codes
-
     from smdl.cli.common import load_valid_spec
     from smdl.cli.output import deliver, refuse_input
     from smdl.export.scxml import to_scxml

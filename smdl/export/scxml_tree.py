@@ -9,10 +9,16 @@ transitions. A ``concurrence`` is a ``<parallel>`` with one region per branch an
 transitions on the parallel, in document order (eventless for ``on_decision``), and the
 default is the last, unguarded ``done.state.ID`` transition.
 
+Two limits of the ``outcome.NAME`` event mapping inside a concurrence: an event is seen by
+every region, so two branches whose running states share an outcome name both take it
+(``_event.invokeid`` would tell them apart; not written yet), and a leaf branch outcome the
+map does not name has no ``<final>``, so the region keeps running where smdl's runtime
+ends the branch.
+
 SCXML matches an event name by token prefix, so ``done.state.P`` would also match the
-``done.state.P.MOVE`` a region raises when it ends; each region therefore consumes its
-own done event with a targetless transition, and only the parallel's own done event
-reaches the map.
+``done.state.P.MOVE`` a region raises when it ends, and it would be offered to the map
+from every region; each region therefore consumes every region's done event with a
+targetless transition, and only the parallel's own done event reaches the map.
 """
 
 from __future__ import annotations
@@ -21,7 +27,6 @@ from smdl.export.scxml import PREEMPT_EVENT, PREEMPTED, attr, ecmascript, event,
 from smdl.model import CONCURRENCE, MACHINE
 
 RUN = "smdl.run"  # the running state of a leaf branch (two segments: no path can make it)
-OTHER = "smdl.other"  # where a leaf branch ends on an outcome the outcome map does not name
 
 
 class ExportError(ValueError):
@@ -85,6 +90,7 @@ def invoke(lines: list, state, arguments: dict, depth: int) -> None:
 def concurrence_body(lines: list, owner, state, prefix: str, ident: str, depth: int) -> None:
     """The regions of a concurrence, then its outcome map as transitions in document order."""
     pad, concurrence = "  " * depth, state.concurrence
+    regions = [qualify(ident, name) for name in concurrence.branches]
     for name, branch in concurrence.branches.items():
         region = qualify(ident, name)
         if branch.kind == MACHINE:
@@ -95,7 +101,8 @@ def concurrence_body(lines: list, owner, state, prefix: str, ident: str, depth: 
             raise ExportError(f"a concurrence as a branch (`{name}` of `{state.name}`) cannot be exported to SCXML yet")
         else:
             leaf_region(lines, owner, concurrence, name, branch, region, depth)
-        lines.append(f"{pad}  <transition event={attr('done.state.' + region)}/>")
+        for done in regions:
+            lines.append(f"{pad}  <transition event={attr('done.state.' + done)}/>")
         lines.append(f"{pad}</state>")
     on_decision = concurrence.preempt == "on_decision"
     for outcome, entry in concurrence.outcome_map.items():
@@ -110,7 +117,11 @@ def concurrence_body(lines: list, owner, state, prefix: str, ident: str, depth: 
 
 
 def leaf_region(lines: list, owner, concurrence, name: str, branch, region: str, depth: int) -> None:
-    """A leaf branch: one running state, a final per outcome the map names, one for any other."""
+    """A leaf branch: one running state and a final per outcome the map names for it.
+
+    Outcomes are events seen by every region, so a catch-all for the outcomes the map does
+    not name would take other branches' events; such an outcome has no final here.
+    """
     pad, run = "  " * depth, f"{region}.{RUN}"
     named = list(dict.fromkeys(o for entry in concurrence.outcome_map.values() for o in entry.get(name, ())))
     arguments = dict(owner.arguments)
@@ -120,8 +131,6 @@ def leaf_region(lines: list, owner, concurrence, name: str, branch, region: str,
     invoke(lines, branch, arguments, depth + 2)
     for outcome in named:
         lines.append(f"{pad}    <transition event={attr(event(outcome))} target={attr(qualify(region, outcome))}/>")
-    lines.append(f"{pad}    <transition event=\"outcome\" target={attr(region + '.' + OTHER)}/>")
     lines.append(f"{pad}  </state>")
     for outcome in named:
         lines.append(f"{pad}  <final id={attr(qualify(region, outcome))}/>")
-    lines.append(f"{pad}  <final id={attr(region + '.' + OTHER)}/>")
