@@ -265,3 +265,80 @@ def test_export_cli_takes_composed_specs(tmp_path):
     done = CliRunner().invoke(cli, ["export", "scxml", str(COMPOSITION / "pick_and_place.toml"), "-o", str(out)])
     assert done.exit_code == 0, done.stderr
     assert '<state id="PICK" initial="PICK.LOOK_AT_SURFACE">' in out.read_text(encoding="utf-8")
+
+
+HOSTILE_NESTED = """\
+sm_id = "h"
+states = ["x.y", "x"]
+outcomes = ["DONE", "y.DONE"]
+
+[state_descriptions."x.y"]
+initial_state = true
+transitions = { "a.b" = "x", "a" = "DONE" }
+
+[state_descriptions."x.y".machine]
+states = ["S 1", "<&>\\"'"]
+outcomes = ["a.b", "a"]
+
+[state_descriptions."x.y".machine.state_descriptions."S 1"]
+state_module_name = "pkg.mod"
+state_class_name = "Cls"
+initial_state = true
+transitions = { "go x" = "<&>\\"'", ok = "a" }
+arguments = { "k.k" = "</param>" }
+
+[state_descriptions."x.y".machine.state_descriptions."<&>\\"'"]
+state_module_name = "pkg.mod"
+state_class_name = "Cls"
+transitions = { ok = "a.b", "go x" = "S 1" }
+
+[state_descriptions.x]
+state_module_name = "pkg.mod"
+state_class_name = "Cls"
+transitions = { ok = "y.DONE" }
+"""
+
+
+def test_hostile_names_inside_a_nested_machine_are_escaped(tmp_path):
+    result = validate_text(HOSTILE_NESTED, "h.toml")
+    assert not result.errors, result.diagnostics
+    spec = result.spec
+    text = to_scxml(spec, "h.toml")
+    _, ids = check_structure(text)
+    # `x` + `y.DONE` and `x.y` + `DONE` must not both be `x.y.DONE`
+    assert {"x_x002E_y", "x_x002E_y._x003C__x0026__x003E__x0022__x0027_", "x_x002E_y.a_x002E_b", "y_x002E_DONE"} <= ids
+    for outcomes in (["go x", "ok", "ok"], ["go x", "go x", "ok"], ["ok"], ["go x"]):
+        machine = load(text, tmp_path)
+        for outcome in outcomes:
+            machine.send(event(outcome))
+        done = runtime(spec, outcomes)
+        configuration = {s.id for s in machine.configuration}
+        if done.result == "PREEMPTED":
+            assert configuration == active(done.path_trace[-1])
+        else:
+            assert configuration == {xml_id(done.outcome)} and machine.is_terminated
+
+
+def test_a_concurrence_branch_is_refused_in_one_line(tmp_path):
+    source = tmp_path / "cc.toml"
+    source.write_text("""\
+sm_id = "cc"
+states = ["P"]
+outcomes = ["DONE"]
+
+[state_descriptions.P]
+initial_state = true
+transitions = { ok = "DONE", else = "DONE" }
+
+[state_descriptions.P.concurrence]
+default_outcome = "else"
+outcome_map = { ok = { Q = "y" } }
+
+[state_descriptions.P.concurrence.branches.Q.concurrence]
+default_outcome = "x"
+outcome_map = { y = { B = "b" } }
+branches = { B = { state_module_name = "m", state_class_name = "B" } }
+""", encoding="utf-8")
+    done = CliRunner().invoke(cli, ["export", "scxml", str(source), "-o", str(tmp_path / "out.scxml")])
+    assert done.exit_code == 2 and done.stderr == "smdl: a concurrence as a branch (`Q` of `P`) cannot be exported to SCXML yet\n"
+    assert not (tmp_path / "out.scxml").exists()
