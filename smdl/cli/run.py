@@ -7,6 +7,7 @@ import sys
 
 import click
 
+from smdl import exit_codes
 from smdl.cli import CONTEXT
 
 
@@ -55,11 +56,16 @@ def run(spec, paths, params, userdata, assignments, events, success, context, co
     from smdl.cli.common import load_valid_spec
     from smdl.runtime.driver import RunOptions, drive
     from smdl.runtime.machine import Machine
+    from smdl.runtime.tree import NotSupported
 
     tree = load_legacy_spec(spec, quiet, parent) if legacy else load_valid_spec(spec, parent, composite=True)
     if params:
         tree = bind_parameters(spec, tree, params)
-    machine = Machine(tree)
+    try:
+        machine = Machine(tree)
+    except NotSupported as exc:
+        click.echo(f"smdl run: error: {exc}", err=True)
+        sys.exit(exit_codes.USAGE)
     folder = os.path.dirname(os.path.abspath(spec))
     options = RunOptions(
         userdata=userdata, assignments=assignments, events=events, success=success, quiet=quiet,

@@ -15,6 +15,10 @@ from typing import Any
 from smdl.runtime.table import Table
 
 LEAF, MACHINE, CONCURRENCE = "leaf", "machine", "concurrence"
+
+
+class NotSupported(ValueError):
+    """A composed machine of a shape the runtime cannot run yet; the message says which and how to avoid it."""
 Path = tuple[str, ...]
 
 
@@ -147,6 +151,11 @@ class TreeTable:
             where = (*path, name)
             if branch.kind == MACHINE:
                 branches[name] = Branch(name, where, MACHINE, self._node(branch.machine, where))
+            elif branch.kind == CONCURRENCE:
+                raise NotSupported(
+                    f"the concurrence `{path_key(path)}` has a concurrence as its branch `{name}`, "
+                    "which cannot be run yet (put the inner concurrence in a machine and use that machine as the branch)"
+                )
             else:
                 arguments = dict(owner.arguments)
                 arguments.update(branch.arguments)
