@@ -49,8 +49,7 @@ def test_findings_in_a_referenced_file_come_with_the_use_in_sarif(tmp_path):
 
 
 def test_commands_refuse_composite_specs_with_one_line(tmp_path):
-    commands = [  # `smdl run` and `smdl render diagram` take them (test_runtime_compose.py, test_diagram_compose.py)
-        ("generate", "executor", "move_while_scanning.toml", "-o", str(tmp_path / "x.py")),
+    commands = [  # `smdl run`, `render diagram` and `generate executor` take them (test_runtime_compose.py, test_diagram_compose.py)
         ("generate", "tests", "inline_nested.toml", "-o", str(tmp_path / "t")),
     ]
     for command in commands:
@@ -59,6 +58,29 @@ def test_commands_refuse_composite_specs_with_one_line(tmp_path):
         assert done.returncode == 2, (command, done.stderr)
         assert done.stderr == f"smdl: nested machines and concurrent states are not supported by `smdl {name}` yet\n"
         assert "Traceback" not in done.stderr
+
+
+def test_generate_executor_names_every_source_file_and_check_notices_a_change_in_any(tmp_path):
+    for name in ("move_while_scanning.toml", "scan.toml", "pick.toml"):
+        (tmp_path / name).write_text((COMPOSITION / name).read_text(encoding="utf-8"), encoding="utf-8")
+    out = tmp_path / "x.py"
+    done = smdl("generate", "executor", "move_while_scanning.toml", "-o", str(out), cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    head = out.read_text(encoding="utf-8").splitlines()[:6]
+    assert head[2:] == ["# Its machines are read from these files, in resolution order:",
+                        "#   'move_while_scanning.toml'", "#   'scan.toml'", "#   'pick.toml'"]
+    check = ("generate", "executor", "move_while_scanning.toml", "-o", str(out), "--check")
+    assert smdl(*check, cwd=tmp_path).returncode == 0
+    edits = {"scan.toml": ('"SweepHead"', '"SweepHeadSlowly"'), "pick.toml": ("number_of_retries = 3", "number_of_retries = 4")}
+    for name, (old, new) in edits.items():  # a change in a referenced file is drift too
+        path = tmp_path / name
+        original = path.read_text(encoding="utf-8")
+        assert old in original
+        path.write_text(original.replace(old, new, 1), encoding="utf-8")
+        drift = smdl(*check, cwd=tmp_path)
+        assert drift.returncode == 1, (name, drift.stderr)
+        path.write_text(original, encoding="utf-8")
+    assert smdl(*check, cwd=tmp_path).returncode == 0
 
 
 def test_a_spec_that_only_extends_works_in_every_command(tmp_path):

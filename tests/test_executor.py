@@ -18,6 +18,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from runtime_support.executors import build_executor, comparable, import_file
 from runtime_support.specs import Scripted, scripted_states, spec_text
+from runtime_support.trees import leaf_fallbacks, tree_states, unordered
 
 import smdl
 from smdl.cli import cli
@@ -72,7 +73,11 @@ def test_executor_does_not_depend_on_paths_of_the_machine(tmp_path):
     assert generate_executor(spec_of(copy), str(copy)) == generate_executor(spec_of(POSTER[0]), str(POSTER[0]))
 
 
-@pytest.mark.parametrize("path", POSTER, ids=lambda p: p.stem)
+COMPOSED = [ROOT / "examples" / "composition" / name
+            for name in ("pick_and_place.toml", "move_while_scanning.toml", "inline_nested.toml")]
+
+
+@pytest.mark.parametrize("path", POSTER + COMPOSED, ids=lambda p: f"{p.parent.name}/{p.stem}")
 def test_generated_file_passes_py_compile_ruff_and_mypy(path, tmp_path):
     target = tmp_path / f"{path.stem}_executor.py"
     target.write_text(generate_executor(spec_of(path), path.name), encoding="utf-8")
@@ -338,8 +343,8 @@ def run_both(spec, tmp_path, scripts=None, userdata=None, success=None, module=N
 @pytest.mark.parametrize("path", valid_examples(), ids=lambda p: str(p.relative_to(ROOT / "examples")))
 def test_differential_every_example_with_scripted_states(path, tmp_path):
     spec = spec_of(path)
-    if spec.is_composite:  # the runtime runs nested machines (path events); the executor does not yet
-        pytest.skip("composed spec: the executor does not run nested machines yet")
+    if spec.is_composite:
+        return composed_differential(spec, build_executor(spec, tmp_path))
     module = build_executor(spec, tmp_path)
     first = spec.initial_state
     outcomes_of_first = list(spec.descriptions[first].transitions)
@@ -377,6 +382,65 @@ def test_differential_import_problems(tmp_path):
     runtime = Machine(spec).run(on_event=runtime_events.append)
     assert module.run(on_event=executor_events.append) == "ERROR" == runtime.result
     assert comparable(runtime_events) == comparable(executor_events)
+
+
+def run_both_trees(spec, module, scripts, order=(), hold=()):
+    """The runtime and the executor on fresh gated fakes with the same script and release order."""
+    runtime_events, executor_events = [], []
+    runtime = Machine(spec, states=tree_states(spec, scripts, order, hold)).run(
+        userdata={"seed": 1}, on_event=runtime_events.append)
+    executor = module.execute({"seed": 1}, on_event=executor_events.append,
+                              states=tree_states(spec, scripts, order, hold))
+    threads = any(node.concurrences for node in module.TABLE.root.walk())
+    if threads:
+        assert unordered(comparable(runtime_events)) == unordered(comparable(executor_events))
+    else:
+        assert comparable(runtime_events) == comparable(executor_events)
+    assert (executor.outcome, executor.result, executor.path_trace if not threads else sorted(executor.path_trace)) == (
+        runtime.outcome, runtime.result, runtime.path_trace if not threads else sorted(runtime.path_trace))
+    assert any("path" in e for e in executor_events)
+    return runtime
+
+
+# Each concurrent example (by sm_id): the release order of its concurrent leaves and a script the order
+# holds for (every gated leaf runs in it); a new concurrent example needs one.
+ORDERS = {
+    "fetch_cup_on_the_way": (
+        ["MOVE_WHILE_SCANNING/SCAN/LOOK", "MOVE_WHILE_SCANNING/SCAN/DETECT"], ["MOVE_WHILE_SCANNING/MOVE"],
+        {"MOVE_WHILE_SCANNING/SCAN/LOOK": ["succeeded"]},
+    ),
+}
+
+
+def composed_differential(spec, module):
+    leaves = list(leaf_fallbacks(spec))
+    if any(node.concurrences for node in module.TABLE.root.walk()):
+        assert spec.sm_id in ORDERS, "add a release order for this concurrent example"
+        order, hold, script = ORDERS[spec.sm_id]
+        scripts = [script, {**script, order[0]: ["not_an_outcome"]}]
+    else:
+        order, hold, first = (), (), next((key for key in leaves if "/" not in key), leaves[0])
+        scripts = [{}, {first: ["not_an_outcome"]}, *({key: [None]} for key in leaves)]  # each leaf fails once
+    results = [run_both_trees(spec, module, script, order, hold).result for script in scripts]
+    assert results[0] in {"FINISHED", "FAILED"} and "ERROR" in results[1:]
+
+
+@pytest.mark.parametrize(("order", "hold", "outcome", "decided"), [
+    (["MOVE_WHILE_SCANNING/SCAN/LOOK", "MOVE_WHILE_SCANNING/SCAN/DETECT"], ["MOVE_WHILE_SCANNING/MOVE"],
+     "found", "PICK"),
+    (["MOVE_WHILE_SCANNING/MOVE"], ["MOVE_WHILE_SCANNING/SCAN/LOOK"], "arrived", "SEARCH_AT_GOAL"),
+])
+def test_differential_concurrence_follows_the_release_order(tmp_path, order, hold, outcome, decided):
+    spec = spec_of(ROOT / "examples" / "composition" / "move_while_scanning.toml")
+    module = build_executor(spec, tmp_path)
+    events = []
+    script = {"MOVE_WHILE_SCANNING/SCAN/LOOK": ["succeeded"]}
+    run_both_trees(spec, module, script, order, hold)
+    module.execute(on_event=events.append, states=tree_states(spec, script, order, hold))
+    decision = next(e for e in events if e["event"] == "concurrence_decided")
+    assert decision["outcome"] == outcome
+    assert [e["target"] for e in events if e["event"] == "transition" and e.get("state") == "MOVE_WHILE_SCANNING"
+            and "path" in e and len(e["path"]) == 1][:1] == [decided]
 
 
 NAMES = st.text(alphabet="ABCDEFGHIJKLMNOPQRSTUVWXYZ_'\"\\ {}#é", min_size=1, max_size=6)

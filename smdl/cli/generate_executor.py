@@ -19,7 +19,8 @@ def executor(spec, output, check, parent):
     """Compile SPEC into a standalone Python module that runs the machine.
 
     The module imports only the standard library and the state modules the spec
-    names (no smdl needed where it runs); it exposes run(), execute(), request_preempt()
+    names (no smdl needed where it runs); nested machines and concurrences (in threads) are
+    resolved now and embedded as data. It exposes run(), execute(), request_preempt()
     and main(), and `python FILE.py` runs the machine with the options of `smdl run`.
     A spec with errors is not compiled: its diagnostics are printed (exit 2).
     """
@@ -29,5 +30,5 @@ def executor(spec, output, check, parent):
 
     if not check:
         refuse_input("generate executor", output, [spec, parent])
-    text = generate_executor(load_valid_spec(spec, parent), spec)
+    text = generate_executor(load_valid_spec(spec, parent, composite=True), spec)
     deliver("generate executor", text, output, check, "regenerate it")

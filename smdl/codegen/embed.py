@@ -44,10 +44,11 @@ class Part:
         self.names = tuple(names) if names is not None else None
 
 
-def runtime_parts() -> list[Part]:
-    """The shipped runtime modules, read from where smdl is installed."""
+def runtime_parts(more: Sequence[str] = ()) -> list[Part]:
+    """The shipped runtime modules, read from where smdl is installed; ``more`` (whole modules)
+    are embedded after them (a composite executor's tree engine)."""
     parts = []
-    for module, names in RUNTIME:
+    for module, names in (*RUNTIME, *((name, None) for name in more)):
         path = importlib.import_module(module).__file__
         assert path is not None
         parts.append(Part(module, Path(path).read_text(encoding="utf-8"), names))

@@ -16,18 +16,26 @@ from smdl.codegen.literal import needs_datetime, python_literal
 TEMPLATE = "executor.py.j2"
 
 
-def engine_source(extra_imports=()) -> str:
+def engine_source(extra_imports=(), composite: bool = False) -> str:
     """The runtime's core and driver as one block of source (see :mod:`smdl.codegen.embed`).
 
-    ``extra_imports`` (module names) join the merged import block.
+    ``extra_imports`` (module names) join the merged import block; ``composite`` adds the
+    engine of nested machines and concurrences (flat executors stay as they were).
     """
     from smdl.codegen.embed import embed, runtime_parts
+    from smdl.codegen.executor_tree import COMPOSITE
 
-    return embed(runtime_parts(), extra_imports)
+    return embed(runtime_parts(COMPOSITE if composite else ()), extra_imports)
 
 
 def executor_context(spec, spec_name: str) -> dict:
     """Everything the template needs, as Python source strings."""
+    tree = None
+    if spec.is_composite:
+        from smdl.codegen.executor_tree import tree_context
+
+        tree = tree_context(spec, spec_name)
+    flat = spec.descriptions if tree is None else {}
     plan = [
         (
             python_literal(name),
@@ -35,19 +43,20 @@ def executor_context(spec, spec_name: str) -> dict:
             python_literal(state.class_name),
             python_literal(spec.state_arguments(name)),
         )
-        for name, state in spec.descriptions.items()
+        for name, state in flat.items()
     ]
     transitions = [
         (python_literal(name), [(python_literal(o), python_literal(t)) for o, t in state.transitions.items()])
-        for name, state in spec.descriptions.items()
+        for name, state in flat.items()
     ]
-    arguments = [spec.state_arguments(name) for name in spec.descriptions]
+    arguments = [spec.state_arguments(name) for name in flat] if tree is None else tree["arguments"]
     extra = ("datetime",) if any(needs_datetime(value) for value in arguments) else ()
     return {
+        "tree": tree,
         "version": __version__,
         "version_literal": python_literal(__version__),
         "spec_name": python_literal(os.path.basename(spec_name)),
-        "engine": engine_source(extra),
+        "engine": engine_source(extra, tree is not None),
         "sm_id": python_literal(spec.sm_id),
         "initial": python_literal(spec.initial_state),
         "outcomes": [python_literal(name) for name in spec.outcomes],

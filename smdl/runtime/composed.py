@@ -6,14 +6,13 @@ root machine's loop runs, nested machines inside it (:mod:`smdl.runtime.nested`)
 embedded in generated executors.
 """
 
-from __future__ import annotations
-
 import itertools
 import time
 import uuid
 from collections.abc import Iterable, Mapping
 from typing import Any
 
+from smdl.runtime.concurrent import ConcurrentState
 from smdl.runtime.events import OnEvent
 from smdl.runtime.loading import load_classes, run_context
 from smdl.runtime.loop import Ending
@@ -100,6 +99,7 @@ def run_tree(
     started = time.perf_counter()
 
     shared = Shared(on_event, plan, ready, paths, control, settings)
+    shared.concurrence = ConcurrentState
 
     def end(ending: Ending, trace: list[str]) -> PathResult:
         outcome, failure, message, state = ending

@@ -11,8 +11,6 @@ ignores preemption cannot be killed: the concurrence then waits for it (document
 docs/runtime.md). Not embedded in generated executors.
 """
 
-from __future__ import annotations
-
 import threading
 import time
 import traceback
@@ -47,10 +45,10 @@ class BranchControl:
             self.parent.requested = False
 
 
-class Runner:
+class BranchRunner:
     """One branch at run time: a leaf object or a nested machine's level, and how it ended."""
 
-    def __init__(self, owner: ConcurrentState, branch: Branch) -> None:
+    def __init__(self, owner: "ConcurrentState", branch: Branch) -> None:
         self.branch = branch
         self.control = BranchControl(owner.level.control)
         self.level: Level | None = None
@@ -72,7 +70,7 @@ class Runner:
             key = path_key(branch.path)
             self.state = owner.ready[key] if key in owner.ready else self._build(owner)
 
-    def _build(self, owner: ConcurrentState) -> Any:
+    def _build(self, owner: "ConcurrentState") -> Any:
         key = path_key(self.branch.path)
         shared = owner.level.shared
         server = owner.level.server
@@ -146,8 +144,8 @@ class ConcurrentState:
         self.spec = level.node.concurrences[name]
         self.path = self.spec.path
         self.ready = level.shared.ready
-        self.runners = [Runner(self, branch) for branch in self.spec.branches.values()]
-        self.running: list[Runner] = []
+        self.runners = [BranchRunner(self, branch) for branch in self.spec.branches.values()]
+        self.running: list[BranchRunner] = []
 
     def get_registered_outcomes(self) -> list[str]:
         return list(dict.fromkeys(self.spec.outcomes))
@@ -180,7 +178,7 @@ class ConcurrentState:
         ended: dict[str, tuple[str | None, str | None, str | None]] = {}
         order: list[str] = []
 
-        def body(runner: Runner) -> None:
+        def body(runner: BranchRunner) -> None:
             try:
                 done = runner.go()
             except BaseException as exc:  # noqa: BLE001 -- never lose a branch's end: the engine waits on it

@@ -8,8 +8,6 @@ ERROR or PREEMPTED raises :class:`Ended`; the parent's :class:`TreeRun` turns th
 into the same ending without a second ``error`` event. Not embedded in executors.
 """
 
-from __future__ import annotations
-
 import itertools
 import sys
 import threading
@@ -51,6 +49,9 @@ class Shared:
         self.paths = paths
         self.control = control
         self.settings = settings
+        # the class that runs a concurrence (smdl.runtime.concurrent, which imports this module),
+        # given by run_tree: a plain attribute, so the executor that embeds both needs no import here
+        self.concurrence: Any = None
 
     def emit(self, event: dict) -> None:
         """Write one event; ``seq`` is given here, under the lock, so it follows the written order."""
@@ -134,12 +135,10 @@ class Level:
         if kind == MACHINE:
             return NestedMachine(self.below(self.node.machines[name]), name, self.run)
         if kind == CONCURRENCE:
-            from smdl.runtime.concurrent import ConcurrentState
-
-            return ConcurrentState(self, name)
+            return self.shared.concurrence(self, name)
         return self.builder(name)
 
-    def below(self, node: Node, control: Any = None) -> Level:
+    def below(self, node: Node, control: Any = None) -> "Level":
         """The level of a machine nested in this one (its preemption ``control``: this level's)."""
         return Level(self.shared, node, self.run.board, self.run.seq, control if control is not None else self.control)
 

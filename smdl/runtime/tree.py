@@ -7,8 +7,6 @@ command-line driver's ``--set PICK/GRASP.arg=value`` and class loading work on i
 unchanged. Not embedded in generated executors (see ``smdl/codegen/embed.py``).
 """
 
-from __future__ import annotations
-
 from collections.abc import Mapping
 from typing import Any
 
@@ -35,7 +33,7 @@ class Branch:
 
     __slots__ = ("kind", "name", "node", "path")
 
-    def __init__(self, name: str, path: Path, kind: str, node: Node | None) -> None:
+    def __init__(self, name: str, path: Path, kind: str, node: "Node | None") -> None:
         self.name = name
         self.path = path
         self.kind = kind
@@ -66,7 +64,7 @@ class Node:
 
     __slots__ = ("concurrences", "kinds", "machines", "path", "table")
 
-    def __init__(self, path: Path, table: Table, kinds: dict[str, str], machines: dict[str, Node],
+    def __init__(self, path: Path, table: Table, kinds: dict[str, str], machines: "dict[str, Node]",
                  concurrences: dict[str, Concurrence]) -> None:
         self.path = path
         self.table = table
@@ -78,7 +76,7 @@ class Node:
     def sm_id(self) -> str:
         return self.table.sm_id
 
-    def walk(self) -> list[Node]:
+    def walk(self) -> "list[Node]":
         """This node and every node below it, branches included."""
         found, stack = [], [self]
         while stack:
@@ -102,7 +100,7 @@ class TreeTable:
         self.sm_id, self.initial, self.outcomes, self.success = table.sm_id, table.initial, table.outcomes, table.success
         self.transitions = table.transitions
 
-    def with_arguments(self, overrides: Mapping[str, Mapping[str, Any]]) -> TreeTable:
+    def with_arguments(self, overrides: Mapping[str, Mapping[str, Any]]) -> "TreeTable":
         """A copy whose leaves get ``overrides[path]`` on top of their arguments."""
         merged = {key: dict(value) for key, value in self.overrides.items()}
         for key, value in path_keys(overrides).items():
