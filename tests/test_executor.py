@@ -533,3 +533,51 @@ def test_cli_refuses_to_overwrite_the_spec(tmp_path):
         assert result.exit_code == 2
         assert "is the spec itself: refusing to overwrite it" in result.stderr
         assert spec.read_text(encoding="utf-8") == original
+
+
+COMPOSED_SPEC = '''
+sm_id = "outer"
+states = ["PICK"]
+outcomes = ["DONE", "FAILED"]
+
+[state_descriptions.PICK]
+initial_state = true
+transitions = { PICKED = "DONE", FAILED = "FAILED" }
+
+[state_descriptions.PICK.machine]
+states = ["GRASP"]
+outcomes = ["PICKED", "FAILED"]
+
+[state_descriptions.PICK.machine.state_descriptions.GRASP]
+state_module_name = "said_fake"
+state_class_name = "Says"
+initial_state = true
+arguments = { word = "succeeded" }
+transitions = { succeeded = "PICKED", failed = "FAILED" }
+'''
+
+
+def test_composed_executor_runs_standalone_with_set_by_path(tmp_path):
+    (tmp_path / "said_fake.py").write_text(
+        "class Says:\n    def __init__(self, word):\n        self.word = word\n\n"
+        "    def execute(self, userdata):\n        return self.word\n", encoding="utf-8")
+    spec = validate_text(COMPOSED_SPEC, "outer.toml").spec
+    text = generate_executor(spec, "outer.toml")
+    tree = ast.parse(text)
+    imported = {alias.name.split(".")[0] for node in ast.walk(tree) if isinstance(node, ast.Import)
+                for alias in node.names}
+    imported |= {node.module.split(".")[0] for node in ast.walk(tree) if isinstance(node, ast.ImportFrom)}
+    assert imported <= set(sys.stdlib_module_names)
+    target = tmp_path / "outer_executor.py"
+    target.write_text(text, encoding="utf-8")
+    events = tmp_path / "events.jsonl"
+
+    def run(*args):
+        return subprocess.run([sys.executable, str(target), "--path", str(tmp_path), "--quiet", *args],  # noqa: PLW1510
+                              capture_output=True, text=True, cwd=tmp_path, timeout=60)
+
+    assert run("--events", str(events)).returncode == 0
+    assert '"path": ["PICK", "GRASP"]' in events.read_text(encoding="utf-8")
+    assert run("--set", "PICK/GRASP.word=failed").returncode == 1
+    unknown = run("--set", "GRASP.word=failed")
+    assert unknown.returncode == 2 and "PICK/GRASP" in unknown.stderr
