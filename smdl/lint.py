@@ -14,7 +14,7 @@ import sys
 from smdl import exit_codes
 from smdl.detect import SPEC_KEYS, mentions_spec_key
 from smdl.discover import STDIN, discover
-from smdl.pipeline import FileResult
+from smdl.pipeline import FileResult, validate_text
 
 
 class UsageError(Exception):
@@ -172,37 +172,7 @@ def validate_file(path: str, must_check: bool, parent=None, session=None):
         if must_check or mentions_spec_key(data.decode("utf-8", errors="replace")):
             return FileResult(path, diagnostics)
         return None
-    return validate_source(source.text, path, only_specs=not must_check, session=session)
-
-
-def validate_source(text: str, path: str, only_specs: bool = False, session=None):
-    """Parse once and validate; with ``only_specs``, ``None`` for a file that is not a spec.
-
-    A document is a spec when its dialect says so (any top-level key of the language); text
-    the parser rejected is one when a line starts with such a key, so a broken spec fails.
-    """
-    from smdl.dialects import choose
-    from smdl.pipeline import _no_gc, analyse, locate
-
-    dialect = choose(path)
-    with _no_gc():
-        document, diagnostics = dialect.parse(text)
-        if document is None:
-            if only_specs and not mentions_spec_key(text):
-                return None
-            return FileResult(path, locate(diagnostics, text, dialect), text=text, dialect=dialect)
-        if only_specs and not dialect.is_spec(document):
-            return None
-        if dialect.name == "toml" and not diagnostics:
-            from smdl.compose import uses_composition
-
-            if uses_composition(document):
-                from smdl.pipeline import composed
-
-                return composed(path, text, session)
-        spec, diagnostics = analyse(document, dialect, diagnostics)
-    located = locate(diagnostics, text, dialect, document)
-    return FileResult(path, located, spec, text=text, dialect=dialect, document=document)
+    return validate_text(source.text, path, only_specs=not must_check, session=session)
 
 
 def _validate_stdin(options: Options, stdin):
@@ -213,7 +183,7 @@ def _validate_stdin(options: Options, stdin):
     source, diagnostics, io_error = read_stdin(name, stream)
     if source is None:
         return FileResult(name, diagnostics, io_error=io_error)
-    return validate_source(source.text, name)
+    return validate_text(source.text, name)
 
 
 def is_gate(code: str) -> bool:

@@ -49,17 +49,25 @@ def validate_path(path: str, dialect=None) -> FileResult:
     return validate_text(source.text, path, dialect)
 
 
-def validate_text(text: str, path: str = "<string>", dialect=None) -> FileResult:
+def validate_text(text: str, path: str = "<string>", dialect=None, only_specs: bool = False, session=None):
     """Validate spec text; the result's diagnostics are located and sorted.
 
     ``path`` names the text in reports and, unless ``dialect`` is given, chooses its dialect.
+    With ``only_specs`` (files found in a directory, ``--specs-only``) the result is ``None``
+    for a file that is not a spec: a document without any top-level key of the language, or
+    rejected text in which no line starts with one (so a broken spec still fails).
+    ``session`` shares the files a composed spec references across the files of one run.
     """
+    from smdl.detect import mentions_spec_key
+
     dialect = choose(path, dialect)
     with _no_gc():
         document, diagnostics = dialect.parse(text)
+        if only_specs and not (dialect.is_spec(document) if document is not None else mentions_spec_key(text)):
+            return None
         spec = None
         if document is not None and not diagnostics and dialect.name == "toml" and _composed(document):
-            return composed(path, text)
+            return composed(path, text, session)
         if document is not None:
             spec, diagnostics = analyse(document, dialect, diagnostics)
     located = locate(diagnostics, text, dialect, document)

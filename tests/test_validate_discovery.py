@@ -361,9 +361,9 @@ def test_detection_follows_its_rule(text):
     import tomli
 
     from smdl.detect import SPEC_KEYS, mentions_spec_key
-    from smdl.lint import validate_source
+    from smdl.pipeline import validate_text
 
-    result = validate_source(text, "x.toml", only_specs=True)
+    result = validate_text(text, "x.toml", only_specs=True)
     try:
         document = tomli.loads(text)
         expected = any(key in document for key in SPEC_KEYS)
@@ -373,4 +373,4 @@ def test_detection_follows_its_rule(text):
         return
     assert (result is not None) == expected
     if result is not None:
-        assert validate_source(text, "x.toml").diagnostics == result.diagnostics
+        assert validate_text(text, "x.toml").diagnostics == result.diagnostics
