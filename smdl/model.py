@@ -98,7 +98,7 @@ class MachineSpec:
 
     __slots__ = (
         "sm_id", "states", "listed", "outcomes", "success_outcomes", "descriptions", "arguments", "unsound",
-        "path", "source_path", "parameters", "_composite",
+        "path", "source_path", "parameters", "unbound", "_composite",
     )
 
     def __init__(self, sm_id, states, outcomes, descriptions, arguments=None, success_outcomes=None, unsound=(), parameters=None):
@@ -113,6 +113,7 @@ class MachineSpec:
         self.parameters = parameters  # name -> default (bound in a tree); None: the machine declares none
         self.path = ()  # names of the states from the root to this machine
         self.source_path = None  # the file the machine was written in
+        self.unbound = None  # on a bound root: the unbound machine it was bound from (to bind it again)
         self._composite = None
 
     @property

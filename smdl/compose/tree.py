@@ -24,6 +24,7 @@ def instantiate(spec: MachineSpec, binding: dict | None = None) -> MachineSpec:
     root_binding = dict(spec.parameters or {})
     root_binding.update(binding or {})
     root = _copy(spec, (), root_binding)
+    root.unbound = spec
     work = [(root, spec, root_binding)]
     while work:
         bound, source, values = work.pop()
