@@ -75,9 +75,12 @@ def test_executor_does_not_depend_on_paths_of_the_machine(tmp_path):
 
 COMPOSED = [ROOT / "examples" / "composition" / name
             for name in ("pick_and_place.toml", "move_while_scanning.toml", "inline_nested.toml")]
+# roots with [parameters], bound when the executor runs: flat, and composed with a concurrence
+PARAMETERISED = [ROOT / "examples" / "composition" / "pick.toml",
+                 *(ROOT / "tests" / "runtime_support" / "params" / name for name in ("flat.toml", "deliver.toml"))]
 
 
-@pytest.mark.parametrize("path", POSTER + COMPOSED, ids=lambda p: f"{p.parent.name}/{p.stem}")
+@pytest.mark.parametrize("path", POSTER + COMPOSED + PARAMETERISED, ids=lambda p: f"{p.parent.name}/{p.stem}")
 def test_generated_file_passes_py_compile_ruff_and_mypy(path, tmp_path):
     target = tmp_path / f"{path.stem}_executor.py"
     target.write_text(generate_executor(spec_of(path), path.name), encoding="utf-8")

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import sys
+
 import click
 
+from smdl import exit_codes
 from smdl.cli import CONTEXT
 
 
@@ -21,7 +24,8 @@ def executor(spec, output, check, parent):
     The module imports only the standard library and the state modules the spec
     names (no smdl needed where it runs); nested machines and concurrences (in threads) are
     resolved now and embedded as data. It exposes run(), execute(), request_preempt()
-    and main(), and `python FILE.py` runs the machine with the options of `smdl run`.
+    and main(), and `python FILE.py` runs the machine with the options of `smdl run`
+    (`--param NAME=VALUE` too, when the root machine declares `[parameters]`).
     A spec with errors is not compiled: its diagnostics are printed (exit 2).
     """
     from smdl.cli.common import load_valid_spec
@@ -30,5 +34,9 @@ def executor(spec, output, check, parent):
 
     if not check:
         refuse_input("generate executor", output, [spec, parent])
-    text = generate_executor(load_valid_spec(spec, parent, composite=True), spec)
+    try:
+        text = generate_executor(load_valid_spec(spec, parent, composite=True), spec)
+    except ValueError as exc:  # the embedded runtime or the parameter placeholders failed their checks
+        click.echo(f"smdl generate executor: internal error: {exc}", err=True)
+        sys.exit(exit_codes.USAGE)
     deliver("generate executor", text, output, check, "regenerate it")
