@@ -87,6 +87,16 @@ def test_placeholders_stand_exactly_where_the_values_went(deliver):
         assert "RootParameter" not in repr(arguments), key
 
 
+def test_a_parameterised_executor_imports_only_the_standard_library():
+    import ast
+
+    tree = ast.parse(generate_executor(spec_of(DELIVER), "deliver.toml"))
+    imported = {alias.name.split(".")[0] for node in ast.walk(tree) if isinstance(node, ast.Import)
+                for alias in node.names}
+    imported |= {node.module.split(".")[0] for node in ast.walk(tree) if isinstance(node, ast.ImportFrom)}
+    assert imported <= set(sys.stdlib_module_names)
+
+
 def test_the_placeholder_tree_differs_from_the_validated_one_in_argument_values_only():
     spec = spec_of(DELIVER)
     context = executor_context(spec, "deliver.toml")
@@ -296,3 +306,46 @@ def test_cli_reports_a_failed_placeholder_check_in_one_line(tmp_path, monkeypatc
     assert result.stderr == ("smdl generate executor: internal error: binding the root's parameters changes the "
                              "executor's `sm_id`\n")
     assert not target.exists()
+
+
+def toml_text(value) -> str:
+    """``value`` written as TOML (TOML's dates and times are ISO 8601, its floats Python's repr)."""
+    from runtime_support.specs import toml_string
+
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (datetime.datetime, datetime.date, datetime.time)):
+        return value.isoformat()
+    if isinstance(value, (int, float)):
+        return repr(value)
+    if isinstance(value, str):
+        return toml_string(value)
+    if isinstance(value, list):
+        return "[" + ", ".join(toml_text(item) for item in value) + "]"
+    return "{" + ", ".join(f"{toml_string(k)} = {toml_text(v)}" for k, v in value.items()) + "}"
+
+
+def not_a_reference(value) -> bool:
+    """A one-key table `{ param = "..." }` inside a parameterised machine is a reference (rule R4)."""
+    if isinstance(value, dict):
+        return not (len(value) == 1 and isinstance(value.get("param"), str)) and all(map(not_a_reference, value.values()))
+    return all(map(not_a_reference, value)) if isinstance(value, list) else True
+
+
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow,
+                                                                 HealthCheck.function_scoped_fixture])
+@given(default=TOML_VALUES.filter(not_a_reference), given_value=TOML_VALUES)
+def test_any_toml_default_is_compiled_and_rebound_exactly(tmp_path, default, given_value):
+    from smdl.pipeline import validate_text
+
+    text = (f'sm_id = "one"\nstates = ["A"]\noutcomes = ["DONE"]\n[parameters]\nvalue = {toml_text(default)}\n'
+            '[state_descriptions.A]\nstate_module_name = "runtime_support.recorder"\nstate_class_name = "Records"\n'
+            'initial_state = true\ntransitions = { done = "DONE" }\n'
+            'arguments = { key = "A", whole = { param = "value" }, inside = [{ x = { param = "value" } }] }\n')
+    result = validate_text(text, "one.toml")
+    assert result.errors == 0, result.diagnostics
+    module = build_executor(result.spec, tmp_path, "one.toml")  # the generator checks the defaults bind back
+    shown = module.execute().userdata["A"]
+    assert repr(shown) == repr({"whole": default, "inside": [{"x": default}]})
+    rebound = module.execute(params={"value": given_value}).userdata["A"]
+    assert rebound["whole"] is given_value and rebound["inside"][0]["x"] is given_value
