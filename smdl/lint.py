@@ -137,7 +137,7 @@ def collect(options: Options, stdin=None):
             if project is not None and result is not None:
                 from smdl.checks.code import add_findings
 
-                add_findings(result, project)
+                add_findings(result, project, session)
         except Exception as exc:  # a bug in smdl: report it, go on with the next file
             where = display_path(found.path)
             internal.append(f"smdl: internal error while checking {where}: {exc.__class__.__name__}: {exc} (please report it)")
