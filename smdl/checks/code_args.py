@@ -155,7 +155,7 @@ def userdata_not_written(scope):
         keys = missing(facts.userdata if facts is not None else None, leaf.known)
         if not keys:
             continue
-        if leaf.is_branch or scope.site is not None:
+        if leaf.is_branch or scope.machine.path:
             before = "the concurrence starts" if leaf.is_branch else "it"
             where = f"nothing writes before {before} on some path from the start of the run"
         elif leaf.name == machine.initial_state:

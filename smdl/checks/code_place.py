@@ -61,7 +61,7 @@ def merge(reports: Reports, root_result, found_by_scope) -> dict:
             if finding is None:
                 finding = merged[ident] = _Finding(diagnostic._replace(key=full), real)
                 if inherited:
-                    finding.extra.append(_at(scope.body, ("extends",), f"inherited by `{scope.body.label}`"))
+                    finding.extra.append(_here(scope.body, ("extends",), f"inherited by `{scope.body.label}`"))
             if scope not in finding.uses:
                 finding.uses.append(scope)
     out: dict = {}
@@ -78,13 +78,14 @@ def merge(reports: Reports, root_result, found_by_scope) -> dict:
 def _final(finding, total):
     """The diagnostic with the uses it was found in: named when not all, as related locations when nested."""
     diagnostic = finding.diagnostic
-    nested = [s for s in finding.uses if s.site is not None]
+    nested = [s for s in finding.uses if s.machine.path]
     message = diagnostic.message
     if nested and len(finding.uses) < total:
         names = [f"`{_path(s)}`" for s in nested[:_SHOWN]] + (["…"] if len(nested) > _SHOWN else [])
         message += f" (when used as {', '.join(names)}; its other uses are fine)"
     related = list(diagnostic.related) + finding.extra
-    for scope in nested[:_SHOWN]:
+    sites = [s for s in nested if s.site is not None]
+    for scope in sites[:_SHOWN]:
         body, key = scope.site
         related.append(_at(body, key, f"used as `{_path(scope)}` here"))
     return diagnostic._replace(message=message, related=tuple(related))
@@ -100,6 +101,12 @@ def _at(body, key, message):
     owner = owner or body
     line, column, _, _ = owner.file.locator.span(owner.prefix + own, VALUE)
     return (owner.file.path, line, column, message)
+
+
+def _here(body, key, message):
+    """A related location at ``key`` as ``body`` itself writes it."""
+    line, column, _, _ = body.file.locator.span(body.prefix + tuple(key), VALUE)
+    return (body.file.path, line, column, message)
 
 
 def _owner(body, key):

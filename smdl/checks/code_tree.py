@@ -43,7 +43,7 @@ class Scope:
     def __init__(self, machine, body, site, start):
         self.machine = machine  # the bound MachineSpec
         self.body = body  # smdl.compose.bodies.Body holding its text; None: the file result's own root
-        self.site = site  # (Body, key) of the `machine` value that runs it; None for the root
+        self.site = site  # (Body, key) of the `machine` reference that brings it in; None at the top of the file's tree
         self.leaves: list[Leaf] = []
         self.start = start  # userdata certainly written when it starts
 
@@ -80,6 +80,8 @@ def scopes(root, project, bodies=None, root_body=None) -> list:
             if bodies is not None and child_body is None:
                 continue  # not resolved (SM113 at the reference): nothing to check in it
             child_site = (body, key) if body is not None else None
+            if child_body is not None and child_body.kind == "inline":
+                child_site = site  # written where it is used: the use that matters is its parent's
             work.append((nested, original, child_body, child_site, known.get(top, ALL)))
     return found
 
