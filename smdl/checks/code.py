@@ -294,8 +294,8 @@ def add_findings(result, project, session=None) -> None:
             return
         found = run(scopes(tree, project, bodies, root_body))
         by_file = merge(reports, result, found)
-    for real, diagnostics in by_file.items():
-        reports.results.get(real, result).add(diagnostics)
+    for target, diagnostics in by_file:
+        target.add(diagnostics)
 
 
 def _composed(result, session):

@@ -22,15 +22,28 @@ class Reports:
 
     def __init__(self):
         self.results: dict = {}  # real path -> its FileResult in this run
-        self.said: dict = {}  # real path -> {(key, code, message)} already added to that result
+        self.pending: list = []  # results not indexed yet: real paths cost a system call each
+        self.said: dict = {}  # id of a result -> (the result, {(key, code, message)} added to it)
 
     def register(self, result) -> None:
-        """The results of one validated spec: a file validated again gets a fresh record."""
-        for each in (result, *result.others):
-            real = _real(each.path)
-            if self.results.get(real) is not each:
-                self.results[real] = each
-                self.said[real] = set()
+        """The results of one validated spec (the file itself and those its tree uses)."""
+        self.pending.extend((result, *result.others))
+
+    def result(self, real: str):
+        """The result of the file at real path ``real`` in this run, or None."""
+        if real not in self.results and self.pending:
+            for each in self.pending:  # a later result of the same file replaces an earlier one
+                self.results[_real(each.path)] = each
+            self.pending = []
+        return self.results.get(real)
+
+    def new(self, result, ident) -> bool:
+        """Whether ``ident`` (key, code, message) was not added to ``result`` yet; it counts as added now."""
+        entry = self.said.setdefault(id(result), (result, set()))
+        if ident in entry[1]:
+            return False
+        entry[1].add(ident)
+        return True
 
 
 class _Finding:
@@ -38,41 +51,38 @@ class _Finding:
 
     def __init__(self, diagnostic, file):
         self.diagnostic = diagnostic
-        self.file = file  # real path of the file it goes into
+        self.file = file  # the FileResult it goes into
         self.uses: list = []  # the scopes in which it was found, in tree order
         self.scopes = 0  # how many uses the bodies it was found in have
         self.extra: list = []  # related locations added here (inherited by, used as)
 
 
-def merge(reports: Reports, root_result, found_by_scope) -> dict:
-    """``{real path: [diagnostics]}`` to add, one per declaration, for ``[(scope, diagnostics)]``."""
+def merge(reports: Reports, root_result, found_by_scope) -> list:
+    """``[(FileResult, [diagnostics])]`` to add, one per declaration, for ``[(scope, diagnostics)]``."""
     uses_of_body: dict = {}
     for scope, _ in found_by_scope:
         uses_of_body[id(scope.body)] = uses_of_body.get(id(scope.body), 0) + 1
-    root = _real(root_result.path)
     merged: dict = {}
     for scope, diagnostics in found_by_scope:
         for diagnostic in diagnostics:
             owner, key, inherited = _owner(scope.body, tuple(diagnostic.key))
-            real = owner.file.real if owner is not None else root
+            target = root_result if owner is None else reports.result(owner.file.real) or root_result
             full = (owner.prefix if owner is not None else ()) + key
-            ident = (real, full, diagnostic.code, diagnostic.message)
+            ident = (id(target), full, diagnostic.code, diagnostic.message)
             finding = merged.get(ident)
             if finding is None:
-                finding = merged[ident] = _Finding(diagnostic._replace(key=full), real)
+                finding = merged[ident] = _Finding(diagnostic._replace(key=full), target)
                 if inherited:
                     finding.extra.append(_here(scope.body, ("extends",), f"inherited by `{scope.body.label}`"))
             if scope not in finding.uses:
                 finding.uses.append(scope)
     out: dict = {}
     for ident, finding in merged.items():
-        said = reports.said.setdefault(finding.file, set())
-        if ident[1:] in said:
+        if not reports.new(finding.file, ident[1:]):
             continue
-        said.add(ident[1:])
         total = sum(uses_of_body[b] for b in {id(s.body) for s in finding.uses})
-        out.setdefault(finding.file, []).append(_final(finding, total))
-    return out
+        out.setdefault(id(finding.file), (finding.file, []))[1].append(_final(finding, total))
+    return list(out.values())
 
 
 def _final(finding, total):
