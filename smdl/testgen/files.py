@@ -87,15 +87,29 @@ def plan(spec, spec_path, outdir, target: str = "runtime") -> list:
 
     outdir = Path(outdir)
     spec_rel = Path(os.path.relpath(os.path.abspath(spec_path), os.path.abspath(outdir))).as_posix()
+    if getattr(spec, "is_composite", False):
+        from smdl.testgen import composed
+
+        return composed.plan(spec, spec_path, outdir, target, spec_rel)
     runs = cover(spec)
     finals = outcome_runs(spec)
     context = _machine_context(spec, spec_rel, target, runs, finals)
+    context["chain"] = [shown(ref) for ref in _chain(spec, spec_path)]
     planned = [Planned(machine_file(spec, outdir), render("tests/machine_test.py.j2", **context), SMDL_OWNED)]
     for state, state_slug in _slugs(list(spec.descriptions)).items():
         path = state_file(spec, outdir, state_slug)
         text = render("tests/state_test.py.j2", **_state_context(spec, state, spec_rel))
         planned.append(Planned(path, text, USER_OWNED, state))
     return planned
+
+
+def _chain(spec, spec_path) -> list:
+    """The ``extends`` chain of a spec given as a file (none for text or a legacy child)."""
+    from smdl.testgen.tree import extends_chain
+
+    if getattr(spec, "source_path", None) is None:
+        return []
+    return extends_chain(spec, os.path.basename(str(spec_path)))
 
 
 def _step_text(step) -> str:
@@ -181,6 +195,7 @@ def _state_context(spec, state, spec_rel) -> dict:
         "arguments": python_literal(arguments),
         "needs_datetime": needs_datetime(arguments),
         "spec_shown": shown(spec_rel),
+        "path_shown": "",
         "outcomes": [
             {"outcome": outcome, "name": f"test_returns_{value}", "hint": _hint(spec, description.transitions[outcome])}
             for outcome, value in _slugs(list(description.transitions)).items()
