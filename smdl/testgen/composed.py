@@ -11,6 +11,7 @@ arguments bound there. Flat specs never come here.
 from __future__ import annotations
 
 import os
+import re
 from pathlib import Path
 
 from smdl.codegen.literal import needs_datetime, python_literal
@@ -123,11 +124,11 @@ def _context(definition, spec_rel, target, sources) -> dict:
         "spec_shown": shown(spec_rel),
         "target": target,
         "sm_shown": shown(spec.sm_id),
-        "label": shown(definition.label),
+        "label": reference_shown(definition.label),
         "path": list(definition.path),
         "where": shown(where) if where else "the root",
         "uses": _wrapped("Used at:", [shown(path_text(p)) if p else "the root" for p in definition.uses]),
-        "chain": [shown(ref) for ref in extends_chain(spec, definition.label)],
+        "chain": [reference_shown(ref) for ref in extends_chain(spec, definition.label)],
         "sources": [shown(name) for name in sources],
         "states": list(spec.descriptions),
         "tests": _unique(tests + composite_tests),
@@ -140,6 +141,11 @@ def _context(definition, spec_rel, target, sources) -> dict:
         "unreached": [shown(o) for o in dict.fromkeys(spec.outcomes) if o not in finals],
         "held_outcome": HELD,
     }
+
+
+def reference_shown(reference: str) -> str:
+    """A reference in a comment: bare when plain (``pick.toml#place``), else its repr."""
+    return reference if re.fullmatch(r"[A-Za-z0-9_.\-/#]+", reference) else repr(reference)
 
 
 def _unique(tests) -> list:
