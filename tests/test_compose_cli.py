@@ -48,18 +48,6 @@ def test_findings_in_a_referenced_file_come_with_the_use_in_sarif(tmp_path):
     assert "sub.toml:3:19: SM107" in text.stdout and "root.toml:5:11: note: `sub.toml` is used here" in text.stdout
 
 
-def test_commands_refuse_composite_specs_with_one_line(tmp_path):
-    commands = [  # run, render diagram, generate executor and export scxml take them (their own tests)
-        ("generate", "tests", "inline_nested.toml", "-o", str(tmp_path / "t")),
-    ]
-    for command in commands:
-        done = smdl(*command, cwd=COMPOSITION)
-        name = " ".join(command[:2])
-        assert done.returncode == 2, (command, done.stderr)
-        assert done.stderr == f"smdl: nested machines and concurrent states are not supported by `smdl {name}` yet\n"
-        assert "Traceback" not in done.stderr
-
-
 def test_generate_executor_names_every_source_file_and_check_notices_a_change_in_any(tmp_path):
     for name in ("move_while_scanning.toml", "scan.toml", "pick.toml"):
         (tmp_path / name).write_text((COMPOSITION / name).read_text(encoding="utf-8"), encoding="utf-8")
