@@ -9,10 +9,10 @@ import re
 import shutil
 import subprocess
 import sys
-import tomllib
 from pathlib import Path
 
 import pytest
+import tomli
 
 from smdl.pipeline import validate_path
 from smdl.testgen import files
@@ -200,7 +200,7 @@ def _transition_lines(text):
 
 
 def _names(text):
-    document = tomllib.loads(text)
+    document = tomli.loads(text)
     bodies = [document, *document.get("machines", {}).values()]
     names = set()
     for body in bodies:

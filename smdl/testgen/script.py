@@ -109,12 +109,12 @@ def _nearest_exit(machine, start: str, avoid: str) -> list | None:
     """The shortest path from ``start`` to a state with a transition into an outcome, not through ``avoid``."""
     from collections import deque
 
-    parent = {start: None}
+    parent: dict[str, str | None] = {start: None}
     queue = deque([start])
     while queue:
         here = queue.popleft()
         if any(t not in machine.rows for _, t in machine.rows[here]):
-            path = [here]
+            path: list = [here]
             while parent[path[-1]] is not None:
                 path.append(parent[path[-1]])
             return path[::-1]

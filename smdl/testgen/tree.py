@@ -71,7 +71,7 @@ def extends_chain(machine, label: str) -> list:
     Read from the files themselves (the resolved model keeps no chain); an inline machine's
     chain is not followed. Broken or cyclic chains cannot reach here (the spec is valid).
     """
-    import tomllib
+    import tomli
 
     source = machine.source_path
     if source is None or label == "inline":
@@ -83,7 +83,7 @@ def extends_chain(machine, label: str) -> list:
         seen.add((os.path.abspath(source), name))
         try:
             with open(source, "rb") as handle:
-                document = tomllib.load(handle)
+                document = tomli.load(handle)
         except (OSError, ValueError):
             return chain
         body = document if name is None else document.get("machines", {}).get(name, {})
