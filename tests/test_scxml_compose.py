@@ -185,7 +185,8 @@ both = {{ "a.b" = "a1", "B b" = "b 1" }}
     return result.spec
 
 
-A_OUTCOMES, B_OUTCOMES = ("a1", "a2", "a3"), ("b 1", "b2")  # outcomes the map names (see scxml_tree's limits)
+A_OUTCOMES, B_OUTCOMES = ("a1", "a2", "a3", "zz"), ("b 1", "b2", "b.3")  # `zz`, `b.3`: not in the map
+REGIONS = {outcome: "P.a_x002E_b" for outcome in A_OUTCOMES} | {outcome: "P.B_x0020_b" for outcome in B_OUTCOMES}
 
 
 def run_concurrence(spec, a, b, b_waits=False):
@@ -209,9 +210,10 @@ def run_concurrence(spec, a, b, b_waits=False):
 
 
 def scxml_end(text, tmp_path, *outcomes):
+    """Where the document is after each outcome was sent by its branch's invocation."""
     machine = load(text, tmp_path)
     for outcome in outcomes:
-        machine.send(event(outcome))
+        machine.send(event(outcome), _invokeid=REGIONS[outcome] + ".smdl.invoke")
     return {s.id for s in machine.configuration}, machine.is_terminated
 
 
@@ -317,28 +319,3 @@ def test_hostile_names_inside_a_nested_machine_are_escaped(tmp_path):
             assert configuration == active(done.path_trace[-1])
         else:
             assert configuration == {xml_id(done.outcome)} and machine.is_terminated
-
-
-def test_a_concurrence_branch_is_refused_in_one_line(tmp_path):
-    source = tmp_path / "cc.toml"
-    source.write_text("""\
-sm_id = "cc"
-states = ["P"]
-outcomes = ["DONE"]
-
-[state_descriptions.P]
-initial_state = true
-transitions = { ok = "DONE", else = "DONE" }
-
-[state_descriptions.P.concurrence]
-default_outcome = "else"
-outcome_map = { ok = { Q = "y" } }
-
-[state_descriptions.P.concurrence.branches.Q.concurrence]
-default_outcome = "x"
-outcome_map = { y = { B = "b" } }
-branches = { B = { state_module_name = "m", state_class_name = "B" } }
-""", encoding="utf-8")
-    done = CliRunner().invoke(cli, ["export", "scxml", str(source), "-o", str(tmp_path / "out.scxml")])
-    assert done.exit_code == 2 and done.stderr == "smdl: a concurrence as a branch (`Q` of `P`) cannot be exported to SCXML yet\n"
-    assert not (tmp_path / "out.scxml").exists()

@@ -83,11 +83,20 @@ def to_scxml(spec, source_name: str = "") -> str:
     lines = ['<?xml version="1.0" encoding="UTF-8"?>']
     if source_name:
         lines.append(f"<!-- {_comment(source_name)}: exported by `smdl export scxml`; outcomes are events `outcome.NAME` -->")
-    success = " ".join(xml_id(o) for o in spec.default_success_outcomes())
+    ident = xml_id
+    if spec.is_composite:
+        from smdl.export.scxml_tree import segment
+
+        ident = segment
+    success = " ".join(ident(o) for o in spec.default_success_outcomes())
     lines.append(
         f'<scxml xmlns="{SCXML_NS}" xmlns:smdl="{SMDL_NS}" version="1.0" name={attr(xml_id(spec.sm_id))} '
-        f'initial={attr(xml_id(spec.initial_state))} datamodel="ecmascript" smdl:success_outcomes={attr(success)}>'
+        f'initial={attr(ident(spec.initial_state))} datamodel="ecmascript" smdl:success_outcomes={attr(success)}>'
     )
+    if spec.parameters:
+        from smdl.export.scxml_data import datamodel
+
+        datamodel(lines, spec, ident)
     if spec.is_composite:
         from smdl.export.scxml_tree import machine_body
 
