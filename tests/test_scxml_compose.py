@@ -5,6 +5,7 @@ every target exists; hostile names inside composites stay escaped one-to-one."""
 from __future__ import annotations
 
 import itertools
+import os
 import random
 import threading
 import xml.etree.ElementTree as ET
@@ -319,3 +320,40 @@ def test_hostile_names_inside_a_nested_machine_are_escaped(tmp_path):
             assert configuration == active(done.path_trace[-1])
         else:
             assert configuration == {xml_id(done.outcome)} and machine.is_terminated
+
+
+GOLDEN = Path(__file__).parent / "golden" / "scxml"
+UPDATE = os.environ.get("SMDL_UPDATE_GOLDEN") == "1"
+EXAMPLES = sorted(p.name for p in COMPOSITION.glob("*.toml"))
+
+
+def compare(name, text):
+    path = GOLDEN / name
+    if UPDATE:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text, encoding="utf-8")
+    assert path.exists(), f"missing golden file {name}; run with SMDL_UPDATE_GOLDEN=1"
+    assert text == path.read_text(encoding="utf-8"), f"{name} differs; rerun with SMDL_UPDATE_GOLDEN=1 if intended"
+
+
+@pytest.mark.parametrize("name", EXAMPLES)
+def test_composition_example_golden(name):
+    """Every example of examples/composition, composed or not (scan and pick: a datamodel)."""
+    text = to_scxml(spec_of(name), name)
+    check_structure(text)
+    compare(f"composition/{Path(name).stem}.scxml", text)
+
+
+def test_enough_composition_goldens():
+    assert len(EXAMPLES) >= 8 and "move_while_scanning.toml" in EXAMPLES
+
+
+def test_a_library_is_not_exported(tmp_path):
+    library = tmp_path / "library.toml"
+    library.write_text('[machines.place]\nstates = ["A"]\noutcomes = ["DONE"]\n[machines.place.state_descriptions.A]\n'
+                       'state_module_name = "m"\nstate_class_name = "C"\ninitial_state = true\n'
+                       'transitions = { ok = "DONE" }\n', encoding="utf-8")
+    out = tmp_path / "library.scxml"
+    done = CliRunner().invoke(cli, ["export", "scxml", str(library), "-o", str(out)])
+    assert done.exit_code == 2 and not out.exists()
+    assert done.stderr == f"smdl: {library} is a library of machines (only `[machines]`): it has no root machine to use\n"

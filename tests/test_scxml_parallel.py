@@ -5,6 +5,7 @@ smdl's runtime (random walks replayed by the runtime); a concurrence as a branch
 
 from __future__ import annotations
 
+import os
 import random
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -333,3 +334,13 @@ state_class_name = "C"
     assert configuration(machine) == running  # the default `run` enters the concurrence again
     machine.send(PREEMPT_EVENT)
     assert configuration(machine) == {PREEMPTED}
+
+
+def test_nested_concurrence_golden():
+    """The whole document of a concurrence as a branch (SMDL_UPDATE_GOLDEN=1 rewrites it)."""
+    path = Path(__file__).parent / "golden" / "scxml" / "nested_concurrence.scxml"
+    text = to_scxml(nested_spec("on_decision", "never"), "nested.toml")
+    if os.environ.get("SMDL_UPDATE_GOLDEN") == "1":
+        path.write_text(text, encoding="utf-8")
+    assert path.exists(), "missing golden file; run with SMDL_UPDATE_GOLDEN=1"
+    assert text == path.read_text(encoding="utf-8"), "differs; rerun with SMDL_UPDATE_GOLDEN=1 if intended"
