@@ -6,13 +6,16 @@ arguments overlaid by the state's, as the runtime builds them); the outcome a st
 returns is the event ``outcome.<name>``, and each transition is a ``<transition>`` on
 that event. Machine outcomes are top-level ``<final>`` states, and the run-level
 preemption of smdl is the external event ``smdl.preempt`` leading to
-``<final id="smdl.PREEMPTED">``.
+``<final id="smdl.PREEMPTED">``. The root machine's ``[parameters]`` are the
+``<datamodel>`` (:mod:`smdl.export.scxml_data`); composed machines are
+:mod:`smdl.export.scxml_tree`'s.
 
 Names become XML ids injectively: letters, digits, ``-`` and ``_`` stay, anything else
 (and a ``_`` that starts ``_x``, and a leading digit or ``-``) is written ``_xHHHH_``
 (the XML name escaping of .NET, reversible), so a dot, a space or markup in a name can
 neither break the document nor make two names, or an event and its prefix, collide.
-Values are ECMAScript literals (JSON, plus ``Infinity`` and ``NaN``); dates become ISO strings.
+Values are ECMAScript literals (JSON, plus ``Infinity`` and ``NaN``); TOML dates and times,
+which have no ECMAScript literal, become ISO 8601 strings.
 """
 
 from __future__ import annotations
