@@ -5,13 +5,17 @@ smdl's runtime (random walks replayed by the runtime); a concurrence as a branch
 
 from __future__ import annotations
 
+import json
 import os
 import random
+import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
 from scxml_drive import NS, Replay, leaf_paths, leaves, load, random_walk, send
 
 from smdl.cli import cli
@@ -344,3 +348,56 @@ def test_nested_concurrence_golden():
         path.write_text(text, encoding="utf-8")
     assert path.exists(), "missing golden file; run with SMDL_UPDATE_GOLDEN=1"
     assert text == path.read_text(encoding="utf-8"), "differs; rerun with SMDL_UPDATE_GOLDEN=1 if intended"
+
+
+NAME = st.lists(st.sampled_from(["a", "B", "1", ".", " ", "_x", "-", "<", "&", '"', "é", "smdl", "run"]),
+                min_size=1, max_size=4).map("".join)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=list(HealthCheck))
+@given(names=st.lists(NAME, min_size=4, max_size=4, unique=True), outcomes=st.lists(NAME, min_size=4, max_size=4, unique=True),
+       preempt=st.sampled_from(["never", "on_decision"]))
+def test_any_names_make_a_valid_document_that_runs(names, outcomes, preempt, tmp_path_factory):
+    """Leaf branches `a`, `b` and a concurrence branch `q` of a leaf `c`: ids stay unique, every
+    target and `In()` names an id, and the branches' outcomes reach the map's entry."""
+    a, b, q, c = (json.dumps(n) for n in names)
+    x, y, z, entry = (json.dumps(o) for o in outcomes)
+    result = validate_text(f"""\
+sm_id = "h"
+states = ["P"]
+outcomes = ["DONE", "OTHER"]
+[state_descriptions.P]
+initial_state = true
+transitions = {{ {entry} = "DONE", "smdl other" = "OTHER" }}
+[state_descriptions.P.concurrence]
+default_outcome = "smdl other"
+preempt = "{preempt}"
+outcome_map = {{ {entry} = {{ {a} = {x}, {b} = {y}, {q} = {z} }} }}
+[state_descriptions.P.concurrence.branches.{a}]
+state_module_name = "m"
+state_class_name = "A"
+[state_descriptions.P.concurrence.branches.{b}]
+state_module_name = "m"
+state_class_name = "B"
+[state_descriptions.P.concurrence.branches.{q}.concurrence]
+default_outcome = "smdl"
+outcome_map = {{ {z} = {{ {c} = {x} }} }}
+[state_descriptions.P.concurrence.branches.{q}.concurrence.branches.{c}]
+state_module_name = "m"
+state_class_name = "C"
+""", "h.toml")
+    assume(result.spec is not None and not result.errors)
+    text = to_scxml(result.spec)
+    root = ET.fromstring(text.encode("utf-8"))
+    ids = [e.get("id") for e in root.iter() if e.get("id") is not None]
+    assert len(ids) == len(set(ids))
+    for element in root.iter():
+        assert element.get("target") is None or element.get("target") in ids
+        for state in re.findall(r'In\("([^"]*)"\)', element.get("cond") or ""):
+            assert state in ids
+    known = leaves(text)
+    assert len(known) == 3 and all(leaf.invoke in ids for leaf in known.values())
+    machine = load(text, tmp_path_factory.mktemp("h"))
+    for leaf, outcome in zip(known.values(), (outcomes[0], outcomes[1], outcomes[0]), strict=True):
+        send(machine, leaf, xml_id(outcome))
+    assert configuration(machine) == {"DONE"}
