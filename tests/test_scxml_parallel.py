@@ -136,8 +136,17 @@ def concurrent_specs():
             pytest.param(spec_text(NEVER), id="never")]
 
 
+def order_free(spec) -> bool:
+    """Whether no decision depends on the order of two branch ends the replay cannot pin down (a
+    released leaf may end before the runtime has recorded the previous one): every `on_decision`
+    entry names one branch (a `never` concurrence decides once all have ended)."""
+    return all(state.concurrence.preempt == "never" or all(len(e) == 1 for e in state.concurrence.outcome_map.values())
+               for machine in spec.walk() for state in machine.descriptions.values() if state.kind == "concurrence")
+
+
 @pytest.mark.parametrize("spec", concurrent_specs())
 def test_random_walks_end_like_the_runtime(spec, tmp_path):
+    assert order_free(spec)
     text = to_scxml(spec)
     paths = list(leaf_paths(spec).values())
     rng = random.Random(spec.sm_id)
