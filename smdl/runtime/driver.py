@@ -199,7 +199,7 @@ def drive(
     for folder in reversed(options.paths):
         if folder not in sys.path:
             sys.path.insert(0, folder)
-    progress = Progress(err) if not options.quiet and is_terminal(err) else None
+    progress = Progress(err, table=table) if not options.quiet and is_terminal(err) else None
     result: Result | None = None
     problem: str | None = None
     try:

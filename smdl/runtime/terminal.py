@@ -11,18 +11,27 @@ import time
 from typing import Any
 
 from smdl.runtime.events import Event
+from smdl.runtime.progress import ActiveStates, fit
 from smdl.runtime.table import Preemption
 
 
 class Progress:
-    """Live progress on a terminal: current state, time in it, transitions so far."""
+    """Live progress on a terminal: current state, time in it, transitions so far.
 
-    def __init__(self, stream: Any, interval: float = 0.2) -> None:
+    For a composed machine (a table with a ``root``) the current state is every active
+    path (:class:`~smdl.runtime.progress.ActiveStates`), the time is since that line last
+    changed and the transitions are counted at every depth. The line never takes the
+    terminal's last column (``width`` fixes the width, else it is asked at each draw).
+    """
+
+    def __init__(self, stream: Any, interval: float = 0.2, table: Any = None, width: int | None = None) -> None:
         self.stream = stream
         self.interval = interval
+        self.width = width
         self.state: str | None = None
         self.since = time.monotonic()
         self.transitions = 0
+        self.tree = ActiveStates(table) if getattr(table, "root", None) is not None else None
         self.done = threading.Event()
         self.lock = threading.Lock()
         self.thread = threading.Thread(target=self._tick, name="smdl-progress", daemon=True)
@@ -30,10 +39,16 @@ class Progress:
     def __call__(self, event: Event) -> None:
         kind = event["event"]
         with self.lock:
-            if kind == "started":
+            if kind == "transition" and event["target"] is not None:
+                self.transitions += 1
+            if self.tree is not None:
+                self.tree.update(event)
+                shown = self.tree.text()
+                if shown and shown != self.state:  # between a composite's end and its transition: unchanged
+                    self._enter(shown)
+            elif kind == "started":
                 self._enter(event["initial"])
             elif kind == "transition" and event["target"] is not None:
-                self.transitions += 1
                 self._enter(event["target"])
             self._draw()
 
@@ -52,8 +67,17 @@ class Progress:
         if self.state is None or self.done.is_set():
             return
         spent = time.monotonic() - self.since
-        self.stream.write(f"\r\x1b[K> {self.state}  {spent:6.1f}s  {self.transitions} transition(s)")
+        line = fit(self.state, f"  {spent:6.1f}s  {self.transitions} transition(s)", self._columns())
+        self.stream.write(f"\r\x1b[K{line}")
         self.stream.flush()
+
+    def _columns(self) -> int | None:
+        if self.width is not None:
+            return self.width
+        try:
+            return os.get_terminal_size(self.stream.fileno()).columns or None
+        except (AttributeError, OSError, ValueError):
+            return None
 
     def close(self) -> None:
         with self.lock:

@@ -1196,18 +1196,132 @@ def run_machine(
     return end(ending)
 
 
+# -- smdl.runtime.progress -----------------------------------------------------------------------
+
+
+Steps = tuple[str, ...]  # a state path (named so as not to clash with `Path` of smdl.runtime.tree when embedded)
+ELLIPSIS = "…"
+SEPARATORS = "/{ "
+MIN_ROOM = 8  # fewer columns than this for the states: the tail goes, then the line is cut
+
+
+class ActiveStates:
+    """The active states of a composed run, fed its events in the order they were written."""
+
+    def __init__(self, table: Any) -> None:
+        self.initials: dict[Steps, str] = {}
+        self.states: dict[Steps, dict[str, int]] = {}
+        self.branches: dict[Steps, tuple[str, ...]] = {}
+        for node in table.root.walk():
+            path = tuple(node.path)
+            self.initials[path] = node.table.initial
+            self.states[path] = {name: index for index, name in enumerate(node.table.transitions)}
+            for concurrence in node.concurrences.values():
+                self.branches[tuple(concurrence.path)] = tuple(concurrence.branches)
+        self.active: set[Steps] = set()
+        self.reached: str | None = None  # the root's outcome, once the root machine has ended
+
+    def update(self, event: dict) -> None:
+        """Take one event into account; events without a path (``feedback`` of the root) change nothing."""
+        kind = event.get("event")
+        if kind == "started":
+            self.active = {(event["initial"],)}
+            return
+        path = event.get("path")
+        if not path:
+            return
+        where = tuple(path)
+        if kind == "state_entered":
+            self.active.add(where)
+            if event.get("kind") == "concurrence":
+                self.active.update((*where, branch) for branch in self.branches.get(where, ()))
+            elif where in self.initials:
+                self.active.add((*where, self.initials[where]))
+        elif kind == "state_exited":
+            self._leave(where)
+        elif kind == "transition":
+            self._leave(where)
+            target = event.get("target")
+            machine = where[:-1]
+            if target is not None and target in self.states.get(machine, ()):
+                self.active.add((*machine, target))
+            elif target is not None and not machine:
+                self.reached = target
+
+    def _leave(self, where: Steps) -> None:
+        size = len(where)
+        self.active = {path for path in self.active if path[:size] != where}
+
+    def text(self) -> str:
+        """The active states as one line: ``A/B`` inside a machine, ``C{X, Y/Z}`` for a concurrence's branches."""
+        shown = ", ".join(self._show(path) for path in self._children(()))
+        return shown or (self.reached or "")
+
+    def _children(self, parent: Steps) -> list[Steps]:
+        size = len(parent) + 1
+        found = [path for path in self.active if len(path) == size and path[:-1] == parent]
+        order = self.branches.get(parent)
+        if order is not None:
+            return sorted(found, key=lambda path: order.index(path[-1]) if path[-1] in order else len(order))
+        rank = self.states.get(parent, {})
+        return sorted(found, key=lambda path: (rank.get(path[-1], len(rank)), path[-1]))
+
+    def _show(self, path: Steps) -> str:
+        inner = self._children(path)
+        if not inner:
+            return path[-1]
+        if path in self.branches:
+            return f"{path[-1]}{{{', '.join(self._show(child) for child in inner)}}}"
+        return f"{path[-1]}/{'/'.join(self._show(child) for child in inner)}"
+
+
+def fit(where: str, tail: str, width: int | None) -> str:
+    """The progress line ``> WHERE`` + ``tail``, in fewer than ``width`` columns (the last one
+    is left free, so the terminal never wraps). Too long, ``where`` keeps its end, where the
+    running leaves are, cut at a path boundary; on a terminal too narrow for that the tail
+    (time and count) goes first, and at the very last the line is cut."""
+    line = f"> {where}{tail}"
+    if width is None or len(line) < width:
+        return line
+    room = width - 1 - len("> ")
+    if room - len(tail) >= MIN_ROOM:
+        return f"> {shorten(where, room - len(tail))}{tail}"
+    if room >= MIN_ROOM:
+        return f"> {shorten(where, room)}"
+    return line[: max(width - 1, 0)]
+
+
+def shorten(where: str, room: int) -> str:
+    """``where`` in at most ``room`` characters: ``…`` and its end, from a ``/``, ``{`` or space on."""
+    if len(where) <= room:
+        return where
+    kept = where[len(where) - (room - len(ELLIPSIS)):]
+    for index, char in enumerate(kept[: len(kept) // 2]):  # a boundary near the start: keep most of it
+        if char in SEPARATORS:
+            return ELLIPSIS + (kept[index:] if char == "{" else kept[index + 1:])
+    return ELLIPSIS + kept
+
+
 # -- smdl.runtime.terminal -----------------------------------------------------------------------
 
 
 class Progress:
-    """Live progress on a terminal: current state, time in it, transitions so far."""
+    """Live progress on a terminal: current state, time in it, transitions so far.
 
-    def __init__(self, stream: Any, interval: float = 0.2) -> None:
+    For a composed machine (a table with a ``root``) the current state is every active
+    path (:class:`~smdl.runtime.progress.ActiveStates`), the time is since that line last
+    changed and the transitions are counted at every depth. The line never takes the
+    terminal's last column (``width`` fixes the width, else it is asked at each draw).
+    """
+
+    def __init__(self, stream: Any, interval: float = 0.2, table: Any = None, width: int | None = None) -> None:
         self.stream = stream
         self.interval = interval
+        self.width = width
         self.state: str | None = None
         self.since = time.monotonic()
         self.transitions = 0
+        self.tree = ActiveStates(table) if getattr(table, "root", None) is not None else None
         self.done = threading.Event()
         self.lock = threading.Lock()
         self.thread = threading.Thread(target=self._tick, name="smdl-progress", daemon=True)
@@ -1215,10 +1329,16 @@ class Progress:
     def __call__(self, event: Event) -> None:
         kind = event["event"]
         with self.lock:
-            if kind == "started":
+            if kind == "transition" and event["target"] is not None:
+                self.transitions += 1
+            if self.tree is not None:
+                self.tree.update(event)
+                shown = self.tree.text()
+                if shown and shown != self.state:  # between a composite's end and its transition: unchanged
+                    self._enter(shown)
+            elif kind == "started":
                 self._enter(event["initial"])
             elif kind == "transition" and event["target"] is not None:
-                self.transitions += 1
                 self._enter(event["target"])
             self._draw()
 
@@ -1237,8 +1357,17 @@ class Progress:
         if self.state is None or self.done.is_set():
             return
         spent = time.monotonic() - self.since
-        self.stream.write(f"\r\x1b[K> {self.state}  {spent:6.1f}s  {self.transitions} transition(s)")
+        line = fit(self.state, f"  {spent:6.1f}s  {self.transitions} transition(s)", self._columns())
+        self.stream.write(f"\r\x1b[K{line}")
         self.stream.flush()
+
+    def _columns(self) -> int | None:
+        if self.width is not None:
+            return self.width
+        try:
+            return os.get_terminal_size(self.stream.fileno()).columns or None
+        except (AttributeError, OSError, ValueError):
+            return None
 
     def close(self) -> None:
         with self.lock:
@@ -1466,7 +1595,7 @@ def drive(
     for folder in reversed(options.paths):
         if folder not in sys.path:
             sys.path.insert(0, folder)
-    progress = Progress(err) if not options.quiet and is_terminal(err) else None
+    progress = Progress(err, table=table) if not options.quiet and is_terminal(err) else None
     result: Result | None = None
     problem: str | None = None
     try:
