@@ -26,23 +26,34 @@ from smdl.runtime.tree import CONCURRENCE, MACHINE, Branch, path_key
 
 class BranchControl:
     """Preemption of one branch: requested when the run (or the enclosing branch) is, or when
-    the concurrence stops this branch after its decision or another branch's error."""
+    the concurrence stops this branch after its decision or another branch's error.
 
-    __slots__ = ("local", "parent")
+    With ``--preempt follow`` a branch whose state serviced the request (``serviced``) runs on
+    as usual; the request of the run is over only once every branch that saw it serviced it
+    (:meth:`ConcurrentState.execute`), as SMACH's Concurrence does.
+    """
+
+    __slots__ = ("local", "parent", "serviced")
 
     def __init__(self, parent: Any) -> None:
         self.parent = parent
         self.local = False
+        self.serviced = False
 
     @property
     def requested(self) -> bool:
-        return self.local or self.parent.requested
+        return self.local or (self.parent.requested and not self.serviced)
 
     @requested.setter
-    def requested(self, value: bool) -> None:  # the loop clears it when a state serviced the request
+    def requested(self, value: bool) -> None:  # cleared (--preempt follow) when a state serviced the request
         self.local = value
-        if not value:
-            self.parent.requested = False
+        if not value and self.parent.requested:
+            self.serviced = True
+
+    def reset(self) -> None:
+        """Before each entry of the concurrence: no stop asked, nothing serviced yet."""
+        self.local = False
+        self.serviced = False
 
 
 class BranchRunner:
@@ -54,6 +65,7 @@ class BranchRunner:
         self.level: Level | None = None
         self.state: Any = None
         self.run: TreeRun | None = None
+        self.saw = False  # the run's preemption request was set when this branch ended
         parent = owner.level
         self.paths = parent.shared.paths
         self.sm_id = parent.node.sm_id  # the machine the concurrence (and so each branch) is in
@@ -88,9 +100,9 @@ class BranchRunner:
     def go(self) -> tuple[str | None, str | None, str | None]:
         """Run the branch once: ``(outcome, ERROR / PREEMPTED or None, message)``; never raises."""
         self.paths.append(self.branch.path)
-        if self.level is not None:
-            return self._machine(self.level)
-        return self._leaf()
+        done = self._machine(self.level) if self.level is not None else self._leaf()
+        self.saw = bool(self.control.parent.requested)
+        return done
 
     def _machine(self, level: Level) -> tuple[str | None, str | None, str | None]:
         bracket = _Bracket(level, self.branch, self.sm_id)
@@ -102,8 +114,11 @@ class BranchRunner:
     def _leaf(self) -> tuple[str | None, str | None, str | None]:
         run, name = self.run, self.branch.name
         assert run is not None
+        follow = run.settings.preempt == "follow"
         if self.control.requested:
-            return None, PREEMPTED, f"preempted in state `{path_key(self.branch.path)}`"
+            if not follow:
+                return None, PREEMPTED, f"preempted in state `{path_key(self.branch.path)}`"
+            call_quietly(self.state, "request_preempt")  # as the loop does: asked to stop before it runs
         entered = time.time()
         try:
             returned = self.state.execute(run.view(name, self.state))
@@ -113,6 +128,8 @@ class BranchRunner:
             return None, ERROR, message
         outcome = plain_outcome(returned)
         run.stopped(name, returned, entered)
+        if follow and self.control.requested and call_quietly(self.state, "preempt_requested") is False:
+            self.control.requested = False
         if outcome is None:
             message = (f"state `{path_key(self.branch.path)}` returned {safe_repr(returned)} "
                        f"({type(returned).__name__}) instead of an outcome name")
@@ -157,8 +174,12 @@ class ConcurrentState:
     def execute(self, userdata: Any) -> str:
         self.level.run.bracket(self.name, CONCURRENCE)
         ended, entry, outcome, asked, failure = self._run_branches()
-        if failure is None and self.level.control.requested and self.level.shared.settings.preempt != "follow":
+        follow = self.level.shared.settings.preempt == "follow"
+        if failure is None and self.level.control.requested and not follow:
             failure = (PREEMPTED, f"preempted in state `{path_key(self.path)}`")
+        saw = [runner for runner in self.runners if runner.saw]
+        if follow and saw and all(runner.control.serviced for runner in saw):
+            self.level.control.requested = False  # every branch that saw the request serviced it
         if failure is not None:
             self.level.run.bracket(self.name, CONCURRENCE, None, failure[0])
             raise Ended((None, failure[0], failure[1], self.name))
@@ -188,6 +209,8 @@ class ConcurrentState:
                 order.append(runner.branch.name)
                 condition.notify_all()
 
+        for runner in self.runners:
+            runner.control.reset()  # a stop asked of a branch on the previous entry is not asked again
         self.running = list(self.runners)
         threads = [threading.Thread(target=body, args=(r,), name=f"smdl {path_key(r.branch.path)}", daemon=True)
                    for r in self.runners]

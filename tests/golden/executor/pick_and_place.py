@@ -1115,10 +1115,11 @@ def run_steps(table: Table, run: Run, instances: dict[str, Any], build: Callable
             event["duration_s"] = left - entered
             emit(event)
             entered = left
+        if follow and control.requested and call_quietly(state, "preempt_requested") is False:
+            control.requested = False  # the state serviced the request: the run goes on as usual (also
+            # when its outcome ends this machine: the machine that contains it goes on as usual, as in SMACH)
         if target in ends:
             return target, None, None, name
-        if follow and control.requested and call_quietly(state, "preempt_requested") is False:
-            control.requested = False  # the state serviced the request: the run goes on as usual
         name = target
 
 
