@@ -337,7 +337,7 @@ def test_cli_param_binds_the_root_parameters_down_the_tree(tmp_path, fakes, opti
 
 @pytest.mark.parametrize(("text", "message"), [
     (PARAMETERISED, "machine `outer` declares no parameter `colour` (its parameters: `label`)"),
-    (LOOPING, "machine `looping` declares no parameter `colour` (its parameters: none)"),
+    (LOOPING, "machine `looping` declares no `[parameters]`"),
 ])
 def test_cli_unknown_param_is_a_usage_error(tmp_path, fakes, text, message):
     ran = invoke(write(tmp_path, text), "--param", "colour=red")

@@ -36,7 +36,11 @@ def load_valid_spec(path: str, parent: str | None = None, composite: bool = Fals
     Warnings are printed but do not stop the command. ``composite``: the command runs
     nested machines and concurrences (else they are refused with one line).
     """
-    result = validate_spec(path, parent)
+    return valid_spec(validate_spec(path, parent), path, composite)
+
+
+def valid_spec(result, path: str, composite: bool = False):
+    """The spec of a validation ``result`` of ``path``, as :func:`load_valid_spec` says."""
     if result.spec is None and not result.errors:
         click.echo(f"smdl: {path} is a library of machines (only `[machines]`): it has no root machine to use", err=True)
         sys.exit(exit_codes.USAGE)

@@ -58,9 +58,16 @@ def run(spec, paths, params, userdata, assignments, events, success, context, co
     from smdl.runtime.machine import Machine
     from smdl.runtime.tree import NotSupported
 
-    tree = load_legacy_spec(spec, quiet, parent) if legacy else load_valid_spec(spec, parent, composite=True)
-    if params:
-        tree = bind_parameters(spec, tree, params)
+    if params and (legacy or parent is not None):
+        click.echo("smdl: --param binds parameters of a spec's root machine; it cannot be combined with "
+                   f"{'--legacy' if legacy else '--parent'}", err=True)
+        sys.exit(exit_codes.USAGE)
+    if legacy:
+        tree = load_legacy_spec(spec, quiet, parent)
+    elif params and parent is None:
+        tree = load_with_parameters(spec, params)
+    else:
+        tree = load_valid_spec(spec, parent, composite=True)
     try:
         machine = Machine(tree)
     except NotSupported as exc:
@@ -104,32 +111,69 @@ def load_legacy_spec(path: str, quiet: bool, parent: str | None = None):
     return spec
 
 
-def bind_parameters(path: str, spec, items):
+def load_with_parameters(path: str, items):
     """The tree of ``path`` with the root's parameters bound by ``--param NAME=VALUE``, or exit 2.
 
     The validated tree has its defaults substituted already, so the resolved (unbound)
-    root is read once more and bound again with the given values.
+    root is bound again with the given values; one session serves both, so no file is
+    read or resolved twice.
     """
-    from smdl import exit_codes
+    from smdl import exit_codes, read
+    from smdl.cli.common import load_valid_spec, valid_spec
     from smdl.compose import Session
     from smdl.compose.bodies import ROOT_BODY
     from smdl.compose.tree import instantiate
-    from smdl.runtime.driver import UsageProblem, parse_context
+    from smdl.pipeline import validate_text
 
-    declared = dict(spec.parameters or {})
-    try:
-        values = parse_context(items)
-    except UsageProblem as exc:
-        click.echo(f"smdl: {str(exc).replace('--context', '--param')}", err=True)
+    source, _, _ = read.read_path(path)
+    if source is None:  # reported as every command reports it
+        load_valid_spec(path, None, composite=True)
         sys.exit(exit_codes.USAGE)
-    for name in values:
-        if name not in declared:
-            known = ", ".join(f"`{n}`" for n in declared) or "none"
-            click.echo(f"smdl: --param `{name}`: machine `{spec.sm_id}` declares no parameter `{name}` "
-                       f"(its parameters: {known})", err=True)
-            sys.exit(exit_codes.USAGE)
-    body = Session().run.load(path).bodies.get(ROOT_BODY)
+    session = Session()
+    spec = valid_spec(validate_text(source.text, path, session=session), path, composite=True)
+    problem = parameter_problem(spec, items)
+    if problem is not None:
+        click.echo(f"smdl: {problem}", err=True)
+        sys.exit(exit_codes.USAGE)
+    body = session.run.load(path, source.text).bodies.get(ROOT_BODY)
     if body is None or body.spec is None:
         click.echo(f"smdl: {path}: cannot bind parameters of this spec", err=True)
         sys.exit(exit_codes.USAGE)
-    return instantiate(body.spec, values)
+    return instantiate(body.spec, parse_parameters(items))
+
+
+def parse_parameters(items) -> dict:
+    from smdl.runtime.driver import parse_context
+
+    return parse_context(items)
+
+
+def parameter_problem(spec, items) -> str | None:
+    """What is wrong with the ``--param`` options for the root machine ``spec``, or None."""
+    from smdl.diagnostics import name as shown
+    from smdl.runtime.driver import UsageProblem
+    from smdl.suggest import Suggester
+
+    for item in items:
+        key, equals, _ = item.partition("=")
+        if not equals:
+            return f"--param {item!r}: expected NAME=VALUE (no `=`), for example `--param surface=shelf`"
+        if not key:
+            return f"--param {item!r}: the parameter name before `=` is missing"
+        if not key.isidentifier():
+            return f"--param {item!r}: the name {shown(key)} is not a parameter name (a Python identifier)"
+    declared = list(spec.parameters or {})
+    if not declared:
+        return (f"--param: machine `{spec.sm_id}` declares no `[parameters]`; only the root machine's "
+                "parameters can be bound (arguments of a nested machine: `--set PATH.ARGUMENT=VALUE`)")
+    try:
+        values = parse_parameters(items)
+    except UsageProblem as exc:
+        return str(exc).replace("--context", "--param")
+    suggest = Suggester(declared)
+    for key in values:
+        if key not in declared:
+            known = ", ".join(shown(n) for n in declared)
+            return (f"--param {shown(key)}: machine `{spec.sm_id}` declares no parameter {shown(key)}"
+                    f"{suggest.hint(key)} (its parameters: {known})")
+    return None
