@@ -264,8 +264,8 @@ def test_python_file_with_param_matches_smdl_run(deliver_file, args):
 
 @pytest.mark.parametrize(("args", "message"), [
     (("--param", "speed=1"), UNKNOWN),
-    (("--param", "target"), "smdl: --param 'target': expected NAME=VALUE, NAME a Python identifier\n"),
-    (("--param", "no-name=1"), "smdl: --param 'no-name=1': expected NAME=VALUE, NAME a Python identifier\n"),
+    (("--param", "target"), "smdl: --param 'target': expected NAME=VALUE (no `=`), for example `--param surface=shelf`\n"),
+    (("--param", "no-name=1"), "smdl: --param 'no-name=1': the name `no-name` is not a parameter name (a Python identifier)\n"),
     (("--param", "target=" + "[" * 100_000), "smdl: --param target: the JSON is nested too deeply\n"),
 ], ids=["unknown", "no-equals", "not-a-name", "too-deep"])
 def test_python_file_refuses_bad_param_like_smdl_run(deliver_file, args, message):

@@ -150,18 +150,15 @@ def parse_parameters(items) -> dict:
 
 def parameter_problem(spec, items) -> str | None:
     """What is wrong with the ``--param`` options for the root machine ``spec``, or None."""
+    from smdl.codegen.rootparams import item_problem
     from smdl.diagnostics import name as shown
     from smdl.runtime.driver import UsageProblem
     from smdl.suggest import Suggester
 
     for item in items:
-        key, equals, _ = item.partition("=")
-        if not equals:
-            return f"--param {item!r}: expected NAME=VALUE (no `=`), for example `--param surface=shelf`"
-        if not key:
-            return f"--param {item!r}: the parameter name before `=` is missing"
-        if not key.isidentifier():
-            return f"--param {item!r}: the name {shown(key)} is not a parameter name (a Python identifier)"
+        problem = item_problem(item)
+        if problem is not None:
+            return problem
     declared = list(spec.parameters or {})
     if not declared:
         return (f"--param: machine `{spec.sm_id}` declares no `[parameters]`; only the root machine's "

@@ -84,6 +84,18 @@ def bind_plan(
             for key, (module, class_name, arguments) in plan.items()}
 
 
+def item_problem(item: str) -> str | None:
+    """What is wrong with the text of one ``--param`` option (``smdl run`` and executors say the same), or None."""
+    key, equals, _ = item.partition("=")
+    if not equals:
+        return f"--param {item!r}: expected NAME=VALUE (no `=`), for example `--param surface=shelf`"
+    if not key:
+        return f"--param {item!r}: the parameter name before `=` is missing"
+    if not key.isidentifier():
+        return f"--param {item!r}: the name `{key}` is not a parameter name (a Python identifier)"
+    return None
+
+
 def add_parameter_option(parser: argparse.ArgumentParser) -> None:
     """``--param NAME=VALUE``, as ``smdl run`` offers it."""
     parser.add_argument("--param", dest="params", metavar="NAME=VALUE", action="append", default=[],
@@ -92,6 +104,11 @@ def add_parameter_option(parser: argparse.ArgumentParser) -> None:
 
 def parse_parameters(items: Iterable[str], sm_id: str, declared: Mapping[str, Any]) -> dict[str, Any]:
     """``--param NAME=VALUE`` options as the root's binding; UsageProblem with the message ``smdl run`` gives."""
+    items = list(items)
+    for item in items:
+        problem = item_problem(item)
+        if problem is not None:
+            raise UsageProblem(problem)
     try:
         given = parse_context(items)
     except UsageProblem as exc:
