@@ -74,7 +74,7 @@ def test_executor_does_not_depend_on_paths_of_the_machine(tmp_path):
 
 
 COMPOSED = [ROOT / "examples" / "composition" / name
-            for name in ("pick_and_place.toml", "move_while_scanning.toml", "inline_nested.toml")]
+            for name in ("pick_and_place.toml", "move_while_scanning.toml", "inline_nested.toml", "nested_concurrence.toml")]
 
 
 @pytest.mark.parametrize("path", POSTER + COMPOSED, ids=lambda p: f"{p.parent.name}/{p.stem}")
@@ -408,6 +408,11 @@ ORDERS = {
     "fetch_cup_on_the_way": (
         ["MOVE_WHILE_SCANNING/SCAN/LOOK", "MOVE_WHILE_SCANNING/SCAN/DETECT"], ["MOVE_WHILE_SCANNING/MOVE"],
         {"MOVE_WHILE_SCANNING/SCAN/LOOK": ["succeeded"]},
+    ),
+    "guarded_approach": (  # the scan inside the inner concurrence decides both: DRIVE and OBSTACLES are preempted
+        ["APPROACH_AND_WATCH/WATCH/SCAN/LOOK", "APPROACH_AND_WATCH/WATCH/SCAN/DETECT"],
+        ["APPROACH_AND_WATCH/DRIVE", "APPROACH_AND_WATCH/WATCH/OBSTACLES"],
+        {"APPROACH_AND_WATCH/WATCH/SCAN/LOOK": ["succeeded"]},
     ),
 }
 

@@ -35,7 +35,9 @@ def has_concurrence(spec):
     return any(state.kind == "concurrence" for machine in spec.walk() for state in machine.descriptions.values())
 
 
-COMPOSED = sorted(p.name for p in COMPOSITION.glob("*.toml") if spec_of(p.name).is_composite)
+# nested_concurrence.toml (a concurrence as a branch) waits for the SCXML export of that shape
+COMPOSED = sorted(p.name for p in COMPOSITION.glob("*.toml")
+                  if spec_of(p.name).is_composite and p.name != "nested_concurrence.toml")
 NESTED = [name for name in COMPOSED if not has_concurrence(spec_of(name))]
 
 

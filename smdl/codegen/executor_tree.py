@@ -49,7 +49,7 @@ def tree_context(spec, spec_name: str) -> dict:
             "default": python_literal(concurrence.default),
             "preempt": python_literal(concurrence.preempt),
         })
-        for node in nodes for concurrence in node.concurrences.values()
+        for node in nodes for state in node.concurrences.values() for concurrence in state.walk()  # inner ones too
     ]
     plan = [
         (python_literal(key), python_literal(module), python_literal(class_name), python_literal(dict(arguments)))

@@ -6,9 +6,11 @@ under its lock, in the order they happen. Entries are evaluated after each termi
 in document order; with ``preempt = "on_decision"`` the first satisfied one decides and the
 undecided branches are asked to stop and joined. A branch that raises (or returns a
 non-string) ends the run ERROR after the others were preempted and joined; run-level
-preemption reaches every running leaf below and ends the run PREEMPTED. A branch that
+preemption reaches every running leaf below and ends the run PREEMPTED. A branch that is
+itself a concurrence is a :class:`ConcurrentState` run inside the branch's thread: its own
+branches get their own threads and its outcome is the branch's outcome. A branch that
 ignores preemption cannot be killed: the concurrence then waits for it (documented in
-docs/runtime.md). Not embedded in generated executors.
+docs/runtime.md).
 """
 
 import threading
@@ -21,7 +23,7 @@ from smdl.runtime.nested import Ended, Level, TreeRun
 from smdl.runtime.prepare import call_quietly
 from smdl.runtime.table import ERROR, PREEMPTED
 from smdl.runtime.text import describe, plain_outcome, safe_repr
-from smdl.runtime.tree import CONCURRENCE, MACHINE, Branch, path_key
+from smdl.runtime.tree import CONCURRENCE, MACHINE, Branch, Concurrence, path_key
 
 
 class BranchControl:
@@ -46,18 +48,26 @@ class BranchControl:
 
 
 class BranchRunner:
-    """One branch at run time: a leaf object or a nested machine's level, and how it ended."""
+    """One branch at run time: a leaf object, a nested machine's level or an inner concurrence,
+    and how it ended."""
 
     def __init__(self, owner: "ConcurrentState", branch: Branch) -> None:
         self.branch = branch
-        self.control = BranchControl(owner.level.control)
+        self.control = BranchControl(owner.control)
         self.level: Level | None = None
+        self.inner: ConcurrentState | None = None
         self.state: Any = None
         self.run: TreeRun | None = None
         parent = owner.level
         self.paths = parent.shared.paths
         self.sm_id = parent.node.sm_id  # the machine the concurrence (and so each branch) is in
-        if branch.kind == MACHINE:
+        key = path_key(branch.path)
+        composite = key not in owner.ready  # a ready object replaces a whole composite branch
+        if composite and branch.kind == CONCURRENCE:
+            assert branch.concurrence is not None
+            events = TreeRun(parent.shared, owner.path, self.sm_id, parent.run.board, parent.run.seq, [], self.control)
+            self.inner = ConcurrentState(parent, branch.name, branch.concurrence, events, self.control)
+        elif composite and branch.kind == MACHINE:
             assert branch.node is not None
             self.level = parent.below(branch.node, self.control)
             if parent.shared.settings.construct == "eager":
@@ -67,7 +77,6 @@ class BranchRunner:
         else:
             self.run = TreeRun(parent.shared, owner.path, parent.node.sm_id, parent.run.board, parent.run.seq,
                                [branch.name], self.control)
-            key = path_key(branch.path)
             self.state = owner.ready[key] if key in owner.ready else self._build(owner)
 
     def _build(self, owner: "ConcurrentState") -> Any:
@@ -82,6 +91,8 @@ class BranchRunner:
         self.control.local = True
         if self.level is not None:
             self.level.preempt()
+        elif self.inner is not None:
+            self.inner.request_preempt()
         else:
             call_quietly(self.state, "request_preempt")
 
@@ -90,7 +101,16 @@ class BranchRunner:
         self.paths.append(self.branch.path)
         if self.level is not None:
             return self._machine(self.level)
+        if self.inner is not None:
+            return self._concurrence(self.inner)
         return self._leaf()
+
+    def _concurrence(self, inner: "ConcurrentState") -> tuple[str | None, str | None, str | None]:
+        try:
+            return inner.execute(None), None, None
+        except Ended as ended:  # its own events (error, state_exited) are written already
+            _, failure, message, _ = ended.ending
+            return None, failure, message
 
     def _machine(self, level: Level) -> tuple[str | None, str | None, str | None]:
         bracket = _Bracket(level, self.branch, self.sm_id)
@@ -136,12 +156,17 @@ class _Bracket:
 
 
 class ConcurrentState:
-    """A concurrence state of a machine; built on first entry, its branch objects with it."""
+    """A concurrence state of a machine (built on first entry, its branch objects with it), or a
+    concurrence that is a branch of another: then ``spec``, the ``run`` its own events are written
+    with (tagged with the outer concurrence's path) and the branch's preemption ``control`` are given."""
 
-    def __init__(self, level: Level, name: str) -> None:
+    def __init__(self, level: Level, name: str, spec: Concurrence | None = None, run: TreeRun | None = None,
+                 control: Any = None) -> None:
         self.level = level
         self.name = name
-        self.spec = level.node.concurrences[name]
+        self.spec = spec if spec is not None else level.node.concurrences[name]
+        self.run = run if run is not None else level.run
+        self.control = control if control is not None else level.control
         self.path = self.spec.path
         self.ready = level.shared.ready
         self.runners = [BranchRunner(self, branch) for branch in self.spec.branches.values()]
@@ -155,21 +180,22 @@ class ConcurrentState:
             runner.preempt()
 
     def execute(self, userdata: Any) -> str:
-        self.level.run.bracket(self.name, CONCURRENCE)
+        run = self.run
+        run.bracket(self.name, CONCURRENCE)
         ended, entry, outcome, asked, failure = self._run_branches()
-        if failure is None and self.level.control.requested and self.level.shared.settings.preempt != "follow":
+        if failure is None and self.control.requested and self.level.shared.settings.preempt != "follow":
             failure = (PREEMPTED, f"preempted in state `{path_key(self.path)}`")
         if failure is not None:
-            self.level.run.bracket(self.name, CONCURRENCE, None, failure[0])
+            run.bracket(self.name, CONCURRENCE, None, failure[0])
             raise Ended((None, failure[0], failure[1], self.name))
-        if self.level.run.emit is not None:
-            self.level.run.emit({
-                "event": "concurrence_decided", "seq": next(self.level.run.seq), "stamp": time.time(),
+        if run.emit is not None:
+            run.emit({
+                "event": "concurrence_decided", "seq": next(run.seq), "stamp": time.time(),
                 "state": self.name, "outcome": outcome, "entry": entry,
                 "branch_outcomes": {r.branch.name: ended[r.branch.name][0] for r in self.runners},
                 "preempted": asked,
             })
-        self.level.run.bracket(self.name, CONCURRENCE, outcome)
+        run.bracket(self.name, CONCURRENCE, outcome)
         return outcome
 
     def _run_branches(self) -> tuple[dict, str | None, str, list[str], tuple[str, str | None] | None]:
@@ -188,6 +214,8 @@ class ConcurrentState:
                 order.append(runner.branch.name)
                 condition.notify_all()
 
+        for runner in self.runners:  # a branch preempted by the last entry's decision runs again on this one
+            runner.control.local = False
         self.running = list(self.runners)
         threads = [threading.Thread(target=body, args=(r,), name=f"smdl {path_key(r.branch.path)}", daemon=True)
                    for r in self.runners]

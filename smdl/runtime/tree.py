@@ -17,6 +17,8 @@ LEAF, MACHINE, CONCURRENCE = "leaf", "machine", "concurrence"
 
 class NotSupported(ValueError):
     """A composed machine of a shape the runtime cannot run yet; the message says which and how to avoid it."""
+
+
 Path = tuple[str, ...]
 
 
@@ -33,15 +35,18 @@ def path_keys(mapping: Mapping[Any, Any] | None) -> dict[str, Any]:
 
 
 class Branch:
-    """One branch of a concurrence: a leaf (its plan entry is in the tree's plan) or a machine."""
+    """One branch of a concurrence: a leaf (its plan entry is in the tree's plan), a machine
+    (``node``) or a concurrence (``concurrence``)."""
 
-    __slots__ = ("kind", "name", "node", "path")
+    __slots__ = ("concurrence", "kind", "name", "node", "path")
 
-    def __init__(self, name: str, path: Path, kind: str, node: "Node | None") -> None:
+    def __init__(self, name: str, path: Path, kind: str, node: "Node | None",
+                 concurrence: "Concurrence | None" = None) -> None:
         self.name = name
         self.path = path
         self.kind = kind
         self.node = node
+        self.concurrence = concurrence
 
 
 class Concurrence:
@@ -60,6 +65,14 @@ class Concurrence:
     @property
     def outcomes(self) -> tuple[str, ...]:
         return (*self.outcome_map, self.default)
+
+    def walk(self) -> "list[Concurrence]":
+        """This concurrence and every concurrence that is a branch of it, at any depth (document order)."""
+        found = [self]
+        for branch in self.branches.values():
+            if branch.concurrence is not None:
+                found += branch.concurrence.walk()
+        return found
 
 
 class Node:
@@ -87,8 +100,9 @@ class Node:
             node = stack.pop()
             found.append(node)
             stack.extend(node.machines.values())
-            for concurrence in node.concurrences.values():
-                stack.extend(b.node for b in concurrence.branches.values() if b.node is not None)
+            for outer in node.concurrences.values():
+                for concurrence in outer.walk():
+                    stack.extend(b.node for b in concurrence.branches.values() if b.node is not None)
         return found
 
 
@@ -149,11 +163,8 @@ class TreeTable:
             where = (*path, name)
             if branch.kind == MACHINE:
                 branches[name] = Branch(name, where, MACHINE, self._node(branch.machine, where))
-            elif branch.kind == CONCURRENCE:
-                raise NotSupported(
-                    f"the concurrence `{path_key(path)}` has a concurrence as its branch `{name}`, "
-                    "which cannot be run yet (put the inner concurrence in a machine and use that machine as the branch)"
-                )
+            elif branch.kind == CONCURRENCE:  # its leaves take the arguments of the machine it is in
+                branches[name] = Branch(name, where, CONCURRENCE, None, self._concurrence(branch.concurrence, where, owner))
             else:
                 arguments = dict(owner.arguments)
                 arguments.update(branch.arguments)

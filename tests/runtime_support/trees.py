@@ -91,7 +91,7 @@ def leaf_fallbacks(spec) -> dict:
         escapes = _escapes(node.table)
         for name in node.table.plan:
             found["/".join((*node.path, name))] = escapes.get(name)
-        for concurrence in node.concurrences.values():
+        for concurrence in (inner for state in node.concurrences.values() for inner in state.walk()):
             for name, branch in concurrence.branches.items():
                 if branch.kind == "leaf":
                     named = [o for condition in concurrence.outcome_map.values() for b, o in condition.items()
