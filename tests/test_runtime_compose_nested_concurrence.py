@@ -281,6 +281,7 @@ arguments = { word = "z" }
 
 [machines.middle.state_descriptions.C.concurrence.branches.Q.concurrence.outcome_map]
 q_ok = { Z = "z" }
+q_also = { Z = ["z", "w"] }
 
 [machines.middle.state_descriptions.C.concurrence.outcome_map]
 both = { X = "x", Q = "q_ok" }
@@ -308,6 +309,18 @@ def test_a_machine_branch_whose_concurrence_has_a_concurrence_branch_decides_by_
     inner = [e for e in events if e["event"] == "concurrence_decided" and e["state"] == "Q"]
     assert inner[0]["machine"] == "middle"  # the machine the inner concurrence is written in
     assert ("P", "M", "C", "Q", "Z") in result.path_trace
+
+
+@pytest.mark.parametrize(("word", "inner", "middle", "outcome"), [
+    ("z", "q_ok", "both", "DONE"),  # q_ok and q_also are both satisfied: the first in document order wins
+    ("w", "q_also", "not_both", "FAILED"),  # `both` needs X and Q: X alone is not enough
+])
+def test_every_branch_an_entry_names_must_match_and_entries_are_tried_in_document_order(word, inner, middle, outcome):
+    events = []
+    result = run(deep(**{"P/A": Fake("y"), X: Fake("x"), Z: Fake(word)}), on_event=events.append)
+    assert result.outcome == outcome
+    found = decisions(valid(events))
+    assert (found["P/M/C/Q"][0], found["P/M/C"][0]) == (inner, middle)
 
 
 def test_the_outer_decision_reaches_leaves_inside_a_concurrence_inside_a_machine_branch():
