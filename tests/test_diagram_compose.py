@@ -19,7 +19,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 COMPOSITION = os.path.join(ROOT, "examples", "composition")
 GOLDEN = os.path.join(ROOT, "tests", "golden", "diagrams", "composition")
 UPDATE = os.environ.get("SMDL_UPDATE_GOLDEN") == "1"
-COMPOSED = ["pick_and_place", "inline_nested", "in_file_extends", "move_while_scanning"]
+COMPOSED = ["pick_and_place", "inline_nested", "in_file_extends", "move_while_scanning", "nested_concurrence"]
 SVG = "{http://www.w3.org/2000/svg}"
 needs_dot = pytest.mark.skipif(shutil.which("dot") is None, reason="Graphviz `dot` is not installed (apt-get install graphviz)")
 
