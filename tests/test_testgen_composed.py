@@ -63,7 +63,7 @@ def machine_tests(planned) -> int:
 
 def test_every_composite_example_is_covered():
     assert {p.name for p in COMPOSED} == {"pick_and_place.toml", "move_while_scanning.toml", "inline_nested.toml",
-                                          "in_file_extends.toml"}
+                                          "in_file_extends.toml", "nested_concurrence.toml"}
 
 
 @pytest.mark.parametrize("target", ["runtime", "executor"])

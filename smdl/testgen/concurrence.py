@@ -103,7 +103,7 @@ def concurrence_plans(definition, state_name: str, name_of) -> Plan:
             "outcome": outcome,
             "entry": entry,
             "preempted": held,
-            "branch_outcomes": {b: ended.get(b, HELD if concurrence.branches[b].kind == "leaf" else None)
+            "branch_outcomes": {b: ended.get(b, HELD if concurrence.branches[b].kind != "machine" else None)
                                 for b in concurrence.branches},
         }
         script.covers = [f"{state_name} --{outcome}--> {target} ({shown}"
