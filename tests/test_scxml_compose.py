@@ -5,6 +5,7 @@ every target exists; hostile names inside composites stay escaped one-to-one."""
 from __future__ import annotations
 
 import itertools
+import os
 import random
 import threading
 import xml.etree.ElementTree as ET
@@ -35,9 +36,7 @@ def has_concurrence(spec):
     return any(state.kind == "concurrence" for machine in spec.walk() for state in machine.descriptions.values())
 
 
-# nested_concurrence.toml (a concurrence as a branch) waits for the SCXML export of that shape
-COMPOSED = sorted(p.name for p in COMPOSITION.glob("*.toml")
-                  if spec_of(p.name).is_composite and p.name != "nested_concurrence.toml")
+COMPOSED = sorted(p.name for p in COMPOSITION.glob("*.toml") if spec_of(p.name).is_composite)
 NESTED = [name for name in COMPOSED if not has_concurrence(spec_of(name))]
 
 
@@ -187,7 +186,8 @@ both = {{ "a.b" = "a1", "B b" = "b 1" }}
     return result.spec
 
 
-A_OUTCOMES, B_OUTCOMES = ("a1", "a2", "a3"), ("b 1", "b2")  # outcomes the map names (see scxml_tree's limits)
+A_OUTCOMES, B_OUTCOMES = ("a1", "a2", "a3", "zz"), ("b 1", "b2", "b.3")  # `zz`, `b.3`: not in the map
+REGIONS = {outcome: "P.a_x002E_b" for outcome in A_OUTCOMES} | {outcome: "P.B_x0020_b" for outcome in B_OUTCOMES}
 
 
 def run_concurrence(spec, a, b, b_waits=False):
@@ -211,9 +211,10 @@ def run_concurrence(spec, a, b, b_waits=False):
 
 
 def scxml_end(text, tmp_path, *outcomes):
+    """Where the document is after each outcome was sent by its branch's invocation."""
     machine = load(text, tmp_path)
     for outcome in outcomes:
-        machine.send(event(outcome))
+        machine.send(event(outcome), _invokeid=REGIONS[outcome] + ".smdl.invoke")
     return {s.id for s in machine.configuration}, machine.is_terminated
 
 
@@ -321,26 +322,38 @@ def test_hostile_names_inside_a_nested_machine_are_escaped(tmp_path):
             assert configuration == {xml_id(done.outcome)} and machine.is_terminated
 
 
-def test_a_concurrence_branch_is_refused_in_one_line(tmp_path):
-    source = tmp_path / "cc.toml"
-    source.write_text("""\
-sm_id = "cc"
-states = ["P"]
-outcomes = ["DONE"]
+GOLDEN = Path(__file__).parent / "golden" / "scxml"
+UPDATE = os.environ.get("SMDL_UPDATE_GOLDEN") == "1"
+EXAMPLES = sorted(p.name for p in COMPOSITION.glob("*.toml"))
 
-[state_descriptions.P]
-initial_state = true
-transitions = { ok = "DONE", else = "DONE" }
 
-[state_descriptions.P.concurrence]
-default_outcome = "else"
-outcome_map = { ok = { Q = "y" } }
+def compare(name, text):
+    path = GOLDEN / name
+    if UPDATE:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text, encoding="utf-8")
+    assert path.exists(), f"missing golden file {name}; run with SMDL_UPDATE_GOLDEN=1"
+    assert text == path.read_text(encoding="utf-8"), f"{name} differs; rerun with SMDL_UPDATE_GOLDEN=1 if intended"
 
-[state_descriptions.P.concurrence.branches.Q.concurrence]
-default_outcome = "x"
-outcome_map = { y = { B = "b" } }
-branches = { B = { state_module_name = "m", state_class_name = "B" } }
-""", encoding="utf-8")
-    done = CliRunner().invoke(cli, ["export", "scxml", str(source), "-o", str(tmp_path / "out.scxml")])
-    assert done.exit_code == 2 and done.stderr == "smdl: a concurrence as a branch (`Q` of `P`) cannot be exported to SCXML yet\n"
-    assert not (tmp_path / "out.scxml").exists()
+
+@pytest.mark.parametrize("name", EXAMPLES)
+def test_composition_example_golden(name):
+    """Every example of examples/composition, composed or not (scan and pick: a datamodel)."""
+    text = to_scxml(spec_of(name), name)
+    check_structure(text)
+    compare(f"composition/{Path(name).stem}.scxml", text)
+
+
+def test_enough_composition_goldens():
+    assert len(EXAMPLES) >= 8 and "move_while_scanning.toml" in EXAMPLES
+
+
+def test_a_library_is_not_exported(tmp_path):
+    library = tmp_path / "library.toml"
+    library.write_text('[machines.place]\nstates = ["A"]\noutcomes = ["DONE"]\n[machines.place.state_descriptions.A]\n'
+                       'state_module_name = "m"\nstate_class_name = "C"\ninitial_state = true\n'
+                       'transitions = { ok = "DONE" }\n', encoding="utf-8")
+    out = tmp_path / "library.scxml"
+    done = CliRunner().invoke(cli, ["export", "scxml", str(library), "-o", str(out)])
+    assert done.exit_code == 2 and not out.exists()
+    assert done.stderr == f"smdl: {library} is a library of machines (only `[machines]`): it has no root machine to use\n"
