@@ -215,7 +215,7 @@ def test_a_state_that_raises_inside_a_sub_machine_ends_the_run_error_once():
     events = []
     ran = Machine(spec_of(EXAMPLES / "pick_and_place.toml"), states=states).run(on_event=events.append)
     assert ran.result == ERROR
-    assert "gripper lost" in ran.message
+    assert ran.message == "state `PICK/GRASP` raised ValueError: gripper lost"
     errors = [e for e in valid(events) if e["event"] == "error"]
     assert [(e["path"], e["machine"]) for e in errors] == [(["PICK", "GRASP"], "pick")]
     exited = [e for e in events if e["event"] == "state_exited"]
@@ -228,6 +228,7 @@ def test_an_outcome_without_transition_inside_a_sub_machine_is_an_error():
     states["PICK/FIND_OBJECTS"] = Scripted("succeeded")
     ran = Machine(spec_of(EXAMPLES / "pick_and_place.toml"), states=states).run()
     assert ran.result == ERROR and "`dropped`" in ran.message
+    assert ran.message.startswith("state `PICK/GRASP` returned `dropped`, which has no transition")
 
 
 def test_run_level_preemption_reaches_the_leaf_inside_a_sub_machine():

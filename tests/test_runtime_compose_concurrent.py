@@ -289,7 +289,7 @@ def test_a_state_raising_inside_a_machine_branch_ends_the_run_error_after_the_mo
                       MOVE_WHILE_SCANNING__SCAN__DETECT=Returns())
     events = []
     result = run(machine, on_event=events.append)
-    assert result.result == ERROR and "state `LOOK` raised KeyError" in result.message
+    assert result.result == ERROR and "state `MOVE_WHILE_SCANNING/SCAN/LOOK` raised KeyError" in result.message
     assert move.asked
     errors = [e for e in valid(events) if e["event"] == "error"]
     assert [(e["path"], e["machine"]) for e in errors] == [(["MOVE_WHILE_SCANNING", "SCAN", "LOOK"], "scan_for_object")]

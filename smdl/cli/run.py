@@ -56,7 +56,6 @@ def run(spec, paths, params, userdata, assignments, events, success, context, co
     from smdl.cli.common import load_valid_spec
     from smdl.runtime.driver import RunOptions, drive
     from smdl.runtime.machine import Machine
-    from smdl.runtime.tree import NotSupported
 
     if params and (legacy or parent is not None):
         click.echo("smdl: --param binds parameters of a spec's root machine; it cannot be combined with "
@@ -68,11 +67,7 @@ def run(spec, paths, params, userdata, assignments, events, success, context, co
         tree = load_with_parameters(spec, params)
     else:
         tree = load_valid_spec(spec, parent, composite=True)
-    try:
-        machine = Machine(tree)
-    except NotSupported as exc:
-        click.echo(f"smdl run: error: {exc}", err=True)
-        sys.exit(exit_codes.USAGE)
+    machine = Machine(tree)
     folder = os.path.dirname(os.path.abspath(spec))
     options = RunOptions(
         userdata=userdata, assignments=assignments, events=events, success=success, quiet=quiet,

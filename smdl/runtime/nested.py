@@ -97,7 +97,15 @@ class TreeRun(Run):
         if isinstance(ended, Ended):
             _, failure, text, _ = ended.ending
             return None, failure, text, state
-        return super().fault(state, message, details)
+        return super().fault(state, self.by_path(state, message), details)
+
+    def by_path(self, state: str | None, message: str) -> str:
+        """``message`` about state ``state`` naming it by its path (``PICK/GRASP``, not ``GRASP``):
+        the flat loop's messages start ``state `NAME```, and below the root a name alone is ambiguous."""
+        said = f"state `{state}`"
+        if state is None or not self.prefix or not message.startswith(said):
+            return message
+        return f"state `{path_key((*self.prefix, state))}`" + message[len(said):]
 
     def bracket(self, name: str, kind: str, outcome: str | None = None, result: str | None = None) -> None:
         """``state_entered`` (no outcome given) or ``state_exited`` of a composite state."""

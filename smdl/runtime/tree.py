@@ -14,11 +14,6 @@ from smdl.runtime.table import Table
 
 LEAF, MACHINE, CONCURRENCE = "leaf", "machine", "concurrence"
 
-
-class NotSupported(ValueError):
-    """A composed machine of a shape the runtime cannot run yet; the message says which and how to avoid it."""
-
-
 Path = tuple[str, ...]
 
 
