@@ -1,0 +1,267 @@
+"""The runtime and the generated executor run random nested and concurrent machines the same way.
+
+Specs come from :mod:`composed_strategies` (valid by construction; each is validated first);
+the leaves are the scripted fakes of :mod:`runtime_support.release`, whose release order
+makes every concurrence decide the same way in both engines. Compared: outcome, result,
+message, trace, paths, userdata, and the events (without stamps, ids and durations): as a
+multiset, and in exact order within each thread of the run (the root, or one branch).
+Also checked against the model the spec was drawn from: the paths entered and the
+transitions taken are declared ones, and each leaf receives its bound arguments.
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+
+import pytest
+from composed_strategies import Case, composed_cases
+from hypothesis import HealthCheck, given, settings
+from runtime_support.executors import build_executor, comparable
+from runtime_support.release import Release
+
+from smdl.pipeline import validate_text
+from smdl.runtime import Machine
+from smdl.runtime.tree import TreeTable
+
+_SPECS: dict[str, object] = {}
+_EXECUTORS: dict[str, object] = {}
+STATS = {"drawn": 0, "runs": 0}  # what the random test did (read when tuning it)
+
+
+def valid_spec(text: str):
+    """The bound root spec of ``text``, or None when it has errors (warnings are fine)."""
+    if text not in _SPECS:
+        result = validate_text(text, "random.toml")
+        _SPECS[text] = None if result.errors or result.spec is None else result.spec
+        if _SPECS[text] is None:
+            _SPECS[text] = [d for d in result.diagnostics if d.severity == "error"]
+    return _SPECS[text]
+
+
+def executor_of(text: str, spec, folder):
+    if text not in _EXECUTORS:
+        _EXECUTORS[text] = build_executor(spec, folder)
+    return _EXECUTORS[text]
+
+
+def context_of(path: tuple, case: Case) -> tuple:
+    """The thread a path's events come from: its innermost enclosing branch, or the root ``()``."""
+    best: tuple = ()
+    for conc_path, conc in case.concurrences.items():
+        for name in conc.branches:
+            branch = (*conc_path, name)
+            if path[:len(branch)] == branch and len(branch) > len(best):
+                best = branch
+    return best
+
+
+def by_thread(items, case: Case, path_of) -> dict:
+    found: dict = {}
+    for item in items:
+        found.setdefault(context_of(tuple(path_of(item) or ()), case), []).append(item)
+    return found
+
+
+def plain(events) -> list[dict]:
+    return [{k: v for k, v in e.items() if k != "seq"} for e in comparable(events)]
+
+
+def run_one(case: Case, spec, run):
+    """One run on fresh fakes: (result, events)."""
+    release = Release(case)
+    events: list[dict] = []
+    result = run(release, release.recorder(events.append))
+    if release.known_bug:
+        return None, events
+    assert release.broken is None, release.broken
+    return result, events
+
+
+def run_both(case: Case, spec, module):
+    runtime, runtime_events = run_one(case, spec, lambda r, sink: Machine(spec, states=r.fakes).run(
+        userdata={"seed": 1}, on_event=sink, success=case.success))
+    executor, executor_events = run_one(case, spec, lambda r, sink: module.execute(
+        {"seed": 1}, on_event=sink, success=case.success, states=r.fakes))
+    STATS["runs"] += 1
+    if runtime is None or executor is None:  # the known re-entry bug (see runtime_support.release)
+        assert runtime is executor is None, "only one engine re-entered a concurrence that had preempted"
+        STATS["known bug"] = STATS.get("known bug", 0) + 1
+        return None, runtime_events
+    assert (executor.outcome, executor.result, executor.message, executor.trace) == (
+        runtime.outcome, runtime.result, runtime.message, runtime.trace)
+    assert executor.userdata.as_dict() == runtime.userdata.as_dict()
+    assert sorted(executor.path_trace) == sorted(runtime.path_trace)
+    assert by_thread(executor.path_trace, case, lambda p: p) == by_thread(runtime.path_trace, case, lambda p: p)
+    ours, theirs = plain(runtime_events), plain(executor_events)
+    key = lambda e: json.dumps(e, sort_keys=True, default=str)  # noqa: E731
+    assert sorted(map(key, theirs)) == sorted(map(key, ours))
+    path = lambda e: e.get("path")  # noqa: E731
+    assert by_thread(theirs, case, path) == by_thread(ours, case, path)
+    return runtime, runtime_events
+
+
+# -- what the run must agree with: the model the spec was drawn from -----------------------------------
+
+
+def machine_at(case: Case, path: tuple):
+    """The model machine whose states are addressed as ``path + (name,)``; None if ``path`` is a concurrence."""
+    machine = case.root
+    rest = path
+    while rest:
+        body = machine.states[rest[0]].body
+        if hasattr(body, "order"):  # a concurrence: the next name is a branch
+            if len(rest) == 1:
+                return None
+            machine, rest = body.branches[rest[1]].machine, rest[2:]
+        else:
+            machine, rest = body.machine, rest[1:]
+    return machine
+
+
+def check_paths(case: Case, path_trace) -> None:
+    """Each entered path is a state (or branch) of its level; within one machine, each next state
+    is a declared transition target of the previous one, or its initial state (a new entry)."""
+    last: dict[tuple, str] = {}
+    for path in path_trace:
+        level, name = tuple(path[:-1]), path[-1]
+        machine = machine_at(case, level)
+        if machine is None:
+            assert name in case.concurrences[level].branches
+            continue
+        assert name in machine.states, path
+        initial = next(iter(machine.states))
+        previous = last.get(level)
+        if previous is None:
+            assert name == initial, path
+        else:
+            assert name == initial or name in machine.states[previous].transitions.values(), (previous, path)
+        last[level] = name
+
+
+def check_transitions(case: Case, events) -> None:
+    """Every ``transition`` event with a target follows the declared transition of its state."""
+    for event in events:
+        if event["event"] != "transition" or event.get("target") is None or "path" not in event:
+            continue
+        machine = machine_at(case, tuple(event["path"][:-1]))
+        assert machine is not None
+        assert machine.states[event["state"]].transitions[event["outcome"]] == event["target"]
+
+
+def check_arguments(case: Case, spec, module) -> None:
+    """Each leaf's bound arguments are what the parameters say, in the runtime and the executor."""
+    plan = TreeTable(spec).plan
+    assert sorted(plan) == sorted(case.key(path) for path in case.leaves)
+    for path, leaf in case.leaves.items():
+        assert plan[case.key(path)][2] == leaf["arguments"], path
+        assert module.PLAN[case.key(path)][2] == leaf["arguments"], path
+
+
+def differential(case: Case, folder) -> str:
+    spec = valid_spec(case.text)
+    assert not isinstance(spec, list), (spec, case.text)
+    module = executor_of(case.text, spec, folder)
+    check_arguments(case, spec, module)
+    runtime, events = run_both(case, spec, module)
+    if runtime is None:
+        return "known bug"
+    check_paths(case, runtime.path_trace)
+    check_transitions(case, events)
+    return runtime.result
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=list(HealthCheck))
+@given(composed_cases())
+def test_random_composed_machines_run_the_same(tmp_path_factory, case):
+    STATS["drawn"] += 1
+    differential(case, tmp_path_factory.mktemp("executors", numbered=True))
+
+
+# -- plain regression examples ---------------------------------------------------------------------
+
+REENTERED = """
+sm_id = "again"
+states = ["BOTH", "COUNT"]
+outcomes = ["DONE"]
+
+[state_descriptions.BOTH]
+initial_state = true
+transitions = { fast_won = "COUNT", neither = "COUNT" }
+
+[state_descriptions.BOTH.concurrence]
+preempt = "on_decision"
+default_outcome = "neither"
+outcome_map = { fast_won = { FAST = "ok" } }
+
+[state_descriptions.BOTH.concurrence.branches.FAST]
+state_module_name = "fakes"
+state_class_name = "Fast"
+
+[state_descriptions.BOTH.concurrence.branches.SLOW]
+state_module_name = "fakes"
+state_class_name = "Slow"
+
+[state_descriptions.COUNT]
+state_module_name = "fakes"
+state_class_name = "Count"
+transitions = { again = "BOTH", stop = "DONE" }
+"""
+
+
+class Slow:
+    """Runs until preempted; counts its entries."""
+
+    def __init__(self) -> None:
+        self.entered = threading.Event()
+        self.stop = threading.Event()
+        self.calls = 0
+
+    def execute(self, userdata):
+        self.calls += 1
+        self.entered.set()
+        self.stop.wait(5)
+        self.stop.clear()
+        return "late"
+
+    def request_preempt(self) -> None:
+        self.stop.set()
+
+
+class Fast:
+    """Returns once the slow branch is running (or after a deadline, so a bug does not hang)."""
+
+    def __init__(self, slow: Slow) -> None:
+        self.slow = slow
+
+    def execute(self, userdata):
+        self.slow.entered.wait(2)
+        self.slow.entered.clear()
+        return "ok"
+
+
+class Count:
+    def __init__(self, outcomes) -> None:
+        self.outcomes = list(outcomes)
+
+    def execute(self, userdata):
+        return self.outcomes.pop(0)
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "a branch preempted on one entry of a concurrence stays preempted: BranchControl.local is set by "
+    "BranchRunner.preempt and never cleared, and the runners are reused on re-entry (smdl/runtime/concurrent.py)"))
+@pytest.mark.parametrize("engine", ["runtime", "executor"])
+def test_reentered_concurrence_runs_its_preempted_branch(engine, tmp_path):
+    """Found by the random test: BOTH decides on FAST and preempts SLOW; entered again, SLOW must run again."""
+    spec = validate_text(REENTERED, "again.toml").spec
+    slow = Slow()
+    states = {"BOTH/FAST": Fast(slow), "BOTH/SLOW": slow, "COUNT": Count(["again", "stop"])}
+    events: list[dict] = []
+    if engine == "runtime":
+        result = Machine(spec, states=states).run(on_event=events.append)
+    else:
+        result = build_executor(spec, tmp_path).execute(on_event=events.append, states=states)
+    decided = [e for e in events if e["event"] == "concurrence_decided"]
+    assert [e["branch_outcomes"] for e in decided] == [{"FAST": "ok", "SLOW": "late"}] * 2
+    assert slow.calls == 2 and result.result == "FINISHED"
