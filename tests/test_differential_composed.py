@@ -171,7 +171,7 @@ def differential(case: Case, folder) -> str:
     return runtime.result
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=list(HealthCheck))
+@settings(max_examples=250, deadline=None, suppress_health_check=list(HealthCheck))
 @given(composed_cases())
 def test_random_composed_machines_run_the_same(tmp_path_factory, case):
     STATS["drawn"] += 1
@@ -265,3 +265,41 @@ def test_reentered_concurrence_runs_its_preempted_branch(engine, tmp_path):
     decided = [e for e in events if e["event"] == "concurrence_decided"]
     assert [e["branch_outcomes"] for e in decided] == [{"FAST": "ok", "SLOW": "late"}] * 2
     assert slow.calls == 2 and result.result == "FINISHED"
+
+
+SLASHED = """
+sm_id = "slashed"
+states = ["A", "A/B"]
+outcomes = ["DONE"]
+
+[state_descriptions.A]
+initial_state = true
+transitions = { OUT = "A/B" }
+
+[state_descriptions.A.machine]
+states = ["B"]
+outcomes = ["OUT"]
+
+[state_descriptions.A.machine.state_descriptions.B]
+state_module_name = "fakes"
+state_class_name = "Inner"
+initial_state = true
+transitions = { go = "OUT" }
+
+[state_descriptions."A/B"]
+state_module_name = "fakes"
+state_class_name = "Outer"
+transitions = { go = "DONE" }
+"""
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "state names may contain `/`, so the path texts of two leaves can be equal (`A` > `B` and `A/B`): "
+    "TreeTable.plan keeps one of them, unnoticed by validation (smdl/runtime/tree.py path_key)"))
+def test_two_leaves_never_share_a_path_text():
+    """Probed while choosing the strategy's names (which leave `/` out): either the spec is refused,
+    or both leaves keep their own plan entry."""
+    result = validate_text(SLASHED, "slashed.toml")
+    if result.errors == 0:
+        plan = TreeTable(result.spec).plan
+        assert sorted(entry[1] for entry in plan.values()) == ["Inner", "Outer"]
