@@ -153,9 +153,10 @@ def check_arguments(case: Case, spec, module) -> None:
     """Each leaf's bound arguments are what the parameters say, in the runtime and the executor."""
     plan = TreeTable(spec).plan
     assert sorted(plan) == sorted(case.key(path) for path in case.leaves)
+    bound = module.TABLE.plan  # PLAN itself holds placeholders where the root's parameters go
     for path, leaf in case.leaves.items():
         assert plan[case.key(path)][2] == leaf["arguments"], path
-        assert module.PLAN[case.key(path)][2] == leaf["arguments"], path
+        assert bound[case.key(path)][2] == leaf["arguments"], path
 
 
 def differential(case: Case, folder) -> str:
@@ -248,9 +249,6 @@ class Count:
         return self.outcomes.pop(0)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "a branch preempted on one entry of a concurrence stays preempted: BranchControl.local is set by "
-    "BranchRunner.preempt and never cleared, and the runners are reused on re-entry (smdl/runtime/concurrent.py)"))
 @pytest.mark.parametrize("engine", ["runtime", "executor"])
 def test_reentered_concurrence_runs_its_preempted_branch(engine, tmp_path):
     """Found by the random test: BOTH decides on FAST and preempts SLOW; entered again, SLOW must run again."""
@@ -293,13 +291,11 @@ transitions = { go = "DONE" }
 """
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "state names may contain `/`, so the path texts of two leaves can be equal (`A` > `B` and `A/B`): "
-    "TreeTable.plan keeps one of them, unnoticed by validation (smdl/runtime/tree.py path_key)"))
 def test_two_leaves_never_share_a_path_text():
     """Probed while choosing the strategy's names (which leave `/` out): either the spec is refused,
     or both leaves keep their own plan entry."""
     result = validate_text(SLASHED, "slashed.toml")
+    assert [d.code for d in result.diagnostics] == ["SM128"]  # refused: `/` separates path names
     if result.errors == 0:
         plan = TreeTable(result.spec).plan
         assert sorted(entry[1] for entry in plan.values()) == ["Inner", "Outer"]

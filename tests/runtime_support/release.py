@@ -29,7 +29,7 @@ FAILED = object()  # a branch that ended in ERROR (or PREEMPTED)
 # The engines' known bug (tests/test_differential_composed.py::test_reentered_concurrence_runs_its_preempted_branch):
 # a concurrence entered again after it preempted a branch skips that branch. While it stands, a run
 # that re-enters such a concurrence stops at once and is not compared; set False once it is fixed.
-KNOWN_REENTRY_BUG = True
+KNOWN_REENTRY_BUG = False
 
 
 class Entry:
