@@ -90,6 +90,6 @@ def findings(tmp_path, files):
 def test_sm128(tmp_path, files, expected):
     found, codes = findings(tmp_path, files)
     assert [(f, line, col) for f, line, col, _ in found] == [(f, line, col) for f, line, col, _ in expected]
-    for (_, _, _, message), (_, _, _, part) in zip(found, expected):
+    for (_, _, _, message), (_, _, _, part) in zip(found, expected, strict=True):
         assert part in message and "separates the names of a path" in message
     assert set(codes) <= {"SM128"}, codes  # nothing else wrong in these specs, and no cascade

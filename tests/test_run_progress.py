@@ -15,8 +15,8 @@ from runtime_support.trees import tree_states
 import smdl.runtime.terminal as terminal
 from smdl.cli.common import load_valid_spec
 from smdl.runtime import Machine
-from smdl.runtime.progress import ActiveStates, fit, shorten
-from smdl.runtime.terminal import Progress
+from smdl.runtime.progress import ActiveStates
+from smdl.runtime.terminal import Progress, fit, shorten
 from smdl.runtime.tree import TreeTable
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -42,7 +42,7 @@ def slash_in_composed_name(spec, facts):
     for state_name in spec.descriptions:
         if "/" in state_name:
             yield _finding(state_name, ("state_descriptions", state_name), "State")
-    for key, state, is_branch in composites(spec):
+    for key, _state, is_branch in composites(spec):
         if is_branch and "/" in key[-1]:
             yield _finding(key[-1], key, "Branch")
 

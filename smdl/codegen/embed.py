@@ -28,7 +28,6 @@ RUNTIME: tuple[tuple[str, tuple[str, ...] | None], ...] = (
     ("smdl.runtime.prepare", None),
     ("smdl.runtime.events", None),
     ("smdl.runtime.loop", None),
-    ("smdl.runtime.progress", None),
     ("smdl.runtime.terminal", None),
     ("smdl.runtime.driver", None),
 )

@@ -15,6 +15,7 @@ from smdl.runtime.tree import TreeTable, path_key
 
 # The modules a composite executor embeds after the flat runtime's (see smdl.codegen.embed).
 COMPOSITE = (
+    "smdl.runtime.progress",
     "smdl.runtime.tree",
     "smdl.runtime.nested",
     "smdl.runtime.concurrent",

@@ -1,4 +1,4 @@
-"""What the progress line says: the states running now, at every depth, and fitting it to a width.
+"""What the progress line says: the states running now, at every depth, for a composed run.
 
 A composed run's events say when a composite is entered and left (``state_entered`` /
 ``state_exited``) and when a state returns (``transition``), each with its ``path``; a
@@ -9,15 +9,13 @@ a composed executor, which emit the same events over the same table, show the sa
 ``MOVE_WHILE_SCANNING{MOVE, SCAN/DETECT}`` for two branches running (the machine branch
 SCAN in its state DETECT), ``PICK/GRASP`` inside a nested machine.
 
-Standard library only: generated executors embed this module.
+Standard library only: composed executors embed this module (flat ones do not need it;
+the terminal asks the table for it, see :meth:`smdl.runtime.tree.TreeTable.active_states`).
 """
 
 from typing import Any
 
 Steps = tuple[str, ...]  # a state path (named so as not to clash with `Path` of smdl.runtime.tree when embedded)
-ELLIPSIS = "…"
-SEPARATORS = "/{ "
-MIN_ROOM = 8  # fewer columns than this for the states: the tail goes, then the line is cut
 
 
 class ActiveStates:
@@ -88,30 +86,3 @@ class ActiveStates:
         if path in self.branches:
             return f"{path[-1]}{{{', '.join(self._show(child) for child in inner)}}}"
         return f"{path[-1]}/{'/'.join(self._show(child) for child in inner)}"
-
-
-def fit(where: str, tail: str, width: int | None) -> str:
-    """The progress line ``> WHERE`` + ``tail``, in fewer than ``width`` columns (the last one
-    is left free, so the terminal never wraps). Too long, ``where`` keeps its end, where the
-    running leaves are, cut at a path boundary; on a terminal too narrow for that the tail
-    (time and count) goes first, and at the very last the line is cut."""
-    line = f"> {where}{tail}"
-    if width is None or len(line) < width:
-        return line
-    room = width - 1 - len("> ")
-    if room - len(tail) >= MIN_ROOM:
-        return f"> {shorten(where, room - len(tail))}{tail}"
-    if room >= MIN_ROOM:
-        return f"> {shorten(where, room)}"
-    return line[: max(width - 1, 0)]
-
-
-def shorten(where: str, room: int) -> str:
-    """``where`` in at most ``room`` characters: ``…`` and its end, from a ``/``, ``{`` or space on."""
-    if len(where) <= room:
-        return where
-    kept = where[len(where) - (room - len(ELLIPSIS)):]
-    for index, char in enumerate(kept[: len(kept) // 2]):  # a boundary near the start: keep most of it
-        if char in SEPARATORS:
-            return ELLIPSIS + (kept[index:] if char == "{" else kept[index + 1:])
-    return ELLIPSIS + kept

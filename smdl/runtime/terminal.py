@@ -11,14 +11,17 @@ import time
 from typing import Any
 
 from smdl.runtime.events import Event
-from smdl.runtime.progress import ActiveStates, fit
 from smdl.runtime.table import Preemption
+
+ELLIPSIS = "…"  # the progress line, cut to the terminal's width
+SEPARATORS = "/{ "
+MIN_ROOM = 8  # fewer columns than this for the states: the tail goes, then the line is cut
 
 
 class Progress:
     """Live progress on a terminal: current state, time in it, transitions so far.
 
-    For a composed machine (a table with a ``root``) the current state is every active
+    For a composed machine (a table with ``active_states``) the current state is every active
     path (:class:`~smdl.runtime.progress.ActiveStates`), the time is since that line last
     changed and the transitions are counted at every depth. The line never takes the
     terminal's last column (``width`` fixes the width, else it is asked at each draw).
@@ -31,7 +34,7 @@ class Progress:
         self.state: str | None = None
         self.since = time.monotonic()
         self.transitions = 0
-        self.tree = ActiveStates(table) if getattr(table, "root", None) is not None else None
+        self.tree = table.active_states() if hasattr(table, "active_states") else None
         self.done = threading.Event()
         self.lock = threading.Lock()
         self.thread = threading.Thread(target=self._tick, name="smdl-progress", daemon=True)
@@ -120,3 +123,31 @@ def is_terminal(stream: Any) -> bool:
         return bool(stream.isatty()) and os.environ.get("TERM") != "dumb"
     except (AttributeError, ValueError):
         return False
+
+
+
+def fit(where: str, tail: str, width: int | None) -> str:
+    """The progress line ``> WHERE`` + ``tail``, in fewer than ``width`` columns (the last one
+    is left free, so the terminal never wraps). Too long, ``where`` keeps its end, where the
+    running leaves are, cut at a path boundary; on a terminal too narrow for that the tail
+    (time and count) goes first, and at the very last the line is cut."""
+    line = f"> {where}{tail}"
+    if width is None or len(line) < width:
+        return line
+    room = width - 1 - len("> ")
+    if room - len(tail) >= MIN_ROOM:
+        return f"> {shorten(where, room - len(tail))}{tail}"
+    if room >= MIN_ROOM:
+        return f"> {shorten(where, room)}"
+    return line[: max(width - 1, 0)]
+
+
+def shorten(where: str, room: int) -> str:
+    """``where`` in at most ``room`` characters: ``…`` and its end, from a ``/``, ``{`` or space on."""
+    if len(where) <= room:
+        return where
+    kept = where[len(where) - (room - len(ELLIPSIS)):]
+    for index, char in enumerate(kept[: len(kept) // 2]):  # a boundary near the start: keep most of it
+        if char in SEPARATORS:
+            return ELLIPSIS + (kept[index:] if char == "{" else kept[index + 1:])
+    return ELLIPSIS + kept

@@ -10,6 +10,7 @@ unchanged. Not embedded in generated executors (see ``smdl/codegen/embed.py``).
 from collections.abc import Mapping
 from typing import Any
 
+from smdl.runtime.progress import ActiveStates
 from smdl.runtime.table import Table
 
 LEAF, MACHINE, CONCURRENCE = "leaf", "machine", "concurrence"
@@ -119,6 +120,10 @@ class TreeTable:
         for key, value in path_keys(overrides).items():
             merged.setdefault(key, {}).update(value)
         return TreeTable(self.spec, merged)
+
+    def active_states(self) -> ActiveStates:
+        """What the progress line of a composed run follows (flat runs need none of it)."""
+        return ActiveStates(self)
 
     def structure(self) -> list[dict[str, str]]:
         return self.root.table.structure()

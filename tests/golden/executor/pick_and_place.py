@@ -1197,119 +1197,18 @@ def run_machine(
     return end(ending)
 
 
-# -- smdl.runtime.progress -----------------------------------------------------------------------
+# -- smdl.runtime.terminal -----------------------------------------------------------------------
 
 
-Steps = tuple[str, ...]  # a state path (named so as not to clash with `Path` of smdl.runtime.tree when embedded)
-ELLIPSIS = "…"
+ELLIPSIS = "…"  # the progress line, cut to the terminal's width
 SEPARATORS = "/{ "
 MIN_ROOM = 8  # fewer columns than this for the states: the tail goes, then the line is cut
-
-
-class ActiveStates:
-    """The active states of a composed run, fed its events in the order they were written."""
-
-    def __init__(self, table: Any) -> None:
-        self.initials: dict[Steps, str] = {}
-        self.states: dict[Steps, dict[str, int]] = {}
-        self.branches: dict[Steps, tuple[str, ...]] = {}
-        for node in table.root.walk():
-            path = tuple(node.path)
-            self.initials[path] = node.table.initial
-            self.states[path] = {name: index for index, name in enumerate(node.table.transitions)}
-            for concurrence in node.concurrences.values():
-                self.branches[tuple(concurrence.path)] = tuple(concurrence.branches)
-        self.active: set[Steps] = set()
-        self.reached: str | None = None  # the root's outcome, once the root machine has ended
-
-    def update(self, event: dict) -> None:
-        """Take one event into account; events without a path (``feedback`` of the root) change nothing."""
-        kind = event.get("event")
-        if kind == "started":
-            self.active = {(event["initial"],)}
-            return
-        path = event.get("path")
-        if not path:
-            return
-        where = tuple(path)
-        if kind == "state_entered":
-            self.active.add(where)
-            if event.get("kind") == "concurrence":
-                self.active.update((*where, branch) for branch in self.branches.get(where, ()))
-            elif where in self.initials:
-                self.active.add((*where, self.initials[where]))
-        elif kind == "state_exited":
-            self._leave(where)
-        elif kind == "transition":
-            self._leave(where)
-            target = event.get("target")
-            machine = where[:-1]
-            if target is not None and target in self.states.get(machine, ()):
-                self.active.add((*machine, target))
-            elif target is not None and not machine:
-                self.reached = target
-
-    def _leave(self, where: Steps) -> None:
-        size = len(where)
-        self.active = {path for path in self.active if path[:size] != where}
-
-    def text(self) -> str:
-        """The active states as one line: ``A/B`` inside a machine, ``C{X, Y/Z}`` for a concurrence's branches."""
-        shown = ", ".join(self._show(path) for path in self._children(()))
-        return shown or (self.reached or "")
-
-    def _children(self, parent: Steps) -> list[Steps]:
-        size = len(parent) + 1
-        found = [path for path in self.active if len(path) == size and path[:-1] == parent]
-        order = self.branches.get(parent)
-        if order is not None:
-            return sorted(found, key=lambda path: order.index(path[-1]) if path[-1] in order else len(order))
-        rank = self.states.get(parent, {})
-        return sorted(found, key=lambda path: (rank.get(path[-1], len(rank)), path[-1]))
-
-    def _show(self, path: Steps) -> str:
-        inner = self._children(path)
-        if not inner:
-            return path[-1]
-        if path in self.branches:
-            return f"{path[-1]}{{{', '.join(self._show(child) for child in inner)}}}"
-        return f"{path[-1]}/{'/'.join(self._show(child) for child in inner)}"
-
-
-def fit(where: str, tail: str, width: int | None) -> str:
-    """The progress line ``> WHERE`` + ``tail``, in fewer than ``width`` columns (the last one
-    is left free, so the terminal never wraps). Too long, ``where`` keeps its end, where the
-    running leaves are, cut at a path boundary; on a terminal too narrow for that the tail
-    (time and count) goes first, and at the very last the line is cut."""
-    line = f"> {where}{tail}"
-    if width is None or len(line) < width:
-        return line
-    room = width - 1 - len("> ")
-    if room - len(tail) >= MIN_ROOM:
-        return f"> {shorten(where, room - len(tail))}{tail}"
-    if room >= MIN_ROOM:
-        return f"> {shorten(where, room)}"
-    return line[: max(width - 1, 0)]
-
-
-def shorten(where: str, room: int) -> str:
-    """``where`` in at most ``room`` characters: ``…`` and its end, from a ``/``, ``{`` or space on."""
-    if len(where) <= room:
-        return where
-    kept = where[len(where) - (room - len(ELLIPSIS)):]
-    for index, char in enumerate(kept[: len(kept) // 2]):  # a boundary near the start: keep most of it
-        if char in SEPARATORS:
-            return ELLIPSIS + (kept[index:] if char == "{" else kept[index + 1:])
-    return ELLIPSIS + kept
-
-
-# -- smdl.runtime.terminal -----------------------------------------------------------------------
 
 
 class Progress:
     """Live progress on a terminal: current state, time in it, transitions so far.
 
-    For a composed machine (a table with a ``root``) the current state is every active
+    For a composed machine (a table with ``active_states``) the current state is every active
     path (:class:`~smdl.runtime.progress.ActiveStates`), the time is since that line last
     changed and the transitions are counted at every depth. The line never takes the
     terminal's last column (``width`` fixes the width, else it is asked at each draw).
@@ -1322,7 +1221,7 @@ class Progress:
         self.state: str | None = None
         self.since = time.monotonic()
         self.transitions = 0
-        self.tree = ActiveStates(table) if getattr(table, "root", None) is not None else None
+        self.tree = table.active_states() if hasattr(table, "active_states") else None
         self.done = threading.Event()
         self.lock = threading.Lock()
         self.thread = threading.Thread(target=self._tick, name="smdl-progress", daemon=True)
@@ -1411,6 +1310,33 @@ def is_terminal(stream: Any) -> bool:
         return bool(stream.isatty()) and os.environ.get("TERM") != "dumb"
     except (AttributeError, ValueError):
         return False
+
+
+def fit(where: str, tail: str, width: int | None) -> str:
+    """The progress line ``> WHERE`` + ``tail``, in fewer than ``width`` columns (the last one
+    is left free, so the terminal never wraps). Too long, ``where`` keeps its end, where the
+    running leaves are, cut at a path boundary; on a terminal too narrow for that the tail
+    (time and count) goes first, and at the very last the line is cut."""
+    line = f"> {where}{tail}"
+    if width is None or len(line) < width:
+        return line
+    room = width - 1 - len("> ")
+    if room - len(tail) >= MIN_ROOM:
+        return f"> {shorten(where, room - len(tail))}{tail}"
+    if room >= MIN_ROOM:
+        return f"> {shorten(where, room)}"
+    return line[: max(width - 1, 0)]
+
+
+def shorten(where: str, room: int) -> str:
+    """``where`` in at most ``room`` characters: ``…`` and its end, from a ``/``, ``{`` or space on."""
+    if len(where) <= room:
+        return where
+    kept = where[len(where) - (room - len(ELLIPSIS)):]
+    for index, char in enumerate(kept[: len(kept) // 2]):  # a boundary near the start: keep most of it
+        if char in SEPARATORS:
+            return ELLIPSIS + (kept[index:] if char == "{" else kept[index + 1:])
+    return ELLIPSIS + kept
 
 
 # -- smdl.runtime.driver -------------------------------------------------------------------------
