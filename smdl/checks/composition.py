@@ -8,9 +8,11 @@ spec has no composite state and no parameters, so these checks end at once.
 
 from __future__ import annotations
 
-from smdl.diagnostics import KEY, STATE, TABLE, TRANSITION, VALUE, WARNING, did_you_mean, name
+from smdl.compose.tree import reference
+from smdl.diagnostics import KEY, STATE, TABLE, TRANSITION, VALUE, WARNING, did_you_mean, format_key, name
 from smdl.model import DESCRIPTIONS, LEAF, MACHINE
 from smdl.rules import check
+from smdl.schema import WRONG_TYPE
 
 
 def composites(spec):
@@ -162,6 +164,8 @@ def not_a_parameter(spec, facts):
         if state.kind != MACHINE or state.machine is None or not _single(state):
             continue
         declared = state.machine.parameters or {}
+        if spec.parameters is not None and reference(state.arguments) is not None:
+            continue  # a whole-table reference: SM004 is the root cause
         for argument in state.arguments:
             if argument not in declared:
                 what = "Branch" if is_branch else "State"
@@ -185,14 +189,26 @@ def parameter_references(spec):
 _REFERENCES: dict = {}
 
 
-def _parameter_references(spec):
-    roots = [(("arguments",), spec.arguments)]
-    for state_name, state in spec.descriptions.items():
-        if state.arguments:
-            roots.append((("state_descriptions", state_name, "arguments"), state.arguments))
+def argument_tables(spec):
+    """``(key path, table)`` of every arguments table of the machine: global, states', branches'."""
+    tables = [(("arguments",), spec.arguments)]
+    tables.extend((("state_descriptions", n, "arguments"), s.arguments) for n, s in spec.descriptions.items() if s.arguments)
     if spec.is_composite:
-        roots.extend((key + ("arguments",), s.arguments) for key, s, is_branch in composites(spec) if is_branch)
-    for key, table in roots:
+        tables.extend((key + ("arguments",), s.arguments) for key, s, is_branch in composites(spec) if is_branch and s.arguments)
+    return tables
+
+
+def whole_table_references(spec):
+    """``(key path of the `param` value, name)`` of each arguments table written whole as ``{ param = "N" }``."""
+    if spec.parameters is None:
+        return []
+    return [(key + ("param",), reference(table)) for key, table in argument_tables(spec) if reference(table) is not None]
+
+
+def _parameter_references(spec):
+    for key, table in argument_tables(spec):
+        if reference(table) is not None:
+            continue  # not an argument value (R4): SM004, not substituted
         for name_, value in table.items():
             if isinstance(value, (dict, list)):
                 yield from _in_value(key + (name_,), value)
@@ -203,7 +219,7 @@ def _in_value(key, value):
     while stack:
         key, value = stack.pop()
         if isinstance(value, dict):
-            if len(value) == 1 and isinstance(value.get("param"), str):
+            if reference(value) is not None:
                 yield key + ("param",), value["param"]
                 continue
             stack.extend(reversed([(key + (k,), v) for k, v in value.items() if isinstance(v, (dict, list))]))
@@ -233,6 +249,13 @@ def undeclared_parameter(spec, facts):
     """
     if spec.parameters is None:
         return
+    for key, parameter in whole_table_references(spec):
+        where = format_key(key[:-1])
+        message = (
+            f"`{where}` is written whole as `{{ param = \"{parameter}\" }}`; a parameter replaces an argument's value, "
+            f"not the whole table: write `{{ NAME = {{ param = \"{parameter}\" }} }}` for each argument"
+        )
+        yield WRONG_TYPE(message, key, VALUE)
     for key, parameter in parameter_references(spec):
         if parameter not in spec.parameters:
             hint = did_you_mean(parameter, list(spec.parameters), "parameter")
@@ -258,6 +281,7 @@ def unused_parameter(spec, facts):
     if not spec.parameters:
         return
     used = {parameter for _, parameter in parameter_references(spec)}
+    used.update(parameter for _, parameter in whole_table_references(spec))  # their SM004 is the root cause
     for parameter in spec.parameters:
         if parameter not in used:
             message = f"Parameter {name(parameter)} is never referenced by a `{{ param = \"{parameter}\" }}` in this machine"

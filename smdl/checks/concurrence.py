@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from smdl.checks.composition import composites
 from smdl.diagnostics import KEY, STATE, TABLE, VALUE, WARNING, did_you_mean, name
-from smdl.model import DESCRIPTIONS, MACHINE
+from smdl.model import CONCURRENCE, DESCRIPTIONS, MACHINE
 from smdl.rules import check
 
 
@@ -80,23 +80,35 @@ def bad_entry(spec, facts):
                     yield bad_entry.rule(message, where + (branch,), VALUE, subject=(STATE, key[1]))
 
 
+def branch_outcomes(branch):
+    """The outcomes a machine or concurrence branch declares, or None (a leaf's, or unknown)."""
+    if branch is None or len(branch.bodies) > 1:
+        return None
+    if branch.kind == MACHINE:
+        return None if branch.machine is None else branch.machine.outcomes
+    if branch.kind == CONCURRENCE and branch.concurrence.default_outcome:
+        return branch.concurrence.outcomes
+    return None
+
+
 def _undeclared(entry, branches):
-    """``(branch, index or None, outcome, declared)`` for outcomes a machine branch does not declare."""
+    """``(branch, index, outcome, declared)`` for outcomes a machine or concurrence branch does not declare."""
     for branch, outcomes in entry.items():
-        body = branches.get(branch)
-        if body is None or body.kind != MACHINE or body.machine is None:
+        declared = branch_outcomes(branches.get(branch))
+        if declared is None:
             continue
-        declared = body.machine.outcomes
         for index, outcome in enumerate(outcomes):
             if outcome not in declared:
                 yield branch, index, outcome, declared
 
 
-@check("SM126", "unknown-branch-outcome", summary="An `outcome_map` entry asks a machine branch for an outcome it does not declare", needs=(DESCRIPTIONS,))
+@check("SM126", "unknown-branch-outcome", summary="An `outcome_map` entry asks a machine or concurrence branch for an outcome it does not declare", needs=(DESCRIPTIONS,))
 def unknown_branch_outcome(spec, facts):
     """
     A branch that runs a machine can only end with one of that machine's `outcomes`,
-    so an entry asking it for another name can never be satisfied.
+    and a branch that is itself a concurrence only with one of its outcomes (its
+    `outcome_map` keys and `default_outcome`), so an entry asking it for another name
+    can never be satisfied.
 
     Bad:
         [state_descriptions.MOVE_WHILE_SCANNING.concurrence.outcome_map]
@@ -115,10 +127,11 @@ def unknown_branch_outcome(spec, facts):
                 where = key + ("outcome_map", outcome, branch)
                 if (outcome, branch) not in state.concurrence.singles:
                     where += (index,)
-                machine = state.concurrence.branches[branch].machine
+                body = state.concurrence.branches[branch]
+                what = f"its machine {name(body.machine.sm_id)}" if body.kind == MACHINE else "its concurrence"
                 message = (
                     f"Entry {name(outcome)} asks branch {name(branch)} for {name(wanted)}, which is not an outcome of "
-                    f"its machine {name(machine.sm_id)}{did_you_mean(wanted, list(declared), 'outcome')}"
+                    f"{what}{did_you_mean(wanted, list(declared), 'outcome')}"
                 )
                 yield unknown_branch_outcome.rule(message, where, VALUE, subject=(STATE, key[1]))
 

@@ -149,13 +149,16 @@ def satisfiable(entry, branches) -> bool:
 
     A malformed entry (SM125, SM126) counts as satisfiable: its finding is the root cause.
     """
+    from smdl.checks.concurrence import branch_outcomes
+
     if not entry:
         return True
     for branch_name, outcomes in entry.items():
         branch = branches.get(branch_name)
         if branch is None or not outcomes:
             return True
-        if branch.kind == MACHINE and branch.machine is not None and not set(outcomes) <= set(branch.machine.outcomes):
+        declared = branch_outcomes(branch)
+        if declared is not None and not set(outcomes) <= set(declared):
             return True
     for branch_name, outcomes in entry.items():
         possible = branches[branch_name].possible
