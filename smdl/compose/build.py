@@ -81,6 +81,8 @@ def _incomplete(raw, parent_document) -> list:
             continue
         before = inherited.get(state)
         kinds = model.body_kinds(table)
+        if len(kinds) > 1:
+            continue  # several bodies: SM118 is the root cause
         whole = not isinstance(before, dict) or table.get("replace") is True
         changed = isinstance(before, dict) and kinds and not set(kinds) & set(model.body_kinds(before))
         if not (whole or changed):

@@ -61,8 +61,8 @@ def own_key(body, key, value=None):
             return (key[0], own.index(value)) + key[2:]
         return None
     written = body.resolution.from_child
-    if key in written:
-        return key
+    if key in written or (len(key) > 2 and (_exists(body.raw, key) or _exists(body.raw, key[:-1]))):
+        return key  # the body wrote this value itself (deep inside a state it writes or replaces)
     if len(key) > 2 and key[:-1] in written and not _exists(body.resolution.document, key):
         return key  # a key missing from a table the body wrote (SM003)
     return key if len(key) == 1 and key[0] in ("states", "outcomes") and key in body.resolution.from_child else None
@@ -71,9 +71,12 @@ def own_key(body, key, value=None):
 def _exists(document, key) -> bool:
     value = document
     for part in key:
-        if not isinstance(value, dict) or part not in value:
+        if isinstance(value, dict) and part in value:
+            value = value[part]
+        elif isinstance(value, list) and isinstance(part, int) and 0 <= part < len(value):
+            value = value[part]
+        else:
             return False
-        value = value[part]
     return True
 
 
