@@ -137,10 +137,13 @@ CASES = {
     "SM123 used by a machine branch": (
         conc_x().replace('machine = "sub2.toml"\n', 'machine = "sub2.toml"\narguments = { speed = { param = "speed" } }\n'), "speed = 1", [],
     ),
-    "whole arguments of a leaf": (LEAF_X + 'arguments = { param = "speed" }\n', "speed = { v = 1 }", [("SM004", 'arguments = { param', '"speed"')]),
-    "whole arguments of a machine state": (machine_x(extra='arguments = { param = "speed" }\n'), "speed = { speed = 1 }", [("SM004", 'arguments = { param', '"speed"')]),
-    "whole arguments of a branch": (conc_x(leaf_arguments='arguments = { param = "speed" }'), "speed = { v = 1 }", [("SM004", 'arguments = { param', '"speed"')]),
-    "whole global arguments": (LEAF_X.replace("[{p}state_descriptions.X]", '[{p}arguments]\nparam = "speed"\n[{p}state_descriptions.X]'), "speed = { v = 1 }", [("SM004", 'param = "speed"', '"speed"')]),
+    "whole arguments of a leaf": (LEAF_X + 'arguments = { param = "speed" }\n', "speed = { v = 1 }", []),
+    "whole arguments of a machine state": (machine_x(extra='arguments = { param = "speed" }\n'), "speed = { speed = 1 }", []),
+    "whole arguments of a branch": (conc_x(leaf_arguments='arguments = { param = "speed" }'), "speed = { v = 1 }", []),
+    "whole global arguments": (LEAF_X.replace("[{p}state_descriptions.X]", '[{p}arguments]\nparam = "speed"\n[{p}state_descriptions.X]'), "speed = { v = 1 }", []),
+    "whole arguments, default not a table": (LEAF_X + 'arguments = { param = "speed" }\n', "speed = 1", [("SM004", "speed = 1", "1")]),
+    "whole arguments, undeclared": (LEAF_X + 'arguments = { param = "sped" }\n', "speed = { v = 1 }", [("SM122", "arguments = { param", '"sped"'), ("SM123", "speed = {", "speed")]),
+    "whole arguments of a machine state, not its parameter": (machine_x(extra='arguments = { param = "speed" }\n'), "speed = { sped = 1 }", [("SM121", "speed = {", "sped")]),
     "a param table without [parameters] is an argument": (LEAF_X + 'arguments = { param = "speed" }\n', "", []),
     "SM124 no branches": (
         '[{p}state_descriptions.X]\ninitial_state = true\ntransitions = { failed = "FAIL", x = "OK" }\n[{p}state_descriptions.X.concurrence]\ndefault_outcome = "failed"\n', "",

@@ -164,15 +164,19 @@ def not_a_parameter(spec, facts):
         if state.kind != MACHINE or state.machine is None or not _single(state):
             continue
         declared = state.machine.parameters or {}
-        if spec.parameters is not None and reference(state.arguments) is not None:
-            continue  # a whole-table reference: SM004 is the root cause
-        for argument in state.arguments:
+        arguments, key_of = state.arguments, key + ("arguments",)
+        if spec.parameters is not None and reference(arguments) is not None:
+            # a whole-table reference: its keys are those of the parameter's default
+            arguments, key_of = spec.parameters.get(reference(arguments)), ("parameters", reference(arguments))
+            if not isinstance(arguments, dict):
+                continue  # SM122 or SM004
+        for argument in arguments:
             if argument not in declared:
                 what = "Branch" if is_branch else "State"
                 has = f"its parameters are {', '.join(name(p) for p in declared)}" if declared else "it declares no `[parameters]`"
                 hint = did_you_mean(argument, list(declared), "parameter")
                 message = f"Argument {name(argument)} of {what.lower()} {name(state.name)} is not a parameter of machine {name(state.machine.sm_id)}{hint or '; ' + has}"
-                yield not_a_parameter.rule(message, key + ("arguments", argument), KEY, subject=(STATE, key[1]))
+                yield not_a_parameter.rule(message, key_of + (argument,), KEY, subject=(STATE, key[1]))
 
 
 def parameter_references(spec):
@@ -198,6 +202,10 @@ def argument_tables(spec):
     return tables
 
 
+def _kind(value) -> str:
+    return {bool: "a boolean", str: "a string", int: "an integer", float: "a float", list: "an array"}.get(type(value), "a value")
+
+
 def whole_table_references(spec):
     """``(key path of the `param` value, name)`` of each arguments table written whole as ``{ param = "N" }``."""
     if spec.parameters is None:
@@ -208,7 +216,8 @@ def whole_table_references(spec):
 def _parameter_references(spec):
     for key, table in argument_tables(spec):
         if reference(table) is not None:
-            continue  # not an argument value (R4): SM004, not substituted
+            yield key + ("param",), reference(table)  # the whole table is replaced (its value must be a table)
+            continue
         for name_, value in table.items():
             if isinstance(value, (dict, list)):
                 yield from _in_value(key + (name_,), value)
@@ -250,12 +259,13 @@ def undeclared_parameter(spec, facts):
     if spec.parameters is None:
         return
     for key, parameter in whole_table_references(spec):
-        where = format_key(key[:-1])
-        message = (
-            f"`{where}` is written whole as `{{ param = \"{parameter}\" }}`; a parameter replaces an argument's value, "
-            f"not the whole table: write `{{ NAME = {{ param = \"{parameter}\" }} }}` for each argument"
-        )
-        yield WRONG_TYPE(message, key, VALUE)
+        default = spec.parameters.get(parameter)
+        if parameter in spec.parameters and not isinstance(default, dict):
+            message = (
+                f"Parameter {name(parameter)} is the whole `{format_key(key[:-1])}` table, so its value must be a table "
+                f"of arguments, not {_kind(default)}"
+            )
+            yield WRONG_TYPE(message, ("parameters", parameter), VALUE)
     for key, parameter in parameter_references(spec):
         if parameter not in spec.parameters:
             hint = did_you_mean(parameter, list(spec.parameters), "parameter")
@@ -281,7 +291,6 @@ def unused_parameter(spec, facts):
     if not spec.parameters:
         return
     used = {parameter for _, parameter in parameter_references(spec)}
-    used.update(parameter for _, parameter in whole_table_references(spec))  # their SM004 is the root cause
     for parameter in spec.parameters:
         if parameter not in used:
             message = f"Parameter {name(parameter)} is never referenced by a `{{ param = \"{parameter}\" }}` in this machine"

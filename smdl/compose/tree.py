@@ -57,7 +57,7 @@ def _nested(copy, state, path):
 def _copy(spec: MachineSpec, path, values) -> MachineSpec:
     bind = spec.parameters is not None
     descriptions = {n: _state(s, values, bind) for n, s in spec.descriptions.items()}
-    arguments = substitute_arguments(spec.arguments, values) if bind else spec.arguments
+    arguments = substitute(spec.arguments, values) if bind else spec.arguments
     copy = MachineSpec(spec.sm_id, spec.states, spec.outcomes, descriptions, arguments, spec.success_outcomes, spec.unsound, values if bind else spec.parameters)
     copy.path = path
     copy.source_path = spec.source_path
@@ -65,7 +65,7 @@ def _copy(spec: MachineSpec, path, values) -> MachineSpec:
 
 
 def _state(state: StateSpec, values, bind) -> StateSpec:
-    arguments = substitute_arguments(state.arguments, values) if bind else dict(state.arguments)
+    arguments = substitute(state.arguments, values) if bind else dict(state.arguments)
     copy = StateSpec(state.name, state.module, state.class_name, state.initial, state.transitions, arguments, state.sound, state.kind)
     copy.reference, copy.bodies, copy.possible = state.reference, state.bodies, state.possible
     copy.machine = state.machine  # replaced by the bound copy for machine states
@@ -86,17 +86,6 @@ def reference(value):
     if isinstance(value, dict) and len(value) == 1 and isinstance(value.get("param"), str):
         return value["param"]
     return None
-
-
-def substitute_arguments(table, values):
-    """An arguments table with its values bound (R4: argument values, not the table itself).
-
-    A whole table written ``{ param = "N" }`` is refused by the checks (SM004) and
-    left as it is here.
-    """
-    if not isinstance(table, dict) or reference(table) is not None:
-        return dict(table) if isinstance(table, dict) else table
-    return {k: substitute(v, values) for k, v in table.items()}
 
 
 def substitute(value, values):
