@@ -8,9 +8,11 @@ spec has no composite state and no parameters, so these checks end at once.
 
 from __future__ import annotations
 
-from smdl.diagnostics import KEY, STATE, TABLE, TRANSITION, VALUE, WARNING, did_you_mean, name
+from smdl.compose.tree import reference
+from smdl.diagnostics import KEY, STATE, TABLE, TRANSITION, VALUE, WARNING, did_you_mean, format_key, name
 from smdl.model import DESCRIPTIONS, LEAF, MACHINE
 from smdl.rules import check
+from smdl.schema import WRONG_TYPE
 
 
 def composites(spec):
@@ -162,13 +164,19 @@ def not_a_parameter(spec, facts):
         if state.kind != MACHINE or state.machine is None or not _single(state):
             continue
         declared = state.machine.parameters or {}
-        for argument in state.arguments:
+        arguments, key_of = state.arguments, key + ("arguments",)
+        if spec.parameters is not None and reference(arguments) is not None:
+            # a whole-table reference: its keys are those of the parameter's default
+            arguments, key_of = spec.parameters.get(reference(arguments)), ("parameters", reference(arguments))
+            if not isinstance(arguments, dict):
+                continue  # SM122 or SM004
+        for argument in arguments:
             if argument not in declared:
                 what = "Branch" if is_branch else "State"
                 has = f"its parameters are {', '.join(name(p) for p in declared)}" if declared else "it declares no `[parameters]`"
                 hint = did_you_mean(argument, list(declared), "parameter")
                 message = f"Argument {name(argument)} of {what.lower()} {name(state.name)} is not a parameter of machine {name(state.machine.sm_id)}{hint or '; ' + has}"
-                yield not_a_parameter.rule(message, key + ("arguments", argument), KEY, subject=(STATE, key[1]))
+                yield not_a_parameter.rule(message, key_of + (argument,), KEY, subject=(STATE, key[1]))
 
 
 def parameter_references(spec):
@@ -185,14 +193,31 @@ def parameter_references(spec):
 _REFERENCES: dict = {}
 
 
-def _parameter_references(spec):
-    roots = [(("arguments",), spec.arguments)]
-    for state_name, state in spec.descriptions.items():
-        if state.arguments:
-            roots.append((("state_descriptions", state_name, "arguments"), state.arguments))
+def argument_tables(spec):
+    """``(key path, table)`` of every arguments table of the machine: global, states', branches'."""
+    tables = [(("arguments",), spec.arguments)]
+    tables.extend((("state_descriptions", n, "arguments"), s.arguments) for n, s in spec.descriptions.items() if s.arguments)
     if spec.is_composite:
-        roots.extend((key + ("arguments",), s.arguments) for key, s, is_branch in composites(spec) if is_branch)
-    for key, table in roots:
+        tables.extend((key + ("arguments",), s.arguments) for key, s, is_branch in composites(spec) if is_branch and s.arguments)
+    return tables
+
+
+def _kind(value) -> str:
+    return {bool: "a boolean", str: "a string", int: "an integer", float: "a float", list: "an array"}.get(type(value), "a value")
+
+
+def whole_table_references(spec):
+    """``(key path of the `param` value, name)`` of each arguments table written whole as ``{ param = "N" }``."""
+    if spec.parameters is None:
+        return []
+    return [(key + ("param",), reference(table)) for key, table in argument_tables(spec) if reference(table) is not None]
+
+
+def _parameter_references(spec):
+    for key, table in argument_tables(spec):
+        if reference(table) is not None:
+            yield key + ("param",), reference(table)  # the whole table is replaced (its value must be a table)
+            continue
         for name_, value in table.items():
             if isinstance(value, (dict, list)):
                 yield from _in_value(key + (name_,), value)
@@ -203,7 +228,7 @@ def _in_value(key, value):
     while stack:
         key, value = stack.pop()
         if isinstance(value, dict):
-            if len(value) == 1 and isinstance(value.get("param"), str):
+            if reference(value) is not None:
                 yield key + ("param",), value["param"]
                 continue
             stack.extend(reversed([(key + (k,), v) for k, v in value.items() if isinstance(v, (dict, list))]))
@@ -233,6 +258,14 @@ def undeclared_parameter(spec, facts):
     """
     if spec.parameters is None:
         return
+    for key, parameter in whole_table_references(spec):
+        default = spec.parameters.get(parameter)
+        if parameter in spec.parameters and not isinstance(default, dict):
+            message = (
+                f"Parameter {name(parameter)} is the whole `{format_key(key[:-1])}` table, so its value must be a table "
+                f"of arguments, not {_kind(default)}"
+            )
+            yield WRONG_TYPE(message, ("parameters", parameter), VALUE)
     for key, parameter in parameter_references(spec):
         if parameter not in spec.parameters:
             hint = did_you_mean(parameter, list(spec.parameters), "parameter")

@@ -81,6 +81,8 @@ def _incomplete(raw, parent_document) -> list:
             continue
         before = inherited.get(state)
         kinds = model.body_kinds(table)
+        if len(kinds) > 1:
+            continue  # several bodies: SM118 is the root cause
         whole = not isinstance(before, dict) or table.get("replace") is True
         changed = isinstance(before, dict) and kinds and not set(kinds) & set(model.body_kinds(before))
         if not (whole or changed):
@@ -149,13 +151,16 @@ def satisfiable(entry, branches) -> bool:
 
     A malformed entry (SM125, SM126) counts as satisfiable: its finding is the root cause.
     """
+    from smdl.checks.concurrence import branch_outcomes
+
     if not entry:
         return True
     for branch_name, outcomes in entry.items():
         branch = branches.get(branch_name)
         if branch is None or not outcomes:
             return True
-        if branch.kind == MACHINE and branch.machine is not None and not set(outcomes) <= set(branch.machine.outcomes):
+        declared = branch_outcomes(branch)
+        if declared is not None and not set(outcomes) <= set(declared):
             return True
     for branch_name, outcomes in entry.items():
         possible = branches[branch_name].possible

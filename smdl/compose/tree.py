@@ -77,10 +77,21 @@ def _state(state: StateSpec, values, bind) -> StateSpec:
     return copy
 
 
+def reference(value):
+    """N when ``value`` is a parameter reference ``{ param = "N" }``, else None.
+
+    The one definition of a reference: the binding below replaces exactly these
+    (when N is bound), and the checks SM122/SM123 count exactly these.
+    """
+    if isinstance(value, dict) and len(value) == 1 and isinstance(value.get("param"), str):
+        return value["param"]
+    return None
+
+
 def substitute(value, values):
     """``value`` with every ``{ param = "N" }`` (N bound) replaced by ``values[N]``."""
     if isinstance(value, dict):
-        if len(value) == 1 and isinstance(value.get("param"), str) and value["param"] in values:
+        if reference(value) in values:
             return values[value["param"]]
         return {k: substitute(v, values) for k, v in value.items()}
     if isinstance(value, list):
