@@ -203,7 +203,9 @@ def argument_tables(spec):
 
 
 def _kind(value) -> str:
-    return {bool: "a boolean", str: "a string", int: "an integer", float: "a float", list: "an array"}.get(type(value), "a value")
+    from smdl.compose.tree import kind_of
+
+    return kind_of(value)
 
 
 def whole_table_references(spec):

@@ -117,7 +117,7 @@ def load_with_parameters(path: str, items):
     from smdl.cli.common import load_valid_spec, valid_spec
     from smdl.compose import Session
     from smdl.compose.bodies import ROOT_BODY
-    from smdl.compose.tree import instantiate
+    from smdl.compose.tree import NotATable, instantiate
     from smdl.pipeline import validate_text
 
     source, _, _ = read.read_path(path)
@@ -134,7 +134,11 @@ def load_with_parameters(path: str, items):
     if body is None or body.spec is None:
         click.echo(f"smdl: {path}: cannot bind parameters of this spec", err=True)
         sys.exit(exit_codes.USAGE)
-    return instantiate(body.spec, parse_parameters(items))
+    try:
+        return instantiate(body.spec, parse_parameters(items))
+    except NotATable as exc:
+        click.echo(f"smdl: --param {exc.parameter}: {exc}", err=True)
+        sys.exit(exit_codes.USAGE)
 
 
 def parse_parameters(items) -> dict:

@@ -29,14 +29,19 @@ class Parameterised:
 
 
 def parameterised(spec) -> Parameterised | None:
-    """The placeholder tree of ``spec``, or None when its root declares no parameters (or was not
-    bound by the composition layer, so it cannot be bound again: it is then compiled with the values it has)."""
+    """The placeholder tree of ``spec``, or None when its root declares no parameters, or was not
+    bound by the composition layer, or uses a root parameter as a whole arguments table (whose
+    keys the merge needs): it is then compiled with the values it has, and takes no ``--param``."""
     if spec.parameters is None or getattr(spec, "unbound", None) is None:
         return None
-    from smdl.compose.tree import instantiate
+    from smdl.compose.tree import NotATable, instantiate
 
     placeholders = {name: RootParameter(name) for name in spec.parameters}
-    return Parameterised(instantiate(spec.unbound, placeholders), dict(spec.parameters))
+    try:
+        tree = instantiate(spec.unbound, placeholders)
+    except NotATable:  # a root parameter is a whole arguments table: its keys are needed to merge
+        return None
+    return Parameterised(tree, dict(spec.parameters))
 
 
 def check_only_values_differ(bound: dict, marked: dict, defaults: dict) -> None:

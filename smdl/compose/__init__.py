@@ -127,7 +127,9 @@ def _used_at(diagnostic, loaded, run):
 def _tree(loaded):
     from smdl.compose.bodies import ROOT_BODY
     from smdl.compose.references import UNRESOLVED
-    from smdl.compose.tree import TooLarge, instantiate
+    from smdl.compose.tree import NotATable, TooLarge, instantiate
+    from smdl.diagnostics import ERROR as SEVERITY_ERROR
+    from smdl.rules import RULES
 
     body = loaded.bodies.get(ROOT_BODY)
     if body is None or body.failed or body.spec is None:
@@ -138,4 +140,8 @@ def _tree(loaded):
         where = "/".join(exc.args[0])
         message = f"The machine expands to more than 100000 nested machine uses (at `{where}`); reuse fewer levels"
         loaded.diagnostics.append(UNRESOLVED(message, (), "file"))
+        return None
+    except NotATable as exc:  # a using state binds a non-table to a whole-table parameter
+        if not any(d.severity == SEVERITY_ERROR for d in loaded.diagnostics):  # else that error is the cause
+            loaded.diagnostics.append(RULES["SM004"](f"{str(exc)[0].upper()}{str(exc)[1:]}", (), "file"))
         return None

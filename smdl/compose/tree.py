@@ -18,6 +18,17 @@ class TooLarge(Exception):
     """The tree would hold more than :data:`LIMIT` machines."""
 
 
+class NotATable(ValueError):
+    """A whole arguments table written ``{ param = "N" }`` is bound to a value that is not a table
+    (a ``--param`` value, or a generator's placeholder): nothing can be merged from it."""
+
+    def __init__(self, parameter: str, where: str, value) -> None:
+        super().__init__(f"parameter `{parameter}` is the whole arguments table of {where}, so its value must be "
+                         f"a table of arguments, not {kind_of(value)}")
+        self.parameter = parameter
+        self.value = value
+
+
 def instantiate(spec: MachineSpec, binding: dict | None = None) -> MachineSpec:
     """The bound tree of the unbound ``spec`` (a resolved body's), with ``binding`` for its parameters."""
     made = 0
@@ -57,7 +68,7 @@ def _nested(copy, state, path):
 def _copy(spec: MachineSpec, path, values) -> MachineSpec:
     bind = spec.parameters is not None
     descriptions = {n: _state(s, values, bind) for n, s in spec.descriptions.items()}
-    arguments = substitute(spec.arguments, values) if bind else spec.arguments
+    arguments = _table(spec.arguments, values, f"machine `{spec.sm_id}`") if bind else spec.arguments
     copy = MachineSpec(spec.sm_id, spec.states, spec.outcomes, descriptions, arguments, spec.success_outcomes, spec.unsound, values if bind else spec.parameters)
     copy.path = path
     copy.source_path = spec.source_path
@@ -65,7 +76,7 @@ def _copy(spec: MachineSpec, path, values) -> MachineSpec:
 
 
 def _state(state: StateSpec, values, bind) -> StateSpec:
-    arguments = substitute(state.arguments, values) if bind else dict(state.arguments)
+    arguments = _table(state.arguments, values, f"state `{state.name}`") if bind else dict(state.arguments)
     copy = StateSpec(state.name, state.module, state.class_name, state.initial, state.transitions, arguments, state.sound, state.kind)
     copy.reference, copy.bodies, copy.possible = state.reference, state.bodies, state.possible
     copy.machine = state.machine  # replaced by the bound copy for machine states
@@ -86,6 +97,19 @@ def reference(value):
     if isinstance(value, dict) and len(value) == 1 and isinstance(value.get("param"), str):
         return value["param"]
     return None
+
+
+def kind_of(value) -> str:
+    """What a value that is not a table is, in words: ``a string``, ``an integer`` ..."""
+    return {bool: "a boolean", str: "a string", int: "an integer", float: "a float", list: "an array"}.get(type(value), "a value")
+
+
+def _table(arguments, values, where: str) -> dict:
+    """``arguments`` (a state's or machine's) with its references replaced; it must stay a table."""
+    bound = substitute(arguments, values)
+    if not isinstance(bound, dict):
+        raise NotATable(reference(arguments) or "?", where, bound)
+    return bound
 
 
 def substitute(value, values):
