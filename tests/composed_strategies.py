@@ -82,6 +82,7 @@ class Case:
     concurrences: dict[tuple, Conc]
     scripts: dict[tuple, list]
     success: list[str] | None = None
+    named: dict[str, Machine] = field(default_factory=dict)  # the ``[machines.X]`` tables, in document order
 
     def key(self, path) -> str:
         return "/".join(path)
@@ -292,6 +293,16 @@ def _state(body: Leaf | Use | Conc, inline: bool) -> dict:
     return described
 
 
+def spec_text(root: Machine, named: dict[str, Machine], success: list[str] | None) -> str:
+    """The TOML text of a drawn spec (also of a changed copy of its model, for mutants)."""
+    document = _body(root, False)
+    if success is not None:
+        document["success_outcomes"] = success
+    if named:
+        document["machines"] = Table({name: _body(machine, False) for name, machine in named.items()})
+    return toml_text(document)
+
+
 def toml_text(table: dict) -> str:
     lines: list[str] = []
     _emit(table, (), lines)
@@ -383,14 +394,10 @@ def composed_cases(draw, max_depth: int = 3) -> Case:
     for name in _names(draw, draw(st.integers(0, 2))):
         named[name] = draw_machine(draw, draw(st.integers(0, max_depth - 1)), dict(named), budget)
     root = draw_machine(draw, max_depth, named, budget, sm_id=draw(NAMES), nested=True)
-    document = _body(root, False)
     success = None
     if draw(st.booleans()):
         success = draw(st.lists(st.sampled_from(root.outcomes), unique=True))
-        document["success_outcomes"] = success
-    if named:
-        document["machines"] = Table({name: _body(machine, False) for name, machine in named.items()})
-    case = Case(toml_text(document), root, {}, {}, {}, success)
+    case = Case(spec_text(root, named, success), root, {}, {}, {}, success, named)
     _expand(root, dict(root.parameters) if root.parameters is not None else None, (), [], case)
     for path in case.leaves:
         choices = _script_choices(case, path, root)

@@ -9,6 +9,7 @@ enter the composite again (else the run is preempted where it stands).
 
 from __future__ import annotations
 
+from smdl.testgen.files import shown
 from smdl.testgen.paths import outcome_runs
 from smdl.testgen.script import Script, key
 
@@ -44,7 +45,7 @@ def machine_state_plans(definition, state_name: str, name_of) -> Plan:
         script.walk(runs[outcome].steps, (state_name,))
         target = state.transitions[outcome]
         script.steps.append((state_name, outcome, target))
-        script.covers = [f"{state_name} --{outcome}--> {target}"]
+        script.covers = [f"{shown(state_name)} --{shown(outcome)}--> {shown(target)}"]
         script.finish(target, state_name, inner.initial_state)
         plan.tests.append((name_of(outcome), script))
     return plan

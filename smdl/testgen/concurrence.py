@@ -22,6 +22,7 @@ from __future__ import annotations
 from itertools import combinations, islice, product
 
 from smdl.testgen.composite import Plan
+from smdl.testgen.files import shown
 from smdl.testgen.paths import outcome_runs
 from smdl.testgen.script import Script, key
 
@@ -77,15 +78,15 @@ def concurrence_plans(definition, state_name: str, name_of) -> Plan:
     concurrence = state.concurrence
     runs = {b: outcome_runs(branch.machine) for b, branch in concurrence.branches.items() if branch.kind == "machine"}
     for entry in [*concurrence.outcome_map, None]:
-        shown = f"entry {entry}" if entry is not None else f"the default ({concurrence.default_outcome})"
+        told = f"entry {shown(entry)}" if entry is not None else f"the default ({shown(concurrence.default_outcome)})"
         script = Script(definition)
         prefix = script.to(state_name)
         if prefix is None:
-            plan.uncoverable.append(f"{state_name} (the initial state cannot reach it): {shown}")
+            plan.uncoverable.append(f"{state_name} (the initial state cannot reach it): {told}")
             continue
         found = _assign(concurrence, entry, runs)
         if found is None:
-            plan.uncoverable.append(f"{state_name} {shown}: no outcomes of its branches let it decide (SM127)")
+            plan.uncoverable.append(f"{state_name} {told}: no outcomes of its branches let it decide (SM127)")
             continue
         ended, held = found
         script.scripted({state_name})
@@ -96,7 +97,7 @@ def concurrence_plans(definition, state_name: str, name_of) -> Plan:
         outcome = entry if entry is not None else concurrence.default_outcome
         target = state.transitions[outcome]
         if target == state_name:
-            plan.uncoverable.append(f"{state_name} {shown}: its transition leads back into it (not scripted)")
+            plan.uncoverable.append(f"{state_name} {told}: its transition leads back into it (not scripted)")
             continue
         script.steps.append((state_name, outcome, target))
         script.decided = {
@@ -106,8 +107,8 @@ def concurrence_plans(definition, state_name: str, name_of) -> Plan:
             "branch_outcomes": {b: ended.get(b, HELD if concurrence.branches[b].kind != "machine" else None)
                                 for b in concurrence.branches},
         }
-        script.covers = [f"{state_name} --{outcome}--> {target} ({shown}"
-                         + (f"; preempts {', '.join(held)})" if held else ")")]
+        script.covers = [f"{shown(state_name)} --{shown(outcome)}--> {shown(target)} ({told}"
+                         + (f"; preempts {', '.join(map(shown, held))})" if held else ")")]
         script.finish(target, state_name, None)
         plan.tests.append((name_of(entry), script))
     return plan
