@@ -280,3 +280,66 @@ def test_random_one_transition_mutants_fail_the_generated_suite(tmp_path):
 
 
 # -- plain regression examples -----------------------------------------------------------------------
+
+TWICE = """
+sm_id = "twice"
+states = ["A", "B"]
+outcomes = ["DONE"]
+
+[state_descriptions.A]
+initial_state = true
+transitions = { OK = "B", NO = "B" }
+
+[state_descriptions.A.machine]
+sm_id = "inner"
+states = ["X", "Y"]
+outcomes = ["OK", "NO"]
+
+[state_descriptions.A.machine.state_descriptions.X]
+state_module_name = "fakes"
+state_class_name = "Leaf"
+initial_state = true
+transitions = { go = "Y", done = "OK" }
+
+[state_descriptions.A.machine.state_descriptions.Y]
+state_module_name = "fakes"
+state_class_name = "Leaf"
+transitions = { go = "OK", back = "NO" }
+
+[state_descriptions.B]
+transitions = { OK = "DONE", NO = "DONE" }
+
+[state_descriptions.B.machine]
+sm_id = "inner"
+states = ["X", "Y"]
+outcomes = ["OK", "NO"]
+
+[state_descriptions.B.machine.state_descriptions.X]
+state_module_name = "fakes"
+state_class_name = "Leaf"
+initial_state = true
+transitions = { go = "Y", done = "OK" }
+
+[state_descriptions.B.machine.state_descriptions.Y]
+state_module_name = "fakes"
+state_class_name = "Leaf"
+transitions = { go = "OK", back = "NO" }
+"""
+
+
+def test_a_changed_second_copy_of_a_machine_fails_the_suite(tmp_path):
+    """Two inline machines written alike (one `sm_id`) are one definition, run at its first use only;
+    a mutant of the second copy, off every path the parent's tests take, survived until the
+    module checked that each use is still the same machine."""
+    planned = generate(TWICE, tmp_path)
+    assert [item.path.name for item in planned if item.owner == files.SMDL_OWNED] == [
+        "test_twice__machine.py", "test_inner__machine.py"]
+    code, output = pytest_in(tmp_path / "tests")
+    assert code == 0, output
+    last = TWICE.rindex('go = "OK", back = "NO"')
+    mutated = TWICE[:last] + 'go = "NO", back = "NO"' + TWICE[last + len('go = "OK", back = "NO"'):]
+    assert validate_text(mutated, SPEC).errors == 0
+    (tmp_path / SPEC).write_text(mutated, encoding="utf-8")
+    code, output = pytest_in(tmp_path / "tests")
+    assert code == 1, output
+    assert re.findall(r"^FAILED (\S+)", output, re.M) == ["test_inner__machine.py::test_every_use_is_this_machine"], output

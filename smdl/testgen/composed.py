@@ -128,6 +128,7 @@ def _context(definition, spec_rel, target, sources) -> dict:
         "path": list(definition.path),
         "where": shown(where) if where else "the root",
         "uses": _wrapped("Used at:", [shown(path_text(p)) if p else "the root" for p in definition.uses]),
+        "other_uses": [list(p) for p in definition.uses[1:]],
         "chain": [reference_shown(ref) for ref in extends_chain(spec, definition.label)],
         "sources": [shown(name) for name in sources],
         "states": list(spec.descriptions),
