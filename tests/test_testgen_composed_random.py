@@ -253,7 +253,7 @@ def first_failure(tests: Path, folder: Path) -> str | None:
 def test_random_one_transition_mutants_fail_the_generated_suite(tmp_path):
     cases: list = []
 
-    @quiet(15)
+    @quiet(30)
     @given(composed_cases())
     def draw(case):
         cases.append(case)
@@ -275,7 +275,7 @@ def test_random_one_transition_mutants_fail_the_generated_suite(tmp_path):
     STATS["mutants"] = {"specs": len(cases), "killed": killed, "equivalent survivors": equivalent,
                         "survived": len(survived)}
     print(STATS)  # shown with -s
-    assert killed >= 10, STATS
+    assert killed >= 20, STATS
     assert survived == [], survived
 
 
