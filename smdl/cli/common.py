@@ -39,6 +39,21 @@ def load_valid_spec(path: str, parent: str | None = None, composite: bool = Fals
     return valid_spec(validate_spec(path, parent), path, composite)
 
 
+def load_valid_tree(path: str, parent: str | None = None):
+    """The bound tree of ``path`` (as :func:`load_valid_spec` with ``composite``) and every file it was read from.
+
+    The files are the spec, its ``--parent`` and each file its machines reference or extend:
+    an output option must never write over any of them.
+    """
+    result = validate_spec(path, parent)
+    return valid_spec(result, path, composite=True), input_files(result, path, parent)
+
+
+def input_files(result, path: str, parent: str | None = None) -> list[str]:
+    """``path``, then ``parent``, then the files ``result``'s composed spec references."""
+    return [path, *([parent] if parent else []), *(other.path for other in result.others)]
+
+
 def valid_spec(result, path: str, composite: bool = False):
     """The spec of a validation ``result`` of ``path``, as :func:`load_valid_spec` says."""
     if result.spec is None and not result.errors:

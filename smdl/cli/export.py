@@ -31,7 +31,7 @@ def scxml(spec, output, parent, check):
     import sys
 
     from smdl import exit_codes
-    from smdl.cli.common import load_valid_spec
+    from smdl.cli.common import load_valid_tree
     from smdl.cli.output import deliver, refuse_input
     from smdl.export.scxml import to_scxml
 
@@ -39,7 +39,9 @@ def scxml(spec, output, parent, check):
         refuse_input("export", output, [spec, parent])
     from smdl.export.scxml_tree import ExportError
 
-    machine = load_valid_spec(spec, parent, composite=True)
+    machine, files = load_valid_tree(spec, parent)
+    if not check:
+        refuse_input("export", output, [spec, parent], files)
     try:
         text = to_scxml(machine, os.path.basename(spec))
     except ExportError as error:

@@ -28,14 +28,17 @@ def executor(spec, output, check, parent):
     (`--param NAME=VALUE` too, when the root machine declares `[parameters]`).
     A spec with errors is not compiled: its diagnostics are printed (exit 2).
     """
-    from smdl.cli.common import load_valid_spec
+    from smdl.cli.common import load_valid_tree
     from smdl.cli.output import deliver, refuse_input
     from smdl.codegen.executor import generate_executor
 
     if not check:
         refuse_input("generate executor", output, [spec, parent])
+    machine, files = load_valid_tree(spec, parent)
+    if not check:
+        refuse_input("generate executor", output, [spec, parent], files)
     try:
-        text = generate_executor(load_valid_spec(spec, parent, composite=True), spec)
+        text = generate_executor(machine, spec)
     except ValueError as exc:  # the embedded runtime or the parameter placeholders failed their checks
         click.echo(f"smdl generate executor: internal error: {exc}", err=True)
         sys.exit(exit_codes.USAGE)

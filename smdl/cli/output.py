@@ -12,16 +12,22 @@ import click
 from smdl import exit_codes
 
 
-def refuse_input(command: str, output: str, inputs) -> None:
-    """Exit 2 when ``output`` is one of ``inputs`` (the spec first, then its parent): writing would destroy it."""
+def refuse_input(command: str, output: str, inputs, referenced=()) -> None:
+    """Exit 2 when ``output`` is one of ``inputs`` (the spec first, then its parent) or of the
+    files the composed spec ``referenced``: writing would destroy it."""
     from smdl.fileio import same_file
 
     if output == "-":
         return
     inputs = [path for path in inputs if path]
-    clash = same_file(output, inputs)
+    clash = same_file(output, [*inputs, *referenced])
     if clash is not None:
-        what = "the spec itself" if clash == inputs[0] else f"the parent spec {clash}"
+        if clash == inputs[0]:
+            what = "the spec itself"
+        elif clash in inputs:
+            what = f"the parent spec {clash}"
+        else:
+            what = f"{clash}, a file the spec references"
         click.echo(f"smdl {command}: error: -o {output} is {what}: refusing to overwrite it", err=True)
         raise SystemExit(exit_codes.USAGE)
 

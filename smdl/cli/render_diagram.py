@@ -71,9 +71,9 @@ def execute(options: Options) -> int:
         return _fail(problem)
     if options.check and options.output == "-":
         return _fail("--check needs the file to compare with: -o FILE")
-    if not options.check:
-        from smdl.fileio import same_file
+    from smdl.fileio import same_file
 
+    if not options.check:
         if same_file(options.output, [options.spec] if options.parent is None else [options.spec, options.parent]):
             return _fail(f"refusing to write the diagram over its spec `{options.spec}`: choose another -o FILE")
     from smdl.cli.common import print_diagnostics, validate_spec
@@ -86,6 +86,10 @@ def execute(options: Options) -> int:
         return _fail(f"{options.spec} cannot be drawn: it could not be read as a spec")
     if result.diagnostics:
         print_diagnostics(result)
+    if not options.check:
+        clash = same_file(options.output, [other.path for other in result.others])
+        if clash:
+            return _fail(f"refusing to write the diagram over `{clash}`, a file the spec references: choose another -o FILE")
     from smdl.diagram import render
     from smdl.diagram.graphviz import GraphvizError
 

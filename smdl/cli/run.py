@@ -53,7 +53,7 @@ def run(spec, paths, params, userdata, assignments, events, success, context, co
     Exit codes: 0 a success outcome, 1 another outcome, 2 invalid spec or usage,
     3 an error during the run, 130 preempted by Ctrl-C.
     """
-    from smdl.cli.common import load_valid_spec
+    from smdl.cli.common import load_valid_tree
     from smdl.runtime.driver import RunOptions, drive
     from smdl.runtime.machine import Machine
 
@@ -61,17 +61,18 @@ def run(spec, paths, params, userdata, assignments, events, success, context, co
         click.echo("smdl: --param binds parameters of a spec's root machine; it cannot be combined with "
                    f"{'--legacy' if legacy else '--parent'}", err=True)
         sys.exit(exit_codes.USAGE)
+    files = [spec]  # --events must never overwrite any of them
     if legacy:
         tree = load_legacy_spec(spec, quiet, parent)
     elif params and parent is None:
-        tree = load_with_parameters(spec, params)
+        tree = load_with_parameters(spec, params, files)
     else:
-        tree = load_valid_spec(spec, parent, composite=True)
+        tree, files = load_valid_tree(spec, parent)
     machine = Machine(tree)
     folder = os.path.dirname(os.path.abspath(spec))
     options = RunOptions(
         userdata=userdata, assignments=assignments, events=events, success=success, quiet=quiet,
-        paths=[*paths, folder], protect=[spec], context=context, construct=construct, preempt=preempt,
+        paths=[*paths, folder], protect=files, context=context, construct=construct, preempt=preempt,
         check_keys=not ignore_userdata_keys,
     )
     code = drive(
@@ -106,8 +107,10 @@ def load_legacy_spec(path: str, quiet: bool, parent: str | None = None):
     return spec
 
 
-def load_with_parameters(path: str, items):
+def load_with_parameters(path: str, items, files: list | None = None):
     """The tree of ``path`` with the root's parameters bound by ``--param NAME=VALUE``, or exit 2.
+
+    ``files``, when given, is extended with the files the spec references (to protect them).
 
     The validated tree has its defaults substituted already, so the resolved (unbound)
     root is bound again with the given values; one session serves both, so no file is
@@ -125,7 +128,10 @@ def load_with_parameters(path: str, items):
         load_valid_spec(path, None, composite=True)
         sys.exit(exit_codes.USAGE)
     session = Session()
-    spec = valid_spec(validate_text(source.text, path, session=session), path, composite=True)
+    result = validate_text(source.text, path, session=session)
+    spec = valid_spec(result, path, composite=True)
+    if files is not None:
+        files.extend(other.path for other in result.others)
     problem = parameter_problem(spec, items)
     if problem is not None:
         click.echo(f"smdl: {problem}", err=True)

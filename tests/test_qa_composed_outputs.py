@@ -1,0 +1,64 @@
+"""An output option never writes over a file a composed spec is read from (found by outside testing).
+
+`-o`/`--events` already refused the spec itself; a nested machine's file or an `extends`
+parent is as much the user's source, and writing a diagram or events over it lost it.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+LEAF = ('[state_descriptions.A]\nstate_module_name = "st"\nstate_class_name = "Ret"\ninitial_state = true\n'
+        'transitions = { done = "DONE", failed = "FAILED" }\n')
+SUB = 'sm_id = "sub"\nstates = ["A"]\noutcomes = ["DONE", "FAILED"]\n\n[parameters]\nn = 1\n\n' + LEAF.replace(
+    'transitions', 'arguments = { n = { param = "n" } }\ntransitions')
+BASE = 'sm_id = "base"\nstates = ["P"]\noutcomes = ["DONE", "FAILED"]\n\n[state_descriptions.P]\nmachine = "sub.toml"\n' \
+       'initial_state = true\ntransitions = { DONE = "DONE", FAILED = "FAILED" }\n'
+MAIN = 'extends = "base.toml"\nsm_id = "main"\n'
+STATES = 'class Ret:\n    outcomes = ["done", "failed"]\n    def __init__(self, **kw):\n        pass\n' \
+         '    def execute(self, userdata):\n        return "done"\n'
+
+
+def smdl(*args, cwd):
+    return subprocess.run([sys.executable, "-m", "smdl", *args], capture_output=True, text=True, cwd=cwd)
+
+
+@pytest.fixture
+def folder(tmp_path):
+    for name, text in {"sub.toml": SUB, "base.toml": BASE, "main.toml": MAIN, "st.py": STATES}.items():
+        (tmp_path / name).write_text(text, encoding="utf-8")
+    return tmp_path
+
+
+COMMANDS = {
+    "render": ("render", "diagram", "main.toml", "-f", "dot", "-o"),
+    "executor": ("generate", "executor", "main.toml", "-o"),
+    "scxml": ("export", "scxml", "main.toml", "-o"),
+    "run": ("run", "-q", "main.toml", "--events"),
+    "run-param": ("run", "-q", "main.toml", "--param", "x=1", "--events"),
+}
+
+
+@pytest.mark.parametrize("target", ["sub.toml", "base.toml"])
+@pytest.mark.parametrize("command", sorted(COMMANDS))
+def test_an_output_over_a_file_of_the_tree_is_refused(folder, command, target):
+    if command == "run-param":  # the root declares no parameters; bind one it does
+        (folder / "main.toml").write_text(MAIN + '\n[parameters]\nx = 0\n\n[arguments]\nx = { param = "x" }\n',
+                                          encoding="utf-8")
+    before = (folder / target).read_bytes()
+    done = smdl(*COMMANDS[command], target, cwd=folder)
+    assert (folder / target).read_bytes() == before
+    assert done.returncode == 2, done.stderr
+    assert target in done.stderr and "Traceback" not in done.stderr
+
+
+@pytest.mark.parametrize("command", sorted(COMMANDS))
+def test_an_output_beside_the_tree_is_still_written(folder, command):
+    if command == "run-param":
+        pytest.skip("covered by the refusal case's setup; the plain run writes events")
+    done = smdl(*COMMANDS[command], "out.txt", cwd=folder)
+    assert done.returncode == 0, done.stderr
+    assert (folder / "out.txt").stat().st_size > 0
