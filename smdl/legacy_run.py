@@ -18,6 +18,8 @@ def legacy_spec(result):
     it takes (one sentence each), and the errors that still stop it (the spec is then None)."""
     errors = [d for d in result.diagnostics if d.severity == "error"]
     stopping = [d for d in errors if d.code not in FORGIVEN]
+    # Only the root file is read as the loaders would have: a referenced file's error stops the run.
+    stopping += [d for other in result.others for d in other.diagnostics if d.severity == "error"]
     if stopping or result.spec is None:
         return None, [], stopping or errors
     spec = result.spec

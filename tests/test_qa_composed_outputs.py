@@ -62,3 +62,53 @@ def test_an_output_beside_the_tree_is_still_written(folder, command):
     done = smdl(*COMMANDS[command], "out.txt", cwd=folder)
     assert done.returncode == 0, done.stderr
     assert (folder / "out.txt").stat().st_size > 0
+
+
+BROKEN_SUB = SUB.replace('failed = "FAILED"', 'failed = "NOWHERE"')
+
+
+@pytest.mark.parametrize("command", [
+    ("run", "-q", "main.toml"),
+    ("run", "-q", "--legacy", "main.toml"),
+    ("run", "-q", "main.toml", "--param", "x=1"),
+    ("generate", "executor", "main.toml", "-o", "out.py"),
+    ("generate", "tests", "main.toml", "-o", "out"),
+    ("export", "scxml", "main.toml", "-o", "out.scxml"),
+])
+def test_an_error_in_a_referenced_file_stops_the_command(folder, command):
+    """`validate` fails such a spec (exit 1), so no command may run or compile it: it did, exit 0."""
+    (folder / "sub.toml").write_text(BROKEN_SUB, encoding="utf-8")
+    (folder / "main.toml").write_text(MAIN + '\n[parameters]\nx = 0\n\n[arguments]\nx = { param = "x" }\n',
+                                      encoding="utf-8")
+    assert smdl("validate", "main.toml", cwd=folder).returncode == 1
+    done = smdl(*command, cwd=folder)
+    assert done.returncode == 2, done.stderr
+    assert "sub.toml:" in done.stderr and "SM101" in done.stderr and "Traceback" not in done.stderr
+    assert not [p.name for p in folder.iterdir() if p.name.startswith("out")]
+
+
+CYCLE = {
+    "main.toml": 'extends = "b.toml"\nsm_id = "a"\n',
+    "b.toml": 'sm_id = "b"\nstates = ["P"]\noutcomes = ["DONE", "FAILED"]\n[state_descriptions.P]\nmachine = "c.toml"\n'
+              'initial_state = true\ntransitions = { DONE = "DONE", FAILED = "FAILED" }\n',
+    "c.toml": 'sm_id = "c"\nstates = ["C"]\noutcomes = ["DONE", "FAILED"]\n[state_descriptions.C]\ninitial_state = true\n'
+              'transitions = { done = "DONE", failed = "FAILED" }\n[state_descriptions.C.concurrence]\n'
+              'default_outcome = "failed"\noutcome_map = { done = { X = "DONE" } }\n'
+              '[state_descriptions.C.concurrence.branches.X]\nmachine = "main.toml"\n',
+}
+
+
+@pytest.mark.parametrize("command", [
+    ("run", "-q", "main.toml"),
+    ("run", "-q", "--legacy", "main.toml"),
+    ("generate", "executor", "main.toml", "-o", "out.py"),
+    ("generate", "tests", "main.toml", "-o", "out"),
+    ("export", "scxml", "main.toml", "-o", "out.scxml"),
+])
+def test_a_cycle_through_extends_machine_and_branch_is_refused(tmp_path, command):
+    """The SM114 lands in `c.toml`, not the root: the commands crashed on the missing machine."""
+    for name, text in CYCLE.items():
+        (tmp_path / name).write_text(text, encoding="utf-8")
+    done = smdl(*command, cwd=tmp_path)
+    assert done.returncode == 2, done.stderr
+    assert "SM114" in done.stderr and "Traceback" not in done.stderr

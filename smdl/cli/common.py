@@ -21,13 +21,20 @@ def validate_spec(path: str, parent: str | None = None):
 
 
 def print_diagnostics(result, stream=None) -> None:
-    """Print a result's diagnostics in the text format (coloured on a terminal)."""
+    """Print a result's diagnostics in the text format (coloured on a terminal), those of
+    the files its composed spec references too: each is reported at its own file's line."""
     from smdl.lint import use_color
     from smdl.report import Summary, formatter
 
     stream = stream or sys.stderr
     color = use_color("auto", stream)
-    stream.write(formatter("text")([result], Summary([result], []), color))
+    results = [result, *result.others]
+    stream.write(formatter("text")(results, Summary(results, []), color))
+
+
+def tree_errors(result) -> int:
+    """Errors in the spec and in every file it references: `validate` fails on any of them."""
+    return result.errors + sum(other.errors for other in result.others)
 
 
 def load_valid_spec(path: str, parent: str | None = None, composite: bool = False):
@@ -59,11 +66,11 @@ def valid_spec(result, path: str, composite: bool = False):
     if result.spec is None and not result.errors:
         click.echo(f"smdl: {path} is a library of machines (only `[machines]`): it has no root machine to use", err=True)
         sys.exit(exit_codes.USAGE)
-    if result.errors or result.spec is None:
+    if tree_errors(result) or result.spec is None:
         print_diagnostics(result)
         click.echo(f"smdl: {path} has errors; fix them first (`smdl validate {path}`)", err=True)
         sys.exit(exit_codes.USAGE)
-    if result.diagnostics:
+    if result.diagnostics or any(other.diagnostics for other in result.others):
         print_diagnostics(result)
     if not composite:
         refuse_composite(result.spec)
