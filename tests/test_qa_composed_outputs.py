@@ -112,3 +112,22 @@ def test_a_cycle_through_extends_machine_and_branch_is_refused(tmp_path, command
     done = smdl(*command, cwd=tmp_path)
     assert done.returncode == 2, done.stderr
     assert "SM114" in done.stderr and "Traceback" not in done.stderr
+
+
+def _use(tmp_path, reference):
+    (tmp_path / "main.toml").write_text(
+        f'sm_id = "m"\nstates = ["P"]\noutcomes = ["DONE", "FAILED"]\n[state_descriptions.P]\nmachine = "{reference}"\n'
+        'initial_state = true\ntransitions = { DONE = "DONE", FAILED = "FAILED" }\n', encoding="utf-8")
+
+
+@pytest.mark.parametrize("make, reason", [
+    (lambda p: p.symlink_to("loop.toml"), "`loop.toml` cannot be read: Too many levels of symbolic links"),
+    (lambda p: __import__("os").mkfifo(p), "`loop.toml` cannot be read: not a regular file but a named pipe (FIFO)"),
+])
+def test_an_unreadable_reference_says_why_without_stdin_advice(tmp_path, make, reason):
+    """A reference cannot be `-`: the reader's advice to use it read as nonsense in SM113."""
+    _use(tmp_path, "loop.toml")
+    make(tmp_path / "loop.toml")
+    done = smdl("validate", "main.toml", cwd=tmp_path)
+    (line,) = [line for line in done.stdout.splitlines() if "SM113" in line]
+    assert done.returncode == 1 and line.endswith(f"cannot be resolved: {reason}"), line

@@ -141,6 +141,13 @@ def _real(path: str) -> str:
         return os.path.abspath(path)
 
 
+def _unreadable(message: str) -> str:
+    """The reader's SM001 message as a reason for SM113: about the referenced file, with no
+    advice to read standard input (a reference cannot name it)."""
+    cause = message.removeprefix("Cannot read file: ").removesuffix(" (use - to read standard input)")
+    return f"cannot be read: {cause}" if cause else "cannot be read"
+
+
 def _read(loaded: Loaded, text):
     from smdl import read
     from smdl.dialects import choose, for_path
@@ -155,7 +162,7 @@ def _read(loaded: Loaded, text):
             return
         data, diagnostics, _ = read.read_bytes(loaded.path)
         if data is None:
-            loaded.reason = diagnostics[0].message[:1].lower() + diagnostics[0].message[1:] if diagnostics else "cannot be read"
+            loaded.reason = _unreadable(diagnostics[0].message if diagnostics else "")
             loaded.diagnostics = diagnostics
             return
         source, diagnostics = read.decode(loaded.path, data)
