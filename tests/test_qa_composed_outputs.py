@@ -55,10 +55,8 @@ def test_an_output_over_a_file_of_the_tree_is_refused(folder, command, target):
     assert target in done.stderr and "Traceback" not in done.stderr
 
 
-@pytest.mark.parametrize("command", sorted(COMMANDS))
+@pytest.mark.parametrize("command", sorted(set(COMMANDS) - {"run-param"}))
 def test_an_output_beside_the_tree_is_still_written(folder, command):
-    if command == "run-param":
-        pytest.skip("covered by the refusal case's setup; the plain run writes events")
     done = smdl(*COMMANDS[command], "out.txt", cwd=folder)
     assert done.returncode == 0, done.stderr
     assert (folder / "out.txt").stat().st_size > 0
