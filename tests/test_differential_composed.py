@@ -12,7 +12,9 @@ transitions taken are declared ones, and each leaf receives its bound arguments.
 from __future__ import annotations
 
 import json
+import os
 import threading
+from collections import Counter
 
 import pytest
 from composed_strategies import Case, composed_cases
@@ -26,7 +28,7 @@ from smdl.runtime.tree import TreeTable
 
 _SPECS: dict[str, object] = {}
 _EXECUTORS: dict[str, object] = {}
-STATS = {"drawn": 0, "runs": 0}  # what the random test did (read when tuning it)
+STATS: Counter = Counter()  # what the random test did: SMDL_DIFF_STATS=1 prints it (pytest -s)
 
 
 def valid_spec(text: str):
@@ -63,11 +65,44 @@ def by_thread(items, case: Case, path_of) -> dict:
     return found
 
 
+def inside_branch(path: tuple, case: Case) -> bool:
+    return context_of(path, case) != ()
+
+
+def tally(case: Case, result, events: list[dict], release: Release) -> None:
+    """Count what one run exercised (the numbers the random test is tuned by)."""
+    entered: Counter = Counter()
+    for event in events:
+        kind, path = event.get("event"), tuple(event.get("path") or ())
+        if kind == "state_entered" and event.get("kind") == "concurrence":
+            entered[path] += 1
+        elif kind == "concurrence_decided":
+            STATS["decided by an entry" if event["entry"] is not None else "decided by the default"] += 1
+            STATS["branches preempted by on_decision"] += len(event["preempted"])
+        elif kind == "error" and inside_branch(path, case):
+            STATS["branch faults"] += 1
+    STATS["concurrences entered"] += sum(entered.values())
+    STATS["concurrence re-entries"] += sum(count - 1 for count in entered.values())
+    for name, count in release.counts.items():
+        STATS[name] += count
+    STATS[f"runs {result.result}"] += 1
+    if result.result == "ERROR" and any(e["event"] == "error" and inside_branch(tuple(e.get("path") or ()), case)
+                                        for e in events):
+        STATS["ERROR runs from a branch fault"] += 1
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _report_stats():
+    yield
+    if os.environ.get("SMDL_DIFF_STATS"):
+        print("\n" + "\n".join(f"{key}: {value}" for key, value in sorted(STATS.items())))
+
+
 def plain(events) -> list[dict]:
     return [{k: v for k, v in e.items() if k != "seq"} for e in comparable(events)]
 
 
-def run_one(case: Case, spec, run):
+def run_one(case: Case, spec, run, engine: str):
     """One run on fresh fakes: (result, events)."""
     release = Release(case)
     events: list[dict] = []
@@ -75,14 +110,16 @@ def run_one(case: Case, spec, run):
     if release.known_bug:
         return None, events
     assert release.broken is None, release.broken
+    if engine == "runtime":
+        tally(case, result, events, release)
     return result, events
 
 
 def run_both(case: Case, spec, module):
     runtime, runtime_events = run_one(case, spec, lambda r, sink: Machine(spec, states=r.fakes).run(
-        userdata={"seed": 1}, on_event=sink, success=case.success))
+        userdata={"seed": 1}, on_event=sink, success=case.success), "runtime")
     executor, executor_events = run_one(case, spec, lambda r, sink: module.execute(
-        {"seed": 1}, on_event=sink, success=case.success, states=r.fakes))
+        {"seed": 1}, on_event=sink, success=case.success, states=r.fakes), "executor")
     STATS["runs"] += 1
     if runtime is None or executor is None:  # the known re-entry bug (see runtime_support.release)
         assert runtime is executor is None, "only one engine re-entered a concurrence that had preempted"
@@ -176,6 +213,7 @@ def differential(case: Case, folder) -> str:
 @given(composed_cases())
 def test_random_composed_machines_run_the_same(tmp_path_factory, case):
     STATS["drawn"] += 1
+    STATS["drawn with a nested concurrence"] += any(inside_branch(path, case) for path in case.concurrences)
     differential(case, tmp_path_factory.mktemp("executors", numbered=True))
 
 

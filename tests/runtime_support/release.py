@@ -52,6 +52,8 @@ class Release:
         self.tainted: set[tuple] = set()  # concurrences that have preempted a branch
         self.known_bug = False
         self.broken: str | None = None  # the first wait that timed out: every later wait gives up at once
+        self.counts: dict[str, int] = {"leaves preempted while blocked": 0,
+                                       "leaves preempted inside a machine branch": 0}
         self.machine_branches = {
             (*path, name) for path, conc in case.concurrences.items()
             for name, branch in conc.branches.items() if not hasattr(branch, "labels")
@@ -120,17 +122,20 @@ class Fake:
         self.branch = leaf["branch"]
         self.script = list(release.case.scripts[path])
         self.preempted = False
+        self.blocked = False  # waiting for its turn or for preemption
         self.calls = 0
 
     def _wait(self, ready, what: str) -> None:
         cond = self.release.cond
         deadline = time.monotonic() + DEADLINE_S
+        self.blocked = True
         while not (self.preempted or ready()):
             if self.release.broken is None and time.monotonic() > deadline:
                 self.release.broken = f"`{self.key}` waited too long for {what}"
             if self.release.broken is not None:
                 raise AssertionError(self.release.broken)
             cond.wait(0.002)  # short: a branch thread's end notifies nobody
+        self.blocked = False
 
     def _turn(self, conc_path: tuple, branch: str) -> None:
         release = self.release
@@ -168,5 +173,9 @@ class Fake:
 
     def request_preempt(self) -> None:
         with self.release.cond:
+            if self.blocked and not self.preempted:
+                self.release.counts["leaves preempted while blocked"] += 1
+                if self.chain and len(self.path) > len(self.chain[-1][0]) + 1:
+                    self.release.counts["leaves preempted inside a machine branch"] += 1
             self.preempted = True
             self.release.cond.notify_all()
