@@ -10,6 +10,12 @@ an outcome (so nothing is a trap, SM108) for the outcome it returns in *escape m
 leaf returns its escape outcome); a composite's escape outcome is computed from its
 machine or branches the same way, so escape mode always moves forward and every run ends.
 Named machines may use only machines drawn before them (no cycles, SM114).
+
+``composed_cases(preemption=True)`` (the differential test) also draws concurrences as
+branches of concurrences, leans towards ``on_decision`` and machine branches (so entries
+decide while other branches still run), and a run-level preemption request at a scripted
+leaf call (``Case.preempt_at``), with ``--preempt follow`` for some (``Case.follow``). The
+defaults draw what they always drew.
 """
 
 from __future__ import annotations
@@ -47,7 +53,7 @@ class Use:
 
 @dataclass
 class Conc:
-    branches: dict[str, Leaf | Use]
+    branches: dict[str, Leaf | Use | Conc]
     outcome_map: dict[str, dict[str, Any]]
     default: str
     preempt: str | None  # None: not written (the default, never)
@@ -83,6 +89,8 @@ class Case:
     scripts: dict[tuple, list]
     success: list[str] | None = None
     named: dict[str, Machine] = field(default_factory=dict)  # the ``[machines.X]`` tables, in document order
+    preempt_at: tuple | None = None  # (leaf path, its n-th call): the run is asked to stop during that call
+    follow: bool = False  # the engines run with ``preempt = "follow"``
 
     def key(self, path) -> str:
         return "/".join(path)
@@ -153,8 +161,9 @@ def _arguments(draw, parameters: dict | None, max_size=2) -> dict:
 class Budget:
     """How many more composite states a drawn spec may hold (keeps examples small)."""
 
-    def __init__(self, count: int) -> None:
+    def __init__(self, count: int, preemption: bool = False) -> None:
         self.count = count
+        self.preemption = preemption  # draw what exercises preemption (see the module docstring)
 
 
 def _leaf(draw, parameters: dict | None) -> Leaf:
@@ -177,18 +186,29 @@ def _use(draw, depth: int, named: dict[str, Machine], parameters: dict | None, b
     return Use(machine, reference, arguments)
 
 
-def _outcomes_of(body: Leaf | Use) -> list[str]:
+def _outcomes_of(body: Leaf | Use | Conc) -> list[str]:
+    if isinstance(body, Conc):
+        return body.outcomes
     return list(body.machine.outcomes) if isinstance(body, Use) else []
 
 
 def _conc(draw, depth: int, named: dict[str, Machine], parameters: dict | None, budget: Budget) -> Conc:
     names = _names(draw, draw(st.sampled_from([2, 2, 3, 1])))
-    branches: dict[str, Leaf | Use] = {}
+    branches: dict[str, Leaf | Use | Conc] = {}
     labels = ["ok", "no", "x'y"]
     for name in names:
-        if depth > 0 and budget.count > 0 and draw(st.booleans()):
+        kind = "leaf"
+        if depth > 0 and budget.count > 0:
+            if budget.preemption:
+                kind = draw(st.sampled_from(["leaf", "machine", "machine", "concurrence"]))
+            elif draw(st.booleans()):
+                kind = "machine"
+        if kind == "machine":
             budget.count -= 1
             branches[name] = _use(draw, depth, named, parameters, budget)
+        elif kind == "concurrence":
+            budget.count -= 1
+            branches[name] = _conc(draw, depth - 1, named, parameters, budget)
         else:
             branches[name] = Leaf({}, _arguments(draw, parameters), "")
     outcome_map: dict[str, dict[str, Any]] = {}
@@ -206,7 +226,8 @@ def _conc(draw, depth: int, named: dict[str, Machine], parameters: dict | None, 
                             for o in (w if isinstance(w, list) else [w])})
             anything = [*labels, NONE_OUTCOME]
             branch.escape = draw(st.sampled_from(named if named and draw(st.integers(0, 3)) else anything))
-    preempt = draw(st.sampled_from(["on_decision", None, "on_decision", "never"]))
+    preemptions = ["on_decision", None, "on_decision", "never"]
+    preempt = draw(st.sampled_from(preemptions + ["on_decision"] * 4 if budget.preemption else preemptions))
     order = draw(st.permutations(names))
     return Conc(branches, outcome_map, entries[-1], preempt, list(order))
 
@@ -344,16 +365,23 @@ def _expand(machine: Machine, binding: dict | None, prefix: tuple, chain: list, 
         elif isinstance(body, Use):
             _expand(body.machine, _bind(body, binding), path, chain, case)
         else:
-            case.concurrences[path] = body
-            for branch_name, branch in body.branches.items():
-                where = (*path, branch_name)
-                inner = [*chain, (path, branch_name)]
-                if isinstance(branch, Use):
-                    _expand(branch.machine, _bind(branch, binding), where, inner, case)
-                else:
-                    arguments = {**common, **{k: _resolve(v, binding) for k, v in branch.arguments.items()}}
-                    case.leaves[where] = {"chain": inner, "escape": branch.escape, "arguments": arguments,
-                                          "branch": True}
+            _expand_conc(body, binding, path, chain, common, case)
+
+
+def _expand_conc(conc: Conc, binding: dict | None, path: tuple, chain: list, common: dict, case: Case) -> None:
+    """A concurrence's branches: leaves, machines, and concurrences (whose leaves take the machine's
+    common arguments, as the concurrence's own leaf branches do)."""
+    case.concurrences[path] = conc
+    for branch_name, branch in conc.branches.items():
+        where = (*path, branch_name)
+        inner = [*chain, (path, branch_name)]
+        if isinstance(branch, Use):
+            _expand(branch.machine, _bind(branch, binding), where, inner, case)
+        elif isinstance(branch, Conc):
+            _expand_conc(branch, binding, where, inner, common, case)
+        else:
+            arguments = {**common, **{k: _resolve(v, binding) for k, v in branch.arguments.items()}}
+            case.leaves[where] = {"chain": inner, "escape": branch.escape, "arguments": arguments, "branch": True}
 
 
 def _bind(use: Use, binding: dict | None) -> dict | None:
@@ -377,19 +405,22 @@ def _labels_at(machine: Machine, path: tuple) -> list[str]:
     if len(path) == 1:
         assert isinstance(state.body, Leaf)
         return list(state.body.labels)
-    body = state.body
+    return _labels_below(state.body, path[1:])
+
+
+def _labels_below(body: Leaf | Use | Conc, rest: tuple) -> list[str]:
+    """The labels of the machine leaf at ``rest`` below a composite ``body``."""
     if isinstance(body, Conc):
-        branch = body.branches[path[1]]
-        assert isinstance(branch, Use)
-        return _labels_at(branch.machine, path[2:])
+        return _labels_below(body.branches[rest[0]], rest[1:])
     assert isinstance(body, Use)
-    return _labels_at(body.machine, path[1:])
+    return _labels_at(body.machine, rest)
 
 
 @st.composite
-def composed_cases(draw, max_depth: int = 3) -> Case:
-    """A composed spec (root, ``[machines.X]``, inline machines, concurrences) with scripts."""
-    budget = Budget(draw(st.integers(2, 6)))
+def composed_cases(draw, max_depth: int = 3, preemption: bool = False) -> Case:
+    """A composed spec (root, ``[machines.X]``, inline machines, concurrences) with scripts;
+    ``preemption``: also what exercises preemption (see the module docstring)."""
+    budget = Budget(draw(st.integers(2, 6)), preemption)
     named: dict[str, Machine] = {}
     for name in _names(draw, draw(st.integers(0, 2))):
         named[name] = draw_machine(draw, draw(st.integers(0, max_depth - 1)), dict(named), budget)
@@ -404,4 +435,18 @@ def composed_cases(draw, max_depth: int = 3) -> Case:
         odd = st.sampled_from(["not_an_outcome", None, 7])
         item = st.one_of(st.sampled_from(choices), odd) if draw(st.integers(0, 5)) == 0 else st.sampled_from(choices)
         case.scripts[path] = draw(st.lists(item, max_size=3))
+    if preemption and draw(st.booleans()):
+        _draw_run_preemption(draw, case)
     return case
+
+
+def _draw_run_preemption(draw, case: Case) -> None:
+    """A leaf call during which the run is asked to stop. With ``follow`` only a leaf outside every
+    concurrence: there the request reaches that leaf alone, so what follows does not depend on the
+    order in which preempted branches happen to return."""
+    case.follow = draw(st.booleans())
+    leaves = sorted(path for path, leaf in case.leaves.items() if not (case.follow and leaf["chain"]))
+    if not leaves:
+        case.follow = False
+        leaves = sorted(case.leaves)
+    case.preempt_at = (draw(st.sampled_from(leaves)), draw(st.integers(1, 2)))

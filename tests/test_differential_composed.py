@@ -86,6 +86,8 @@ def tally(case: Case, result, events: list[dict], release: Release) -> None:
     for name, count in release.counts.items():
         STATS[name] += count
     STATS[f"runs {result.result}"] += 1
+    if release.run_requested:
+        STATS["runs asked to stop: " + ("follow, " if case.follow else "end, ") + result.result] += 1
     if result.result == "ERROR" and any(e["event"] == "error" and inside_branch(tuple(e.get("path") or ()), case)
                                         for e in events):
         STATS["ERROR runs from a branch fault"] += 1
@@ -115,11 +117,26 @@ def run_one(case: Case, spec, run, engine: str):
     return result, events
 
 
+def on_runtime(case: Case, spec):
+    def run(release: Release, sink):
+        machine = Machine(spec, states=release.fakes, preempt="follow" if case.follow else "end")
+        release.request_run_preempt = machine.request_preempt
+        return machine.run(userdata={"seed": 1}, on_event=sink, success=case.success)
+    return run
+
+
+def on_executor(case: Case, module):
+    def run(release: Release, sink):
+        release.request_run_preempt = module.request_preempt
+        settings = module.Settings(preempt="follow" if case.follow else "end")
+        return module.execute({"seed": 1}, on_event=sink, success=case.success, states=release.fakes,
+                              settings=settings)
+    return run
+
+
 def run_both(case: Case, spec, module):
-    runtime, runtime_events = run_one(case, spec, lambda r, sink: Machine(spec, states=r.fakes).run(
-        userdata={"seed": 1}, on_event=sink, success=case.success), "runtime")
-    executor, executor_events = run_one(case, spec, lambda r, sink: module.execute(
-        {"seed": 1}, on_event=sink, success=case.success, states=r.fakes), "executor")
+    runtime, runtime_events = run_one(case, spec, on_runtime(case, spec), "runtime")
+    executor, executor_events = run_one(case, spec, on_executor(case, module), "executor")
     STATS["runs"] += 1
     if runtime is None or executor is None:  # the known re-entry bug (see runtime_support.release)
         assert runtime is executor is None, "only one engine re-entered a concurrence that had preempted"
@@ -143,16 +160,16 @@ def run_both(case: Case, spec, module):
 
 def machine_at(case: Case, path: tuple):
     """The model machine whose states are addressed as ``path + (name,)``; None if ``path`` is a concurrence."""
+    if path in case.concurrences:
+        return None
     machine = case.root
     rest = path
     while rest:
         body = machine.states[rest[0]].body
-        if hasattr(body, "order"):  # a concurrence: the next name is a branch
-            if len(rest) == 1:
-                return None
-            machine, rest = body.branches[rest[1]].machine, rest[2:]
-        else:
-            machine, rest = body.machine, rest[1:]
+        rest = rest[1:]
+        while hasattr(body, "order"):  # a concurrence: the next name is a branch
+            body, rest = body.branches[rest[0]], rest[1:]
+        machine = body.machine
     return machine
 
 
@@ -210,10 +227,13 @@ def differential(case: Case, folder) -> str:
 
 
 @settings(max_examples=250, deadline=None, suppress_health_check=list(HealthCheck))
-@given(composed_cases())
+@given(composed_cases(preemption=True))
 def test_random_composed_machines_run_the_same(tmp_path_factory, case):
     STATS["drawn"] += 1
-    STATS["drawn with a nested concurrence"] += any(inside_branch(path, case) for path in case.concurrences)
+    STATS["drawn with a concurrence inside a branch"] += any(inside_branch(path, case) for path in case.concurrences)
+    STATS["drawn with a concurrence as a branch"] += any(path[:-1] in case.concurrences for path in case.concurrences)
+    STATS["drawn with a run-level request"] += case.preempt_at is not None
+    STATS["drawn with follow"] += case.follow
     differential(case, tmp_path_factory.mktemp("executors", numbered=True))
 
 

@@ -11,6 +11,12 @@ a concurrence are released one branch at a time, in the concurrence's scripted r
 - if by then the concurrence has decided (``on_decision``) or a branch failed, the leaf blocks
   until it is preempted, as an undecided branch must.
 
+A run-level preemption request is made during the scripted leaf call ``case.preempt_at``
+(through ``Release.request_run_preempt``, the engine's ``request_preempt``); with
+``preempt = "end"`` every leaf returns its way out from then on (so a racy order of the
+preempted branches' returns cannot change which fault is reported first). A leaf says it
+serviced a request (``preempt_requested()`` false) unless it was asked during its own call.
+
 Every wait has a deadline, so a bug fails the test instead of hanging it. Which branches ended
 with what is learnt from the leaves themselves and from the ``state_exited`` events of machine
 branches, which both engines emit; branch threads are found by their name (``smdl PATH``).
@@ -54,6 +60,8 @@ class Release:
         self.broken: str | None = None  # the first wait that timed out: every later wait gives up at once
         self.counts: dict[str, int] = {"leaves preempted while blocked": 0,
                                        "leaves preempted inside a machine branch": 0}
+        self.request_run_preempt = None  # the engine's request_preempt, set by the test
+        self.run_requested = False
         self.machine_branches = {
             (*path, name) for path, conc in case.concurrences.items()
             for name, branch in conc.branches.items() if not hasattr(branch, "labels")
@@ -79,7 +87,7 @@ class Release:
             elif event.get("event") == "state_exited" and path in self.entries:
                 with self.cond:
                     self.entries[path].active = False
-            elif event.get("event") == "state_exited" and path in self.machine_branches:
+            if event.get("event") == "state_exited" and path in self.machine_branches:  # also a concurrence branch
                 with self.cond:
                     outcome = event.get("outcome") if event.get("result") is None else FAILED
                     self.entries[path[:-1]].ended[path[-1]] = outcome
@@ -162,6 +170,12 @@ class Fake:
                 if release.calls > BUDGET:
                     outcome = self.escape
             self.calls += 1
+            if release.case.preempt_at == (self.path, self.calls) and release.request_run_preempt is not None:
+                release.run_requested = True
+                release.counts["run-level requests"] = release.counts.get("run-level requests", 0) + 1
+                release.request_run_preempt()
+            if release.run_requested and not release.case.follow:
+                outcome = self.escape
             userdata[f"calls {self.key}"] = self.calls
             if self.branch:
                 ended = outcome if isinstance(outcome, str) else FAILED
@@ -170,6 +184,10 @@ class Fake:
         if outcome is None:
             raise RuntimeError(f"scripted failure of `{self.key}`")
         return outcome
+
+    def preempt_requested(self) -> bool:
+        """Still asked to stop: only when asked during the call (a request made before it, it serviced)."""
+        return self.preempted
 
     def request_preempt(self) -> None:
         with self.release.cond:
