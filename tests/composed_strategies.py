@@ -220,6 +220,11 @@ def _conc(draw, depth: int, named: dict[str, Machine], parameters: dict | None, 
             picked = draw(st.lists(st.sampled_from(choices), min_size=1, max_size=2, unique=True))
             wanted[branch] = picked if len(picked) > 1 or draw(st.booleans()) else picked[0]
         outcome_map[entry] = wanted
+    order = draw(st.permutations(names)) if budget.preemption else None
+    if order is not None and len(names) > 1 and draw(st.integers(0, 2)):  # the first to end decides alone:
+        first = order[0]  # the branches after it are preempted wherever they are, inside machines too
+        choices = _outcomes_of(branches[first]) or labels
+        outcome_map = {_fresh(outcome_map, entries): {first: draw(st.sampled_from(choices))}, **outcome_map}
     for name, branch in branches.items():
         if isinstance(branch, Leaf):  # mostly an outcome some entry asks of it, so entries decide
             named = sorted({o for wanted in outcome_map.values() for b, w in wanted.items() if b == name
@@ -228,8 +233,17 @@ def _conc(draw, depth: int, named: dict[str, Machine], parameters: dict | None, 
             branch.escape = draw(st.sampled_from(named if named and draw(st.integers(0, 3)) else anything))
     preemptions = ["on_decision", None, "on_decision", "never"]
     preempt = draw(st.sampled_from(preemptions + ["on_decision"] * 4 if budget.preemption else preemptions))
-    order = draw(st.permutations(names))
+    if order is None:
+        order = draw(st.permutations(names))
     return Conc(branches, outcome_map, entries[-1], preempt, list(order))
+
+
+def _fresh(outcome_map: dict, entries: list[str]) -> str:
+    """An entry name no other entry (nor the default) has."""
+    name = "first"
+    while name in outcome_map or name in entries:
+        name += "'"
+    return name
 
 
 def draw_machine(draw, depth: int, named: dict[str, Machine], budget: Budget, sm_id: str | None = None,
