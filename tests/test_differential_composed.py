@@ -350,10 +350,8 @@ transitions = { go = "DONE" }
 
 
 def test_two_leaves_never_share_a_path_text():
-    """Probed while choosing the strategy's names (which leave `/` out): either the spec is refused,
-    or both leaves keep their own plan entry."""
+    """Found while choosing the strategy's names (which leave `/` out): a root state `A/B` beside
+    the machine state `A` with its state `B` would give two leaves one plan entry, so it is refused."""
     result = validate_text(SLASHED, "slashed.toml")
-    assert [d.code for d in result.diagnostics] == ["SM128"]  # refused: `/` separates path names
-    if result.errors == 0:
-        plan = TreeTable(result.spec).plan
-        assert sorted(entry[1] for entry in plan.values()) == ["Inner", "Outer"]
+    assert [d.code for d in result.diagnostics] == ["SM128"]
+    assert result.errors == 1

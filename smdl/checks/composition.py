@@ -8,7 +8,7 @@ spec has no composite state and no parameters, so these checks end at once.
 
 from __future__ import annotations
 
-from smdl.compose.tree import reference
+from smdl.compose.tree import kind_of, reference
 from smdl.diagnostics import KEY, STATE, TABLE, TRANSITION, VALUE, WARNING, did_you_mean, format_key, name
 from smdl.model import DESCRIPTIONS, LEAF, MACHINE
 from smdl.rules import check
@@ -202,10 +202,6 @@ def argument_tables(spec):
     return tables
 
 
-def _kind(value) -> str:
-    from smdl.compose.tree import kind_of
-
-    return kind_of(value)
 
 
 def whole_table_references(spec):
@@ -265,7 +261,7 @@ def undeclared_parameter(spec, facts):
         if parameter in spec.parameters and not isinstance(default, dict):
             message = (
                 f"Parameter {name(parameter)} is the whole `{format_key(key[:-1])}` table, so its value must be a table "
-                f"of arguments, not {_kind(default)}"
+                f"of arguments, not {kind_of(default)}"
             )
             yield WRONG_TYPE(message, ("parameters", parameter), VALUE)
     for key, parameter in parameter_references(spec):

@@ -122,6 +122,7 @@ def load_with_parameters(path: str, items, files: list | None = None):
     from smdl.compose.bodies import ROOT_BODY
     from smdl.compose.tree import NotATable, instantiate
     from smdl.pipeline import validate_text
+    from smdl.runtime.driver import UsageProblem
 
     source, _, _ = read.read_path(path)
     if source is None:  # reported as every command reports it
@@ -132,50 +133,39 @@ def load_with_parameters(path: str, items, files: list | None = None):
     spec = valid_spec(result, path, composite=True)
     if files is not None:
         files.extend(other.path for other in result.others)
-    problem = parameter_problem(spec, items)
-    if problem is not None:
-        click.echo(f"smdl: {problem}", err=True)
+    try:
+        values = param_values(spec, items)
+    except UsageProblem as exc:
+        click.echo(f"smdl: {exc}", err=True)
         sys.exit(exit_codes.USAGE)
     body = session.run.load(path, source.text).bodies.get(ROOT_BODY)
     if body is None or body.spec is None:
         click.echo(f"smdl: {path}: cannot bind parameters of this spec", err=True)
         sys.exit(exit_codes.USAGE)
     try:
-        return instantiate(body.spec, parse_parameters(items))
+        return instantiate(body.spec, values)
     except NotATable as exc:
         click.echo(f"smdl: --param {exc.parameter}: {exc}", err=True)
         sys.exit(exit_codes.USAGE)
 
 
-def parse_parameters(items) -> dict:
-    from smdl.runtime.driver import parse_context
-
-    return parse_context(items)
-
-
-def parameter_problem(spec, items) -> str | None:
-    """What is wrong with the ``--param`` options for the root machine ``spec``, or None."""
-    from smdl.codegen.rootparams import item_problem
+def param_values(spec, items) -> dict:
+    """The ``--param`` values for the root machine ``spec``; UsageProblem says what is wrong
+    (an unknown name with the declared ones and a did-you-mean, which executors cannot offer)."""
+    from smdl.codegen.rootparams import given_values
     from smdl.diagnostics import name as shown
     from smdl.runtime.driver import UsageProblem
     from smdl.suggest import Suggester
 
-    for item in items:
-        problem = item_problem(item)
-        if problem is not None:
-            return problem
+    values = given_values(items)
     declared = list(spec.parameters or {})
     if not declared:
-        return (f"--param: machine `{spec.sm_id}` declares no `[parameters]`; only the root machine's "
-                "parameters can be bound (arguments of a nested machine: `--set PATH.ARGUMENT=VALUE`)")
-    try:
-        values = parse_parameters(items)
-    except UsageProblem as exc:
-        return str(exc).replace("--context", "--param")
+        raise UsageProblem(f"--param: machine `{spec.sm_id}` declares no `[parameters]`; only the root machine's "
+                           "parameters can be bound (arguments of a nested machine: `--set PATH.ARGUMENT=VALUE`)")
     suggest = Suggester(declared)
     for key in values:
         if key not in declared:
             known = ", ".join(shown(n) for n in declared)
-            return (f"--param {shown(key)}: machine `{spec.sm_id}` declares no parameter {shown(key)}"
-                    f"{suggest.hint(key)} (its parameters: {known})")
-    return None
+            raise UsageProblem(f"--param {shown(key)}: machine `{spec.sm_id}` declares no parameter {shown(key)}"
+                               f"{suggest.hint(key)} (its parameters: {known})")
+    return values

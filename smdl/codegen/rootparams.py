@@ -102,18 +102,24 @@ def add_parameter_option(parser: argparse.ArgumentParser) -> None:
                         help="bind a parameter of the root machine (VALUE is JSON, else a string); repeatable")
 
 
-def parse_parameters(items: Iterable[str], sm_id: str, declared: Mapping[str, Any]) -> dict[str, Any]:
-    """``--param NAME=VALUE`` options as the root's binding; UsageProblem with the message ``smdl run`` gives."""
+def given_values(items: Iterable[str]) -> dict[str, Any]:
+    """``--param NAME=VALUE`` options as a mapping (VALUE is JSON, else a string), checked item by
+    item; UsageProblem with the words ``smdl run`` and executors both use."""
     items = list(items)
     for item in items:
         problem = item_problem(item)
         if problem is not None:
             raise UsageProblem(problem)
     try:
-        given = parse_context(items)
-    except UsageProblem as exc:
+        return parse_context(items)
+    except UsageProblem as exc:  # the driver words it for --context
         text = str(exc)
         raise UsageProblem("--param" + text[len("--context"):] if text.startswith("--context") else text) from None
+
+
+def parse_parameters(items: Iterable[str], sm_id: str, declared: Mapping[str, Any]) -> dict[str, Any]:
+    """``--param NAME=VALUE`` options as the root's binding; UsageProblem with the message ``smdl run`` gives."""
+    given = given_values(items)
     try:
         return parameter_values(sm_id, declared, given)
     except UnknownParameter as exc:
