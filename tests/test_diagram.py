@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import json
-import os
 import re
 import shutil
 import subprocess
 
 import pytest
+from golden_support import compare
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -18,7 +18,6 @@ from smdl.pipeline import validate_path, validate_text
 from tests.testgen_support.specs import EXAMPLES, POSTERS, ROOT, corpus_files, spec_toml
 
 GOLDEN = ROOT / "tests" / "golden" / "diagrams"
-UPDATE = os.environ.get("SMDL_UPDATE_GOLDEN") == "1"
 needs_dot = pytest.mark.skipif(shutil.which("dot") is None, reason="Graphviz `dot` is not installed (apt-get install graphviz)")
 
 
@@ -50,11 +49,7 @@ def drawn_counts(data: dict):
 
 
 def golden(name: str, text: str) -> None:
-    path = GOLDEN / name
-    if UPDATE:
-        path.write_text(text, encoding="utf-8", newline="")
-    assert path.exists(), f"missing golden file {name}; run with SMDL_UPDATE_GOLDEN=1"
-    assert text == path.read_text(encoding="utf-8"), f"{name} differs; rerun with SMDL_UPDATE_GOLDEN=1 if intended"
+    compare(f"diagrams/{name}", text)
 
 
 @pytest.mark.parametrize("path", POSTERS, ids=lambda p: p.stem)

@@ -9,6 +9,7 @@ import subprocess
 import sys
 
 import pytest
+from golden_support import compare
 
 from smdl.diagram import compose as c
 from smdl.diagram import graph as g
@@ -17,8 +18,6 @@ from smdl.pipeline import validate_path
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 COMPOSITION = os.path.join(ROOT, "examples", "composition")
-GOLDEN = os.path.join(ROOT, "tests", "golden", "diagrams", "composition")
-UPDATE = os.environ.get("SMDL_UPDATE_GOLDEN") == "1"
 COMPOSED = ["pick_and_place", "inline_nested", "in_file_extends", "move_while_scanning", "nested_concurrence"]
 SVG = "{http://www.w3.org/2000/svg}"
 needs_dot = pytest.mark.skipif(shutil.which("dot") is None, reason="Graphviz `dot` is not installed (apt-get install graphviz)")
@@ -35,14 +34,7 @@ def example(name, fmt="dot", **options):
 
 
 def golden(name: str, text: str) -> None:
-    path = os.path.join(GOLDEN, name)
-    if UPDATE:
-        os.makedirs(GOLDEN, exist_ok=True)
-        with open(path, "w", encoding="utf-8", newline="") as stream:
-            stream.write(text)
-    assert os.path.exists(path), f"missing golden file {name}; run with SMDL_UPDATE_GOLDEN=1"
-    with open(path, encoding="utf-8", newline="") as stream:
-        assert text == stream.read(), f"{name} differs; rerun with SMDL_UPDATE_GOLDEN=1 if intended"
+    compare(f"diagrams/composition/{name}", text)
 
 
 def dot_json(text: str) -> dict:

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import ast
 import datetime
+import hashlib
+import importlib
 import os
 import py_compile
 import subprocess
@@ -14,6 +16,7 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 from conftest import valid_examples
+from golden_support import compare
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from runtime_support.executors import build_executor, comparable, import_file
@@ -22,16 +25,15 @@ from runtime_support.trees import leaf_fallbacks, tree_states, unordered
 
 import smdl
 from smdl.cli import cli
-from smdl.codegen.executor import generate_executor
+from smdl.codegen.embed import defined_names
+from smdl.codegen.executor import executor_context, generate_executor
 from smdl.codegen.literal import needs_datetime, python_literal
 from smdl.pipeline import validate_text
 from smdl.runtime import Machine
 
 ROOT = Path(__file__).resolve().parent.parent
-GOLDEN = ROOT / "tests" / "golden" / "executor"
 POSTER = [ROOT / "examples" / "pick_and_place.toml", ROOT / "examples" / "dock_and_enter_elevator.toml"]
 BIN = Path(sys.executable).parent
-UPDATE = os.environ.get("SMDL_UPDATE_GOLDEN") == "1"
 
 
 def tool(name):
@@ -48,15 +50,71 @@ def spec_of(path):
 # -- golden files and determinism --------------------------------------------------------------------
 
 
+def without_engine(text: str, engine: str) -> str:
+    """The executor's text with its embedded runtime replaced by one marker line naming its hash.
+
+    The golden file then pins what the generator writes around the runtime; the hash still pins
+    the runtime's text (a runtime edit changes one line of the golden file, not thousands), and
+    test_embedded_runtime_is_the_runtime_source checks that part against the runtime's modules.
+    """
+    assert text.count(engine) == 1, "the embedded runtime is not one block of the executor"
+    digest = hashlib.sha256(engine.encode("utf-8")).hexdigest()
+    marker = f"# [embedded runtime: {len(engine.splitlines())} lines, sha256 {digest}]" + "\n" * engine.endswith("\n")
+    return text.replace(engine, marker)
+
+
 @pytest.mark.parametrize("path", POSTER, ids=lambda p: p.stem)
 def test_golden_executor(path):
-    text = generate_executor(spec_of(path), path.name)
-    golden = GOLDEN / f"{path.stem}.py"
-    if UPDATE:
-        golden.parent.mkdir(parents=True, exist_ok=True)
-        golden.write_text(text, encoding="utf-8")
-    assert golden.exists(), "run with SMDL_UPDATE_GOLDEN=1 to create the golden file"
-    assert text == golden.read_text(encoding="utf-8")
+    spec = spec_of(path)
+    text = generate_executor(spec, path.name)
+    compare(f"executor/{path.stem}.py", without_engine(text, executor_context(spec, path.name)["engine"]))
+
+
+def test_golden_marker_hides_only_the_engine():
+    masked = without_engine("head\nENGINE\nLINES\ntail\n", "ENGINE\nLINES\n")
+    assert masked.startswith("head\n# [embedded runtime: 2 lines, sha256 ")
+    assert masked.endswith("]\ntail\n") and masked.count("\n") == 3
+    assert without_engine("ENGINE\nLINES\n", "ENGINE\nLINES\n") != without_engine("ENGINE\nLINE\n", "ENGINE\nLINE\n")
+    with pytest.raises(AssertionError):
+        without_engine("ENGINE\nENGINE\n", "ENGINE\n")
+
+
+@pytest.mark.parametrize("composite, extra, more", [
+    (False, (), ()),
+    (True, ("datetime",), ()),
+    (True, (), ("smdl.codegen.rootparams",)),
+])
+def test_embedded_runtime_is_the_runtime_source(composite, extra, more):
+    """Every statement the executor embeds is the runtime's own source text, in the runtime's order,
+    and nothing else is embedded but the merged imports."""
+    from smdl.codegen.embed import RUNTIME, runtime_parts
+    from smdl.codegen.executor import engine_source
+    from smdl.codegen.executor_tree import COMPOSITE
+
+    engine = engine_source(extra, composite, more)
+    modules = (*(COMPOSITE if composite else ()), *more)
+    parts = runtime_parts(modules)
+    assert [part.module for part in parts] == [name for name, _ in RUNTIME] + list(modules)
+    embedded = [node for node in ast.parse(engine).body if not isinstance(node, (ast.Import, ast.ImportFrom))]
+    expected = []
+    for part in parts:
+        assert part.text == Path(importlib.import_module(part.module).__file__).read_text(encoding="utf-8")
+        tree = ast.parse(part.text)
+        for index, node in enumerate(tree.body):
+            if isinstance(node, (ast.Import, ast.ImportFrom)) or (index == 0 and isinstance(node, ast.Expr)):
+                continue  # imports are merged; a module docstring is not embedded
+            if part.names is not None and not set(defined_names(node)) & set(part.names):
+                continue
+            expected.append(ast.get_source_segment(part.text, node))
+    assert [ast.get_source_segment(engine, node) for node in embedded] == expected
+
+    def imported(tree):
+        return {(type(node).__name__, getattr(node, "module", None), alias.name, alias.asname)
+                for node in tree.body if isinstance(node, (ast.Import, ast.ImportFrom)) for alias in node.names}
+
+    own = set().union(*(imported(ast.parse(part.text)) for part in parts))
+    own = {item for item in own if item[1] != "__future__" and not (item[1] or item[2]).startswith("smdl")}
+    assert imported(ast.parse(engine)) <= own | {("Import", None, name, None) for name in extra}
 
 
 @pytest.mark.parametrize("path", valid_examples(), ids=lambda p: p.stem)

@@ -6,11 +6,11 @@ import shutil
 
 import pytest
 from click.testing import CliRunner
+from golden_support import read as read_golden
 
 from smdl.cli import cli
-from tests.testgen_support.specs import POSTERS, ROOT, spec_toml
+from tests.testgen_support.specs import POSTERS, spec_toml
 
-GOLDEN = ROOT / "tests" / "golden" / "diagrams"
 PICK = str(POSTERS[0])
 needs_dot = pytest.mark.skipif(shutil.which("dot") is None, reason="Graphviz `dot` is not installed (apt-get install graphviz)")
 
@@ -22,7 +22,7 @@ def invoke(*args, **kwargs):
 def test_dot_to_stdout_by_default():
     result = invoke(PICK)
     assert result.exit_code == 0
-    assert result.stdout == (GOLDEN / "pick_and_place.dot").read_text()
+    assert result.stdout == read_golden("diagrams/pick_and_place.dot")
     assert result.stderr == ""
 
 
@@ -31,19 +31,19 @@ def test_format_follows_the_extension(tmp_path, suffix, golden):
     out = tmp_path / f"diagram{suffix}"
     result = invoke(PICK, "-o", str(out))
     assert result.exit_code == 0, result.stderr
-    assert out.read_text() == (GOLDEN / golden).read_text()
+    assert out.read_text() == read_golden(f"diagrams/{golden}")
     assert result.stdout == "" and f"wrote {out}" in result.stderr
 
 
 def test_format_option_wins_over_extension(tmp_path):
     out = tmp_path / "diagram.txt"
     assert invoke(PICK, "-o", str(out), "--format", "mermaid").exit_code == 0
-    assert out.read_text() == (GOLDEN / "pick_and_place.mmd").read_text()
+    assert out.read_text() == read_golden("diagrams/pick_and_place.mmd")
 
 
 def test_rankdir_and_markdown_to_stdout():
-    assert invoke(PICK, "--rankdir", "TB").stdout == (GOLDEN / "pick_and_place.tb.dot").read_text()
-    assert invoke(PICK, "-f", "markdown", "-o", "-").stdout == (GOLDEN / "pick_and_place.md").read_text()
+    assert invoke(PICK, "--rankdir", "TB").stdout == read_golden("diagrams/pick_and_place.tb.dot")
+    assert invoke(PICK, "-f", "markdown", "-o", "-").stdout == read_golden("diagrams/pick_and_place.md")
 
 
 def test_unknown_extension_is_a_usage_error(tmp_path):
@@ -177,7 +177,7 @@ def test_longest_file_names_can_be_written(tmp_path, length):
     assert len(out.name.encode()) == length
     result = invoke(PICK, "-o", str(out))
     assert result.exit_code == 0, result.stderr
-    assert out.read_text() == (GOLDEN / "pick_and_place.dot").read_text()
+    assert out.read_text() == read_golden("diagrams/pick_and_place.dot")
     assert [p.name for p in tmp_path.iterdir()] == [out.name]  # no temporary file left
 
 
@@ -192,7 +192,7 @@ def test_write_atomic_writes_bytes_as_they_are(tmp_path):
 
 
 def test_engine_option_forces_a_layout():
-    assert invoke(PICK, "--engine", "dot").stdout == (GOLDEN / "pick_and_place.dot").read_text()
+    assert invoke(PICK, "--engine", "dot").stdout == read_golden("diagrams/pick_and_place.dot")
     forced = invoke(PICK, "--engine", "sfdp")
     assert forced.exit_code == 0 and 'layout="sfdp"' in forced.stdout and 'overlap="prism"' in forced.stdout
     bad = invoke(PICK, "--engine", "neato")

@@ -5,7 +5,6 @@ every target exists; hostile names inside composites stay escaped one-to-one."""
 from __future__ import annotations
 
 import itertools
-import os
 import random
 import threading
 import xml.etree.ElementTree as ET
@@ -13,6 +12,7 @@ from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
+from golden_support import compare
 
 from smdl.cli import cli
 from smdl.export.scxml import PREEMPT_EVENT, PREEMPTED, event, to_scxml, xml_id
@@ -322,18 +322,7 @@ def test_hostile_names_inside_a_nested_machine_are_escaped(tmp_path):
             assert configuration == {xml_id(done.outcome)} and machine.is_terminated
 
 
-GOLDEN = Path(__file__).parent / "golden" / "scxml"
-UPDATE = os.environ.get("SMDL_UPDATE_GOLDEN") == "1"
 EXAMPLES = sorted(p.name for p in COMPOSITION.glob("*.toml"))
-
-
-def compare(name, text):
-    path = GOLDEN / name
-    if UPDATE:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(text, encoding="utf-8")
-    assert path.exists(), f"missing golden file {name}; run with SMDL_UPDATE_GOLDEN=1"
-    assert text == path.read_text(encoding="utf-8"), f"{name} differs; rerun with SMDL_UPDATE_GOLDEN=1 if intended"
 
 
 @pytest.mark.parametrize("name", EXAMPLES)
@@ -341,7 +330,7 @@ def test_composition_example_golden(name):
     """Every example of examples/composition, composed or not (scan and pick: a datamodel)."""
     text = to_scxml(spec_of(name), name)
     check_structure(text)
-    compare(f"composition/{Path(name).stem}.scxml", text)
+    compare(f"scxml/composition/{Path(name).stem}.scxml", text)
 
 
 def test_enough_composition_goldens():

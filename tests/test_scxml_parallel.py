@@ -6,7 +6,6 @@ smdl's runtime (random walks replayed by the runtime); a concurrence as a branch
 from __future__ import annotations
 
 import json
-import os
 import random
 import re
 import xml.etree.ElementTree as ET
@@ -14,6 +13,7 @@ from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
+from golden_support import compare
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from scxml_drive import NS, Replay, leaf_paths, leaves, load, random_walk, send
@@ -351,12 +351,7 @@ state_class_name = "C"
 
 def test_nested_concurrence_golden():
     """The whole document of a concurrence as a branch (SMDL_UPDATE_GOLDEN=1 rewrites it)."""
-    path = Path(__file__).parent / "golden" / "scxml" / "nested_concurrence.scxml"
-    text = to_scxml(nested_spec("on_decision", "never"), "nested.toml")
-    if os.environ.get("SMDL_UPDATE_GOLDEN") == "1":
-        path.write_text(text, encoding="utf-8")
-    assert path.exists(), "missing golden file; run with SMDL_UPDATE_GOLDEN=1"
-    assert text == path.read_text(encoding="utf-8"), "differs; rerun with SMDL_UPDATE_GOLDEN=1 if intended"
+    compare("scxml/nested_concurrence.scxml", to_scxml(nested_spec("on_decision", "never"), "nested.toml"))
 
 
 NAME = st.lists(st.sampled_from(["a", "B", "1", ".", " ", "_x", "-", "<", "&", '"', "é", "smdl", "run"]),

@@ -3,7 +3,6 @@ hold, every one-transition mutant (at any depth) makes them fail, and the output
 
 from __future__ import annotations
 
-import os
 import py_compile
 import re
 import shutil
@@ -13,6 +12,7 @@ from pathlib import Path
 
 import pytest
 import tomli
+from golden_support import compare_folder
 
 from smdl.pipeline import validate_path
 from smdl.testgen import files
@@ -23,7 +23,6 @@ from tests.testgen_support.run import counts, import_module, pytest_in
 ROOT = Path(__file__).resolve().parent.parent
 COMPOSITION = ROOT / "examples" / "composition"
 GOLDEN = ROOT / "tests" / "golden" / "testgen"
-UPDATE = os.environ.get("SMDL_UPDATE_GOLDEN") == "1"
 BIN = Path(sys.executable).parent
 
 
@@ -267,15 +266,5 @@ def test_generated_suites_fail_for_every_changed_transition(tmp_path):
 def test_golden_suites(name):
     spec_path = COMPOSITION / name
     spec = validate_path(str(spec_path)).spec
-    folder = GOLDEN / spec_path.stem
-    planned = files.plan(spec, str(spec_path), folder)
-    expected = {item.path.name + ".txt": item.text for item in planned}
-    if UPDATE:
-        shutil.rmtree(folder, ignore_errors=True)
-        folder.mkdir(parents=True)
-        for file_name, text in expected.items():
-            (folder / file_name).write_text(text, encoding="utf-8")
-    assert folder.is_dir(), f"missing golden folder {folder.name}; run with SMDL_UPDATE_GOLDEN=1"
-    assert sorted(p.name for p in folder.iterdir()) == sorted(expected), "rerun with SMDL_UPDATE_GOLDEN=1 if intended"
-    for file_name, text in expected.items():
-        assert (folder / file_name).read_text(encoding="utf-8") == text, f"{file_name} differs; rerun with SMDL_UPDATE_GOLDEN=1 if intended"
+    planned = files.plan(spec, str(spec_path), GOLDEN / spec_path.stem)
+    compare_folder(f"testgen/{spec_path.stem}", {item.path.name + ".txt": item.text for item in planned})
