@@ -2,15 +2,33 @@
 
 from __future__ import annotations
 
+import math
+import os
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLES = ROOT / "examples"
 SHARED = ROOT.parent / "shared"
 CORPUS = SHARED / "corpus"
 SARIF_SCHEMA = SHARED / "reference" / "sarif-schema-2.1.0.json"
+
+
+# Hypothesis example counts: one knob. SMDL_HYPOTHESIS=ci (what .ci/run sets) runs every property
+# test with its full count; the default profile runs a quarter of it, so a local `pytest` stays quick.
+# `pytest --hypothesis-profile=ci` chooses the profile too.
+FULL = 100
+settings.register_profile("ci", max_examples=FULL)
+settings.register_profile("dev", max_examples=FULL // 4)
+settings.load_profile(os.environ.get("SMDL_HYPOTHESIS", "dev"))
+
+
+def examples(full: int) -> int:
+    """The example count of a property test whose full run (profile ``ci``) draws ``full`` examples,
+    scaled to the profile loaded (a test with no count of its own draws the profile's count)."""
+    return max(1, math.ceil(full * settings.default.max_examples / FULL))
 
 
 def valid_examples():

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 
+from conftest import examples
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -141,7 +142,7 @@ def composed_files(draw):
     return files
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@settings(max_examples=examples(150), deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 @given(files=composed_files())
 def test_random_composed_documents_never_raise_and_findings_are_in_their_files(tmp_path, files):
     for name, text in files.items():

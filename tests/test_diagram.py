@@ -8,6 +8,7 @@ import shutil
 import subprocess
 
 import pytest
+from conftest import examples
 from golden_support import compare
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -197,7 +198,7 @@ def shown_lines(name: str) -> list:
 
 
 @needs_dot
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(25), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.lists(NAME, min_size=1, max_size=5), st.one_of(st.none(), NAME))
 def test_hostile_names_are_accepted_by_graphviz_and_shown_in_svg(names, sm_id):
     result = validate_text(hostile_spec(names, sm_id))
@@ -236,7 +237,7 @@ _MERMAID_LINE = re.compile(
 )
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples(60), deadline=None)
 @given(st.lists(NAME, min_size=1, max_size=5))
 def test_hostile_names_cannot_break_mermaid(names):
     result = validate_text(hostile_spec(names))
@@ -332,7 +333,7 @@ def test_stable_ids_are_escaped_names(name, expected):
     assert g.stable_id(g.STATE, (name,)) == f"state-{expected}"
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=examples(300), deadline=None)
 @given(st.lists(st.text(min_size=1, max_size=6), min_size=2, max_size=2, unique=True))
 def test_stable_ids_never_collide_and_are_id_safe(pair):
     first, second = (g.id_part(name) for name in pair)

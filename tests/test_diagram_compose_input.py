@@ -9,6 +9,7 @@ import sys
 from xml.etree import ElementTree
 
 import pytest
+from conftest import examples
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
@@ -139,7 +140,7 @@ def _random_composite(names) -> str:
 
 
 @needs_dot
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(25), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.lists(HOSTILE_TEXT, min_size=1, max_size=4))
 def test_any_names_inside_composites_are_drawn_by_graphviz_and_mermaid(names):
     result = validate_text(_random_composite(names))

@@ -18,6 +18,7 @@ from collections import Counter
 
 import pytest
 from composed_strategies import Case, composed_cases
+from conftest import examples
 from hypothesis import HealthCheck, given, settings
 from runtime_support.executors import build_executor, comparable
 from runtime_support.release import Release
@@ -226,7 +227,7 @@ def differential(case: Case, folder) -> str:
     return runtime.result
 
 
-@settings(max_examples=250, deadline=None, suppress_health_check=list(HealthCheck))
+@settings(max_examples=examples(250), deadline=None, suppress_health_check=list(HealthCheck))
 @given(composed_cases(preemption=True))
 def test_random_composed_machines_run_the_same(tmp_path_factory, case):
     STATS["drawn"] += 1

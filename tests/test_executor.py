@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
-from conftest import valid_examples
+from conftest import examples, valid_examples
 from golden_support import compare
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -342,7 +342,7 @@ def test_python_literal_round_trips(value):
     assert repr(evaluate(python_literal(value))) == repr(value)
 
 
-@settings(deadline=None, max_examples=60, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@settings(deadline=None, max_examples=examples(60), suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(deep_values())
 def test_python_literal_of_deep_values_compiles_and_round_trips(value):
     source = python_literal(value)
@@ -537,7 +537,7 @@ def machines(draw):
     return spec, scripts, success
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=examples(40), deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(machines())
 def test_differential_random_machines(tmp_path, case):
     spec, scripts, success = case

@@ -17,7 +17,7 @@ import sys
 
 import pytest
 from click.testing import CliRunner
-from conftest import ROOT, valid_examples
+from conftest import ROOT, examples, valid_examples
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from runtime_support.executors import build_executor, comparable
@@ -210,7 +210,7 @@ TOML_VALUES = st.recursive(
 )
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(60), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(target=TOML_VALUES, pose=TOML_VALUES)
 def test_any_toml_value_arrives_whole_at_every_leaf_that_uses_it(deliver, target, pose):
     result = deliver.execute(params={"target": target, "pose": pose})
@@ -332,7 +332,7 @@ def not_a_reference(value) -> bool:
     return all(map(not_a_reference, value)) if isinstance(value, list) else True
 
 
-@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow,
+@settings(max_examples=examples(15), deadline=None, suppress_health_check=[HealthCheck.too_slow,
                                                                  HealthCheck.function_scoped_fixture])
 @given(default=TOML_VALUES.filter(not_a_reference), given_value=TOML_VALUES)
 def test_any_toml_default_is_compiled_and_rebound_exactly(tmp_path, default, given_value):

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 import tomli
+from conftest import examples
 
 from smdl.diagnostics import HEADER, KEY, TABLE, VALUE
 from smdl.dialects.toml_locator import TomlLocator
@@ -137,7 +138,7 @@ def _toml_texts(draw):
     return "\n".join(lines) + "\n"
 
 
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+@settings(max_examples=examples(300), deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(_toml_texts())
 def test_targeted_equals_full_on_random_toml(text):
     try:
@@ -154,7 +155,7 @@ def test_targeted_equals_full_on_random_toml(text):
         assert locator.suppressions(line) == full.suppressions(line), line
 
 
-@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+@settings(max_examples=examples(200), deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(_toml_texts())
 def test_scanner_fast_paths_record_what_the_general_path_records(text):
     from unittest import mock

@@ -5,7 +5,7 @@ from __future__ import annotations
 import tracemalloc
 
 import pytest
-from conftest import EXAMPLES
+from conftest import EXAMPLES, examples
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -106,7 +106,7 @@ _PIECES = st.sampled_from(
 TOMLISH = st.lists(_PIECES | st.text(max_size=3), max_size=40).map("".join)
 
 
-@settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(400), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(TOMLISH)
 def test_any_tomlish_text_gives_known_codes_inside_the_file(text):
     result = validate_text(text, "fuzz.toml")
@@ -116,7 +116,7 @@ def test_any_tomlish_text_gives_known_codes_inside_the_file(text):
         assert 1 <= d.line <= len(lines) and 1 <= d.column <= len(lines[d.line - 1]) + 1, d
 
 
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(300), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(TOMLISH)
 def test_the_scanner_is_total(text):
     index = PositionIndex(text)  # must never raise, whatever the text

@@ -7,6 +7,7 @@ line 1 `sm_id`, 2 `states`, 3 `outcomes`, then one state per line from line 4.
 from __future__ import annotations
 
 import pytest
+from conftest import examples
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from rulecase import M, S, check, problems, source, subjects
@@ -537,7 +538,7 @@ def _brute_heads(state, succ, keep):
     return sorted(seen)[:keep]
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=examples(200), deadline=None)
 @given(st.dictionaries(st.sampled_from("ABCDEFGHIJKL"), st.lists(st.sampled_from("ABCDEFGHIJKL"), max_size=3), min_size=1))
 def test_smallest_reachable_equals_a_search_from_every_state(graph):
     from smdl.checks.loops import smallest_reachable

@@ -10,6 +10,7 @@ from pathlib import Path
 import jsonschema
 import pytest
 from click.testing import CliRunner
+from conftest import examples
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from runtime_support.specs import spec_text
@@ -270,7 +271,7 @@ def test_ctrl_c_during_eager_construction_ends_preempted_with_the_final_event():
     assert events[-1]["message"] == "interrupted while constructing the states"
 
 
-@settings(deadline=None, suppress_health_check=list(HealthCheck), max_examples=200)
+@settings(deadline=None, suppress_health_check=list(HealthCheck), max_examples=examples(200))
 @given(st.lists(st.text(max_size=30), max_size=4))
 def test_context_options_are_parsed_or_refused_with_a_message(items):
     from smdl.runtime.driver import UsageProblem, parse_context

@@ -7,7 +7,7 @@ import json
 import jsonschema
 import pytest
 import tomli
-from conftest import valid_examples
+from conftest import examples, valid_examples
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -105,7 +105,7 @@ def documents(draw):
     return doc
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=examples(300), deadline=None)
 @given(documents())
 def test_fast_and_full_validators_agree(document):
     full = jsonschema.Draft7Validator(schema.load_schema())

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
+from conftest import examples
 from golden_support import compare
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
@@ -358,7 +359,7 @@ NAME = st.lists(st.sampled_from(["a", "B", "1", ".", " ", "_x", "-", "<", "&", '
                 min_size=1, max_size=4).map("".join)
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=list(HealthCheck))
+@settings(max_examples=examples(40), deadline=None, suppress_health_check=list(HealthCheck))
 @given(names=st.lists(NAME, min_size=4, max_size=4, unique=True), outcomes=st.lists(NAME, min_size=4, max_size=4, unique=True),
        preempt=st.sampled_from(["never", "on_decision"]))
 def test_any_names_make_a_valid_document_that_runs(names, outcomes, preempt, tmp_path_factory):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import difflib
 import random
 
+from conftest import examples
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -20,13 +21,13 @@ def _difflib(word, names):
     return match[0] if match else None
 
 
-@settings(max_examples=500, deadline=None)
+@settings(max_examples=examples(500), deadline=None)
 @given(words, st.lists(words, max_size=12))
 def test_short_lists_get_exactly_difflibs_answer(word, names):
     assert Suggester(names).best(word) == _difflib(word, names)
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=examples(300), deadline=None)
 @given(words, st.lists(words, min_size=1, max_size=12))
 def test_bounded_search_finds_difflibs_best_in_any_pool(word, names):
     # The bound-ordered search must give what comparing with every candidate gives.

@@ -7,6 +7,7 @@ import shutil
 
 import networkx as nx
 import pytest
+from conftest import examples
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -90,7 +91,7 @@ def machines(draw):
     return spec_toml("random", states, outcomes, transitions)
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(150), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(machines())
 def test_cover_of_random_machines(text):
     result = validate_text(text)
@@ -350,7 +351,7 @@ NAMES = st.text(st.characters(blacklist_categories=["Cs"]), min_size=0, max_size
 )
 
 
-@settings(max_examples=400, deadline=None)
+@settings(max_examples=examples(400), deadline=None)
 @given(st.lists(st.tuples(NAMES, NAMES), min_size=2, max_size=6, unique=True))
 def test_file_names_never_collide(pairs):
     """Any (sm_id, state) pairs, as from several specs sharing a folder: every file is distinct, even ignoring case."""

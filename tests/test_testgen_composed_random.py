@@ -18,6 +18,7 @@ import zlib
 from pathlib import Path
 
 from composed_strategies import Case, Conc, Use, composed_cases, spec_text
+from conftest import examples
 from hypothesis import HealthCheck, given, settings
 
 from smdl.pipeline import validate_path, validate_text
@@ -32,8 +33,8 @@ SKELETON_REASON = "cannot import composed_fakes.Leaf on this machine"  # state s
 STATS: dict = {}  # what the random tests did (printed with -s, read when tuning them)
 
 
-def quiet(examples: int):
-    return settings(max_examples=examples, deadline=None, suppress_health_check=list(HealthCheck))
+def quiet(full: int):
+    return settings(max_examples=examples(full), deadline=None, suppress_health_check=list(HealthCheck))
 
 
 def generate(case_text: str, folder: Path, target: str = "runtime") -> list:

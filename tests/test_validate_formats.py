@@ -10,7 +10,7 @@ import sys
 from urllib.parse import unquote_to_bytes
 
 import pytest
-from conftest import EXAMPLES, SARIF_SCHEMA
+from conftest import EXAMPLES, SARIF_SCHEMA, examples
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -181,7 +181,7 @@ messages = st.text(max_size=40)
 related_entries = st.lists(st.tuples(name_bytes.map(os.fsdecode), st.integers(0, 99), st.integers(0, 99), messages), max_size=2)
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(150), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(names=st.lists(name_bytes, min_size=1, max_size=3), message=messages, related=related_entries)
 def test_any_file_name_gives_valid_output_in_every_format(names, message, related):
     paths = [os.fsdecode(n) for n in names]
@@ -212,7 +212,7 @@ def _without_dot_slash(name: bytes) -> bytes:
     return name
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@settings(max_examples=examples(60), deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 @given(selection=st.lists(st.sampled_from(["SM0", "SM00", "SM001", "SM002", "SM004", "SM1", "SM10", "SM101", "SM106", "SM11", "ALL"]), max_size=3),
        ignore=st.lists(st.sampled_from(["SM0", "SM004", "SM1", "SM101", "SM106", "ALL"]), max_size=3),
        fmt=st.sampled_from(["text", "json", "sarif", "github"]))
@@ -235,7 +235,7 @@ def test_any_selection_never_hides_a_gate(tmp_path_factory, selection, ignore, f
 
 
 @needs_bytes_names
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@settings(max_examples=examples(40), deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 @given(name=st.binary(min_size=1, max_size=20).filter(lambda b: b"/" not in b and b"\x00" not in b),
        fmt=st.sampled_from(["text", "json", "sarif", "github"]))
 def test_real_files_with_any_name_in_a_directory(tmp_path_factory, name, fmt):

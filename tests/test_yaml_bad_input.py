@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import yaml
 from click.testing import CliRunner
+from conftest import examples
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -38,19 +39,19 @@ def check_result(text):
     return result
 
 
-@settings(max_examples=300, deadline=None, suppress_health_check=list(HealthCheck))
+@settings(max_examples=examples(300), deadline=None, suppress_health_check=list(HealthCheck))
 @given(st.lists(st.sampled_from(list("ab:- \n\t[]{}&*!#'\"|>%@`,?\\.0_") + ["state:", "name:", "- transition:", "\n    "]), max_size=80))
 def test_random_text_never_raises(pieces):
     check_result("".join(pieces))
 
 
-@settings(max_examples=200, deadline=None, suppress_health_check=list(HealthCheck))
+@settings(max_examples=examples(200), deadline=None, suppress_health_check=list(HealthCheck))
 @given(st.integers(0, len(SPEC) - 1), st.sampled_from(["", " ", "  ", "\t", ":", "- ", "\n", "&a ", "*a", "!!str ", "{", "'"]))
 def test_mutated_spec_never_raises(offset, insert):
     check_result(SPEC[:offset] + insert + SPEC[offset:])
 
 
-@settings(max_examples=100, deadline=None, suppress_health_check=list(HealthCheck))
+@settings(max_examples=examples(100), deadline=None, suppress_health_check=list(HealthCheck))
 @given(st.recursive(st.none() | st.booleans() | st.integers() | st.floats() | st.text(max_size=5),
                     lambda inner: st.lists(inner, max_size=3) | st.dictionaries(st.text(max_size=4), inner, max_size=3), max_leaves=12))
 def test_any_argument_value_is_read_as_yaml_gives_it(value):
