@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import platform
 import shutil
 import signal
 import subprocess
@@ -310,19 +311,47 @@ def test_interrupt_during_validate_is_one_line_and_exit_130():
     assert err.getvalue() == "smdl validate: interrupted\n"
 
 
-@pytest.mark.skipif(sys.platform == "win32", reason="SIGINT to a child process")
+READ_SYSCALL = {"x86_64": "0", "amd64": "0", "aarch64": "63", "arm64": "63"}.get(platform.machine().lower())
+
+
+def blocked_reading_stdin(pid: int) -> bool:
+    """Whether process ``pid`` sleeps in a read of its standard input (a pipe), from Linux's /proc."""
+    try:
+        with open(f"/proc/{pid}/wchan", encoding="ascii") as stream:
+            if "pipe_read" in stream.read():
+                return True
+        with open(f"/proc/{pid}/syscall", encoding="ascii") as stream:
+            fields = stream.read().split()
+    except OSError:
+        return False
+    return len(fields) > 1 and fields[0] == READ_SYSCALL and fields[1] == "0x0"
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self") or READ_SYSCALL is None,
+                    reason="needs Linux's /proc to know when the child waits on its standard input")
 @pytest.mark.parametrize("args", [["validate", "-"], ["validate", "--format", "json", "-"]])
 def test_ctrl_c_on_a_real_process(args):
+    """Ctrl-C while validate waits for its standard input: one line, exit 130. The signal is sent once
+    the child is seen blocked in that read (never after a guessed start-up time)."""
     process = subprocess.Popen(
         [sys.executable, "-m", "smdl", *args], stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
         text=True, cwd=ROOT,
     )
-    time.sleep(1.0)  # blocked reading stdin (or still starting: both must end cleanly)
-    process.send_signal(signal.SIGINT)
-    out, err = process.communicate(timeout=60)
-    assert process.returncode == 130
-    assert "Traceback" not in err
-    assert err.strip() in ("smdl validate: interrupted", "smdl: interrupted")
+    try:
+        deadline = time.monotonic() + 120
+        while not blocked_reading_stdin(process.pid):
+            assert process.poll() is None, process.communicate()
+            assert time.monotonic() < deadline, "smdl never started reading its standard input"
+            time.sleep(0.01)
+        process.send_signal(signal.SIGINT)
+        out, err = process.communicate(timeout=60)
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.communicate()
+    assert process.returncode == 130, err
+    assert out == ""
+    assert err == "smdl validate: interrupted\n"
 
 
 # YAML ------------------------------------------------------------------------------------------
