@@ -227,6 +227,7 @@ def differential(case: Case, folder) -> str:
     return runtime.result
 
 
+@pytest.mark.slow
 @settings(max_examples=examples(250), deadline=None, suppress_health_check=list(HealthCheck))
 @given(composed_cases(preemption=True))
 def test_random_composed_machines_run_the_same(tmp_path_factory, case):

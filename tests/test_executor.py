@@ -537,6 +537,7 @@ def machines(draw):
     return spec, scripts, success
 
 
+@pytest.mark.slow
 @settings(max_examples=examples(40), deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(machines())
 def test_differential_random_machines(tmp_path, case):

@@ -156,6 +156,7 @@ def mutants(text):
                 break
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", POSTERS, ids=lambda p: p.stem)
 def test_generated_suite_fails_for_every_changed_transition(tmp_path, path):
     text = path.read_text()

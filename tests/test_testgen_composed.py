@@ -238,6 +238,7 @@ def _valid_with(root, name, mutated):
 MAP_MUTANT = ("move_while_scanning.toml", 'arrived = { MOVE = "succeeded" }', 'arrived = { MOVE = "failed_after_retrying" }')
 
 
+@pytest.mark.slow
 def test_generated_suites_fail_for_every_changed_transition(tmp_path):
     made = []
     for root in COMPOSED:

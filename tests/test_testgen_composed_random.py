@@ -17,6 +17,7 @@ import sys
 import zlib
 from pathlib import Path
 
+import pytest
 from composed_strategies import Case, Conc, Use, composed_cases, spec_text
 from conftest import examples
 from hypothesis import HealthCheck, given, settings
@@ -58,6 +59,7 @@ def machine_tests(planned) -> int:
 # -- 1. the generated suites pass on both targets ----------------------------------------------------
 
 
+@pytest.mark.slow
 def test_generated_suites_of_random_composed_specs_pass(tmp_path):
     batch: list = []
 
@@ -154,6 +156,7 @@ def claims(header: str) -> dict:
     return items
 
 
+@pytest.mark.slow
 @quiet(60)
 @given(composed_cases())
 def test_coverage_claims_of_random_specs_hold(tmp_path_factory, case):
@@ -251,6 +254,7 @@ def first_failure(tests: Path, folder: Path) -> str | None:
     return None
 
 
+@pytest.mark.slow
 def test_random_one_transition_mutants_fail_the_generated_suite(tmp_path):
     cases: list = []
 
