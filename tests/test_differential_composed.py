@@ -357,3 +357,38 @@ def test_two_leaves_never_share_a_path_text():
     result = validate_text(SLASHED, "slashed.toml")
     assert [d.code for d in result.diagnostics] == ["SM128"]
     assert result.errors == 1
+
+
+def woken_together_case() -> Case:
+    """Found by the random test (it raised hypothesis's FlakyFailure): branch FIRST decides BOTH; LATE and
+    ASKS wait for that decision and are both asked to stop by it; ASKS then asks the whole run to stop
+    during its call. Which of the two woken leaves takes the harness's lock first is up to the threads."""
+    from composed_strategies import Conc, Leaf, Machine, State, _expand, spec_text
+
+    both = Conc(branches={"LATE": Leaf(escape="ok"), "FIRST": Leaf(escape="no"), "ASKS": Leaf(escape="out")},
+                outcome_map={"first": {"FIRST": "ok"}}, default="other", preempt="on_decision",
+                order=["FIRST", "LATE", "ASKS"])
+    root = Machine("race", {"BOTH": State(both, {"first": "DONE", "other": "DONE"})}, ["DONE"], escape_outcome="DONE")
+    case = Case(spec_text(root, {}, None), root, {}, {}, {})
+    _expand(root, None, (), [], case)
+    case.scripts = {("BOTH", "FIRST"): ["ok"], ("BOTH", "LATE"): ["scripted"], ("BOTH", "ASKS"): ["scripted"]}
+    case.preempt_at = (("BOTH", "ASKS"), 1)
+    return case
+
+
+def test_leaves_woken_by_one_request_return_the_same_whatever_order_they_wake_in(tmp_path):
+    """The harness, not the engines: a leaf asked to stop while it waited returns its escape outcome, so
+    LATE's outcome does not depend on whether ASKS (woken with it) asked the run to stop before LATE
+    returned. Before, LATE returned `scripted` or `ok` by the threads' luck and the engines "disagreed"."""
+    case = woken_together_case()
+    spec = valid_spec(case.text)
+    assert not isinstance(spec, list), spec
+    module = executor_of(case.text, spec, tmp_path)
+    seen = set()
+    for _ in range(20):
+        for engine, run in (("runtime", on_runtime(case, spec)), ("executor", on_executor(case, module))):
+            result, events = run_one(case, spec, run, engine)
+            assert (result.result, result.message) == ("PREEMPTED", "preempted in state `BOTH`")
+            seen.add(tuple(e["outcome"] for e in events if e["event"] == "transition" and e.get("path") == ["BOTH", "LATE"]))
+    assert seen == {("ok",)}
+    run_both(case, spec, module)

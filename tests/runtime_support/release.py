@@ -9,7 +9,9 @@ a concurrence are released one branch at a time, in the concurrence's scripted r
 - a leaf of branch ``b`` proceeds only once the branches released before ``b`` have ended
   (their threads have finished, so the engine has recorded their terminations in that order);
 - if by then the concurrence has decided (``on_decision``) or a branch failed, the leaf blocks
-  until it is preempted, as an undecided branch must.
+  until it is preempted, as an undecided branch must;
+- a leaf asked to stop while it waits returns its escape outcome (not its script's next one):
+  the leaves one request wakes return in any order, so nothing they return may depend on it.
 
 A run-level preemption request is made during the scripted leaf call ``case.preempt_at``
 (through ``Release.request_run_preempt``, the engine's ``request_preempt``); with
@@ -165,6 +167,13 @@ class Fake:
             for conc_path, branch in self.chain:
                 self._turn(conc_path, branch)
             outcome = self.script.pop(0) if self.script else self.escape
+            if self.preempted:
+                # Asked to stop while it waited (by a decision, a branch's fault or the run): its way
+                # out. Several leaves woken by one request return in any order, and one of them may
+                # be the leaf that asks the run to stop: a leaf's outcome must not depend on which
+                # of them takes the lock first (it did: a scripted outcome before the run's request,
+                # the escape after it, so the engines "disagreed" on a leaf neither decided).
+                outcome = self.escape
             if not self.preempted:
                 release.calls += 1
                 if release.calls > BUDGET:
