@@ -58,17 +58,17 @@ def bench_dot(states: int, repeat: int) -> None:
     import tomli
 
     from smdl.diagram import render_text
-    from smdl.diagram.graph import build
+    from smdl.diagram.compose import build
     from smdl.pipeline import validate_text
 
     text = chain_spec(states)
     result = validate_text(text)
     assert result.errors == 0, result.diagnostics[:3]
-    spec, diagnostics = result.spec, result.diagnostics
-    render_text(build(spec, diagnostics), "dot")  # warm the template cache
+    spec = result.spec
+    render_text(build(spec, [result]), "dot")  # warm the template cache
     floor = best_of(repeat, lambda: tomli.loads(text))
-    dot = best_of(repeat, lambda: render_text(build(spec, diagnostics), "dot"))
-    mermaid = best_of(repeat, lambda: render_text(build(spec, diagnostics), "mermaid"))
+    dot = best_of(repeat, lambda: render_text(build(spec, [result]), "dot"))
+    mermaid = best_of(repeat, lambda: render_text(build(spec, [result]), "mermaid"))
     edges = len({(s, t) for s, _, t in spec.transitions()})
     print(f"DOT for {states} states, {edges} edges ({len(text) / 1e6:.1f} MB of TOML):")
     print(f"  tomli.loads (floor)   {floor * 1e3:8.1f} ms")
@@ -91,8 +91,8 @@ def _graphviz(dot_text: str, fmt: str, timeout: float):
 
 def bench_layout(states: list, floor_timeout: float) -> None:
     from smdl.diagram import render
+    from smdl.diagram.compose import build
     from smdl.diagram.dot import render_dot
-    from smdl.diagram.graph import build
     from smdl.diagram.layout import choose
     from smdl.pipeline import validate_text
 
@@ -100,7 +100,7 @@ def bench_layout(states: list, floor_timeout: float) -> None:
     for shape, make in (("chain", chain_spec), ("random", sparse_exit_spec)):
         for n in states:
             result = validate_text(make(n))
-            graph = build(result.spec, result.diagnostics)
+            graph = build(result.spec, [result])
             engine = choose(graph).name
             start = time.perf_counter()
             render(graph, "svg")

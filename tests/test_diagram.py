@@ -12,9 +12,10 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from smdl.diagram import compose as c
 from smdl.diagram import graph as g
 from smdl.diagram import render_text
-from smdl.pipeline import validate_path, validate_text
+from smdl.pipeline import FileResult, validate_path, validate_text
 from tests.testgen_support.specs import EXAMPLES, POSTERS, ROOT, corpus_files, spec_toml
 
 GOLDEN = ROOT / "tests" / "golden" / "diagrams"
@@ -23,7 +24,7 @@ needs_dot = pytest.mark.skipif(shutil.which("dot") is None, reason="Graphviz `do
 
 
 def draw(result, fmt="dot", **options):
-    return render_text(g.build(result.spec, result.diagnostics, **options), fmt)
+    return render_text(c.build(result.spec, [result], **options), fmt)
 
 
 def dot_json(text: str) -> dict:
@@ -73,7 +74,7 @@ def test_poster_examples_top_to_bottom_match_golden_files(path):
 def test_poster_svg_is_made_from_the_golden_dot(path):
     from smdl.diagram import render
 
-    svg = render(g.build(validate_path(str(path)).spec), "svg").decode()
+    svg = render(c.build(validate_path(str(path)).spec), "svg").decode()
     assert svg.lstrip().startswith("<?xml") and "</svg>" in svg
     for name in validate_path(str(path)).spec.descriptions:
         assert f">{name}</text>" in svg
@@ -98,7 +99,7 @@ def test_corpus_is_there_when_shared_folder_is():
 
 def test_parallel_edges_are_merged_and_self_loops_kept():
     text = spec_toml("m", ["A", "B"], ["DONE"], {"A": {"x": "B", "y": "B", "again": "A"}, "B": {"ok": "DONE"}})
-    graph = g.build(validate_text(text).spec)
+    graph = c.build(validate_text(text).spec)
     edges = {(e.source, e.target): e.labels for e in graph.edges}
     assert edges == {("start", "s0"): (), ("s0", "s1"): ("x", "y"), ("s0", "s0"): ("again",), ("s1", "o0"): ("ok",)}
     assert 's0 -> s1 [label="x\\ny"];' in render_text(graph, "dot")
@@ -106,7 +107,7 @@ def test_parallel_edges_are_merged_and_self_loops_kept():
 
 
 def test_initial_state_and_outcomes_are_distinct_nodes():
-    graph = g.build(validate_path(str(POSTERS[0])).spec)
+    graph = c.build(validate_path(str(POSTERS[0])).spec)
     kinds = {n.name: (n.kind, n.marks) for n in graph.nodes}
     assert kinds["GO_TO_TABLE"] == (g.STATE, frozenset([g.INITIAL]))
     assert kinds["DONE"] == (g.OUTCOME, frozenset([g.SUCCESS]))
@@ -124,7 +125,7 @@ UNDEFINED = spec_toml(
 
 def test_lint_overlay_marks_findings_and_adds_a_legend():
     result = validate_text(UNDEFINED)
-    graph = g.build(result.spec, result.diagnostics)
+    graph = c.build(result.spec, [result])
     marks = {n.name: n.marks for n in graph.nodes}
     assert marks["GO_HOME"] == {g.UNDEFINED}
     # B, C and DONE are cut off by the undefined target: named by its SM101, not SM106/SM107
@@ -141,7 +142,7 @@ def test_lint_overlay_marks_findings_and_adds_a_legend():
 
 def test_no_lint_draws_plain_picture():
     result = validate_text(UNDEFINED)
-    graph = g.build(result.spec, result.diagnostics, lint=False)
+    graph = c.build(result.spec, [result], lint=False)
     assert graph.legend == ()
     assert all(not (n.marks - {g.INITIAL, g.SUCCESS}) for n in graph.nodes)
     assert all(not e.marks for e in graph.edges)
@@ -277,10 +278,10 @@ def test_findings_are_read_from_their_subject_not_their_key_path():
         Diagnostic.make("SM101", ERROR, "x", subject=("transition", "A", "ok", "B")),
         Diagnostic.make("SM108", ERROR, "x", key=("state_descriptions", "A"), subject=()),  # no subject: no mark
     ]
-    marks = {n.name: n.marks for n in g.build(spec, made).nodes}
+    marks = {n.name: n.marks for n in c.build(spec, [FileResult("<string>", made)]).nodes}
     assert marks["B"] == {g.UNREACHABLE} and marks["FAILED"] == {g.UNREACHABLE}
     assert marks["A"] == {g.INITIAL}
-    edges = {(e.source, e.target): e.marks for e in g.build(spec, made).edges}
+    edges = {(e.source, e.target): e.marks for e in c.build(spec, [FileResult("<string>", made)]).edges}
     assert edges[("s0", "s1")] == {g.UNDEFINED} and edges[("s1", "o0")] == {g.UNREACHABLE}
 
 
@@ -300,7 +301,7 @@ def _initials(flags):
 def test_initial_state_findings_are_marked(flags, code, red):
     result = _initials(flags)
     assert [d.code for d in result.diagnostics if d.code in ("SM102", "SM103")] == ([code] * (max(red - 1, 1)) if code else [])
-    graph = g.build(result.spec, result.diagnostics)
+    graph = c.build(result.spec, [result])
     starts = [e for e in graph.edges if e.source == "start"]
     assert len(starts) == sum(flags)
     marked = [e for e in starts if g.SEVERAL_INITIAL in e.marks]
@@ -316,13 +317,13 @@ def test_initial_state_findings_are_marked(flags, code, red):
     if code == "SM102":
         assert "red start arrows" not in dot and "no start arrow: no initial state (SM102)" in dot
         assert "note right of s0\n        no initial state (SM102)\n    end note\n" in mermaid
-    no_lint = g.build(result.spec, result.diagnostics, lint=False)
+    no_lint = c.build(result.spec, [result], lint=False)
     assert no_lint.legend == () and not any(e.marks for e in no_lint.edges)
 
 
 def test_machine_without_states_still_has_a_legend():
     result = validate_text('sm_id = "empty"\nstates = []\noutcomes = ["DONE"]\n[state_descriptions]\n')
-    graph = g.build(result.spec, result.diagnostics)
+    graph = c.build(result.spec, [result])
     assert (g.NO_INITIAL, "no initial state (SM102)") in graph.legend
     mermaid = render_text(graph, "mermaid")
     assert "note right of " in mermaid and "no initial state (SM102)" in mermaid
@@ -368,7 +369,7 @@ def _chain(n):
     from tests.testgen_support.specs import chain_spec
 
     result = validate_text(chain_spec(n))
-    return g.build(result.spec, result.diagnostics)
+    return c.build(result.spec, [result])
 
 
 @pytest.mark.parametrize(("states", "engine"), [(5, "dot"), (37, "dot"), (38, "dot-fast"), (75, "dot-fast"), (76, "sfdp"), (400, "sfdp")])

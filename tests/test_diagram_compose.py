@@ -279,10 +279,10 @@ def test_mermaid_concurrence_has_one_region_per_branch_and_the_map_as_a_note():
     assert "fork" not in text and " --> r" not in text
 
 
-def test_flat_specs_are_drawn_by_the_flat_renderer():
+def test_flat_trees_are_drawn_without_clusters():
     result = validate_path(os.path.join(COMPOSITION, "pick_bottle_lucy.toml"))  # extends only: a flat tree
     assert result.spec is not None and not result.spec.is_composite
-    text = render_text(g.build(result.spec, result.diagnostics), "dot")
+    text = render_text(c.build(result.spec, [result]), "dot")
     assert "compound" not in text and "cluster_" not in text
 
 
@@ -346,3 +346,17 @@ def test_nested_concurrences_and_a_machine_without_initial_state(tmp_path):
     # the inner note sits in the region of the inner concurrence (the first one), not after the last region
     note, separator = mermaid.index("        note right of c1"), mermaid.index("        --")
     assert note < separator
+
+
+def test_every_machine_draws_its_states_then_its_outcomes_then_its_undefined_targets(tmp_path):
+    """One order for the root and for nested machines: the flat picture's, states, outcomes, missing."""
+    (tmp_path / "sub.toml").write_text(SUB, encoding="utf-8")
+    (tmp_path / "root.toml").write_text(ROOT_SPEC.replace('transitions = { X = "DONE", Y = "FAILED" }', 'transitions = { X = "DONE", Y = "GONE" }'), encoding="utf-8")
+    graph = graph_of(tmp_path / "root.toml")
+    root = [item.kind for item in graph.items if isinstance(item, g.Node)]
+    assert root == [g.START, g.OUTCOME, g.OUTCOME, g.MISSING]
+    sub = next(k for k in c.walk_clusters(graph.items) if k.path == ("S",))
+    kinds = [item.kind for item in sub.items]
+    assert kinds == [g.STATE] * 3 + [g.OUTCOME] * len([k for k in kinds if k == g.OUTCOME]) + [g.MISSING]
+    assert [item.name for item in sub.items if item.kind == g.MISSING] == ["NOPE"]
+

@@ -104,15 +104,10 @@ def execute(options: Options) -> int:
 
 
 def _graph(result, options: Options):
-    """The picture of a validated spec: flat as in wave 1, composed with clusters."""
-    if result.spec.is_composite:
-        from smdl.diagram.compose import build as build_composed
+    """The picture of a validated spec, its findings (and its referenced files') marked."""
+    from smdl.diagram.compose import build
 
-        results = [result, *result.others]
-        return build_composed(result.spec, results, lint=options.lint, rankdir=options.rankdir, depth=options.depth)
-    from smdl.diagram.graph import build
-
-    return build(result.spec, result.diagnostics, lint=options.lint, rankdir=options.rankdir)
+    return build(result.spec, [result, *result.others], lint=options.lint, rankdir=options.rankdir, depth=options.depth)
 
 
 def _write(path: str, data: bytes) -> int:

@@ -1,7 +1,8 @@
 """State diagrams: model -> intermediate graph -> one small renderer per format.
 
-:mod:`smdl.diagram.graph` extracts the picture once (states, outcomes, merged edges,
-lint marks); :mod:`smdl.diagram.dot` and :mod:`smdl.diagram.mermaid` only draw it, and
+:mod:`smdl.diagram.compose` extracts the picture once, for flat and composed machines
+alike (states, clusters, outcomes, merged edges, lint marks, with the node kinds of
+:mod:`smdl.diagram.graph`); :mod:`smdl.diagram.dot` and :mod:`smdl.diagram.mermaid` only draw it, and
 :mod:`smdl.diagram.graphviz` turns DOT into SVG, PNG or PDF with the `dot` program.
 """
 
@@ -26,24 +27,12 @@ EXTENSIONS = {
 
 def render_text(graph, fmt: str, engine: str = "auto") -> str:
     """The diagram of ``graph`` as DOT, Mermaid or Markdown text (``engine``: the DOT layout)."""
-    from smdl.diagram.compose import ComposedGraph
-
-    composed = isinstance(graph, ComposedGraph)
     if fmt == "dot":
-        if composed:
-            from smdl.diagram import dot_compose
-
-            return dot_compose.render_dot(graph, engine)
         from smdl.diagram.dot import render_dot
 
         return render_dot(graph, engine)
     from smdl.diagram.mermaid import render_markdown, render_mermaid
 
-    if composed:
-        from smdl.diagram import mermaid_compose
-
-        text = mermaid_compose.render_mermaid(graph)
-        return text if fmt == "mermaid" else "```mermaid\n" + text + "```\n"
     return render_mermaid(graph) if fmt == "mermaid" else render_markdown(graph)
 
 

@@ -1,6 +1,8 @@
-"""The intermediate graph of a composed machine: clusters for machine and concurrence states.
+"""The intermediate graph every diagram renderer draws: nodes, clusters, merged edges, lint marks.
 
-A ``machine`` state becomes a :class:`Cluster` holding its machine's states and one small
+One builder for every spec: a flat machine is a tree of one machine of leaves, drawn as
+its states, then its outcomes, then the undefined targets its transitions name. A
+``machine`` state becomes a :class:`Cluster` holding its machine's states and one small
 exit node per outcome; the parent's transitions leave from the exit nodes, and edges
 into the composite go to its inner initial state (``lhead`` names the cluster), so a
 composite is never also a node. A concurrence becomes a dashed cluster: a fork bar, one
@@ -45,18 +47,23 @@ class Cluster(NamedTuple):
         return g.stable_id(g.STATE, self.path)
 
 
-class ComposedGraph(NamedTuple):
+class DiagramGraph(NamedTuple):
     sm_id: str
     items: tuple  # top-level Node and Cluster
     edges: tuple
     rankdir: str = "LR"
-    legend: tuple = ()
-    marks: frozenset = frozenset()
+    legend: tuple = ()  # the lint marks present, as (mark, text)
+    marks: frozenset = frozenset()  # marks of the whole machine (NO_INITIAL)
 
     @property
     def nodes(self) -> tuple:
         """Every node, clusters opened, in drawing order."""
         return tuple(walk_nodes(self.items))
+
+    @property
+    def composed(self) -> bool:
+        """Whether a composite state is drawn, as a cluster or a box (layouts then use `dot` and `compound`)."""
+        return any(isinstance(item, Cluster) or item.kind == COLLAPSED for item in self.items)
 
 
 def walk_nodes(items):
@@ -94,8 +101,12 @@ def cluster_name(path) -> str:
     return "cluster_" + ".".join(g.id_part(part) for part in path)
 
 
-def build(spec, results=(), lint: bool = True, rankdir: str = "LR", depth: int | None = None) -> ComposedGraph:
-    """The graph of the composed ``spec``; ``results`` are the validation results of its files."""
+def build(spec, results=(), lint: bool = True, rankdir: str = "LR", depth: int | None = None) -> DiagramGraph:
+    """The graph of ``spec``; ``results`` are the validation results of its files, the root's first.
+
+    With ``lint``, their findings mark states, outcomes and edges (see
+    :func:`smdl.diagram.compose_lint.findings`).
+    """
     found = findings(spec, results) if lint else {}
     builder = _Builder(found, lint, depth)
     success = set(spec.default_success_outcomes())
@@ -103,21 +114,21 @@ def build(spec, results=(), lint: bool = True, rankdir: str = "LR", depth: int |
     names: dict = {}
     for outcome in dict.fromkeys(spec.outcomes):
         if outcome in spec.descriptions or outcome in spec.listed:
-            continue
+            continue  # a name both a state and an outcome (SM109) is drawn once, as the state
         marks = set(found.get((g.OUTCOME, (outcome,)), ()))
         if outcome in success:
             marks.add(g.SUCCESS)
         node = g.Node(builder.new_id("o"), outcome, g.OUTCOME, frozenset(marks))
         names[outcome] = (node.id, "")
         outcome_nodes.append(node)
-    items, initials = builder.machine(spec, (), names)
-    items = [*items, *outcome_nodes]
+    items, missing, initials = builder.machine(spec, (), names)
+    items = [*items, *outcome_nodes, *missing]
     edges = builder.start_edges(initials)
     if initials:
         items.insert(0, g.Node("start", "", g.START))
     edges.extend(builder.edges())
     machine_marks = frozenset(found.get((d.INITIALS, ()), ()))
-    graph = ComposedGraph(spec.sm_id, tuple(items), tuple(edges), rankdir, (), machine_marks)
+    graph = DiagramGraph(spec.sm_id, tuple(items), tuple(edges), rankdir, (), machine_marks)
     if lint:
         present = set(machine_marks)
         for item in (*graph.nodes, *graph.edges, *walk_clusters(graph.items)):
@@ -168,8 +179,12 @@ class _Builder:
         return edges
 
     def machine(self, spec, path, outcomes):
-        """``(items, [(state path, body) of each initial state])``; ``outcomes``: outcome -> exit."""
+        """``(items, missing target nodes, [(state path, body) of each initial state])``.
+
+        ``outcomes``: outcome -> exit.
+        """
         items: list = []
+        missing_nodes: list = []
         bodies: dict = {}
         initials = []
         described = spec.descriptions
@@ -195,9 +210,9 @@ class _Builder:
                 if target not in missing:
                     node = g.Node(self.new_id("m"), target, g.MISSING, frozenset([g.UNDEFINED]) if self.lint else g._NONE, path)
                     missing[target] = node.id
-                    items.append(node)
+                    missing_nodes.append(node)
                 self.edge(tail, missing[target], outcome, "", marks)
-        return items, initials
+        return items, missing_nodes, initials
 
     def state(self, state, name, path):
         """``(body, items)`` of one state (or branch) at ``path``."""
@@ -231,8 +246,9 @@ class _Builder:
             node = g.Node(self.new_id("x"), outcome, g.OUTCOME, frozenset(exit_marks), path)
             exits[outcome] = (node.id, "")
             exit_nodes.append(node)
-        items, initials = self.machine(sub, path, exits)
+        items, missing, initials = self.machine(sub, path, exits)
         items.extend(exit_nodes)
+        items.extend(missing)
         if not items:
             items.append(g.Node(self.new_id("e"), "(empty)", EMPTY, g._NONE, path))
         name = cluster_name(path)

@@ -52,6 +52,9 @@ def _prefix(reference, inline_key) -> tuple:
 def findings(spec, results) -> dict:
     """Lint marks keyed ``(kind, full path)``: ``("state", ("PICK", "GRASP"))``, ...
 
+    ``results`` are the validation results of the tree's files, the root's first: its
+    findings are about the root's file whatever path it was read under.
+
     Keys: ``(state|outcome, path)``, ``("transition", state path + (outcome,))``,
     ``("initial", state path)`` for each state of an SM103, ``("initial", machine path)``
     for SM102 (only the root's is drawn: nested machines have no start dot).
@@ -61,8 +64,10 @@ def findings(spec, results) -> dict:
     for key in where:
         by_file.setdefault(key[0], []).append(key[1])
     marks: dict = {}
-    for result in results:
-        prefixes = by_file.get(_real(result.path))
+    root = _real(spec.source_path)
+    for number, result in enumerate(results):
+        file = root if number == 0 else _real(result.path)  # the root's result may name text or a child of --parent
+        prefixes = by_file.get(file)
         if not prefixes:
             continue
         for diagnostic in result.diagnostics:
@@ -72,7 +77,7 @@ def findings(spec, results) -> dict:
             prefix = _longest(prefixes, tuple(diagnostic.key))
             if prefix is None:
                 continue
-            for path in where[(_real(result.path), prefix)]:
+            for path in where[(file, prefix)]:
                 for key in _keys(diagnostic.subject, path):
                     marks.setdefault(key, set()).add(mark)
     return marks

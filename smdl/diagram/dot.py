@@ -1,15 +1,20 @@
 """Graphviz DOT from the intermediate graph, through ``templates/diagram.dot.j2``.
 
 Styles live in one table here (colours stay consistent across node kinds and marks);
-the template only lays out the statements.
+the template only lays out the statements. Nesting adds one ``subgraph cluster_...`` per
+expanded composite, small exit nodes, fork bars, outcome map tables with one port per
+outcome, and ``lhead``/ports on edges.
 """
 
 from __future__ import annotations
 
 import functools
 
+from smdl.diagram import compose as c
 from smdl.diagram import graph as g
 from smdl.diagram.text import dot_html, dot_id, dot_string
+
+INDENT = "  "
 
 COLORS = {
     "state_fill": "#eaf1fb",
@@ -48,8 +53,8 @@ def render_dot(graph, engine: str = "auto") -> str:
     from smdl.templating import render
 
     graph, layout = arrange(graph, engine)
-    nodes = _node_lines(graph.nodes)
-    edges = [_edge_line(e) for e in graph.edges]
+    lines: list = []
+    _items(graph.items, lines, "", graph.rankdir, {})
     return render(
         "diagram.dot.j2",
         name=dot_id(graph.sm_id or "machine"),
@@ -57,30 +62,85 @@ def render_dot(graph, engine: str = "auto") -> str:
         layout="".join(f", {key}={_q(value)}" for key, value in layout.attrs),
         label=_label(graph),
         colors=COLORS,
-        nodes=nodes,
-        sinks=[node.id for node in graph.nodes if node.kind == g.OUTCOME and not node.copy],
-        edges=edges,
+        nodes=lines,
+        sinks=[item.id for item in graph.items if isinstance(item, g.Node) and item.kind == g.OUTCOME and not item.copy],
+        edges=[_edge_line(e) for e in graph.edges],
     )
 
 
-def _node_lines(nodes) -> list:
-    """One statement per node; stable ids are id-safe, so they need no escaping.
+def _items(items, lines, pad, rankdir, copies) -> None:
+    """One statement per node, one subgraph per cluster; stable ids are id-safe, so they need no escaping.
 
     The copies of an outcome (big layouts) share their attributes, computed once.
     """
-    lines = []
-    copies: dict = {}
-    for node in nodes:
-        if not node.copy:
-            lines.append(f'{node.id} [{_node_attrs(node)}, id="{node.stable_id}"];')
-            continue
-        key = (node.kind, node.name, node.path, node.marks)
-        shared = copies.get(key)
-        if shared is None:
-            shared = copies[key] = (_node_attrs(node), node.css_class)
-        attrs, base = shared
-        lines.append(f'{node.id} [{attrs}, id="{base}-copy{node.copy}", class="{base}"];')
-    return lines
+    for item in items:
+        if isinstance(item, c.Cluster):
+            lines.append(f"{pad}subgraph {dot_id(item.name)} {{")
+            lines.append(f"{pad}{INDENT}graph [{_cluster_attrs(item)}];")
+            _items(item.items, lines, pad + INDENT, rankdir, copies)
+            lines.append(f"{pad}}}")
+        elif not item.copy:
+            lines.append(f'{pad}{item.id} [{_node_attrs(item, rankdir)}, id="{_stable_id(item)}"];')
+        else:
+            key = (item.kind, item.name, item.path, item.marks)
+            shared = copies.get(key)
+            if shared is None:
+                shared = copies[key] = (_node_attrs(item, rankdir), item.css_class)
+            attrs, base = shared
+            lines.append(f'{pad}{item.id} [{attrs}, id="{base}-copy{item.copy}", class="{base}"];')
+
+
+def _stable_id(node) -> str:
+    if node.kind == c.COLLAPSED:
+        return g.stable_id(g.STATE, (*node.path, node.name))
+    return node.stable_id
+
+
+def _cluster_attrs(cluster) -> str:
+    k = COLORS
+    concurrent = cluster.kind == c.CONCURRENCE_CLUSTER
+    pairs = {
+        "id": _q(cluster.stable_id),
+        "label": dot_string(cluster.label),
+        "style": _q("dashed,rounded,filled" if concurrent else "rounded,filled"),
+        "fillcolor": _q("#fbfcfe" if concurrent else "#f4f8fd"),
+        "color": _q(k["state_line"]),
+        "fontcolor": _q(k["text"]),
+        "fontsize": "11",
+        "labeljust": "l",
+        "penwidth": "1.2",
+    }
+    marks = cluster.marks
+    if g.INITIAL in marks:
+        pairs["penwidth"] = "2.4"
+    if g.TRAP in marks:
+        pairs.update(color=_q(k["red"]), fontcolor=_q(k["dark_red"]), fillcolor=_q(k["red_fill"]), penwidth="2")
+    elif g.UNREACHABLE in marks:
+        pairs.update(color=_q(k["grey"]), fontcolor=_q(k["grey"]), fillcolor=_q(k["grey_fill"]), style=_q("dashed,rounded,filled"))
+    return _attrs(pairs.items())
+
+
+def _node_attrs(node, rankdir) -> str:
+    k = COLORS
+    if node.kind == c.FORK:
+        size = (("width", "0.09"), ("height", "0.6")) if rankdir == "LR" else (("width", "0.6"), ("height", "0.09"))
+        return _attrs([("shape", "box"), ("style", "filled"), ("fillcolor", _q(k["text"])), ("color", _q(k["text"])), ("label", '""'), *size, ("fixedsize", "true")])
+    if node.kind == c.OUTCOME_MAP:
+        return _attrs([("shape", "plaintext"), ("style", '""'), ("margin", "0"), ("label", f"<{_map_table(node)}>")])
+    if node.kind == c.EMPTY:
+        return _attrs([("shape", "plaintext"), ("style", '""'), ("label", dot_string(node.name)), ("fontcolor", _q(k["grey"]))])
+    pairs = _node_pairs(node)
+    if node.kind == g.OUTCOME and node.path:  # an exit node of a nested machine: small, single border
+        pairs = _last_wins([*pairs, ("peripheries", "1"), ("fontsize", "9"), ("height", "0.3"), ("margin", _q("0.05,0.02"))])
+    elif node.kind == c.COLLAPSED:
+        pairs = _last_wins([*pairs, ("peripheries", "2")])
+    return _attrs(pairs)
+
+
+def _map_table(node) -> str:
+    k = COLORS
+    rows = "".join(f'<TR><TD PORT="{port}" ALIGN="LEFT">{dot_html(text)}</TD></TR>' for port, text in node.rows)
+    return f'<TABLE BORDER="1" CELLBORDER="0" CELLSPACING="0" CELLPADDING="3" BGCOLOR="{k["outcome_fill"]}" COLOR="{k["outcome_line"]}">{rows}</TABLE>'
 
 
 def _attrs(pairs) -> str:
@@ -89,10 +149,6 @@ def _attrs(pairs) -> str:
 
 def _q(text: str) -> str:
     return f'"{text}"'
-
-
-def _node_attrs(node) -> str:
-    return _attrs(_node_pairs(node))
 
 
 def _node_pairs(node) -> list:
@@ -133,7 +189,10 @@ def _last_wins(pairs):
 
 def _edge_line(edge) -> str:
     attrs = _edge_attrs(edge.source == "start", edge.note or edge.labels, edge.marks)
-    return f"{edge.source} -> {edge.target} [{attrs}];" if attrs else f"{edge.source} -> {edge.target};"
+    if edge.lhead:
+        attrs = f"{attrs}, lhead={dot_id(edge.lhead)}" if attrs else f"lhead={dot_id(edge.lhead)}"
+    tail = f"{edge.source}:{edge.port}" if edge.port else edge.source
+    return f"{tail} -> {edge.target} [{attrs}];" if attrs else f"{tail} -> {edge.target};"
 
 
 @functools.lru_cache(maxsize=4096)

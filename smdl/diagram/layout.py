@@ -42,11 +42,22 @@ class Layout(NamedTuple):
 
 
 def choose(graph, engine: str = "auto") -> Layout:
-    """The layout for ``graph``: ``engine``, or by its number of edges when ``auto``."""
+    """The layout for ``graph``: ``engine``, or by its number of edges when ``auto``.
+
+    Clusters are laid out by ``dot`` only: a graph that draws composite states gets
+    ``compound`` (edges end at a cluster's border) and ``newrank``, ``sfdp`` and big
+    sizes fall back to bounded ``dot``, and hubs stay single nodes.
+    """
     if engine not in ENGINES:
         raise ValueError(f"unknown layout engine `{engine}`; choose one of {', '.join(ENGINES)}")
+    edges = len(graph.edges)
+    if graph.composed:
+        if engine == "sfdp" or (engine == "auto" and edges > PLAIN_EDGES):
+            engine = "dot-fast"
+        elif engine == "auto":
+            engine = "dot"
+        return Layout(engine, (("compound", "true"), ("newrank", "true"), *_ATTRS[engine]), False)
     if engine == "auto":
-        edges = len(graph.edges)
         engine = "dot" if edges <= PLAIN_EDGES else "dot-fast" if edges <= FAST_EDGES else "sfdp"
     return Layout(engine, _ATTRS[engine], engine != "dot")
 
@@ -58,14 +69,18 @@ def arrange(graph, engine: str = "auto"):
 
 
 def split_hubs(graph, limit: int = HUB_EDGES):
-    """``graph`` with each outcome of more than ``limit`` incoming edges drawn once per edge."""
+    """``graph`` with each top-level outcome of more than ``limit`` incoming edges drawn once per edge."""
     incoming: dict = {}
     for edge in graph.edges:
         incoming[edge.target] = incoming.get(edge.target, 0) + 1
-    hubs = {node.id: node for node in graph.nodes if node.kind == g.OUTCOME and incoming.get(node.id, 0) > limit}
+    hubs = {
+        item.id: item
+        for item in graph.items
+        if isinstance(item, g.Node) and item.kind == g.OUTCOME and incoming.get(item.id, 0) > limit
+    }
     if not hubs:
         return graph
-    nodes = [node for node in graph.nodes if node.id not in hubs]
+    items = [item for item in graph.items if not (isinstance(item, g.Node) and item.id in hubs)]
     edges = []
     copies: dict = {}
     for edge in graph.edges:
@@ -75,6 +90,6 @@ def split_hubs(graph, limit: int = HUB_EDGES):
             continue
         number = copies[hub.id] = copies.get(hub.id, 0) + 1
         copy_id = f"{hub.id}_{number}"
-        nodes.append(g.Node(copy_id, hub.name, hub.kind, hub.marks, hub.path, number))
-        edges.append(g.Edge(edge.source, copy_id, edge.labels, edge.marks, edge.note))
-    return graph._replace(nodes=tuple(nodes), edges=tuple(edges))
+        items.append(g.Node(copy_id, hub.name, hub.kind, hub.marks, hub.path, number))
+        edges.append(edge._replace(target=copy_id))
+    return graph._replace(items=tuple(items), edges=tuple(edges))

@@ -1,11 +1,22 @@
-"""Mermaid ``stateDiagram-v2`` text from the intermediate graph (for Markdown on GitHub/GitLab)."""
+"""Mermaid ``stateDiagram-v2`` text from the intermediate graph (for Markdown on GitHub/GitLab).
+
+Mermaid cannot draw an edge between inner states of different composites, so a
+composite is ``state c0 { [*] --> ... }`` holding its states and its exits (inner states
+with the outcome classes), the parent's edges leave the composite itself, and edges
+into it end at the composite. A concurrence is a composite with one ``--`` region per
+branch; its outcome map is a note. Every edge is written in the innermost block that
+holds both its ends.
+"""
 
 from __future__ import annotations
 
 import functools
 
+from smdl.diagram import compose as c
 from smdl.diagram import graph as g
 from smdl.diagram.text import mermaid_text
+
+INDENT = "    "
 
 # Class name -> style; the same colours as the DOT renderer.
 _CLASSES = (
@@ -14,6 +25,7 @@ _CLASSES = (
     ("unreachable", "fill:#f3f3f3,stroke:#9a9a9a,color:#9a9a9a,stroke-dasharray:4 3"),
     ("trap", "fill:#fde4e2,stroke:#c62828,color:#8e1b1b,stroke-width:2px"),
     ("undefined", "fill:#ffffff,stroke:#c62828,color:#c62828,stroke-dasharray:4 3"),
+    ("composite", "stroke-width:3px"),  # a composite drawn as one box (--depth)
 )
 
 
@@ -43,11 +55,6 @@ def _edge_label(labels: tuple) -> str:
     return f" : {mermaid_text(', '.join(labels))}" if labels else ""
 
 
-def _edge_line(edge) -> str:
-    source = "[*]" if edge.source == "start" else edge.source
-    return f"{source} --> {edge.target}{_edge_label((edge.note,) if edge.note else edge.labels)}"
-
-
 def _legend(graph) -> dict | None:
     """The legend as a note beside the first node (Mermaid has no graph label), or None.
 
@@ -61,27 +68,132 @@ def _legend(graph) -> dict | None:
     return {"anchor": anchor, "lines": [text for _, text in graph.legend]}
 
 
+class _Ids:
+    """Mermaid ids: nodes keep theirs, clusters get ``c0``, ``c1``...; where each lives."""
+
+    def __init__(self, graph):
+        self.of_cluster: dict = {}
+        self.container: dict = {}  # mermaid id -> tuple of enclosing cluster ids
+        self.owner: dict = {}  # exit / outcome map node id -> its composite's id
+        self.kinds: dict = {}  # node id -> kind
+        self._walk(graph.items, ())
+
+    def _walk(self, items, where):
+        for item in items:
+            if isinstance(item, c.Cluster):
+                cid = self.of_cluster[item.name] = f"c{len(self.of_cluster)}"
+                self.container[cid] = where
+                self._walk(item.items, where + (cid,))
+                for node in item.items:
+                    if isinstance(node, g.Node) and (node.kind == g.OUTCOME or node.kind == c.OUTCOME_MAP):
+                        self.owner[node.id] = cid
+            else:
+                self.container[item.id] = where
+                self.kinds[item.id] = item.kind
+
+
 def render_mermaid(graph) -> str:
     """The Mermaid text of ``graph``."""
     from smdl.templating import render
 
-    nodes = [f'state "{mermaid_text(_label(n))}" as {n.id}' for n in graph.nodes if n.kind != g.START]
-    edges = [_edge_line(e) for e in graph.edges]
+    ids = _Ids(graph)
+    blocks: dict = {(): []}
     members: dict = {}
-    for node in graph.nodes:
-        name = _class_of(node)
-        if name:
-            members.setdefault(name, []).append(node.id)
+    lines = _items(graph.items, ids, blocks, (), members)
+    for edge in graph.edges:
+        line, where = _edge(edge, ids)
+        if line is not None:
+            blocks.setdefault(where, []).append(line)
+    body = _assemble(lines, blocks, ())
     classes = [{"name": name, "style": style, "ids": ",".join(members[name])} for name, style in _CLASSES if name in members]
     return render(
         "diagram.mermaid.j2",
         direction=graph.rankdir,
         title=mermaid_text(graph.sm_id or "machine"),
-        nodes=nodes,
-        edges=edges,
+        nodes=body,
+        edges=[],
         classes=classes,
         legend=_legend(graph),
     )
+
+
+def _items(items, ids, blocks, where, members) -> list:
+    """Lines declaring ``items``: ("line", text) or ("block", cluster id, header, regions)."""
+    out: list = []
+    for item in items:
+        if isinstance(item, c.Cluster):
+            cid = ids.of_cluster[item.name]
+            inner = where + (cid,)
+            blocks.setdefault(inner, [])
+            label = mermaid_text(item.label.replace("\n", ", "))
+            if item.kind == c.CONCURRENCE_CLUSTER:
+                regions = []
+                for branch in item.items:
+                    if isinstance(branch, g.Node) and branch.kind in (c.FORK, c.OUTCOME_MAP):
+                        continue
+                    region = _items([branch], ids, blocks, inner, members)
+                    entry = ids.of_cluster[branch.name] if isinstance(branch, c.Cluster) else branch.id
+                    regions.append([*region, ("line", f"[*] --> {entry}")])
+                record = next(n for n in item.items if isinstance(n, g.Node) and n.kind == c.OUTCOME_MAP)
+                note = [f"note right of {cid}", *(f"{INDENT}{_note_line(text)}" for _, text in record.rows), "end note"]
+            else:
+                start = [("line", f"[*] --> {ids.of_cluster.get(s, s)}") for s in item.start]
+                regions = [[*_items(item.items, ids, blocks, inner, members), *start]]
+                note = []
+            out.append(("line", f'state "{label}" as {cid}'))
+            out.append(("block", cid, regions))
+            out.extend(("line", line) for line in note)
+        elif item.kind != g.START:
+            text = item.label.replace("\n", " — ") if item.kind == c.COLLAPSED else _label(item)
+            out.append(("line", f'state "{mermaid_text(text)}" as {item.id}'))
+            name = _class_of(item) or ("composite" if item.kind == c.COLLAPSED else None)
+            if name:
+                members.setdefault(name, []).append(item.id)
+    return out
+
+
+def _edge(edge, ids):
+    """``(line, block)`` of an edge, or ``(None, None)`` for the fork and outcome map wiring."""
+    if ids.kinds.get(edge.source) == c.FORK or ids.kinds.get(edge.target) == c.OUTCOME_MAP:
+        return None, None
+    source = "[*]" if edge.source == "start" else ids.owner.get(edge.source, edge.source)
+    target = ids.of_cluster[edge.lhead] if edge.lhead else edge.target
+    where = _common(ids.container.get(source, ()), ids.container.get(target, ()))
+    return f"{source} --> {target}{_edge_label((edge.note,) if edge.note else edge.labels)}", where
+
+
+def _note_line(text: str) -> str:
+    """A line of a note: names escaped, and never read as the note's ``end note``."""
+    line = mermaid_text(text)
+    return "#101;" + line[1:] if line[:3].lower() == "end" else line
+
+
+def _common(a, b) -> tuple:
+    n = 0
+    while n < min(len(a), len(b)) and a[n] == b[n]:
+        n += 1
+    return a[:n]
+
+
+def _assemble(lines, blocks, where, level=0) -> list:
+    pad = INDENT * level
+    out = []
+    for entry in lines:
+        if entry[0] == "line":
+            out.append(pad + entry[1])
+            continue
+        _, cid, regions = entry
+        out.append(f"{pad}state {cid} {{")
+        inner = where + (cid,)
+        for number, region in enumerate(regions):
+            if number:
+                out.append(f"{pad}{INDENT}--")
+            out.extend(_assemble(region, blocks, inner, level + 1))
+        out.extend(f"{pad}{INDENT}{line}" for line in blocks.get(inner, ()))
+        out.append(f"{pad}}}")
+    if level == 0:
+        out.extend(blocks.get((), ()))
+    return out
 
 
 def render_markdown(graph) -> str:
