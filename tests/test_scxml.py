@@ -180,6 +180,41 @@ def test_hostile_names_are_escaped(tmp_path):
     assert [s.id for s in machine.configuration] == [xml_id("--")] and machine.is_terminated
 
 
+SMDL_NAMED = """sm_id = "m"
+states = ["smdl", "B"]
+outcomes = ["DONE", "smdl.x"]
+[state_descriptions.smdl]
+state_module_name = "pkg.mod"
+state_class_name = "Cls"
+initial_state = true
+transitions = { ok = "B", bad = "smdl.x" }
+[state_descriptions.B]
+state_module_name = "pkg.mod"
+state_class_name = "Cls"
+transitions = { ok = "DONE" }
+"""
+
+
+@pytest.mark.parametrize(("composed", "smdl_id"), [(False, "smdl"), (True, "_x0073_mdl")])
+def test_a_state_named_smdl_is_escaped_only_where_ids_are_joined(composed, smdl_id):
+    """One machine of leaves joins no ids, so `smdl` stays; a tree escapes it (a path could meet `smdl.PREEMPTED`)."""
+    text = SMDL_NAMED
+    if composed:  # B goes on to C, which runs a nested machine
+        text = text.replace('states = ["smdl", "B"]', 'states = ["smdl", "B", "C"]').replace('transitions = { ok = "DONE" }', 'transitions = { ok = "C" }')
+        text += (
+            '[state_descriptions.C]\ntransitions = { OK = "DONE" }\n'
+            '[state_descriptions.C.machine]\nstates = ["Q"]\noutcomes = ["OK"]\n'
+            '[state_descriptions.C.machine.state_descriptions.Q]\nstate_module_name = "pkg.mod"\nstate_class_name = "Cls"\n'
+            'initial_state = true\ntransitions = { ok = "OK" }\n'
+        )
+    result = validate_text(text, "m.toml")
+    assert not result.errors and result.spec.is_composite == composed, result.diagnostics
+    root = ET.fromstring(to_scxml(result.spec).encode("utf-8"))
+    ids = [e.get("id") for e in root.iter() if e.get("id")]
+    assert smdl_id in ids and root.get("initial") == smdl_id and len(ids) == len(set(ids))
+    assert "smdl_x002E_x" in ids  # an outcome `smdl.x`: its dot escaped in both
+
+
 @pytest.mark.parametrize(
     "name, escaped",
     [("GO_TO_TABLE", "GO_TO_TABLE"), ("a b", "a_x0020_b"), ("_x1", "_x005F_x1"), ("1st", "_x0031_st"), ("a.b", "a_x002E_b")],

@@ -7,8 +7,8 @@ returns is the event ``outcome.<name>``, and each transition is a ``<transition>
 that event. Machine outcomes are top-level ``<final>`` states, and the run-level
 preemption of smdl is the external event ``smdl.preempt`` leading to
 ``<final id="smdl.PREEMPTED">``. The root machine's ``[parameters]`` are the
-``<datamodel>`` (:mod:`smdl.export.scxml_data`); composed machines are
-:mod:`smdl.export.scxml_tree`'s.
+``<datamodel>`` (:mod:`smdl.export.scxml_data`); the states of every machine, flat or
+composed, are written by :mod:`smdl.export.scxml_tree`.
 
 Names become XML ids injectively: letters, digits, ``-`` and ``_`` stay, anything else
 (and a ``_`` that starts ``_x``, and a leading digit or ``-``) is written ``_xHHHH_``
@@ -86,11 +86,11 @@ def to_scxml(spec, source_name: str = "") -> str:
     lines = ['<?xml version="1.0" encoding="UTF-8"?>']
     if source_name:
         lines.append(f"<!-- {_comment(source_name)}: exported by `smdl export scxml`; outcomes are events `outcome.NAME` -->")
-    ident = xml_id
-    if spec.is_composite:
-        from smdl.export.scxml_tree import segment
+    from smdl.export.scxml_tree import machine_body, segment
 
-        ident = segment
+    # A tree's ids join escaped names with `.`, so a name `smdl` is escaped lest a path meet
+    # the export's own `smdl.` ids; in one machine of leaves no id is joined, and `smdl` stays.
+    ident = segment if spec.is_composite else xml_id
     success = " ".join(ident(o) for o in spec.default_success_outcomes())
     lines.append(
         f'<scxml xmlns="{SCXML_NS}" xmlns:smdl="{SMDL_NS}" version="1.0" name={attr(xml_id(spec.sm_id))} '
@@ -100,28 +100,7 @@ def to_scxml(spec, source_name: str = "") -> str:
         from smdl.export.scxml_data import datamodel
 
         datamodel(lines, spec, ident)
-    if spec.is_composite:
-        from smdl.export.scxml_tree import machine_body
-
-        machine_body(lines, spec, "", 1)
-        lines.append(f'  <final id="{PREEMPTED}"/>')
-        lines.append("</scxml>")
-        return "\n".join(lines) + "\n"
-    for state_name, state in spec.descriptions.items():
-        lines.append(f"  <state id={attr(xml_id(state_name))}>")
-        invoke = f"<invoke type=\"smdl:python\" smdl:class={attr(state.module + ':' + state.class_name)}"
-        arguments = spec.state_arguments(state_name)
-        lines.append(f"    {invoke}>" if arguments else f"    {invoke}/>")
-        for key, value in arguments.items():
-            lines.append(f"      <param name={attr(xml_id(key))} expr={attr(ecmascript(value))}/>")
-        if arguments:
-            lines.append("    </invoke>")
-        for outcome, target in state.transitions.items():
-            lines.append(f"    <transition event={attr(event(outcome))} target={attr(xml_id(target))}/>")
-        lines.append(f'    <transition event="{PREEMPT_EVENT}" target="{PREEMPTED}"/>')
-        lines.append("  </state>")
-    for outcome in dict.fromkeys(spec.outcomes):
-        lines.append(f"  <final id={attr(xml_id(outcome))}/>")
+    machine_body(lines, spec, "", 1, top=ident)
     lines.append(f'  <final id="{PREEMPTED}"/>')
     lines.append("</scxml>")
     return "\n".join(lines) + "\n"

@@ -1,4 +1,4 @@
-"""The SCXML of a composed machine (composition design, section 10).
+"""The SCXML of the states of a machine tree (composition design, section 10); a flat machine is a tree of leaves.
 
 A ``machine`` state is a compound ``<state>`` holding its machine's states, with ids
 qualified by path (escaped names joined by ``.``, so ids stay unique and one-to-one: an
@@ -42,25 +42,31 @@ def invoke_id(ident: str) -> str:
     return f"{ident}.{INVOKE}"
 
 
-def machine_body(lines: list, spec, prefix: str, depth: int, concurrent: bool = False) -> None:
-    """Every state of ``spec``, then its outcomes as ``<final>`` states."""
+def machine_body(lines: list, spec, prefix: str, depth: int, concurrent: bool = False, top=segment) -> None:
+    """Every state of ``spec``, then its outcomes as ``<final>`` states.
+
+    ``top`` writes the ids of the root machine's states and outcomes (``prefix`` empty).
+    """
     for name, state in spec.descriptions.items():
-        write_state(lines, spec, name, state, prefix, depth, concurrent)
+        write_state(lines, spec, name, state, prefix, depth, concurrent, top)
     pad = "  " * depth
     for outcome in dict.fromkeys(spec.outcomes):
         if not prefix:
-            lines.append(f"{pad}<final id={attr(segment(outcome))}/>")
+            lines.append(f"{pad}<final id={attr(top(outcome))}/>")
             continue
         lines.append(f"{pad}<final id={attr(qualify(prefix, outcome))}>")
         lines.append(f"{pad}  <donedata><content expr={attr(ecmascript(outcome))}/></donedata>")
         lines.append(f"{pad}</final>")
 
 
-def write_state(lines: list, spec, name: str, state, prefix: str, depth: int, concurrent: bool) -> None:
+def write_state(lines: list, spec, name: str, state, prefix: str, depth: int, concurrent: bool, top=segment) -> None:
     """One state of a machine, whatever its body, with the machine's transitions on it."""
     from smdl.export.scxml_parallel import concurrence_body
 
-    pad, ident = "  " * depth, qualify(prefix, name)
+    def here(other: str) -> str:  # the id of a state or outcome of this machine
+        return qualify(prefix, other) if prefix else top(other)
+
+    pad, ident = "  " * depth, here(name)
     if state.kind == MACHINE:
         inner = state.machine
         lines.append(f"{pad}<state id={attr(ident)} initial={attr(qualify(ident, inner.initial_state))}>")
@@ -68,16 +74,16 @@ def write_state(lines: list, spec, name: str, state, prefix: str, depth: int, co
         for outcome, target in state.transitions.items():
             cond = f"_event.data === {ecmascript(outcome)}"
             lines.append(f"{pad}  <transition event={attr('done.state.' + ident)} cond={attr(cond)} "
-                         f"target={attr(qualify(prefix, target))}/>")
+                         f"target={attr(here(target))}/>")
     elif state.kind == CONCURRENCE:
         lines.append(f"{pad}<parallel id={attr(ident)}>")
         concurrence_body(lines, spec, state.concurrence, ident, depth + 1,
-                         lambda outcome: qualify(prefix, state.transitions[outcome]))
+                         lambda outcome: here(state.transitions[outcome]))
     else:
         lines.append(f"{pad}<state id={attr(ident)}>")
         invoke(lines, state, spec.state_arguments(name), depth + 1, invoke_id(ident) if concurrent else None)
         for outcome, target in state.transitions.items():
-            lines.append(f"{pad}  {outcome_transition(outcome, qualify(prefix, target), ident if concurrent else None)}")
+            lines.append(f"{pad}  {outcome_transition(outcome, here(target), ident if concurrent else None)}")
     if not prefix:
         lines.append(f'{pad}  <transition event="{PREEMPT_EVENT}" target="{PREEMPTED}"/>')
     lines.append(f"{pad}</{'parallel' if state.kind == CONCURRENCE else 'state'}>")
