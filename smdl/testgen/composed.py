@@ -5,7 +5,8 @@ run alone as bound at its first use: covering runs and shortest runs per outcome
 own transitions with every composite state scripted whole; integration tests of its
 ``machine`` states (:mod:`smdl.testgen.composite`); tests of its concurrences
 (:mod:`smdl.testgen.concurrence`). One state-test skeleton per leaf use (path), with the
-arguments bound there. Flat specs never come here.
+arguments bound there. A flat spec is a tree of one machine of leaves: its one module is
+:func:`smdl.testgen.files.flat_machine_module`, its skeletons are made here.
 """
 
 from __future__ import annotations
@@ -17,7 +18,18 @@ from pathlib import Path
 from smdl.codegen.literal import needs_datetime, python_literal
 from smdl.testgen.composite import machine_state_plans
 from smdl.testgen.concurrence import HELD, concurrence_plans
-from smdl.testgen.files import SMDL_OWNED, USER_OWNED, Planned, _hashed, _slugs, _wrapped, shown, slug
+from smdl.testgen.files import (
+    SMDL_OWNED,
+    USER_OWNED,
+    Planned,
+    _hashed,
+    _slugs,
+    _wrapped,
+    flat_machine_module,
+    shown,
+    slug,
+    state_file,
+)
 from smdl.testgen.paths import PREEMPT, cover, outcome_runs
 from smdl.testgen.script import Script
 from smdl.testgen.tree import definitions, extends_chain, path_text
@@ -31,14 +43,17 @@ def plan(spec, spec_path, outdir, target: str, spec_rel: str) -> list:
     outdir = Path(outdir)
     found = definitions(spec, os.path.basename(str(spec_path)))
     names = _machine_names(found)
-    sources = source_files(spec, str(spec_path))
     planned = []
-    for definition, name in zip(found, names, strict=True):
-        context = _context(definition, spec_rel, target, sources)
-        planned.append(Planned(outdir / name, render("tests/composed_test.py.j2", **context), SMDL_OWNED))
+    if not spec.is_composite:
+        planned.append(Planned(outdir / names[0], flat_machine_module(spec, spec_path, spec_rel, target), SMDL_OWNED))
+    else:
+        sources = source_files(spec, str(spec_path))
+        for definition, name in zip(found, names, strict=True):
+            context = _context(definition, spec_rel, target, sources)
+            planned.append(Planned(outdir / name, render("tests/composed_test.py.j2", **context), SMDL_OWNED))
     leaves = _leaves(spec)
     for (where, leaf), state_slug in zip(leaves.items(), _slugs(list(leaves)).values(), strict=True):
-        path = outdir / f"test_{slug(spec.sm_id)}__state__{state_slug}.py"
+        path = state_file(spec, outdir, state_slug)
         text = render("tests/state_test.py.j2", **_leaf_context(leaf, where, spec_rel))
         planned.append(Planned(path, text, USER_OWNED, where))
     return planned

@@ -13,8 +13,6 @@ import re
 from pathlib import Path
 from typing import NamedTuple
 
-from smdl.codegen.literal import needs_datetime, python_literal
-
 SMDL_OWNED = "smdl"  # rewritten on every run
 USER_OWNED = "user"  # created once, never overwritten without --force
 
@@ -81,26 +79,28 @@ def state_file(spec, outdir, state_slug: str) -> Path:
 
 
 def plan(spec, spec_path, outdir, target: str = "runtime") -> list:
-    """Every file of the suite for ``spec``, with its text: the machine tests, then one per state."""
-    from smdl.templating import render
-    from smdl.testgen.paths import cover, outcome_runs
+    """Every file of the suite for ``spec``, with its text: the machine tests, then one per leaf (:mod:`smdl.testgen.composed`)."""
+    from smdl.testgen import composed
 
     outdir = Path(outdir)
     spec_rel = Path(os.path.relpath(os.path.abspath(spec_path), os.path.abspath(outdir))).as_posix()
-    if getattr(spec, "is_composite", False):
-        from smdl.testgen import composed
+    return composed.plan(spec, spec_path, outdir, target, spec_rel)
 
-        return composed.plan(spec, spec_path, outdir, target, spec_rel)
+
+def flat_machine_module(spec, spec_path, spec_rel: str, target: str) -> str:
+    """The machine-test module of a tree of one machine of leaves: the whole machine, run as a whole.
+
+    It keeps its own template: without composites to script whole, it needs no threads,
+    no gates and no tree executor, and suites generated from flat specs stay as they are.
+    """
+    from smdl.templating import render
+    from smdl.testgen.paths import cover, outcome_runs
+
     runs = cover(spec)
     finals = outcome_runs(spec)
     context = _machine_context(spec, spec_rel, target, runs, finals)
     context["chain"] = [shown(ref) for ref in _chain(spec, spec_path)]
-    planned = [Planned(machine_file(spec, outdir), render("tests/machine_test.py.j2", **context), SMDL_OWNED)]
-    for state, state_slug in _slugs(list(spec.descriptions)).items():
-        path = state_file(spec, outdir, state_slug)
-        text = render("tests/state_test.py.j2", **_state_context(spec, state, spec_rel))
-        planned.append(Planned(path, text, USER_OWNED, state))
-    return planned
+    return render("tests/machine_test.py.j2", **context)
 
 
 def _chain(spec, spec_path) -> list:
@@ -172,34 +172,6 @@ def _machine_context(spec, spec_rel, target, runs, finals) -> dict:
         "steps": runs.length,
         "uncoverable": [_step_text(step) for step in runs.uncoverable],
         "unreached": [shown(o) for o in dict.fromkeys(spec.outcomes) if o not in finals],
-    }
-
-
-def _hint(spec, target: str) -> str:
-    if target in spec.descriptions:
-        return f"the machine then goes on to state {shown(target)}"
-    return f"the machine then ends with outcome {shown(target)}"
-
-
-def _state_context(spec, state, spec_rel) -> dict:
-    description = spec.descriptions[state]
-    arguments = spec.state_arguments(state)
-    return {
-        "sm_id": spec.sm_id,
-        "sm_shown": shown(spec.sm_id),
-        "state": state,
-        "state_shown": shown(state),
-        "module": description.module,
-        "class_name": description.class_name,
-        "where": shown(f"{description.module}.{description.class_name}"),
-        "arguments": python_literal(arguments),
-        "needs_datetime": needs_datetime(arguments),
-        "spec_shown": shown(spec_rel),
-        "path_shown": "",
-        "outcomes": [
-            {"outcome": outcome, "name": f"test_returns_{value}", "hint": _hint(spec, description.transitions[outcome])}
-            for outcome, value in _slugs(list(description.transitions)).items()
-        ],
     }
 
 
