@@ -54,26 +54,21 @@ def executor_context(spec, spec_name: str) -> dict:
 
 
 def _tree_context(spec, spec_name: str) -> dict:
-    """The literals of one bound tree (the engine aside)."""
+    """The literals of one bound tree (the engine aside), read through the runtime's :class:`TreeTable`.
+
+    A tree of one machine of leaves is written as the flat executor's ``TABLE`` (its root
+    table); a deeper tree as the composite literals of :mod:`smdl.codegen.executor_tree`.
+    """
+    from smdl.runtime.tree import TreeTable
+
+    table = TreeTable(spec)
     tree = None
     if spec.is_composite:
         from smdl.codegen.executor_tree import tree_context
 
-        tree = tree_context(spec, spec_name)
-    flat = spec.descriptions if tree is None else {}
-    plan = [
-        (
-            python_literal(name),
-            python_literal(state.module),
-            python_literal(state.class_name),
-            python_literal(spec.state_arguments(name)),
-        )
-        for name, state in flat.items()
-    ]
-    transitions = [
-        (python_literal(name), [(python_literal(o), python_literal(t)) for o, t in state.transitions.items()])
-        for name, state in flat.items()
-    ]
+        tree = tree_context(spec, spec_name, table)
+    root = table.root.table
+    plan = {} if tree is not None else root.plan
     return {
         "tree": tree,
         "version": __version__,
@@ -83,9 +78,15 @@ def _tree_context(spec, spec_name: str) -> dict:
         "initial": python_literal(spec.initial_state),
         "outcomes": [python_literal(name) for name in spec.outcomes],
         "success": [python_literal(name) for name in spec.default_success_outcomes()],
-        "transitions": transitions,
-        "plan": plan,
-        "arguments": [spec.state_arguments(name) for name in flat],
+        "transitions": [
+            (python_literal(name), [(python_literal(o), python_literal(t)) for o, t in root.transitions[name].items()])
+            for name in plan
+        ],
+        "plan": [
+            (python_literal(name), python_literal(module), python_literal(class_name), python_literal(arguments))
+            for name, (module, class_name, arguments) in plan.items()
+        ],
+        "arguments": [arguments for _, _, arguments in plan.values()],
     }
 
 

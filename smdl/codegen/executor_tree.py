@@ -3,7 +3,8 @@
 The tree is resolved and bound when the spec is validated; here it is read through the
 runtime's own :class:`~smdl.runtime.tree.TreeTable` (so the executor's plan is exactly
 the one ``smdl run`` builds) and written as ``MACHINES``, ``CONCURRENCES`` and ``PLAN``,
-which :mod:`smdl.runtime.frozen` reads back in the executor. Flat specs never come here.
+which :mod:`smdl.runtime.frozen` reads back in the executor. A flat spec's tree is written
+as the flat executor's ``TABLE`` instead (:mod:`smdl.codegen.executor`).
 """
 
 from __future__ import annotations
@@ -38,9 +39,12 @@ def source_files(spec, spec_name: str) -> list[str]:
     return names
 
 
-def tree_context(spec, spec_name: str) -> dict:
-    """The composite literals the template places: machines, concurrences and leaves by path."""
-    table = TreeTable(spec)
+def tree_context(spec, spec_name: str, table: TreeTable | None = None) -> dict:
+    """The composite literals the template places: machines, concurrences and leaves by path.
+
+    ``table`` is the spec's :class:`TreeTable`, when already built.
+    """
+    table = table if table is not None else TreeTable(spec)
     nodes = sorted(table.root.walk(), key=lambda node: node.path)
     machines = [(python_literal(path_key(node.path)), _machine(node)) for node in nodes]
     concurrences = [
