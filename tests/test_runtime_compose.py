@@ -269,6 +269,27 @@ def test_a_flat_run_has_paths_equal_to_its_names():
     assert ran.path_trace == [("LOOK_AT_SURFACE",), ("FIND_OBJECTS",)]
 
 
+def test_a_flat_machine_runs_the_root_table_of_its_tree():
+    """A flat spec is a tree of one machine of leaves: the machine's table is that tree's root table."""
+    from smdl.runtime.tree import TreeTable
+
+    spec = spec_of(EXAMPLES / "pick.toml")
+    table = Machine(spec, arguments={"GRASP": {"speed": 2}}).table
+    root = TreeTable(spec, {"GRASP": {"speed": 2}}).root.table
+    assert (table.transitions, table.plan, table.initial, table.outcomes, table.success) == (
+        root.transitions, root.plan, root.initial, root.outcomes, root.success)
+    assert table.plan["GRASP"][2]["speed"] == 2 and list(table.plan) == list(spec.descriptions)
+
+
+def test_table_of_a_composed_spec_is_its_root_machine_of_leaves():
+    """Composite states have no class to build: they are not in the root table's plan."""
+    from smdl.runtime import table_of
+
+    table = table_of(spec_of(EXAMPLES / "pick_and_place.toml"))
+    assert list(table.plan) == ["GO_TO_TABLE"]
+    assert set(table.transitions) == {"GO_TO_TABLE", "PICK", "PLACE"}
+
+
 # -- smdl run --------------------------------------------------------------------------
 
 PARAMETERISED = """

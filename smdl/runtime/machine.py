@@ -14,13 +14,12 @@ from smdl.runtime.tree import TreeTable, path_keys
 
 
 def table_of(spec) -> Table:
-    """The engine's view of ``spec``: every described state, its transitions and arguments."""
-    transitions = {name: dict(state.transitions) for name, state in spec.descriptions.items()}
-    plan = {
-        name: (state.module, state.class_name, spec.state_arguments(name))
-        for name, state in spec.descriptions.items()
-    }
-    return Table(spec.sm_id, spec.initial_state, spec.outcomes, transitions, plan, spec.default_success_outcomes())
+    """The engine's view of ``spec``'s root machine: its transitions, and how to build each leaf.
+
+    For a flat spec (a tree of one machine of leaves) this is every state; a composed
+    spec's nested machines and concurrences are its :class:`TreeTable`'s.
+    """
+    return TreeTable(spec).root.table
 
 
 class Machine:
@@ -48,12 +47,9 @@ class Machine:
     ) -> None:
         self.spec = spec
         self.states = path_keys(states)
-        self.table: Table | TreeTable
-        if getattr(spec, "is_composite", False):
-            self.table = TreeTable(spec, arguments)
-        else:
-            table = table_of(spec)
-            self.table = table.with_arguments(path_keys(arguments)) if arguments else table
+        tree = TreeTable(spec, arguments)
+        # a tree of one machine of leaves runs its root table in the flat loop (as executors do)
+        self.table: Table | TreeTable = tree if spec.is_composite else tree.root.table
         self.settings = Settings(context, construct, preempt, check_keys)
         self.preemption = Preemption()
 
