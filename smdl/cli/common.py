@@ -37,23 +37,22 @@ def tree_errors(result) -> int:
     return result.errors + sum(other.errors for other in result.others)
 
 
-def load_valid_spec(path: str, parent: str | None = None, composite: bool = False):
-    """The :class:`smdl.model.MachineSpec` of ``path``, or print its errors and exit 2.
+def load_valid_spec(path: str, parent: str | None = None):
+    """The :class:`smdl.model.MachineSpec` of ``path`` (flat or composed), or print its errors and exit 2.
 
-    Warnings are printed but do not stop the command. ``composite``: the command runs
-    nested machines and concurrences (else they are refused with one line).
+    Warnings are printed but do not stop the command.
     """
-    return valid_spec(validate_spec(path, parent), path, composite)
+    return valid_spec(validate_spec(path, parent), path)
 
 
 def load_valid_tree(path: str, parent: str | None = None):
-    """The bound tree of ``path`` (as :func:`load_valid_spec` with ``composite``) and every file it was read from.
+    """The bound tree of ``path`` (as :func:`load_valid_spec`) and every file it was read from.
 
     The files are the spec, its ``--parent`` and each file its machines reference or extend:
     an output option must never write over any of them.
     """
     result = validate_spec(path, parent)
-    return valid_spec(result, path, composite=True), input_files(result, path, parent)
+    return valid_spec(result, path), input_files(result, path, parent)
 
 
 def input_files(result, path: str, parent: str | None = None) -> list[str]:
@@ -61,7 +60,7 @@ def input_files(result, path: str, parent: str | None = None) -> list[str]:
     return [path, *([parent] if parent else []), *(other.path for other in result.others)]
 
 
-def valid_spec(result, path: str, composite: bool = False):
+def valid_spec(result, path: str):
     """The spec of a validation ``result`` of ``path``, as :func:`load_valid_spec` says."""
     if result.spec is None and not result.errors:
         click.echo(f"smdl: {path} is a library of machines (only `[machines]`): it has no root machine to use", err=True)
@@ -72,25 +71,4 @@ def valid_spec(result, path: str, composite: bool = False):
         sys.exit(exit_codes.USAGE)
     if result.diagnostics or any(other.diagnostics for other in result.others):
         print_diagnostics(result)
-    if not composite:
-        refuse_composite(result.spec)
     return result.spec
-
-
-def refuse_composite(spec) -> None:
-    """Exit 2 with one line when ``spec`` nests machines: the command does not run them yet."""
-    if spec is None or not spec.is_composite:
-        return
-    click.echo(f"smdl: nested machines and concurrent states are not supported by `{command_name()}` yet", err=True)
-    sys.exit(exit_codes.USAGE)
-
-
-def command_name() -> str:
-    """The running command as a user types it: ``smdl generate executor``."""
-    context = click.get_current_context(silent=True)
-    names = []
-    while context is not None:
-        names.append(context.info_name or "")
-        context = context.parent
-    names.reverse()
-    return " ".join(["smdl", *names[1:]]) if names else "smdl"

@@ -44,7 +44,7 @@ def execute(options: Options) -> int:
     from smdl.cli.common import load_valid_spec
     from smdl.testgen import files
 
-    spec = load_valid_spec(options.spec, options.parent, composite=True)
+    spec = load_valid_spec(options.spec, options.parent)
     if spec.initial_state is None:
         click.echo(f"smdl: {options.spec} has no initial state; nothing to test", err=True)
         return USAGE

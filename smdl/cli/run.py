@@ -126,11 +126,11 @@ def load_with_parameters(path: str, items, files: list | None = None):
 
     source, _, _ = read.read_path(path)
     if source is None:  # reported as every command reports it
-        load_valid_spec(path, None, composite=True)
+        load_valid_spec(path, None)
         sys.exit(exit_codes.USAGE)
     session = Session()
     result = validate_text(source.text, path, session=session)
-    spec = valid_spec(result, path, composite=True)
+    spec = valid_spec(result, path)
     if files is not None:
         files.extend(other.path for other in result.others)
     try:
