@@ -16,6 +16,8 @@ Node ids stay generated; stable ids are qualified by the path of states from the
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from types import MappingProxyType
 from typing import NamedTuple
 
 from smdl import diagnostics as d
@@ -143,7 +145,7 @@ class _Builder:
         self.lint = lint
         self.depth = depth
         self.counts: dict = {}
-        self.merged: dict = {}  # (tail, port, head, lhead) -> [labels]
+        self.merged: dict = {}  # ((tail, port), head, lhead) -> [labels]
         self.edge_marks: dict = {}
 
     def new_id(self, prefix: str) -> str:
@@ -155,17 +157,21 @@ class _Builder:
         return set(self.found.get((kind, path), ()))
 
     def edge(self, tail, head, label=None, lhead="", marks=()):
-        key = (tail[0], tail[1], head, lhead)
-        labels = self.merged.setdefault(key, [])
+        key = (tail, head, lhead)
+        labels = self.merged.get(key)
+        if labels is None:
+            labels = self.merged[key] = []
         if label is not None:
             labels.append(label)
         if marks:
             self.edge_marks.setdefault(key, set()).update(marks)
 
     def edges(self) -> list:
+        marks = self.edge_marks
         return [
-            g.Edge(tail, head, tuple(labels), frozenset(self.edge_marks.get((tail, port, head, lhead), ())), "", lhead, port)
-            for (tail, port, head, lhead), labels in self.merged.items()
+            g.Edge(tail, head, tuple(labels), frozenset(marks[key]) if key in marks else g._NONE, "", lhead, port)
+            for key, labels in self.merged.items()
+            for (tail, port), head, lhead in (key,)
         ]
 
     def start_edges(self, initials) -> list:
@@ -196,12 +202,15 @@ class _Builder:
             if state is not None and state.initial:
                 initials.append((path + (name,), body))
         missing: dict = {}
+        found = self.found
         for source, outcome, target in spec.transitions():
             body = bodies[source]
             tail = body.exits.get(outcome, body.fallback)
-            marks = self.marks(d.TRANSITION, path + (source, outcome))
-            if g.UNREACHABLE in self.marks(g.STATE, path + (source,)):
-                marks.add(g.UNREACHABLE)
+            marks: set | frozenset = g._NONE
+            if found:  # a transition's own marks, and those of its unreachable source
+                marks = found.get((d.TRANSITION, path + (source, outcome)), g._NONE)
+                if g.UNREACHABLE in found.get((g.STATE, path + (source,)), ()):
+                    marks = {*marks, g.UNREACHABLE}
             if target in bodies:
                 self.edge(tail, bodies[target].entry, outcome, bodies[target].lhead, marks)
             elif target in outcomes:
@@ -216,18 +225,22 @@ class _Builder:
 
     def state(self, state, name, path):
         """``(body, items)`` of one state (or branch) at ``path``."""
-        marks = self.marks(g.STATE, path)
+        found = self.found.get((g.STATE, path))
+        if found is None and state is not None and not state.initial and state.kind not in (MACHINE, CONCURRENCE):
+            node = g.Node(self.new_id("s"), name, g.STATE, g._NONE, path[:-1])  # a plain leaf: the usual case
+            return _Body(node.id, "", _NO_EXITS, (node.id, "")), [node]
+        marks = set(found or ())
         if state is not None and state.initial:
             marks.add(g.INITIAL)
         if state is None or state.kind not in (MACHINE, CONCURRENCE):
             if self.lint and state is None:
                 marks.add(g.UNDESCRIBED)
             node = g.Node(self.new_id("s"), name, g.STATE, frozenset(marks), path[:-1])
-            return _Body(node.id, "", {}, (node.id, "")), [node]
+            return _Body(node.id, "", _NO_EXITS, (node.id, "")), [node]
         if (self.depth is not None and len(path) > self.depth) or (state.kind == MACHINE and state.machine is None):
             label = f"{name}\n{reference_label(state)}"
             node = g.Node(self.new_id("s"), name, COLLAPSED, frozenset(marks), path[:-1], label=label)
-            return _Body(node.id, "", {}, (node.id, "")), [node]
+            return _Body(node.id, "", _NO_EXITS, (node.id, "")), [node]
         if state.kind == MACHINE:
             return self.nested(state, path, marks)
         return self.concurrence(state, path, marks)
@@ -277,6 +290,9 @@ class _Builder:
         name = cluster_name(path)
         cluster = Cluster(name, CONCURRENCE_CLUSTER, path, label, tuple(items), frozenset(marks), spec.preempt == "on_decision")
         return _Body(fork.id, name, exits, (record.id, "")), [cluster]
+
+
+_NO_EXITS: Mapping = MappingProxyType({})  # a node's body: every outcome leaves the node itself
 
 
 def _first_node(items) -> str:

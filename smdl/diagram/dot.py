@@ -80,7 +80,8 @@ def _items(items, lines, pad, rankdir, copies) -> None:
             _items(item.items, lines, pad + INDENT, rankdir, copies)
             lines.append(f"{pad}}}")
         elif not item.copy:
-            lines.append(f'{pad}{item.id} [{_node_attrs(item, rankdir)}, id="{_stable_id(item)}"];')
+            stable = item.stable_id if item.kind != c.COLLAPSED else g.stable_id(g.STATE, (*item.path, item.name))
+            lines.append(f'{pad}{item.id} [{_node_attrs(item, rankdir)}, id="{stable}"];')
         else:
             key = (item.kind, item.name, item.path, item.marks)
             shared = copies.get(key)
@@ -88,12 +89,6 @@ def _items(items, lines, pad, rankdir, copies) -> None:
                 shared = copies[key] = (_node_attrs(item, rankdir), item.css_class)
             attrs, base = shared
             lines.append(f'{pad}{item.id} [{attrs}, id="{base}-copy{item.copy}", class="{base}"];')
-
-
-def _stable_id(node) -> str:
-    if node.kind == c.COLLAPSED:
-        return g.stable_id(g.STATE, (*node.path, node.name))
-    return node.stable_id
 
 
 def _cluster_attrs(cluster) -> str:
@@ -122,6 +117,9 @@ def _cluster_attrs(cluster) -> str:
 
 def _node_attrs(node, rankdir) -> str:
     k = COLORS
+    kind = node.kind
+    if kind == g.STATE or kind == g.START or kind == g.MISSING or (kind == g.OUTCOME and not node.path):
+        return _attrs(_node_pairs(node))  # states, undefined targets, the start and the outcomes of the root
     if node.kind == c.FORK:
         size = (("width", "0.09"), ("height", "0.6")) if rankdir == "LR" else (("width", "0.6"), ("height", "0.09"))
         return _attrs([("shape", "box"), ("style", "filled"), ("fillcolor", _q(k["text"])), ("color", _q(k["text"])), ("label", '""'), *size, ("fixedsize", "true")])

@@ -91,5 +91,5 @@ def split_hubs(graph, limit: int = HUB_EDGES):
         number = copies[hub.id] = copies.get(hub.id, 0) + 1
         copy_id = f"{hub.id}_{number}"
         items.append(g.Node(copy_id, hub.name, hub.kind, hub.marks, hub.path, number))
-        edges.append(edge._replace(target=copy_id))
+        edges.append(g.Edge(edge.source, copy_id, edge.labels, edge.marks, edge.note, edge.lhead, edge.port))
     return graph._replace(items=tuple(items), edges=tuple(edges))

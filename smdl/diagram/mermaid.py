@@ -75,7 +75,8 @@ class _Ids:
         self.of_cluster: dict = {}
         self.container: dict = {}  # mermaid id -> tuple of enclosing cluster ids
         self.owner: dict = {}  # exit / outcome map node id -> its composite's id
-        self.kinds: dict = {}  # node id -> kind
+        self.forks: set = set()  # fork bar ids: the edges from them are not drawn
+        self.maps: set = set()  # outcome map ids: the edges into them are not drawn
         self._walk(graph.items, ())
 
     def _walk(self, items, where):
@@ -89,7 +90,10 @@ class _Ids:
                         self.owner[node.id] = cid
             else:
                 self.container[item.id] = where
-                self.kinds[item.id] = item.kind
+                if item.kind == c.FORK:
+                    self.forks.add(item.id)
+                elif item.kind == c.OUTCOME_MAP:
+                    self.maps.add(item.id)
 
 
 def render_mermaid(graph) -> str:
@@ -100,10 +104,7 @@ def render_mermaid(graph) -> str:
     blocks: dict = {(): []}
     members: dict = {}
     lines = _items(graph.items, ids, blocks, (), members)
-    for edge in graph.edges:
-        line, where = _edge(edge, ids)
-        if line is not None:
-            blocks.setdefault(where, []).append(line)
+    _edges(graph.edges, ids, blocks)
     body = _assemble(lines, blocks, ())
     classes = [{"name": name, "style": style, "ids": ",".join(members[name])} for name, style in _CLASSES if name in members]
     return render(
@@ -152,14 +153,23 @@ def _items(items, ids, blocks, where, members) -> list:
     return out
 
 
-def _edge(edge, ids):
-    """``(line, block)`` of an edge, or ``(None, None)`` for the fork and outcome map wiring."""
-    if ids.kinds.get(edge.source) == c.FORK or ids.kinds.get(edge.target) == c.OUTCOME_MAP:
-        return None, None
-    source = "[*]" if edge.source == "start" else ids.owner.get(edge.source, edge.source)
-    target = ids.of_cluster[edge.lhead] if edge.lhead else edge.target
-    where = _common(ids.container.get(source, ()), ids.container.get(target, ()))
-    return f"{source} --> {target}{_edge_label((edge.note,) if edge.note else edge.labels)}", where
+def _edges(edges, ids, blocks) -> None:
+    """Each edge's line, in the innermost block that holds both its ends (none for the fork and map wiring)."""
+    forks, maps, owner, container, of_cluster = ids.forks, ids.maps, ids.owner, ids.container, ids.of_cluster
+    top = blocks[()]
+    if not of_cluster:  # no composite drawn open: no wiring, and every edge is at the top
+        top.extend(f"{'[*]' if edge.source == 'start' else edge.source} --> {edge.target}"
+                   f"{_edge_label((edge.note,) if edge.note else edge.labels)}" for edge in edges)
+        return
+    for edge in edges:
+        tail, head = edge.source, edge.target
+        if tail in forks or head in maps:
+            continue
+        source = "[*]" if tail == "start" else owner.get(tail, tail)
+        target = of_cluster[edge.lhead] if edge.lhead else head
+        line = f"{source} --> {target}{_edge_label((edge.note,) if edge.note else edge.labels)}"
+        a, b = container.get(source), container.get(target)
+        (blocks.setdefault(_common(a, b), []) if a and b else top).append(line)
 
 
 def _note_line(text: str) -> str:
