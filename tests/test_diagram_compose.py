@@ -360,3 +360,15 @@ def test_every_machine_draws_its_states_then_its_outcomes_then_its_undefined_tar
     assert kinds == [g.STATE] * 3 + [g.OUTCOME] * len([k for k in kinds if k == g.OUTCOME]) + [g.MISSING]
     assert [item.name for item in sub.items if item.kind == g.MISSING] == ["NOPE"]
 
+
+
+@pytest.mark.parametrize("depth", [0, None])
+def test_a_composed_picture_keeps_the_dot_layout_of_composites_even_with_every_composite_a_box(depth):
+    """The layout follows whether composite states are drawn (as clusters or boxes), not whether clusters are."""
+    from smdl.diagram import layout
+
+    graph = graph_of(os.path.join(COMPOSITION, "pick_and_place.toml"), depth=depth)
+    assert graph.composed and layout.choose(graph, "sfdp").name == "dot-fast" and not layout.choose(graph).split_hubs
+    assert 'compound="true", newrank="true"' in render_text(graph, "dot")
+    flat = c.build(validate_path(os.path.join(COMPOSITION, "pick.toml")).spec)
+    assert not flat.composed and layout.choose(flat, "sfdp").name == "sfdp"
