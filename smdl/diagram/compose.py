@@ -1,6 +1,8 @@
-"""The intermediate graph of a composed machine: clusters for machine and concurrence states.
+"""The intermediate graph every diagram renderer draws: nodes, clusters, merged edges, lint marks.
 
-A ``machine`` state becomes a :class:`Cluster` holding its machine's states and one small
+One builder for every spec: a flat machine is a tree of one machine of leaves, drawn as
+its states, then its outcomes, then the undefined targets its transitions name. A
+``machine`` state becomes a :class:`Cluster` holding its machine's states and one small
 exit node per outcome; the parent's transitions leave from the exit nodes, and edges
 into the composite go to its inner initial state (``lhead`` names the cluster), so a
 composite is never also a node. A concurrence becomes a dashed cluster: a fork bar, one
@@ -14,6 +16,8 @@ Node ids stay generated; stable ids are qualified by the path of states from the
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from types import MappingProxyType
 from typing import NamedTuple
 
 from smdl import diagnostics as d
@@ -45,18 +49,23 @@ class Cluster(NamedTuple):
         return g.stable_id(g.STATE, self.path)
 
 
-class ComposedGraph(NamedTuple):
+class DiagramGraph(NamedTuple):
     sm_id: str
     items: tuple  # top-level Node and Cluster
     edges: tuple
     rankdir: str = "LR"
-    legend: tuple = ()
-    marks: frozenset = frozenset()
+    legend: tuple = ()  # the lint marks present, as (mark, text)
+    marks: frozenset = frozenset()  # marks of the whole machine (NO_INITIAL)
 
     @property
     def nodes(self) -> tuple:
         """Every node, clusters opened, in drawing order."""
         return tuple(walk_nodes(self.items))
+
+    @property
+    def composed(self) -> bool:
+        """Whether a composite state is drawn, as a cluster or a box (layouts then use `dot` and `compound`)."""
+        return any(isinstance(item, Cluster) or item.kind == COLLAPSED for item in self.items)
 
 
 def walk_nodes(items):
@@ -94,8 +103,12 @@ def cluster_name(path) -> str:
     return "cluster_" + ".".join(g.id_part(part) for part in path)
 
 
-def build(spec, results=(), lint: bool = True, rankdir: str = "LR", depth: int | None = None) -> ComposedGraph:
-    """The graph of the composed ``spec``; ``results`` are the validation results of its files."""
+def build(spec, results=(), lint: bool = True, rankdir: str = "LR", depth: int | None = None) -> DiagramGraph:
+    """The graph of ``spec``; ``results`` are the validation results of its files, the root's first.
+
+    With ``lint``, their findings mark states, outcomes and edges (see
+    :func:`smdl.diagram.compose_lint.findings`).
+    """
     found = findings(spec, results) if lint else {}
     builder = _Builder(found, lint, depth)
     success = set(spec.default_success_outcomes())
@@ -103,21 +116,21 @@ def build(spec, results=(), lint: bool = True, rankdir: str = "LR", depth: int |
     names: dict = {}
     for outcome in dict.fromkeys(spec.outcomes):
         if outcome in spec.descriptions or outcome in spec.listed:
-            continue
+            continue  # a name both a state and an outcome (SM109) is drawn once, as the state
         marks = set(found.get((g.OUTCOME, (outcome,)), ()))
         if outcome in success:
             marks.add(g.SUCCESS)
         node = g.Node(builder.new_id("o"), outcome, g.OUTCOME, frozenset(marks))
         names[outcome] = (node.id, "")
         outcome_nodes.append(node)
-    items, initials = builder.machine(spec, (), names)
-    items = [*items, *outcome_nodes]
+    items, missing, initials = builder.machine(spec, (), names)
+    items = [*items, *outcome_nodes, *missing]
     edges = builder.start_edges(initials)
     if initials:
         items.insert(0, g.Node("start", "", g.START))
     edges.extend(builder.edges())
     machine_marks = frozenset(found.get((d.INITIALS, ()), ()))
-    graph = ComposedGraph(spec.sm_id, tuple(items), tuple(edges), rankdir, (), machine_marks)
+    graph = DiagramGraph(spec.sm_id, tuple(items), tuple(edges), rankdir, (), machine_marks)
     if lint:
         present = set(machine_marks)
         for item in (*graph.nodes, *graph.edges, *walk_clusters(graph.items)):
@@ -132,7 +145,7 @@ class _Builder:
         self.lint = lint
         self.depth = depth
         self.counts: dict = {}
-        self.merged: dict = {}  # (tail, port, head, lhead) -> [labels]
+        self.merged: dict = {}  # ((tail, port), head, lhead) -> [labels]
         self.edge_marks: dict = {}
 
     def new_id(self, prefix: str) -> str:
@@ -144,17 +157,21 @@ class _Builder:
         return set(self.found.get((kind, path), ()))
 
     def edge(self, tail, head, label=None, lhead="", marks=()):
-        key = (tail[0], tail[1], head, lhead)
-        labels = self.merged.setdefault(key, [])
+        key = (tail, head, lhead)
+        labels = self.merged.get(key)
+        if labels is None:
+            labels = self.merged[key] = []
         if label is not None:
             labels.append(label)
         if marks:
             self.edge_marks.setdefault(key, set()).update(marks)
 
     def edges(self) -> list:
+        marks = self.edge_marks
         return [
-            g.Edge(tail, head, tuple(labels), frozenset(self.edge_marks.get((tail, port, head, lhead), ())), "", lhead, port)
-            for (tail, port, head, lhead), labels in self.merged.items()
+            g.Edge(tail, head, tuple(labels), frozenset(marks[key]) if key in marks else g._NONE, "", lhead, port)
+            for key, labels in self.merged.items()
+            for (tail, port), head, lhead in (key,)
         ]
 
     def start_edges(self, initials) -> list:
@@ -168,8 +185,12 @@ class _Builder:
         return edges
 
     def machine(self, spec, path, outcomes):
-        """``(items, [(state path, body) of each initial state])``; ``outcomes``: outcome -> exit."""
+        """``(items, missing target nodes, [(state path, body) of each initial state])``.
+
+        ``outcomes``: outcome -> exit.
+        """
         items: list = []
+        missing_nodes: list = []
         bodies: dict = {}
         initials = []
         described = spec.descriptions
@@ -181,12 +202,15 @@ class _Builder:
             if state is not None and state.initial:
                 initials.append((path + (name,), body))
         missing: dict = {}
+        found = self.found
         for source, outcome, target in spec.transitions():
             body = bodies[source]
             tail = body.exits.get(outcome, body.fallback)
-            marks = self.marks(d.TRANSITION, path + (source, outcome))
-            if g.UNREACHABLE in self.marks(g.STATE, path + (source,)):
-                marks.add(g.UNREACHABLE)
+            marks: set | frozenset = g._NONE
+            if found:  # a transition's own marks, and those of its unreachable source
+                marks = found.get((d.TRANSITION, path + (source, outcome)), g._NONE)
+                if g.UNREACHABLE in found.get((g.STATE, path + (source,)), ()):
+                    marks = {*marks, g.UNREACHABLE}
             if target in bodies:
                 self.edge(tail, bodies[target].entry, outcome, bodies[target].lhead, marks)
             elif target in outcomes:
@@ -195,24 +219,28 @@ class _Builder:
                 if target not in missing:
                     node = g.Node(self.new_id("m"), target, g.MISSING, frozenset([g.UNDEFINED]) if self.lint else g._NONE, path)
                     missing[target] = node.id
-                    items.append(node)
+                    missing_nodes.append(node)
                 self.edge(tail, missing[target], outcome, "", marks)
-        return items, initials
+        return items, missing_nodes, initials
 
     def state(self, state, name, path):
         """``(body, items)`` of one state (or branch) at ``path``."""
-        marks = self.marks(g.STATE, path)
+        found = self.found.get((g.STATE, path))
+        if found is None and state is not None and not state.initial and state.kind not in (MACHINE, CONCURRENCE):
+            node = g.Node(self.new_id("s"), name, g.STATE, g._NONE, path[:-1])  # a plain leaf: the usual case
+            return _Body(node.id, "", _NO_EXITS, (node.id, "")), [node]
+        marks = set(found or ())
         if state is not None and state.initial:
             marks.add(g.INITIAL)
         if state is None or state.kind not in (MACHINE, CONCURRENCE):
             if self.lint and state is None:
                 marks.add(g.UNDESCRIBED)
             node = g.Node(self.new_id("s"), name, g.STATE, frozenset(marks), path[:-1])
-            return _Body(node.id, "", {}, (node.id, "")), [node]
+            return _Body(node.id, "", _NO_EXITS, (node.id, "")), [node]
         if (self.depth is not None and len(path) > self.depth) or (state.kind == MACHINE and state.machine is None):
             label = f"{name}\n{reference_label(state)}"
             node = g.Node(self.new_id("s"), name, COLLAPSED, frozenset(marks), path[:-1], label=label)
-            return _Body(node.id, "", {}, (node.id, "")), [node]
+            return _Body(node.id, "", _NO_EXITS, (node.id, "")), [node]
         if state.kind == MACHINE:
             return self.nested(state, path, marks)
         return self.concurrence(state, path, marks)
@@ -231,8 +259,9 @@ class _Builder:
             node = g.Node(self.new_id("x"), outcome, g.OUTCOME, frozenset(exit_marks), path)
             exits[outcome] = (node.id, "")
             exit_nodes.append(node)
-        items, initials = self.machine(sub, path, exits)
+        items, missing, initials = self.machine(sub, path, exits)
         items.extend(exit_nodes)
+        items.extend(missing)
         if not items:
             items.append(g.Node(self.new_id("e"), "(empty)", EMPTY, g._NONE, path))
         name = cluster_name(path)
@@ -261,6 +290,9 @@ class _Builder:
         name = cluster_name(path)
         cluster = Cluster(name, CONCURRENCE_CLUSTER, path, label, tuple(items), frozenset(marks), spec.preempt == "on_decision")
         return _Body(fork.id, name, exits, (record.id, "")), [cluster]
+
+
+_NO_EXITS: Mapping = MappingProxyType({})  # a node's body: every outcome leaves the node itself
 
 
 def _first_node(items) -> str:
