@@ -173,7 +173,8 @@ def _run_init(project, classes, end, init, env, depth) -> _Init:
     if base_init is UNKNOWN:
         base = _Init()
     else:
-        bound = values.bind(base_init[2], _call_args(call), call.keywords, env, {signature.varkw} if signature.varkw else set())
+        at_call = _at_call(fn, call, env, table)
+        bound = values.bind(base_init[2], _call_args(call), call.keywords, at_call, {signature.varkw} if signature.varkw else set())
         if bound is None:
             base = _Init()
         else:
@@ -182,6 +183,55 @@ def _run_init(project, classes, end, init, env, depth) -> _Init:
     if kwargs is not None and kwargs.forwards and accepted is not None:
         accepted = None if base.accepted is None else accepted | (base.accepted - explicit)
     return _Init(base.outcomes, base.outputs, accepted)
+
+
+def _at_call(fn, call, env, table) -> dict:
+    """The values of ``fn``'s names where ``call`` runs.
+
+    ``name = value`` statements of the function's own block before the call's statement
+    are followed in order (``output_keys = output_keys or []``); a name bound any other
+    way (in a branch or loop, by ``+=``, ``for``, ``with``, an import, a nested
+    ``nonlocal``) is unknown.
+    """
+    statement = call
+    while table.get(id(statement)) is not fn:
+        statement = table[id(statement)]
+    at = next(index for index, item in enumerate(fn.body) if item is statement)
+    followed = {id(item) for item in fn.body[:at] if _plain_assignment(item)}
+    unknown = set()
+    for node, parent in walk(fn, skip_nested=False):
+        if isinstance(node, ast.Name) and not isinstance(node.ctx, ast.Load):
+            if id(parent) not in followed and _top(fn, node, table) <= at:
+                unknown.add(node.id)
+        elif isinstance(node, (ast.Nonlocal, ast.Global)):
+            unknown.update(node.names)
+        elif isinstance(node, (ast.Import, ast.ImportFrom)):
+            unknown.update((a.asname or a.name).split(".")[0] for a in node.names)
+        elif isinstance(node, ast.ExceptHandler) and node.name:
+            unknown.add(node.name)
+        elif isinstance(node, (ast.MatchAs, ast.MatchStar)) and node.name:
+            unknown.add(node.name)
+        elif isinstance(node, ast.MatchMapping) and node.rest:
+            unknown.add(node.rest)
+    local = dict(env)
+    for item in fn.body[:at]:
+        if id(item) in followed:
+            name = item.targets[0].id
+            local[name] = values.UNKNOWN if name in unknown else values.evaluate(item.value, local)
+    for name in unknown:
+        local[name] = values.UNKNOWN
+    return local
+
+
+def _plain_assignment(item) -> bool:
+    return isinstance(item, ast.Assign) and len(item.targets) == 1 and isinstance(item.targets[0], ast.Name)
+
+
+def _top(fn, node, table) -> int:
+    """Index in ``fn.body`` of the statement that holds ``node`` (a nested function's: where it is defined)."""
+    while table.get(id(node)) is not fn:
+        node = table[id(node)]
+    return next(index for index, item in enumerate(fn.body) if item is node)
 
 
 def _known_init(end, env) -> _Init:

@@ -88,6 +88,24 @@ def evaluate(node, env: dict):
         if isinstance(left, (list, tuple)) and isinstance(right, (list, tuple)):
             return list(left) + list(right)
         return UNKNOWN
+    if isinstance(node, ast.BoolOp):  # `x or []`: the first truthy operand (`and`: the first falsy one)
+        value = UNKNOWN
+        for operand in node.values:
+            value = evaluate(operand, env)
+            if value is UNKNOWN or bool(value) == isinstance(node.op, ast.Or):
+                return value
+        return value
+    if isinstance(node, ast.IfExp):  # `x if x else []`, `[] if x is None else x`
+        test = evaluate(node.test, env)
+        return UNKNOWN if test is UNKNOWN else evaluate(node.body if test else node.orelse, env)
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.Not):
+        inner = evaluate(node.operand, env)
+        return UNKNOWN if inner is UNKNOWN else not inner
+    if isinstance(node, ast.Compare) and len(node.ops) == 1 and isinstance(node.ops[0], (ast.Is, ast.IsNot)):
+        left, right = evaluate(node.left, env), evaluate(node.comparators[0], env)
+        if left is UNKNOWN or right is UNKNOWN or None not in (left, right):
+            return UNKNOWN  # identity is certain only against None
+        return (left is right) == isinstance(node.ops[0], ast.Is)
     if isinstance(node, (ast.List, ast.Tuple, ast.Set)):
         items = [evaluate(item, env) for item in node.elts]
         return UNKNOWN if any(i is UNKNOWN for i in items) or any(isinstance(e, ast.Starred) for e in node.elts) else items
