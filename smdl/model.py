@@ -47,7 +47,7 @@ class StateSpec:
     """One ``[state_descriptions.NAME]`` table (or a concurrence branch: no transitions)."""
 
     __slots__ = (
-        "name", "module", "class_name", "initial", "transitions", "arguments", "sound",
+        "name", "module", "class_name", "initial", "transitions", "arguments", "sound", "named",
         "kind", "reference", "machine", "concurrence", "bodies", "possible",
     )
 
@@ -59,6 +59,7 @@ class StateSpec:
         self.transitions = transitions if transitions is not None else {}
         self.arguments = arguments if arguments is not None else {}
         self.sound = sound
+        self.named = sound  # `state_module_name` and `state_class_name` passed the schema (True in a sound state)
         self.kind = kind
         self.reference = None  # the `machine` string as written (None: a leaf, a concurrence or an inline machine)
         self.machine = None  # the nested MachineSpec of a "machine" state, once resolved
@@ -204,7 +205,13 @@ def build(document, diagnostics=()) -> MachineSpec:
         unsound.update((DESCRIPTIONS, INITIAL, GRAPH))
         table = table if isinstance(table, dict) else {}
     for state_name, raw in table.items():
-        state = _state(state_name, raw, broken.under(("state_descriptions", state_name)))
+        where = ("state_descriptions", state_name)
+        state = _state(state_name, raw, broken.under(where))
+        # a schema error elsewhere in the table (an argument, a transition) leaves the class it names
+        # known: the --source checks can still say the module or class is missing (SM201, SM202)
+        state.named = state.sound or not (
+            broken.at(where) or broken.under((*where, "state_module_name")) or broken.under((*where, "state_class_name"))
+        )
         if not state.sound:
             unsound.update((INITIAL, GRAPH))
         if state_name:  # an empty name is no state (SM004); names checks must not see it

@@ -175,3 +175,147 @@ def test_sm208_after_a_base_that_passes_output_keys_or_empty(tmp_path):
     files["m.toml"] = TWO_STATES.format(first="Quiet", second="Reader")
     ((code, line, message),) = findings(tmp_path, files)
     assert (code, line) == ("SM208", 12) and "reads userdata `made`, `wanted`" in message
+
+
+# --- 2. a state with a schema error keeps its module and class checks -------------------
+
+STATES = """
+import smach
+
+class Go(smach.State):
+    def __init__(self, **kwargs):
+        smach.State.__init__(self, outcomes=['done'])
+
+    def execute(self, userdata):
+        return 'done'
+"""
+
+ONE_STATE = """
+sm_id = "m"
+states = ["A"]
+outcomes = ["DONE"]
+
+[state_descriptions.A]
+state_module_name = "{module}"
+state_class_name = "{cls}"
+transitions = {{ {transitions} }}
+initial_state = true
+{extra}
+"""
+
+
+def one_state(module="pkg.states", cls="Go", transitions='done = "DONE"', extra=""):
+    return {"pkg/states.py": STATES, "m.toml": ONE_STATE.format(module=module, cls=cls, transitions=transitions, extra=extra)}
+
+
+@pytest.mark.parametrize("extra", ["arguments = 3", "bogus = 1"])
+def test_schema_error_elsewhere_keeps_sm201_and_sm202(tmp_path, extra):
+    found = findings(tmp_path, one_state(module="pkg.nowhere", extra=extra))
+    schema = "SM004" if "arguments" in extra else "SM005"
+    assert {code: line for code, line, _ in found} == {"SM201": 7, schema: 11}
+    found = findings(tmp_path, one_state(cls="Gone", extra=extra))
+    assert {code: line for code, line, _ in found} == {"SM202": 8, schema: 11}
+
+
+def test_schema_error_in_a_transition_keeps_the_lookup_but_not_the_outcome_checks(tmp_path):
+    # `done = 3` is SM004; the class is found but not checked against a table that failed the schema
+    # (no SM204 for `done`, which the broken transition meant to handle)
+    found = findings(tmp_path, one_state(transitions='done = 3, extra = "DONE"'))
+    assert {code for code, _, _ in found} == {"SM004"}
+    found = findings(tmp_path, one_state(module="pkg.nowhere", transitions='done = 3, extra = "DONE"'))
+    assert {code for code, _, _ in found} == {"SM004", "SM201"}
+
+
+def test_broken_module_or_class_name_gives_no_source_finding(tmp_path):
+    files = one_state()
+    files["m.toml"] = files["m.toml"].replace('state_module_name = "pkg.states"', "state_module_name = 3")
+    assert {code for code, _, _ in findings(tmp_path, files)} == {"SM004"}
+    files = one_state()
+    files["m.toml"] = files["m.toml"].replace('state_class_name = "Go"', "state_class_name = []")
+    assert {code for code, _, _ in findings(tmp_path, files)} == {"SM004"}
+
+
+def test_yaml_argument_without_name_keeps_sm201(tmp_path):
+    spec = """
+    sm_id: m
+    states: [A]
+    outcomes: [DONE]
+    state_descriptions:
+        - state:
+            name: A
+            state_module_name: pkg.nowhere
+            state_class_name: Go
+            transitions:
+                - transition:
+                    name: done
+                    state: DONE
+            arguments:
+                - argument:
+                    name:
+                    value:
+    """
+    found = findings(tmp_path, {"pkg/states.py": STATES, "m.yaml": spec}, spec="m.yaml")
+    assert [(code, line) for code, line, _ in found] == [("SM004", 16), ("SM201", 8)]
+
+
+# --- on the real robot corpus -------------------------------------------------------------
+
+MDR_TASKS = ("mas_domestic_robotics", "mdr_planning", "mdr_scenarios", "mdr_robocup_tasks")
+
+
+def corpus_findings(corpus, *parts, **options):
+    """``{(code, state or key): message}`` of one corpus spec validated with ``--source`` the corpus code."""
+    from smdl.lint import Options, collect
+
+    spec = corpus.joinpath(*parts)
+    results, _, internal = collect(Options([str(spec)], source_roots=[str(corpus / "code")], **options))
+    assert not internal
+    return [(d.code, d.line, d.message) for r in results for d in r.diagnostics]
+
+
+def test_corpus_take_out_garbage_check_bins_left_keeps_its_sm201(corpus_dir):
+    # CHECK_BINS_LEFT has an argument without a name (SM004) and names a module that is not in the corpus code
+    found = corpus_findings(corpus_dir, *MDR_TASKS, "mdr_take_out_garbage", "config", "take_out_garbage_sm.yaml")
+    assert ("SM004", 227) in [(code, line) for code, line, _ in found]
+    (sm201,) = [m for code, line, m in found if code == "SM201" and line == 216]
+    assert sm201 == "Module `mdr_knowledge_behaviours.check_bins_left` of state `CHECK_BINS_LEFT` is not found under the source roots"
+
+
+# --- 3. a stray `ros/src/__init__.py` ----------------------------------------------------------
+
+
+def catkin_workspace(tmp_path, stray=True):
+    from smdl.source.roots import SourceRoots
+
+    src = tmp_path / "ws" / "my_pkg" / "ros" / "src"
+    (src / "my_pkg").mkdir(parents=True)
+    (src / "my_pkg" / "__init__.py").write_text("", encoding="utf-8")
+    (src / "my_pkg" / "states.py").write_text(textwrap.dedent(STATES), encoding="utf-8")
+    if stray:
+        (src / "__init__.py").write_text("", encoding="utf-8")
+    lib = tmp_path / "ws" / "lib"
+    lib.mkdir()
+    (lib / "__init__.py").write_text("", encoding="utf-8")
+    (lib / "helpers.py").write_text("X = 1\n", encoding="utf-8")
+    return SourceRoots([str(tmp_path / "ws")])
+
+
+@pytest.mark.parametrize("stray", [True, False])
+def test_stray_init_in_ros_src_keeps_the_catkin_package(tmp_path, stray):
+    roots = catkin_workspace(tmp_path, stray)
+    found = roots.find("my_pkg.states")
+    assert found is not None and found.root.endswith("src") and found.name == "my_pkg.states"
+    assert roots.find("src.my_pkg.states") is not None  # the stray package itself, from `ros`
+    assert roots.find("lib.helpers") is not None
+    assert roots.find("helpers") is None  # inside a package that is not `src`: not a path entry
+
+
+def test_stray_init_in_ros_src_checks_the_class(tmp_path):
+    catkin_workspace(tmp_path)
+    spec = tmp_path / "ws" / "m.toml"
+    spec.write_text(ONE_STATE.format(module="my_pkg.states", cls="Go", transitions='done = "DONE", lost = "DONE"', extra=""),
+                    encoding="utf-8")
+    from smdl.lint import Options, collect
+
+    results, _, _ = collect(Options([str(spec)], source_roots=[str(tmp_path / "ws")]))
+    assert [(d.code, d.line) for r in results for d in r.diagnostics] == [("SM203", 9)]

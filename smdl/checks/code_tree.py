@@ -128,7 +128,7 @@ class _Lookups:
         self.cache: dict = {}
 
     def get(self, state) -> Lookup:
-        key = (state.sound, state.module, state.class_name)
+        key = (state.sound, state.named, state.module, state.class_name)
         if key not in self.cache:
             self.cache[key] = lookup(self.project, state)
         return self.cache[key]

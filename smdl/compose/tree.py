@@ -78,7 +78,7 @@ def _copy(spec: MachineSpec, path, values) -> MachineSpec:
 def _state(state: StateSpec, values, bind) -> StateSpec:
     arguments = _table(state.arguments, values, f"state `{state.name}`") if bind else dict(state.arguments)
     copy = StateSpec(state.name, state.module, state.class_name, state.initial, state.transitions, arguments, state.sound, state.kind)
-    copy.reference, copy.bodies, copy.possible = state.reference, state.bodies, state.possible
+    copy.reference, copy.bodies, copy.possible, copy.named = state.reference, state.bodies, state.possible, state.named
     copy.machine = state.machine  # replaced by the bound copy for machine states
     if state.concurrence is not None:
         source = state.concurrence

@@ -38,7 +38,7 @@ class Lookup:
 
 def lookup(project: Project, state) -> Lookup:
     """Find the class of ``state`` (a :class:`smdl.model.StateSpec`) under the project's roots."""
-    if not state.sound or not state.module or not state.class_name:
+    if not state.named or not state.module or not state.class_name:
         return Lookup(Lookup.UNKNOWN)
     module = project.module(state.module)
     if module is None:
@@ -48,6 +48,6 @@ def lookup(project: Project, state) -> Lookup:
     found = project.resolve_in(module, state.class_name)
     if found is MISSING:
         return Lookup(Lookup.NO_CLASS, module)
-    if not isinstance(found, ClassRef):
-        return Lookup(Lookup.UNKNOWN, module)
+    if not isinstance(found, ClassRef) or not state.sound:
+        return Lookup(Lookup.UNKNOWN, module)  # a table with schema errors: its class is found, not checked against it
     return Lookup(Lookup.FOUND, module, class_facts(project, found))

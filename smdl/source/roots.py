@@ -2,7 +2,9 @@
 
 A root given with ``--source`` is searched as it is and below: every folder inside it
 that is not itself a package (has no ``__init__.py``) may be a ``sys.path`` entry, so a
-ROS workspace (``pkg/ros/src/pkg/...``) or a ``src/`` layout needs no configuration.
+ROS workspace (``pkg/ros/src/pkg/...``) or a ``src/`` layout needs no configuration. A
+folder named ``src`` may be one even with an ``__init__.py``: catkin's ``setup.py`` puts
+``ros/src`` on the path whatever it holds, and a stray ``ros/src/__init__.py`` is common.
 The folders are walked once per run, lazily, and the result is an index from module
 name to files.
 """
@@ -74,11 +76,12 @@ def _walk(top: str, order: int, index: dict) -> None:
         first = len(parts)
         while first > 0 and valid[first - 1]:
             first -= 1
-        # the folders this one's modules can be imported from: not inside a package
+        # the folders this one's modules can be imported from: not inside a package, but a
+        # folder named `src` always can be (a stray `ros/src/__init__.py` of a catkin package)
         starts = [
             (start, os.path.join(top, *parts[:start]) if start else top)
             for start in range(first, len(parts) + 1)
-            if not (start > 0 and parts[:start] in packages)
+            if not (start > 0 and parts[:start] in packages and parts[start - 1] != "src")
         ]
         for filename in sorted(files):
             if not filename.endswith(".py"):
