@@ -319,3 +319,52 @@ def test_stray_init_in_ros_src_checks_the_class(tmp_path):
 
     results, _, _ = collect(Options([str(spec)], source_roots=[str(tmp_path / "ws")]))
     assert [(d.code, d.line) for r in results for d in r.diagnostics] == [("SM203", 9)]
+
+
+# --- 6. the global SM205 beside a class that is certainly missing (SM202) ---------------------
+
+GLOBAL_SPEC = """
+sm_id = "m"
+states = ["A", "B"]
+outcomes = ["DONE"]
+
+[arguments]
+speed = 1
+timeout = 2
+
+[state_descriptions.A]
+state_module_name = "pkg.states"
+state_class_name = "Reads"
+transitions = {{ done = "B" }}
+initial_state = true
+
+[state_descriptions.B]
+state_module_name = "{module}"
+state_class_name = "{cls}"
+transitions = {{ done = "DONE" }}
+"""
+
+READS = STATES + """
+
+class Reads(smach.State):
+    def __init__(self, **kwargs):
+        smach.State.__init__(self, outcomes=['done'])
+        self.timeout = kwargs.get('timeout', 1)
+"""
+
+
+@pytest.mark.parametrize(("module", "cls", "expected"), [
+    ("pkg.states", "Missing", [("SM202", 18), ("SM205", 7)]),  # the class certainly is not there: it reads nothing
+    ("pkg.states", "Go", [("SM205", 7)]),
+    ("pkg.nowhere", "Go", [("SM201", 17)]),  # may be installed elsewhere and read `speed`: no global SM205
+    ("pkg.broken", "Go", [("SM209", 17)]),  # cannot be parsed: may read it
+    ("pkg.dynamic", "Missing", []),  # not defined, but the module may create it at run time: unknown
+])
+def test_global_sm205_beside_a_missing_class(tmp_path, module, cls, expected):
+    files = {"pkg/states.py": READS, "pkg/broken.py": "def (:\n", "m.toml": GLOBAL_SPEC.format(module=module, cls=cls),
+             "pkg/dynamic.py": "def __getattr__(name):\n    return name\n"}
+    found = findings(tmp_path, files)
+    assert [(code, line) for code, line, _ in found] == expected
+    for code, _, message in found:
+        if code == "SM205":
+            assert message.startswith("Global argument `speed` is read by no state's class")

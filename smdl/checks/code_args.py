@@ -11,6 +11,7 @@ import functools
 
 from smdl.checks.code import CONTEXT, listing, related, rule, subject, what
 from smdl.diagnostics import TABLE, WARNING, name
+from smdl.source import Lookup
 
 _SHOWN = 6
 
@@ -24,8 +25,11 @@ def unread_argument(scope):
     with its default instead: the goal goes to the default action server, the topic
     is the default one. Usually the key is misspelt. A global `[arguments]` key is
     reported only when no state of the machine reads it (the states and the leaf
-    branches of its concurrences get them). Classes that pass `**kwargs` on to code
-    outside the source roots are not checked.
+    branches of its concurrences get them); it is not reported when any state's
+    class cannot be read (its module is not under the roots, or the class passes
+    `**kwargs` on), but a class certainly missing from its module (SM202) reads
+    nothing. Classes that pass `**kwargs` on to code outside the source roots are
+    not checked.
 
     Bad:
         [state_descriptions.DOCK.arguments]
@@ -47,7 +51,8 @@ def unread_argument(scope):
                     message + _reads_hint(key, accepted, leaf.found), (*leaf.key, "arguments", key),
                     subject=subject(leaf), related=related(leaf.found),
                 )
-    everything = [leaf.found.accepted() for leaf in scope.leaves]
+    # a class that is certainly not in its module (SM202) reads nothing: the state cannot even be built
+    everything = [leaf.found.accepted() for leaf in scope.leaves if leaf.found.status != Lookup.NO_CLASS]
     if not everything or any(a is None for a in everything):
         return
     read = set().union(*everything)
