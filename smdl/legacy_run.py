@@ -3,7 +3,10 @@
 Three errors are forgiven, each replaced by what the ROPOD and mas loaders did, and each
 said as a warning: no initial state (the first described state starts), several initial
 states (the first marked starts), a state listed in ``states`` but never described (the
-run fails only if it is reached). Every other error still stops the run.
+run fails only if it is reached). So is a YAML state described twice, or a transition or an
+argument given twice (SM110 under `state_descriptions`): the spec smdl read already holds
+what mas_execution_manager's loader made of them (the later description merged into the
+first, the later transition or argument used). Every other error still stops the run.
 """
 
 from __future__ import annotations
@@ -13,11 +16,18 @@ import copy
 FORGIVEN = frozenset({"SM102", "SM103", "SM104"})
 
 
+def forgiven(diagnostic) -> bool:
+    """Whether ``--legacy`` runs despite ``diagnostic`` (see the module docstring)."""
+    if diagnostic.code in FORGIVEN:
+        return True
+    return diagnostic.code == "SM110" and tuple(diagnostic.key[:1]) == ("state_descriptions",)
+
+
 def legacy_spec(result):
     """``(spec, warnings, errors)``: the spec to run under the loaders' rules, the deviations
     it takes (one sentence each), and the errors that still stop it (the spec is then None)."""
     errors = [d for d in result.diagnostics if d.severity == "error"]
-    stopping = [d for d in errors if d.code not in FORGIVEN]
+    stopping = [d for d in errors if not forgiven(d)]
     # Only the root file is read as the loaders would have: a referenced file's error stops the run.
     stopping += [d for other in result.others for d in other.diagnostics if d.severity == "error"]
     if stopping or result.spec is None:
@@ -36,6 +46,9 @@ def legacy_spec(result):
         warnings.append(
             f"several states are marked `initial_state` ({marked}); starting at `{spec.initial_state}`, the first marked"
         )
+    for diagnostic in errors:
+        if diagnostic.code == "SM110" and forgiven(diagnostic):
+            warnings.append(f"line {diagnostic.line}: {diagnostic.message[0].lower()}{diagnostic.message[1:]}")
     for name in spec.states:
         if name not in spec.descriptions:
             warnings.append(

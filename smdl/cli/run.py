@@ -90,7 +90,7 @@ def load_legacy_spec(path: str, quiet: bool, parent: str | None = None):
     """The spec of ``path`` under the original loaders' rules (``--legacy``), or print why not and exit 2."""
     from smdl import exit_codes
     from smdl.cli.common import print_diagnostics, validate_spec
-    from smdl.legacy_run import FORGIVEN, legacy_spec
+    from smdl.legacy_run import forgiven, legacy_spec
 
     result = validate_spec(path, parent)
     spec, warnings, errors = legacy_spec(result)
@@ -101,7 +101,7 @@ def load_legacy_spec(path: str, quiet: bool, parent: str | None = None):
     if not quiet:
         for warning in warnings:
             click.echo(f"smdl: warning: {warning}", err=True)
-    result.diagnostics = [d for d in result.diagnostics if d.code not in FORGIVEN]
+    result.diagnostics = [d for d in result.diagnostics if not forgiven(d)]
     if result.diagnostics and not quiet:
         print_diagnostics(result)
     return spec

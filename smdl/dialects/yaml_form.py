@@ -49,6 +49,7 @@ class Form:
         self.spans = spans
         self.diagnostics: list = []
         self.misindented = ""  # the finding of the entry being unwrapped, reported under its key
+        self.later = False  # recording a later copy (a state described again): its positions win
 
     def report_misindented(self, key, node):
         if self.misindented:
@@ -75,6 +76,14 @@ class Form:
         spans = self.spans
         if spans is None:
             return
+        if self.later:  # what a later copy gives is what is used: point there
+            if key_node is not None:
+                spans.keys[path] = key_node
+            if value_node is not None:
+                spans.values[path] = value_node
+            if table_node is not None:
+                spans.tables[path] = table_node
+            return
         if key_node is not None:
             spans.keys.setdefault(path, key_node)
         if value_node is not None:
@@ -93,7 +102,10 @@ class Form:
         stack = [(path, node)]
         while stack:
             path, node = stack.pop()
-            self.spans.values.setdefault(path, node)
+            if self.later:
+                self.spans.values[path] = node
+            else:
+                self.spans.values.setdefault(path, node)
             if isinstance(node, SequenceNode):
                 stack.extend((path + (i,), item) for i, item in enumerate(node.value))
             elif isinstance(node, MappingNode):
@@ -130,16 +142,19 @@ class Form:
         out: dict = {}
         lines: dict = {}
         for index, entry in enumerate(node.value):
-            found = self.state_entry(index, entry)
+            found = self.state_entry(index, entry, later=self._described(entry, out))
             if found is None:
                 continue
             state_name, name_node, body = found
             if state_name in out:
                 message = (
                     f"State {name(state_name)} is described twice (first at line {lines[state_name]}); "
-                    "the second description is ignored"
+                    "this description is merged into the first, as mas_execution_manager's loader did: "
+                    "its module, class, transitions and arguments replace the first's "
+                    "(in a file given as the parent, the loader kept this description alone)"
                 )
                 self.problem(DUPLICATE, message, path + (index,), name_node)
+                _merge_into(out[state_name], body)
                 continue
             if not out:
                 body["initial_state"] = True  # SMACH made the first added state initial
@@ -194,7 +209,24 @@ class Form:
             return None
         return node.value, node
 
-    def state_entry(self, index, entry):
+    def _described(self, entry, out) -> bool:
+        """Whether ``entry`` describes a state already described (a quick look at its `name:`)."""
+        inner = entry.value if isinstance(entry, MappingNode) else ()
+        for key_node, value_node in inner:
+            if isinstance(key_node, ScalarNode) and key_node.value == "state" and isinstance(value_node, MappingNode):
+                for name_key, name_value in value_node.value:
+                    if isinstance(name_key, ScalarNode) and name_key.value == "name" and isinstance(name_value, ScalarNode):
+                        return name_value.value in out
+        return False
+
+    def state_entry(self, index, entry, later=False):
+        self.later = later
+        try:
+            return self._state_entry(index, entry)
+        finally:
+            self.later = False
+
+    def _state_entry(self, index, entry):
         base = ("state_descriptions",)
         items, anchor = self.unwrap(entry, "state", "`state_descriptions`", base)
         if items is None:
@@ -246,9 +278,10 @@ class Form:
             if target is None:
                 self.problem(MISSING_KEY, f"Transition {name(outcome)} of state {name(state_name)} has no `state:` target", key, name_node)
                 continue
-            if outcome in out:
-                self.problem(DUPLICATE, f"Transition {name(outcome)} of state {name(state_name)} is given twice", key, name_node)
-                continue
+            again = outcome in out
+            if again:
+                message = f"Transition {name(outcome)} of state {name(state_name)} is given twice; this one is used, as the original loader did"
+                self.problem(DUPLICATE, message, key, name_node)
             value_node = target[2]
             if not (isinstance(value_node, ScalarNode) and value_node.tag == _STR):
                 message = (
@@ -257,7 +290,9 @@ class Form:
                 )
                 self.problem(WRONG_TYPE, message, key, value_node)
                 continue
+            later, self.later = self.later, self.later or again
             self.record(key, name_node, value_node, anchor)
+            self.later = later
             out[outcome] = value_node.value
         return out
 
@@ -283,11 +318,13 @@ class Form:
                 message = f"Argument {name(argument)} of {owner} has no `value` (write `value:` with nothing after it for null)"
                 self.problem(MISSING_KEY, message, key, name_node)
                 continue
-            if argument in out:
-                self.problem(DUPLICATE, f"Argument {name(argument)} of {owner} is given twice", key, name_node)
-                continue
+            again = argument in out
+            if again:
+                self.problem(DUPLICATE, f"Argument {name(argument)} of {owner} is given twice; this one is used, as the original loader did", key, name_node)
+            later, self.later = self.later, self.later or again
             self.record(key, name_node, None, anchor)
             out[argument] = self.plain(key, value[2])
+            self.later = later
         return out
 
     def check_keys(self, items, allowed, word, key):
@@ -295,6 +332,16 @@ class Form:
             if item_key not in allowed:
                 hint = did_you_mean(item_key, allowed)
                 self.problem(UNKNOWN_KEY, f"Unknown key {name(item_key)} in {_article(word)}{hint}", key + (item_key,), key_node, anchor=KEY)
+
+
+def _merge_into(first: dict, later: dict) -> None:
+    """mas_execution_manager's merge of a state described again: what the later gives replaces,
+    transitions and arguments one by one."""
+    for key, value in later.items():
+        if key in ("transitions", "arguments") and isinstance(first.get(key), dict) and isinstance(value, dict):
+            first[key].update(value)
+        else:
+            first[key] = value
 
 
 def _is_null(node) -> bool:
