@@ -2,9 +2,13 @@
 
     python benchmarks/bench_source.py [--quick]
 
-Both runs happen in this process, back to back, so the ratio is against a floor
-measured in the same run. Each run is a fresh `collect` (a fresh source project: the
-modules are parsed again), in-process and as a command (`smdl validate`, cold start).
+Both runs happen in this process, alternately, each after a full garbage collection
+(the same collector state on both sides: `collect` pauses the collector itself on both),
+so the ratio is against a floor measured in the same run under the same conditions. In
+process there are two figures: "cold", where every run reads the source roots again
+(`Project.forget()` first), and "warm", a later run of the same process, which reuses the
+parsed modules of the run before (nothing changed on disk: `Project.reuse`). As a command
+(`smdl validate`, cold start) every run is cold.
 Target (issue #8): with `--source` within 2x of without. Needs ../shared/corpus.
 
 The composed case is one root spec, written to a temporary folder, whose states each
@@ -15,15 +19,15 @@ composed spec validated without `--source`, and against the flat specs with `--s
 
 from __future__ import annotations
 
+import gc
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
-
-from timing import best_of  # noqa: E402
 
 from smdl.lint import Options, collect  # noqa: E402
 
@@ -32,10 +36,32 @@ SPECS = CORPUS / "ropod_experiment_executor" / "config" / "experiment_definition
 CODE = CORPUS / "code"
 
 
+def alternately(repeat: int, *calls):
+    """The best time of each call, the calls run in turn, each after a full collection."""
+    best = [float("inf")] * len(calls)
+    for _ in range(repeat):
+        for index, call in enumerate(calls):
+            gc.collect()
+            start = time.perf_counter()
+            call()
+            best[index] = min(best[index], time.perf_counter() - start)
+    return best
+
+
 def in_process(repeat: int):
-    plain = best_of(repeat, lambda: collect(Options([str(SPECS)])))
-    source = best_of(repeat, lambda: collect(Options([str(SPECS)], source_roots=[str(CODE)])))
-    return plain, source
+    from smdl.source import Project
+
+    def cold():
+        getattr(Project, "forget", lambda: None)()  # (releases before reuse had nothing to forget)
+        collect(Options([str(SPECS)], source_roots=[str(CODE)]))
+
+    plain, source, warm = alternately(
+        repeat,
+        lambda: collect(Options([str(SPECS)])),
+        cold,
+        lambda: collect(Options([str(SPECS)], source_roots=[str(CODE)])),  # right after `cold`: reuses it
+    )
+    return plain, source, warm
 
 
 def composed_root(folder: Path) -> Path:
@@ -61,8 +87,13 @@ def composed_root(folder: Path) -> Path:
 def composed(repeat: int):
     with tempfile.TemporaryDirectory() as folder:
         root = str(composed_root(Path(folder)))
-        plain = best_of(repeat, lambda: collect(Options([root])))
-        source = best_of(repeat, lambda: collect(Options([root], source_roots=[str(CODE)])))
+        from smdl.source import Project
+
+        def cold():
+            getattr(Project, "forget", lambda: None)()
+            collect(Options([root], source_roots=[str(CODE)]))
+
+        plain, source = alternately(repeat, lambda: collect(Options([root])), cold)
         results, _, _ = collect(Options([root], source_roots=[str(CODE)]))
     return plain, source, results
 
@@ -73,7 +104,7 @@ def command(repeat: int):
     def call(args):
         return lambda: subprocess.run(args, capture_output=True, check=True)
 
-    return best_of(repeat, call(base)), best_of(repeat, call([*base, "--source", str(CODE)]))
+    return alternately(repeat, call(base), call([*base, "--source", str(CODE)]))
 
 
 def main() -> int:
@@ -83,9 +114,12 @@ def main() -> int:
     quick = "--quick" in sys.argv
     results, _, _ = collect(Options([str(SPECS)], source_roots=[str(CODE)]))
     print(f"{len(results)} specs, {sum(len(r.diagnostics) for r in results)} findings with --source")
-    flat = in_process(5 if quick else 20)
-    for label, (plain, source) in (("in process", flat), ("command", command(3 if quick else 7))):
-        print(f"{label:>10}: without --source {plain * 1000:8.1f} ms, with {source * 1000:8.1f} ms, ratio {source / plain:.2f}x (target <= 2x)")
+    plain, cold, warm = in_process(5 if quick else 20)
+    flat = (plain, cold)
+    print(f"in process: without --source {plain * 1000:8.1f} ms, with {cold * 1000:8.1f} ms cold, ratio {cold / plain:.2f}x "
+          f"(target <= 2x); a later run of the process, reusing the parsed modules: {warm * 1000:8.1f} ms, ratio {warm / plain:.2f}x")
+    plain, source = command(3 if quick else 7)
+    print(f"   command: without --source {plain * 1000:8.1f} ms, with {source * 1000:8.1f} ms, ratio {source / plain:.2f}x (target <= 2x)")
     plain, source, results = composed(5 if quick else 20)
     found = sum(len(r.diagnostics) for r in results)
     print(f"  composed: one root using each spec twice ({len(results)} files, {found} findings with --source)")

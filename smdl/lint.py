@@ -122,7 +122,7 @@ def collect(options: Options, stdin=None):
     if options.source_roots:
         from smdl.source import Project
 
-        project = Project(options.source_roots)  # one per run: each module is parsed once
+        project = Project.reuse(options.source_roots)  # each module parsed once per run, and again only when changed
     from smdl.compose import Session
 
     session = Session()  # composed specs: each file read and reported once per run

@@ -16,11 +16,23 @@ built once per list of names and compares each word with a bounded few:
 
 Among more than a hundred names of one length, a name with other differences at both
 ends (two edits or more) can then be missed: rarely what was meant.
+
+Names are also compared by their words (split at `_`, `.`, `-` and other signs, and at
+camelCase humps): for a word of two or more words, the names that share one of its words
+(through an index of the words that are in few names; among more than ``_INDEXED`` names,
+those that begin with its first word or end with its last) compete with difflib's match, and the name that
+shares the most words wins (a word counts when it is equal, or, from four letters, at
+least 0.8 similar: `TABEL` for `TABLE`). A name that shares at least half of the words
+qualifies even below the ratio cutoff. Ties go to the name that shares the most words
+with the ``context`` (for a transition target, the state the transition leaves: a
+mistake in `FIND_COLLECTION_ZONE` more probably meant `PERCEIVE_COLLECTION_ZONE` than
+`PERCEIVE_INSIDE_BIN`), then to the higher ratio.
 """
 
 from __future__ import annotations
 
 import difflib
+import re
 from bisect import bisect_left
 
 _CUTOFF = 0.6
@@ -29,6 +41,13 @@ _LONGEST = 120  # longer words get no suggestion: no one misspells a name that l
 _NEIGHBOURS = 6  # names taken on each side of the word in each sorted order
 _SCAN = 128  # names of one length, beginning and end looked at, at most
 _LAST = "\U0010ffff"
+_COMMON = 50  # a word in more names than this does not bring candidates (`STEP` in `STEP_00001` ...)
+_WORD_CUTOFF = 0.8  # two words of four letters or more that are this similar count as one
+_INDEXED = 5_000  # up to this many names, every name's words are indexed
+_HEAD = re.compile(r"[^\W_]+[\W_]")  # the first word with the sign after it
+_TAIL = re.compile(r"[\W_][^\W_]+$")  # the last word with the sign before it
+_PARTS = re.compile(r"[^\W_]+")  # letters and digits between signs and underscores
+_HUMPS = re.compile(r"[A-Z0-9]+(?![a-z])|[A-Z0-9]?[a-z0-9]+")  # `goToTable`, `GO_TO_A17`, `HTTPServer`
 
 
 class Suggester:
@@ -40,9 +59,15 @@ class Suggester:
         for item in self.names:
             self._lengths.setdefault(len(item), []).append(item)
         self._index: _Index | None = None
+        self._by_word: dict[str, list[str]] | None = None
 
-    def best(self, word):
-        """The name ``word`` most probably meant, or None when none is close enough."""
+    def best(self, word, context=None):
+        """The name ``word`` most probably meant, or None when none is close enough.
+
+        ``context`` is a name near the mistake (the state a misspelt transition leaves):
+        between names that share as many words with ``word``, the one that shares more
+        words with it wins.
+        """
         if not isinstance(word, str) or not self.names or len(word) > _LONGEST:
             return None
         window = self._window(len(word))
@@ -52,13 +77,61 @@ class Suggester:
             if self._index is None:
                 self._index = _Index(self.names, self._lengths)
             pool = self._index.likely(word)
-        return _closest(word, pool)
+        found = _closest(word, pool)
+        typed = words(word)
+        if len(typed) < 2:
+            return found
+        return self._by_words(word, typed, found, context)
 
-    def hint(self, word, what: str = "") -> str:
+    def _by_words(self, word, typed, found, context):
+        """The name that shares the most words with ``word`` (``found``: difflib's match, or None)."""
+        candidates = dict.fromkeys(self._sharing(word, typed))
+        if found is not None:
+            candidates[found] = None
+        if not candidates or (len(candidates) == 1 and found is not None):
+            return found
+        near = words(context) if isinstance(context, str) else []
+        matcher = difflib.SequenceMatcher()
+        matcher.set_seq2(word)
+        best, best_key = None, None
+        for item in candidates:
+            theirs = words(item)
+            common = shared(typed, theirs)
+            matcher.set_seq1(item)
+            ratio = matcher.ratio()
+            if item != found and 2 * common < len(typed) and ratio < _CUTOFF:
+                continue
+            key = (common, shared(theirs, near) if near else 0, ratio, item)
+            if best_key is None or key > best_key:
+                best, best_key = item, key
+        return best
+
+    def _sharing(self, word, typed):
+        """Names that share a word with ``word``: from an index of every name's words, or
+        among many names (the index would cost more than the search), the few that begin
+        with its first word or end with its last one, found in the sorted views."""
+        if len(self.names) <= _INDEXED:
+            if self._by_word is None:
+                index: dict[str, list[str]] = {}
+                for item in self.names:
+                    for part in dict.fromkeys(words(item)):
+                        index.setdefault(part, []).append(item)
+                self._by_word = {part: items for part, items in index.items() if len(items) <= _COMMON}
+            return [item for part in typed for item in self._by_word.get(part, ())]
+        head, tail = _HEAD.match(word), _TAIL.search(word)
+        if head is None or tail is None:
+            return []
+        if self._index is None:
+            self._index = _Index(self.names, self._lengths)
+        found = _starting(self._index.forward, head.group())
+        found += [item[::-1] for item in _starting(self._index.backward, tail.group()[::-1])]
+        return found
+
+    def hint(self, word, what: str = "", context=None) -> str:
         """``"; did you mean `X`?"`` for the closest name, or ``""`` when none is close."""
         from smdl.diagnostics import name
 
-        match = self.best(word)
+        match = self.best(word, context)
         if match is None:
             return ""
         return f"; did you mean the {what} {name(match)}?" if what else f"; did you mean {name(match)}?"
@@ -129,6 +202,33 @@ class _Index:
                 found.update(item[::-1] for item in backward[rfirst:rlast] if item.endswith(head))
 
 
+def words(text) -> list:
+    """The words of a name, lower case: `PERCEIVE_TABLE`, `goToTable`, `mdr_x.states` -> their parts."""
+    found: list[str] = []
+    for part in _PARTS.findall(text):
+        found.extend(_HUMPS.findall(part) if part.isascii() else (part,))
+    return [part.lower() for part in found]
+
+
+def shared(mine, theirs) -> int:
+    """How many of the words ``mine`` have an equal or, from four letters, a near one in ``theirs``."""
+    pool = list(theirs)
+    count = 0
+    for part in mine:
+        if part in pool:
+            pool.remove(part)
+            count += 1
+            continue
+        if len(part) < 4:
+            continue
+        for other in pool:
+            if len(other) >= 4 and difflib.SequenceMatcher(None, part, other).ratio() >= _WORD_CUTOFF:
+                pool.remove(other)
+                count += 1
+                break
+    return count
+
+
 def _prefix_ranges(ordered, word) -> list:
     """``ranges[k]``: where the items starting with ``word[:k]`` are, for every k that has some."""
     first, last = 0, len(ordered)
@@ -141,6 +241,13 @@ def _prefix_ranges(ordered, word) -> list:
             break
         ranges.append((first, last))
     return ranges
+
+
+def _starting(ordered, prefix) -> list:
+    """The items of ``ordered`` that start with ``prefix``, when there are at most ``_COMMON``."""
+    first = bisect_left(ordered, prefix)
+    last = bisect_left(ordered, prefix + _LAST, first)
+    return ordered[first:last] if last - first <= _COMMON else []
 
 
 def _around(ordered, word) -> list:

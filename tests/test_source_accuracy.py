@@ -368,3 +368,125 @@ def test_global_sm205_beside_a_missing_class(tmp_path, module, cls, expected):
     for code, _, message in found:
         if code == "SM205":
             assert message.startswith("Global argument `speed` is read by no state's class")
+
+
+# --- 5. did-you-mean by words, and for a missing module ----------------------------------------
+
+GOTO = """
+import smach
+
+class GoTo(smach.State):
+    def __init__(self, **kwargs):
+        smach.State.__init__(self, outcomes=['done'])
+        self.server = kwargs.get('goto_action_server_name', '/goto')
+        self.progress = kwargs.get('go_to_progress_topic', '/goto/feedback')
+        self.timeout = kwargs.get('timeout_s', 10)
+"""
+
+
+def test_sm205_hint_puts_keys_the_state_already_passes_last(tmp_path):
+    files = {"pkg/states.py": GOTO,
+             "m.toml": ONE_STATE.format(module="pkg.states", cls="GoTo", transitions='done = "DONE"',
+                                        extra='[state_descriptions.A.arguments]\ngo_to_action_topic = "/x"\n'
+                                              'go_to_progress_topic = "/y"')}
+    ((code, _, message),) = findings(tmp_path, files)
+    assert code == "SM205" and message.endswith(
+        "did you mean one of the keys it reads: `goto_action_server_name`, `timeout_s`, `go_to_progress_topic`?")
+    files["m.toml"] = files["m.toml"].replace('go_to_progress_topic = "/y"', "")
+    ((_, _, message),) = findings(tmp_path, files)  # not given: the key that shares most words comes first
+    assert message.endswith("it reads: `go_to_progress_topic`, `goto_action_server_name`, `timeout_s`?")
+
+
+@pytest.mark.parametrize(("module", "hint"), [
+    ("pkg.stats", "; did you mean `pkg.states`?"),
+    ("pkx.states", "; did you mean `pkg.states`?"),
+    ("pkg.x.states", ""),  # not the same dotted path: one part more than `pkg.states`
+    ("pkg.other", ""),  # not similar enough
+])
+def test_sm201_names_the_module_that_was_probably_meant(tmp_path, module, hint):
+    ((code, line, message),) = findings(tmp_path, one_state(module=module))
+    assert (code, line) == ("SM201", 7)
+    assert message == f"Module `{module}` of state `A` is not found under the source roots{hint}"
+
+
+def test_sm201_does_not_name_a_module_without_the_class(tmp_path):
+    ((_, _, message),) = findings(tmp_path, one_state(module="pkg.stats", cls="Elsewhere"))
+    assert message.endswith("is not found under the source roots")
+
+
+def test_corpus_misspelt_targets_name_the_state_near_the_mistake(corpus_dir):
+    found = corpus_findings(corpus_dir, *MDR_TASKS, "mdr_take_out_garbage", "config", "take_out_garbage_sm.yaml")
+    hints = [m for code, _, m in found if code == "SM101" and "`PERCEIVE_TABLE`" in m]
+    # FIND_COLLECTION_ZONE.succeeded and PERCEIVE_COLLECTION_ZONE.failed (its retry) lead to `PERCEIVE_TABLE`
+    assert len(hints) == 2 and all(m.endswith("did you mean `PERCEIVE_COLLECTION_ZONE`?") for m in hints)
+    # the listed `PICK_OBJECT` has no table and the described `PICK_GARBAGE_BAG` is not listed, at the same place
+    assert any(code == "SM104" and "`PICK_OBJECT`" in m and "`[state_descriptions.PICK_GARBAGE_BAG]`" in m for code, _, m in found)
+
+
+def test_corpus_misspelt_arguments_name_the_key_that_was_meant(corpus_dir):
+    ropod = ("ropod_experiment_executor", "config", "experiment_definitions")
+    for spec in ("agaplesion/area_navigation.toml", "agaplesion/path_planner_area_navigation.toml"):
+        found = corpus_findings(corpus_dir, *ropod, *spec.split("/"))
+        (go_to,) = [m for code, _, m in found if "`go_to_action_topic`" in m]
+        assert "did you mean one of the keys it reads: `goto_action_server_name`, " in go_to
+    found = corpus_findings(corpus_dir, *ropod, "dock_and_enter_elevator.toml")
+    (dock,) = [m for _, _, m in found]
+    assert "did you mean one of the keys it reads: `dock_action_server_name`, " in dock
+
+
+def test_corpus_misspelt_module_prefix_is_named(corpus_dir):
+    found = corpus_findings(corpus_dir, *MDR_TASKS, "mdr_store_groceries", "config", "store_groceries_plan_sm.yaml")
+    modules = [m for code, _, m in found if code == "SM201"]
+    assert len(modules) == 2
+    assert all(m.endswith("did you mean `mdr_store_groceries.scenario_states.goal_selector`?") for m in modules)
+
+
+# --- 7. the parsed modules of one run are reused by the next, unless something changed -------
+
+
+def test_a_second_run_parses_nothing_again(tmp_path, monkeypatch):
+    import smdl.source.project as project_module
+
+    files = one_state(cls="Gone")
+    first = findings(tmp_path, files)
+    parsed = []
+    real = project_module.read_module
+    monkeypatch.setattr(project_module, "read_module", lambda file: parsed.append(file.path) or real(file))
+    assert findings(tmp_path, {}) == first and parsed == []
+    project_module.Project.forget()
+    assert findings(tmp_path, {}) == first and parsed == [str(tmp_path / "pkg" / "states.py")]
+
+
+def test_a_changed_module_is_read_again(tmp_path):
+    files = one_state(cls="Later")
+    assert [code for code, _, _ in findings(tmp_path, files)] == ["SM202"]
+    text = STATES.replace("class Go(", "class Later(")
+    (tmp_path / "pkg" / "states.py").write_text(textwrap.dedent(text) + "\n# longer\n", encoding="utf-8")
+    assert findings(tmp_path, {}) == []
+
+
+def test_an_added_or_removed_module_is_seen(tmp_path):
+    import os
+
+    files = one_state(module="pkg.extra")
+    assert [code for code, _, _ in findings(tmp_path, files)] == ["SM201"]
+    (tmp_path / "pkg" / "extra.py").write_text(textwrap.dedent(STATES), encoding="utf-8")
+    assert findings(tmp_path, {}) == []
+    os.remove(tmp_path / "pkg" / "extra.py")
+    assert [code for code, _, _ in findings(tmp_path, {})] == ["SM201"]
+
+
+def test_projects_are_kept_per_working_directory_and_roots(tmp_path, monkeypatch):
+    from smdl.source.project import _KEPT, Project
+
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    monkeypatch.chdir(tmp_path / "a")
+    here = Project.reuse(["."])
+    assert Project.reuse(["."]) is here
+    monkeypatch.chdir(tmp_path / "b")
+    assert Project.reuse(["."]) is not here  # `.` is another folder now
+    for n in range(_KEPT + 1):
+        Project.reuse([str(tmp_path / f"r{n}")])
+    monkeypatch.chdir(tmp_path / "a")
+    assert Project.reuse(["."]) is not here  # only the last few are kept

@@ -134,6 +134,7 @@ def test_messages_name_the_key_that_was_meant(project):
 def test_each_module_is_parsed_once_per_run(corpus_dir, monkeypatch):
     import smdl.source.project as project_module
 
+    project_module.Project.forget()  # an earlier run in this process may have left its parsed modules for reuse
     parsed = []
     real = project_module.read_module
     monkeypatch.setattr(project_module, "read_module", lambda file: parsed.append(file.path) or real(file))

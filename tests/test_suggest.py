@@ -22,8 +22,22 @@ def _difflib(word, names):
 
 @settings(max_examples=500, deadline=None)
 @given(words, st.lists(words, max_size=12))
-def test_short_lists_get_exactly_difflibs_answer(word, names):
-    assert Suggester(names).best(word) == _difflib(word, names)
+def test_short_lists_get_difflibs_answer_unless_a_name_shares_more_words(word, names):
+    found, expected = Suggester(names).best(word), _difflib(word, names)
+    typed = suggest.words(word)
+    if len(typed) < 2:
+        assert found == expected  # one word: characters only, exactly difflib
+        return
+    if expected is not None:
+        assert found is not None
+    if found != expected:
+        # a name chosen over difflib's shares more words, or as many and is as similar
+        def key(item):
+            return suggest.shared(typed, suggest.words(item)), difflib.SequenceMatcher(None, item, word).ratio()
+
+        assert expected is None or key(found) >= key(expected)
+        common, ratio = key(found)
+        assert ratio >= 0.6 or 2 * common >= len(typed)
 
 
 @settings(max_examples=300, deadline=None)
@@ -97,3 +111,62 @@ def test_a_tie_goes_to_the_larger_name_even_when_it_is_tried_later():
     # `abcaca` has the higher bound and is tried first; `bac` ties it and is the larger name.
     assert _difflib("bacaac", ["abcaca", "bac"]) == "bac"
     assert Suggester(["abcaca", "bac"]).best("bacaac") == "bac"
+
+
+def test_words_of_names():
+    assert suggest.words("PERCEIVE_TABLE") == ["perceive", "table"]
+    assert suggest.words("goToTable") == ["go", "to", "table"]
+    assert suggest.words("HTTPServer2") == ["http", "server2"]
+    assert suggest.words("mdr_x.scenario_states") == ["mdr", "x", "scenario", "states"]
+    assert suggest.words("GO_TO_A17") == ["go", "to", "a17"]
+    assert suggest.words("étape_été") == ["étape", "été"]
+    assert suggest.words("__") == []
+
+
+def test_shared_words_count_near_words_from_four_letters():
+    assert suggest.shared(["scan", "tabel"], ["scan", "table"]) == 2
+    assert suggest.shared(["go", "to"], ["og", "to"]) == 1  # short words must be equal
+    assert suggest.shared(["dock", "dock"], ["dock"]) == 1  # each word of the name counts once
+    assert suggest.shared(["dock", "topic"], ["undock", "topic"]) == 2
+
+
+# Names of the real take_out_garbage spec (mas_domestic_robotics), where `PERCEIVE_TABLE` is a target
+GARBAGE = ["LISTEN", "PROCESS_SPEECH_COMMAND", "ENTER", "GO_TO_BIN", "FIND_BIN", "PERCEIVE_INSIDE_BIN", "PICK_OBJECT",
+           "GO_TO_COLLECTION_ZONE", "PLACE_OBJECT", "CHECK_BINS_LEFT", "EXIT", "PICK_GARBAGE_BAG", "FIND_COLLECTION_ZONE",
+           "PERCEIVE_COLLECTION_ZONE", "DONE", "TIMEOUT"]
+
+
+def test_a_tie_on_words_goes_to_the_name_near_the_mistake():
+    suggester = Suggester(GARBAGE)
+    assert suggester.best("PERCEIVE_TABLE") == "PERCEIVE_INSIDE_BIN"  # no context: characters decide the tie
+    assert suggester.best("PERCEIVE_TABLE", "FIND_COLLECTION_ZONE") == "PERCEIVE_COLLECTION_ZONE"
+    assert suggester.best("PERCEIVE_TABLE", "PERCEIVE_COLLECTION_ZONE") == "PERCEIVE_COLLECTION_ZONE"
+    assert suggester.best("PERCEIVE_TABLE", "GO_TO_BIN") == "PERCEIVE_INSIDE_BIN"
+    assert suggester.hint("PERCEIVE_TABLE", "state", "FIND_COLLECTION_ZONE") == "; did you mean the state `PERCEIVE_COLLECTION_ZONE`?"
+
+
+def test_more_shared_words_beat_a_closer_spelling():
+    # `GO_TO_KITE` is closer by characters; `GO_TO_KITCHEN_TABLE` shares three words (`KITCHN` is near `KITCHEN`)
+    assert _difflib("GO_TO_KITCHN", ["GO_TO_KITCHEN_TABLE", "GO_TO_KITE"]) == "GO_TO_KITE"
+    assert Suggester(["GO_TO_KITCHEN_TABLE", "GO_TO_KITE"]).best("GO_TO_KITCHN") == "GO_TO_KITCHEN_TABLE"
+    # half the words shared qualifies below difflib's cutoff; fewer does not
+    assert difflib.SequenceMatcher(None, "PERCEIVE_COLLECTION_ZONE", "PERCEIVE_TABLE").ratio() < 0.6
+    assert Suggester(["PERCEIVE_COLLECTION_ZONE"]).best("PERCEIVE_TABLE") == "PERCEIVE_COLLECTION_ZONE"
+    assert Suggester(["PERCEIVE_COLLECTION_ZONE"]).best("PERCEIVE_THE_TABLE") is None
+
+
+def test_a_word_in_many_names_brings_no_candidates():
+    names = [f"STEP_{i:05d}_MOVE" for i in range(2_000)]
+    suggester = Suggester(names)
+    assert suggester.best("STEP_01234_MOVX") == "STEP_01234_MOVE"
+    assert suggester._by_word is not None and "step" not in suggester._by_word and "move" not in suggester._by_word
+
+
+def test_among_many_names_words_come_from_the_first_and_last_word():
+    # more names than are worth indexing: those that begin with the first word or end with the last compete
+    names = [f"GO_{i:05d}" for i in range(suggest._INDEXED + 1)] + GARBAGE + ["GRASP_TABLE"]
+    suggester = Suggester(names)
+    assert suggester.best("PERCEIVE_TABLE", "FIND_COLLECTION_ZONE") == "PERCEIVE_COLLECTION_ZONE"
+    assert suggester.best("LIFT_TABLE") == "GRASP_TABLE"  # the last word, below difflib's cutoff
+    assert suggester._by_word is None  # no index of every name's words was built
+    assert suggester.best("GO_00042_X") == "GO_00042"  # `GO_` begins too many names: characters decide

@@ -75,7 +75,9 @@ def module_not_found(scope):
     With `--source`, smdl looks for each `state_module_name` under the source roots
     (every folder below them that is not a package counts, so ROS `ros/src` layouts
     need no set-up). A module that is not there cannot be checked; often the name has
-    a typo, or a root is missing. A warning, as the module may be installed elsewhere.
+    a typo, or a root is missing (the message then names the module under the roots
+    that was probably meant: the same dotted path misspelt, which defines the class).
+    A warning, as the module may be installed elsewhere.
     Leaves of nested machines (in this file or another) and concurrence branches are
     looked up under the same roots, as `smdl run` imports every leaf of a tree from one
     Python path.
@@ -90,6 +92,8 @@ def module_not_found(scope):
         found = leaf.found
         if found.status == Lookup.NO_MODULE:
             message = f"Module {name(leaf.state.module)} of {what(leaf)} is not found under the source roots"
+            if found.meant is not None:
+                message += f"; did you mean {name(found.meant)}?"
             yield module_not_found.rule(message, (*leaf.key, "state_module_name"), VALUE, subject=subject(leaf))
         elif found.status == Lookup.UNPARSED:
             module = found.module

@@ -48,7 +48,7 @@ def unread_argument(scope):
             if key not in accepted:
                 message = f"Argument {name(key)} of {what(leaf)} is never read by class {name(cls)}"
                 yield unread_argument.rule(
-                    message + _reads_hint(key, accepted, leaf.found), (*leaf.key, "arguments", key),
+                    message + _reads_hint(key, accepted, leaf.found, leaf.state.arguments), (*leaf.key, "arguments", key),
                     subject=subject(leaf), related=related(leaf.found),
                 )
     # a class that is certainly not in its module (SM202) reads nothing: the state cannot even be built
@@ -58,35 +58,47 @@ def unread_argument(scope):
     read = set().union(*everything)
     for key in scope.machine.arguments:
         if key not in read:
-            message = f"Global argument {name(key)} is read by no state's class{_nearest(key, read - CONTEXT, 'they read')}"
+            hint = _nearest(key, read - CONTEXT, "they read", scope.machine.arguments)
+            message = f"Global argument {name(key)} is read by no state's class{hint}"
             yield unread_argument.rule(message, ("arguments", key))
 
 
-def _reads_hint(key, accepted, found) -> str:
-    hint = _nearest(key, accepted - CONTEXT, "it reads")
+def _reads_hint(key, accepted, found, given) -> str:
+    hint = _nearest(key, accepted - CONTEXT, "it reads", given)
     if found.facts.signature is not None and found.facts.signature.varkw is None:
         hint += "; its constructor does not accept it"
     return hint
 
 
-def _nearest(key, reads, what) -> str:
-    """``; did you mean one of the keys it reads: ...?`` with the most similar keys first."""
-    return _ranked(key, tuple(sorted(reads)), what)
+def _nearest(key, reads, what, given=()) -> str:
+    """``; did you mean one of the keys it reads: ...?`` with the keys most probably meant first.
+
+    ``given`` are the keys the same table already passes: a misspelt key is not one of
+    them (`go_to_action_topic` beside `go_to_progress_topic` meant `goto_action_server_name`).
+    """
+    return _ranked(key, tuple(sorted(reads)), what, tuple(sorted(set(given) & set(reads))))
 
 
 @functools.lru_cache(maxsize=1024)
-def _ranked(key, reads, what) -> str:
-    """The hint of :func:`_nearest`, cached: the same mistakes recur across a team's specs."""
+def _ranked(key, reads, what, given=()) -> str:
+    """The hint of :func:`_nearest`, cached: the same mistakes recur across a team's specs.
+
+    Order: keys not given yet first, then by the words shared with ``key``
+    (:func:`smdl.suggest.shared`), then by difflib's similarity.
+    """
     if not reads:
         return f" ({what} no arguments)"
     import difflib
 
+    from smdl.suggest import shared, words
+
     matcher = difflib.SequenceMatcher(None, "", key)  # the key is seq2: analysed once
+    typed = words(key)
     scores = {}
     for read in reads:
         matcher.set_seq1(read)
-        scores[read] = matcher.ratio()
-    ranked = sorted(reads, key=lambda r: (-scores[r], r))
+        scores[read] = (read in given, -shared(typed, words(read)), -matcher.ratio(), read)
+    ranked = sorted(reads, key=scores.__getitem__)
     shown = ", ".join(name(r) for r in ranked[:_SHOWN]) + (", …" if len(ranked) > _SHOWN else "")
     return f"; did you mean one of the keys {what}: {shown}?"
 

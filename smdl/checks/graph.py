@@ -74,7 +74,7 @@ class GraphFacts:
             return {}
         spec = self.spec
         suggester = Suggester([*spec.states, *spec.descriptions, *spec.outcomes])
-        return {(state, outcome): suggester.best(target) for state, outcome, target in self.undefined}
+        return {(state, outcome): suggester.best(target, state) for state, outcome, target in self.undefined}
 
     @property
     def cut(self):

@@ -22,12 +22,13 @@ class Lookup:
     UNKNOWN = "unknown"  # exists, or may, but cannot be read
     FOUND = "found"
 
-    __slots__ = ("status", "module", "facts")
+    __slots__ = ("status", "module", "facts", "meant")
 
-    def __init__(self, status: str, module: Module | None = None, facts: ClassFacts | None = None):
+    def __init__(self, status: str, module: Module | None = None, facts: ClassFacts | None = None, meant: str | None = None):
         self.status = status
         self.module = module
         self.facts = facts
+        self.meant = meant  # NO_MODULE: the module under the roots probably meant, which defines the class
 
     def outcomes(self):
         return self.facts.outcomes if self.facts is not None else None
@@ -42,7 +43,7 @@ def lookup(project: Project, state) -> Lookup:
         return Lookup(Lookup.UNKNOWN)
     module = project.module(state.module)
     if module is None:
-        return Lookup(Lookup.NO_MODULE)
+        return Lookup(Lookup.NO_MODULE, meant=project.meant_module(state.module, state.class_name))
     if module.tree is None:
         return Lookup(Lookup.UNPARSED, module)
     found = project.resolve_in(module, state.class_name)

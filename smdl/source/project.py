@@ -9,6 +9,7 @@ last lets a check say that a class is missing.
 from __future__ import annotations
 
 import ast
+import os
 
 from smdl.source.modules import Module, read_module
 from smdl.source.roots import SourceRoots
@@ -25,6 +26,7 @@ KNOWN = {
 }
 
 _DEPTH = 20  # re-export chains and base classes followed at most this far
+_MODULE_CUTOFF = 0.8  # a missing module's did-you-mean: a misspelt path, not another module
 
 
 class ClassRef:
@@ -67,21 +69,80 @@ UNKNOWN = _Marker("UNKNOWN")  # the name may exist, but what it is cannot be kno
 MISSING = _Marker("MISSING")  # certainly not defined
 
 
+_KEPT = 4  # projects kept for reuse by later runs in the same process (see Project.reuse)
+_kept: dict[tuple, Project] = {}
+
+
 class Project:
     """Modules under the source roots, each read once, with name resolution between them."""
 
+    @classmethod
+    def reuse(cls, roots) -> Project:
+        """A project of ``roots`` for a new run: the last run's, when none of what it read has changed.
+
+        A process that validates again (an editor, a watch loop, a test suite) then parses
+        nothing again. What the project read is checked first: the folders of the module
+        index (a module added, removed or renamed changes its folder's mtime) and every
+        module file (mtime and size).
+        """
+        key = (os.getcwd(), *(str(r) for r in roots))  # paths in findings are relative to the working directory
+        project = _kept.pop(key, None)
+        if project is None or not project.unchanged():
+            project = cls(roots)
+        project.reports = None
+        _kept[key] = project
+        while len(_kept) > _KEPT:
+            _kept.pop(next(iter(_kept)))
+        return project
+
+    @staticmethod
+    def forget() -> None:
+        """Drop the projects kept for reuse (the next run reads everything again)."""
+        _kept.clear()
+
+    def unchanged(self) -> bool:
+        """Whether every folder and module file this project read is as it was."""
+        return self.roots.unchanged() and all(_stamp(path) == stamp for path, stamp in self._read.items())
+
     def __init__(self, roots):
         self.roots = SourceRoots(roots)
+        self._read: dict[str, tuple | None] = {}  # module file -> its (mtime, size) when read
         self._modules: dict[str, Module | None] = {}
         self._facts: dict = {}  # (module, class) -> ClassFacts, filled by smdl.source.facts
         self.reports = None  # what the --source checks said in this run (smdl.checks.code_place.Reports)
+        self._suggester = None  # did-you-mean over every module name under the roots (built on first use)
 
     def module(self, name: str) -> Module | None:
         """The parsed module ``name`` (cached), or None when it is not under the roots."""
         if name not in self._modules:
             file = self.roots.find(name)
+            if file is not None:
+                self._read[file.path] = _stamp(file.path)
             self._modules[name] = read_module(file) if file is not None else None
         return self._modules[name]
+
+    def meant_module(self, name: str, class_name: str) -> str | None:
+        """The module under the roots that a missing module ``name`` probably is, when it defines ``class_name``.
+
+        Only a misspelling of the same dotted path: as many parts, and at least 0.8 similar
+        (difflib); a module that shares words with it but is another one is not what was meant,
+        nor one that would only move the problem (its module has no such class).
+        """
+        import difflib
+
+        if self._suggester is None:
+            from smdl.suggest import Suggester
+
+            self._suggester = Suggester(sorted(self.roots.index()))
+        meant = self._suggester.best(name)
+        if meant is None or meant == name or meant.count(".") != name.count("."):
+            return None
+        if difflib.SequenceMatcher(None, meant, name).ratio() < _MODULE_CUTOFF:
+            return None
+        module = self.module(meant)
+        if module is None or module.tree is None or self.resolve_in(module, class_name) is MISSING:
+            return None
+        return meant
 
     def resolve(self, module_name: str, name: str, depth: int = 0):
         """What ``name`` is in module ``module_name``: ClassRef, Known, UNKNOWN or MISSING."""
@@ -155,6 +216,15 @@ class Project:
         base = source if attribute is None else f"{source}.{attribute}"
         path = [base, *rest[:-1]]
         return self.resolve(".".join(path), rest[-1], depth + 1)
+
+
+def _stamp(path):
+    """``(mtime in ns, size)`` of a file, None when it cannot be read."""
+    try:
+        info = os.stat(path)
+    except OSError:
+        return None
+    return info.st_mtime_ns, info.st_size
 
 
 def _dotted(node):

@@ -39,6 +39,7 @@ class SourceRoots:
     def __init__(self, roots):
         self.roots = [str(r) for r in roots]
         self._index: dict[str, list[ModuleFile]] | None = None
+        self._folders: dict[str, int | None] = {}  # every folder walked -> its mtime then
 
     def find(self, module: str) -> ModuleFile | None:
         """The file of ``module``, or None; with several candidates, the shallowest root wins."""
@@ -51,14 +52,27 @@ class SourceRoots:
         if self._index is None:
             index: dict[str, list[ModuleFile]] = {}
             for order, root in enumerate(self.roots):
-                _walk(root, order, index)
+                self._folders[root] = _mtime(root)
+                _walk(root, order, index, self._folders)
             for candidates in index.values():
                 candidates.sort(key=lambda m: m.rank)
             self._index = index
         return self._index
 
 
-def _walk(top: str, order: int, index: dict) -> None:
+    def unchanged(self) -> bool:
+        """Whether no module can have been added, removed or renamed since the index was built."""
+        return all(_mtime(folder) == mtime for folder, mtime in self._folders.items())
+
+
+def _mtime(folder):
+    try:
+        return os.stat(folder).st_mtime_ns
+    except OSError:
+        return None
+
+
+def _walk(top: str, order: int, index: dict, folders: dict) -> None:
     """Add every module below ``top`` to ``index``, under each folder it can be imported from.
 
     A folder can be a root when it is ``top`` itself or is not a package (no
@@ -66,6 +80,7 @@ def _walk(top: str, order: int, index: dict) -> None:
     """
     packages = set()
     for folder, dirs, files in os.walk(top):
+        folders[folder] = _mtime(folder)
         dirs[:] = sorted(d for d in dirs if d not in _SKIP and not d.startswith("."))
         rel = os.path.relpath(folder, top)
         parts = () if rel == "." else tuple(rel.split(os.sep))
