@@ -2,7 +2,9 @@
 
 A root given with ``--source`` is searched as it is and below: every folder inside it
 that is not itself a package (has no ``__init__.py``) may be a ``sys.path`` entry, so a
-ROS workspace (``pkg/ros/src/pkg/...``) or a ``src/`` layout needs no configuration.
+ROS workspace (``pkg/ros/src/pkg/...``) or a ``src/`` layout needs no configuration. A
+folder named ``src`` may be one even with an ``__init__.py``: catkin's ``setup.py`` puts
+``ros/src`` on the path whatever it holds, and a stray ``ros/src/__init__.py`` is common.
 The folders are walked once per run, lazily, and the result is an index from module
 name to files.
 """
@@ -37,6 +39,7 @@ class SourceRoots:
     def __init__(self, roots):
         self.roots = [str(r) for r in roots]
         self._index: dict[str, list[ModuleFile]] | None = None
+        self._folders: dict[str, int | None] = {}  # every folder walked -> its mtime then
 
     def find(self, module: str) -> ModuleFile | None:
         """The file of ``module``, or None; with several candidates, the shallowest root wins."""
@@ -49,14 +52,27 @@ class SourceRoots:
         if self._index is None:
             index: dict[str, list[ModuleFile]] = {}
             for order, root in enumerate(self.roots):
-                _walk(root, order, index)
+                self._folders[root] = _mtime(root)
+                _walk(root, order, index, self._folders)
             for candidates in index.values():
                 candidates.sort(key=lambda m: m.rank)
             self._index = index
         return self._index
 
 
-def _walk(top: str, order: int, index: dict) -> None:
+    def unchanged(self) -> bool:
+        """Whether no module can have been added, removed or renamed since the index was built."""
+        return all(_mtime(folder) == mtime for folder, mtime in self._folders.items())
+
+
+def _mtime(folder):
+    try:
+        return os.stat(folder).st_mtime_ns
+    except OSError:
+        return None
+
+
+def _walk(top: str, order: int, index: dict, folders: dict) -> None:
     """Add every module below ``top`` to ``index``, under each folder it can be imported from.
 
     A folder can be a root when it is ``top`` itself or is not a package (no
@@ -64,6 +80,7 @@ def _walk(top: str, order: int, index: dict) -> None:
     """
     packages = set()
     for folder, dirs, files in os.walk(top):
+        folders[folder] = _mtime(folder)
         dirs[:] = sorted(d for d in dirs if d not in _SKIP and not d.startswith("."))
         rel = os.path.relpath(folder, top)
         parts = () if rel == "." else tuple(rel.split(os.sep))
@@ -74,11 +91,12 @@ def _walk(top: str, order: int, index: dict) -> None:
         first = len(parts)
         while first > 0 and valid[first - 1]:
             first -= 1
-        # the folders this one's modules can be imported from: not inside a package
+        # the folders this one's modules can be imported from: not inside a package, but a
+        # folder named `src` always can be (a stray `ros/src/__init__.py` of a catkin package)
         starts = [
             (start, os.path.join(top, *parts[:start]) if start else top)
             for start in range(first, len(parts) + 1)
-            if not (start > 0 and parts[:start] in packages)
+            if not (start > 0 and parts[:start] in packages and parts[start - 1] != "src")
         ]
         for filename in sorted(files):
             if not filename.endswith(".py"):
