@@ -4,6 +4,8 @@
 
 Specs of 10, 1,000, 10,000 and 100,000 states (3-4 transitions each) are generated
 reproducibly (seeded). This machine is noisy: read the ratios, not the absolute times.
+Floors and smdl are timed alike (`timing.py`): the garbage collector emptied, then paused
+for each call, as smdl pauses it itself.
 Targets: cold validate of the poster example <= 3.5x `python -c pass` (issue #7; 5x in
 issue #2); validate of a valid 10,000-state spec <= 2x `tomli.loads`; the same spec with
 one finding <= 2x `tomli.loads` (issue #7); 100,000 vs 10,000 states <= 12x.
@@ -25,7 +27,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import tomli  # noqa: E402
-from timing import best_of  # noqa: E402
+from timing import best_of, interleaved  # noqa: E402
 
 from smdl import checks, model, parse, schema  # noqa: E402
 from smdl.dialects.toml import TOML  # noqa: E402
@@ -60,18 +62,6 @@ def make_spec(n: int, seed: int = 7, defect: str = "") -> str:
 
 def best(fn, repeat: int) -> float:
     return best_of(repeat, fn)
-
-
-def interleaved(repeat: int, *fns) -> list:
-    """The fastest of ``repeat`` calls of each function, called in turn: on a loaded machine
-    a ratio of two of these is steadier than of two separately timed series."""
-    times = [[] for _ in fns]
-    for _ in range(repeat):
-        for fn, series in zip(fns, times, strict=True):
-            start = time.perf_counter()
-            fn()
-            series.append(time.perf_counter() - start)
-    return [min(series) for series in times]
 
 
 def cold(args, repeat: int) -> float:

@@ -7,7 +7,9 @@ transitions and one argument per state) is generated reproducibly (seeded), plus
 same spec with one undefined target (so the locator runs). Floors measured in the same
 run: `yaml.safe_load` (pure Python, the default) and `yaml.load(Loader=CSafeLoader)`
 (libyaml, what smdl uses when the machine has it). Target (issue 10): validate <= 2x
-`yaml.safe_load`. Read the ratios, not the absolute times: this machine is noisy.
+`yaml.safe_load`. The floors and smdl are timed in turn and alike (`timing.py`: the
+garbage collector emptied, then paused for each call, as smdl pauses it itself). Read the
+ratios, not the absolute times: this machine is noisy.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import yaml  # noqa: E402
-from timing import best_of  # noqa: E402
+from timing import interleaved  # noqa: E402
 
 from smdl.dialects.yaml_load import C_LOADER, LOADER  # noqa: E402
 from smdl.pipeline import validate_text  # noqa: E402
@@ -53,11 +55,13 @@ def main(argv) -> int:
     valid, broken = make_spec(n), make_spec(n, defect=True)
     assert validate_text(valid, "bench.yaml").diagnostics == []
     assert "SM101" in [d.code for d in validate_text(broken, "bench.yaml").diagnostics]
-    floor_py = best_of(repeat, lambda: yaml.load(valid, Loader=yaml.SafeLoader))
-    floor_c = best_of(repeat, lambda: yaml.load(valid, Loader=LOADER)) if C_LOADER else None
-    compose = best_of(repeat, lambda: yaml.compose(valid, Loader=LOADER))
-    clean = best_of(repeat, lambda: validate_text(valid, "bench.yaml"))
-    findings = best_of(repeat, lambda: validate_text(broken, "bench.yaml"))
+    calls = [lambda: yaml.load(valid, Loader=yaml.SafeLoader), lambda: yaml.compose(valid, Loader=LOADER),
+             lambda: validate_text(valid, "bench.yaml"), lambda: validate_text(broken, "bench.yaml")]
+    if C_LOADER:
+        calls.append(lambda: yaml.load(valid, Loader=LOADER))
+    times = interleaved(repeat, *calls)  # one garbage-collector policy for the floors and smdl
+    floor_py, compose, clean, findings = times[:4]
+    floor_c = times[4] if C_LOADER else None
     print(f"{n:,}-state YAML spec, {len(valid) / 1024:.0f} KiB; libyaml {'used' if C_LOADER else 'NOT available'}")
     print(f"  yaml.safe_load (floor)         {floor_py * 1000:8.1f} ms")
     if floor_c is not None:
