@@ -1,7 +1,7 @@
 """Benchmark: DOT text vs parsing the same spec, and the size of generated covering suites.
 
 Run: python benchmarks/bench_diagram_testgen.py [--states 10000] [--testgen-states 1000]
-         [--layout-states 100 300 1000] [--floor-timeout 60]
+         [--layout-states 100 300 1000] [--floor-timeout 60] [--scaling-states 1000 10000]
 
 1. DOT text of a 10,000-state spec (intermediate graph + template), timed against
    ``tomli.loads`` of the same spec text in the same run (target: ratio <= 1).
@@ -13,6 +13,10 @@ Run: python benchmarks/bench_diagram_testgen.py [--states 10000] [--testgen-stat
    length against the number of transitions (a lower bound on any covering suite;
    target <= 3x), and against the tighter bound that every run ends with exactly
    one transition into an outcome (so each of those needs a run of its own).
+4. `generate tests` (covering runs, rendering, writing every file) of a random machine
+   whose every state has a failure exit (about one short covering run per state), at
+   ``--scaling-states`` (1,000 and 10,000 states): the ratio of the two, wall and CPU
+   time. Target: <= 12x (linear = 10x).
 """
 
 from __future__ import annotations
@@ -51,6 +55,18 @@ def sparse_exit_spec(n: int, seed: int = 7) -> str:
         lines += [f"[state_descriptions.S{i}.transitions]", f'next = "S{(i + 1) % n}"', f'jump = "S{rng.randrange(n)}"', f'retry = "S{i}"']
         if i % 50 == 49:
             lines.append(f'exit = "{rng.choice(["DONE", "FAILED"])}"')
+    return "\n".join(lines) + "\n"
+
+
+def exit_everywhere_spec(n: int, seed: int = 7) -> str:
+    """A random machine: a next state, a random jump and a failure exit from every state."""
+    rng = random.Random(seed)
+    lines = ['sm_id = "exits"', "states = [" + ", ".join(f'"S{i}"' for i in range(n)) + "]", 'outcomes = ["DONE", "FAILED"]', "[state_descriptions]"]
+    for i in range(n):
+        lines += [f"[state_descriptions.S{i}]", 'state_module_name = "pkg.states"', 'state_class_name = "State"']
+        if i == 0:
+            lines.append("initial_state = true")
+        lines += [f"[state_descriptions.S{i}.transitions]", f'next = "S{(i + 1) % n}"', f'jump = "S{rng.randrange(n)}"', 'failed = "FAILED"']
     return "\n".join(lines) + "\n"
 
 
@@ -143,6 +159,32 @@ def bench_testgen(name: str, text: str) -> None:
     print(f"  time                  {cover_s * 1e3:8.1f} ms cover, {plan_s * 1e3:.1f} ms all {len(files)} files ({size:.1f} MB)")
 
 
+def bench_testgen_scaling(sizes: list) -> None:
+    from timing import timed
+
+    from smdl.pipeline import validate_text
+    from smdl.testgen.files import plan, write
+
+    print(f"generate tests of a machine with an exit from every state: plan and write every file ({' vs '.join(map(str, sizes))} states)")
+    walls, cpus = [], []
+    for n in sizes:
+        spec = validate_text(exit_everywhere_spec(n)).spec
+        with tempfile.TemporaryDirectory() as folder:
+            cpu = [0.0]
+
+            def generate(spec=spec, folder=folder, cpu=cpu):
+                start = time.process_time()
+                write(plan(spec, folder + "/spec.toml", folder + "/tests"))
+                cpu[0] = time.process_time() - start
+
+            walls.append(timed(generate))
+            cpus.append(cpu[0])
+        print(f"  {n:6d} states: {walls[-1]:7.2f} s wall, {cpus[-1]:7.2f} s CPU")
+    if len(sizes) == 2:
+        print(f"  RATIO {sizes[1]} vs {sizes[0]} states: {walls[1] / walls[0]:.2f}x wall, {cpus[1] / cpus[0]:.2f}x CPU   "
+              f"(target <= {12 * sizes[1] / sizes[0] / 10:.0f}x; linear = {sizes[1] / sizes[0]:.0f}x)")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--states", type=int, default=10_000)
@@ -150,6 +192,7 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--layout-states", type=int, nargs="*", default=[60, 100, 300, 1000])
     parser.add_argument("--floor-timeout", type=float, default=60.0)
+    parser.add_argument("--scaling-states", type=int, nargs="*", default=[1_000, 10_000])
     args = parser.parse_args()
     bench_dot(args.states, args.repeat)
     print()
@@ -159,6 +202,9 @@ def main() -> None:
     bench_testgen("ROPOD-shaped chain (retry, back edge, failure exit per state)", chain_spec(args.testgen_states))
     print()
     bench_testgen("random, exits from 2% of states", sparse_exit_spec(args.testgen_states))
+    if args.scaling_states:
+        print()
+        bench_testgen_scaling(args.scaling_states)
 
 
 if __name__ == "__main__":

@@ -15,14 +15,54 @@ def write_atomic(path, text: str | bytes, encoding: str = "utf-8") -> None:
     file system allows for ``path`` (up to 255 bytes) can be written.
     """
     path = os.fspath(path)
+    tmp = _temporary(path, text if isinstance(text, bytes) else text.encode(encoding), sync=True)
+    _replace(tmp, path)
+
+
+def write_atomic_all(files, encoding: str = "utf-8") -> None:
+    """Write many ``(path, text)`` at once, each as :func:`write_atomic` would, with one sync per folder.
+
+    Per folder: every temporary file is written, the data is synced to disk once, the
+    temporary files are renamed over their paths and the folder is synced once, so that
+    after a crash each file is its old or its new text. A failure while writing the
+    temporary files of a folder removes them all and leaves that folder untouched.
+    """
+    folders: dict = {}
+    for path, text in files:
+        path = os.fspath(path)
+        folders.setdefault(os.path.dirname(os.path.abspath(path)), []).append((path, text))
+    for folder, items in folders.items():
+        written: list = []
+        try:
+            for path, text in items:
+                data = text if isinstance(text, bytes) else text.encode(encoding)
+                written.append((_temporary(path, data, sync=not hasattr(os, "sync")), path))
+            if hasattr(os, "sync"):
+                os.sync()  # one call makes every temporary file's data durable
+        except BaseException:
+            for tmp, _ in written:
+                _unlink(tmp)
+            raise
+        for index, (tmp, path) in enumerate(written):
+            try:
+                _replace(tmp, path)
+            except BaseException:
+                for rest, _ in written[index + 1:]:
+                    _unlink(rest)
+                raise
+        _sync_folder(folder)
+
+
+def _temporary(path: str, data: bytes, sync: bool) -> str:
+    """A temporary file beside ``path`` holding ``data``, with the mode ``path`` has (or would get)."""
     folder = os.path.dirname(os.path.abspath(path))
-    data = text if isinstance(text, bytes) else text.encode(encoding)
     fd, tmp = tempfile.mkstemp(prefix=".smdl-", suffix=".tmp", dir=folder)
     try:
         with os.fdopen(fd, "wb") as handle:
             handle.write(data)
             handle.flush()
-            os.fsync(handle.fileno())
+            if sync:
+                os.fsync(handle.fileno())
         try:
             mode = os.stat(path).st_mode & 0o7777
         except FileNotFoundError:
@@ -30,13 +70,39 @@ def write_atomic(path, text: str | bytes, encoding: str = "utf-8") -> None:
             os.umask(umask)
             mode = 0o666 & ~umask
         os.chmod(tmp, mode)
+    except BaseException:
+        _unlink(tmp)
+        raise
+    return tmp
+
+
+def _replace(tmp: str, path: str) -> None:
+    try:
         os.replace(tmp, path)
     except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
+        _unlink(tmp)
         raise
+
+
+def _unlink(tmp: str) -> None:
+    try:
+        os.unlink(tmp)
+    except FileNotFoundError:
+        pass
+
+
+def _sync_folder(folder: str) -> None:
+    """Make the renames in ``folder`` durable (where a folder can be opened: not on Windows)."""
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass  # a file system that cannot sync a folder: the renames are still atomic
+    finally:
+        os.close(fd)
 
 
 def same_file(output, inputs) -> str | None:

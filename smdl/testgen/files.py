@@ -257,15 +257,15 @@ def write(planned, force: bool = False, inputs=()) -> list:
 
     When any file is blocked (see :func:`decide`), nothing at all is written.
     """
-    from smdl.fileio import write_atomic
+    from smdl.fileio import write_atomic_all
 
     actions = decide(planned, force, inputs)
     if any(action.action == BLOCKED for action in actions):
         return actions
-    for item, action in zip(planned, actions, strict=True):
-        if action.action in ("created", "wrote", "replaced"):
-            item.path.parent.mkdir(parents=True, exist_ok=True)
-            write_atomic(item.path, item.text)
+    changed = [item for item, action in zip(planned, actions, strict=True) if action.action in ("created", "wrote", "replaced")]
+    for folder in dict.fromkeys(item.path.parent for item in changed):
+        folder.mkdir(parents=True, exist_ok=True)
+    write_atomic_all((item.path, item.text) for item in changed)  # one sync per folder, not one per file
     return actions
 
 

@@ -4,8 +4,8 @@ A run starts in the initial state and ends with the first transition to an outco
 so a suite needs at least one run per transition into an outcome. The cover is greedy:
 take an untaken transition between states where there is one (retry self-loops first),
 else walk to the nearest state that has one; when none is left within reach, end with
-the nearest untaken transition into an outcome, else the shortest way out. networkx
-does the searches.
+the nearest untaken transition into an outcome, else the shortest way out. The searches
+are breadth-first, in the order networkx's ``bfs_edges`` visits the states.
 
 Where no outcome can be reached from where a run stands (an endless machine with
 ``outcomes = []``, or a part of a machine with no way out), the run stops there: the
@@ -64,21 +64,36 @@ class Cover(NamedTuple):
 
 
 class _Machine:
-    """The spec as networkx sees it: a DiGraph of states, and transitions by state."""
+    """The spec as the searches see it: transitions by state, successors in document order.
+
+    Searches visit successors in the order networkx's ``bfs_edges`` does on a DiGraph built
+    from the rows (first mention of a target first), so a path is the one it would give.
+    The breadth-first tree from the initial state is built once and shared by every search
+    that starts there; a search for states whose set only shrinks (untaken transitions)
+    keeps its place in that tree between calls, so all of them together read it once.
+    """
 
     def __init__(self, spec):
-        import networkx as nx  # type: ignore[import-untyped]
-
         self.initial = spec.initial_state
         self.outcomes = set(spec.outcomes)
         self.rows = {name: list(state.transitions.items()) for name, state in spec.descriptions.items()}
-        self.graph = nx.DiGraph()
-        self.graph.add_nodes_from(self.rows)
-        for state, row in self.rows.items():
-            for _, target in row:
-                if target in self.rows:
-                    self.graph.add_edge(state, target)
-        self.reachable = set(nx.descendants(self.graph, self.initial)) | {self.initial} if self.initial else set()
+        self.successors = {name: list(dict.fromkeys(t for _, t in row if t in self.rows)) for name, row in self.rows.items()}
+        self._graph = None
+        self._tree: tuple | None = None  # (states in breadth-first order from the initial state, parent of each)
+        self._cursors: dict = {}  # search name -> index in the tree's order before which no state is wanted
+        self.reachable = set(self._initial_tree()[0]) if self.initial in self.rows else set()
+
+    @property
+    def graph(self):
+        """The networkx DiGraph of the states (built on first use)."""
+        if self._graph is None:
+            import networkx as nx  # type: ignore[import-untyped]
+
+            self._graph = nx.DiGraph()
+            self._graph.add_nodes_from(self.rows)
+            for state, targets in self.successors.items():
+                self._graph.add_edges_from((state, target) for target in targets)
+        return self._graph
 
     def outcome_of(self, source: str, target: str) -> str:
         """The first outcome (document order) leading from ``source`` to ``target``."""
@@ -87,21 +102,55 @@ class _Machine:
     def walk(self, path) -> list:
         return [Step(a, self.outcome_of(a, b), b) for a, b in pairwise(path)]
 
-    def nearest(self, start: str, wanted) -> list | None:
-        """The shortest path from ``start`` to a state for which ``wanted(state)``, or None."""
-        import networkx as nx  # type: ignore[import-untyped]
+    def _initial_tree(self) -> tuple:
+        if self._tree is None:
+            order = [self.initial]
+            parent = {self.initial: None}
+            successors = self.successors
+            for here in order:  # grows while it is read: a queue
+                for target in successors[here]:
+                    if target not in parent:
+                        parent[target] = here
+                        order.append(target)
+            self._tree = (order, parent)
+        return self._tree
 
+    def nearest(self, start: str, wanted, shrinking: str | None = None) -> list | None:
+        """The shortest path from ``start`` to a state for which ``wanted(state)``, or None.
+
+        Of several at the same distance, the first found breadth-first. ``shrinking`` names a
+        search whose wanted states only ever become unwanted: from the initial state it
+        resumes where its last call stopped.
+        """
         if wanted(start):
             return [start]
-        parent = {}
-        for source, target in nx.bfs_edges(self.graph, start):
-            parent[target] = source
-            if wanted(target):
-                path = [target]
-                while path[-1] != start:
-                    path.append(parent[path[-1]])
-                return path[::-1]
+        if start == self.initial and self.initial in self.rows:
+            order, parent = self._initial_tree()
+            index = self._cursors.get(shrinking, 1) if shrinking else 1
+            while index < len(order) and not wanted(order[index]):
+                index += 1
+            if shrinking:
+                self._cursors[shrinking] = index
+            return None if index == len(order) else _path(parent, order[index])
+        parent = {start: None}
+        queue = [start]
+        successors = self.successors
+        for here in queue:  # grows while it is read: a queue
+            for target in successors[here]:
+                if target not in parent:
+                    parent[target] = here
+                    if wanted(target):
+                        return _path(parent, target)
+                    queue.append(target)
         return None
+
+
+def _path(parent: dict, end: str) -> list:
+    """The path from the root of ``parent`` (a breadth-first tree) to ``end``."""
+    path = [end]
+    while parent[path[-1]] is not None:
+        path.append(parent[path[-1]])
+    return path[::-1]
 
 
 def cover(spec) -> Cover:
@@ -133,7 +182,7 @@ def _one_run(machine, inner, exits, left) -> tuple:
             steps.append(Step(here, outcome, target))
             here = target
             continue
-        path = machine.nearest(here, lambda s: bool(inner.get(s))) if left["inner"] else None
+        path = machine.nearest(here, lambda s: bool(inner.get(s)), "inner") if left["inner"] else None
         if path is None:
             ending = _finish(machine, here, exits, left)
             return (steps, here) if ending is None else (steps + ending, None)
@@ -146,9 +195,9 @@ def _finish(machine, here, exits, left) -> list | None:
 
     None when no outcome can be reached from ``here``: the run is preempted there.
     """
-    path = machine.nearest(here, lambda s: bool(exits.get(s))) if left["exits"] else None
+    path = machine.nearest(here, lambda s: bool(exits.get(s)), "exits") if left["exits"] else None
     if path is None:
-        path = machine.nearest(here, lambda s: any(t not in machine.rows for _, t in machine.rows[s]))
+        path = machine.nearest(here, lambda s: any(t not in machine.rows for _, t in machine.rows[s]), "ways out")
         if path is None:
             return None
         last = path[-1]
