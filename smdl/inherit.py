@@ -203,7 +203,14 @@ _BODY_KEYS = {"leaf": ("state_module_name", "state_class_name"), "machine": ("ma
 
 
 def _kinds(body) -> set:
-    return {kind for kind, keys in _BODY_KEYS.items() if any(key in body for key in keys)}
+    kinds = set()
+    if "state_module_name" in body or "state_class_name" in body:
+        kinds.add("leaf")
+    if "machine" in body:
+        kinds.add("machine")
+    if "concurrence" in body:
+        kinds.add("concurrence")
+    return kinds
 
 
 def _drop_other_body(merged: dict, body: dict):

@@ -181,13 +181,7 @@ def not_a_parameter(spec, facts):
 
 def parameter_references(spec):
     """``(key path of the `param` value, name)`` of every ``{ param = "N" }`` in the machine's arguments."""
-    cached = _REFERENCES.get(id(spec))
-    if cached is not None and cached[0] is spec:
-        return cached[1]
-    found = list(_parameter_references(spec))
-    _REFERENCES.clear()  # only the machine being checked is kept
-    _REFERENCES[id(spec)] = (spec, found)
-    return found
+    return _references(spec)[1]
 
 
 _REFERENCES: dict = {}
@@ -202,23 +196,40 @@ def argument_tables(spec):
     return tables
 
 
-
-
 def whole_table_references(spec):
     """``(key path of the `param` value, name)`` of each arguments table written whole as ``{ param = "N" }``."""
     if spec.parameters is None:
         return []
-    return [(key + ("param",), reference(table)) for key, table in argument_tables(spec) if reference(table) is not None]
+    return _references(spec)[0]
 
 
-def _parameter_references(spec):
+def _references(spec) -> tuple:
+    """``(whole-table references, every reference)`` of the machine, found in one walk of its arguments.
+
+    SM122 and SM123 both read them: the machine being checked is kept, so its argument
+    values are walked once.
+    """
+    cached = _REFERENCES.get(id(spec))
+    if cached is not None and cached[0] is spec:
+        return cached[1]
+    whole: list = []
+    found: list = []
     for key, table in argument_tables(spec):
-        if reference(table) is not None:
-            yield key + ("param",), reference(table)  # the whole table is replaced (its value must be a table)
+        parameter = reference(table)
+        if parameter is not None:  # the whole table is replaced (its value must be a table)
+            whole.append((key + ("param",), parameter))
+            found.append((key + ("param",), parameter))
             continue
         for name_, value in table.items():
             if isinstance(value, (dict, list)):
-                yield from _in_value(key + (name_,), value)
+                parameter = reference(value)
+                if parameter is not None:
+                    found.append((key + (name_, "param"), parameter))
+                else:
+                    found.extend(_in_value(key + (name_,), value))
+    _REFERENCES.clear()  # only the machine being checked is kept
+    _REFERENCES[id(spec)] = (spec, (whole, found))
+    return whole, found
 
 
 def _in_value(key, value):

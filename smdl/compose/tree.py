@@ -113,11 +113,14 @@ def _table(arguments, values, where: str) -> dict:
 
 
 def substitute(value, values):
-    """``value`` with every ``{ param = "N" }`` (N bound) replaced by ``values[N]``."""
+    """``value`` with every ``{ param = "N" }`` (N bound) replaced by ``values[N]``.
+
+    Tables and arrays are copied; other values are shared (they are immutable).
+    """
     if isinstance(value, dict):
         if reference(value) in values:
             return values[value["param"]]
-        return {k: substitute(v, values) for k, v in value.items()}
+        return {k: substitute(v, values) if isinstance(v, (dict, list)) else v for k, v in value.items()}
     if isinstance(value, list):
-        return [substitute(v, values) for v in value]
+        return [substitute(v, values) if isinstance(v, (dict, list)) else v for v in value]
     return value
