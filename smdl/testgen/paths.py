@@ -78,6 +78,7 @@ class _Machine:
         self.outcomes = set(spec.outcomes)
         self.rows = {name: list(state.transitions.items()) for name, state in spec.descriptions.items()}
         self.successors = {name: list(dict.fromkeys(t for _, t in row if t in self.rows)) for name, row in self.rows.items()}
+        self._first = {name: {t: o for o, t in reversed(row)} for name, row in self.rows.items()}  # target -> first outcome
         self._graph = None
         self._tree: tuple | None = None  # (states in breadth-first order from the initial state, parent of each)
         self._cursors: dict = {}  # search name -> index in the tree's order before which no state is wanted
@@ -97,7 +98,7 @@ class _Machine:
 
     def outcome_of(self, source: str, target: str) -> str:
         """The first outcome (document order) leading from ``source`` to ``target``."""
-        return next(o for o, t in self.rows[source] if t == target)
+        return self._first[source][target]
 
     def walk(self, path) -> list:
         return [Step(a, self.outcome_of(a, b), b) for a, b in pairwise(path)]
