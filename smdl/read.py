@@ -7,6 +7,7 @@ permission denied) rather than 1 (a finding about the content).
 
 from __future__ import annotations
 
+import errno
 import os
 import stat
 
@@ -51,26 +52,51 @@ def read_path(path: str):
     return (*decode(path, data), False)
 
 
-def read_bytes(path: str):
-    """A regular file's bytes: ``(bytes | None, diagnostics, io_error)``.
+MAX_BYTES = 64 * 1024 * 1024  # no spec, module or pyproject.toml comes near; a runaway file stops here
 
-    Anything else (a FIFO, a device, a socket) is refused before it is read: opening
-    a FIFO with no writer would block forever. The file is opened non-blocking and
-    checked again, so a FIFO swapped in after the first check cannot block either.
+
+class NotReadable(OSError):
+    """A file smdl refuses to read (not a regular file, or too large); ``strerror`` says why."""
+
+    def __str__(self) -> str:
+        return str(self.strerror)
+
+
+def read_regular(path, limit: int | None = None) -> bytes:
+    """The bytes of the regular file ``path`` (symbolic links followed): the one reading rule of smdl.
+
+    Anything else (a FIFO, a device such as ``/dev/zero``, a socket, a folder) raises
+    :class:`NotReadable` before it is read: opening a FIFO with no writer would block
+    forever, and a device can be endless. The file is opened non-blocking and checked
+    again, so a FIFO swapped in after the first check cannot block either; more than
+    ``limit`` bytes (default :data:`MAX_BYTES`) is refused without reading further.
+    Other failures raise the usual :class:`OSError` (ValueError for a NUL in the name).
     """
+    path = os.fspath(path)
+    limit = MAX_BYTES if limit is None else limit
+    kind = _not_regular(os.stat(path).st_mode)
+    if kind is None:
+        flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_BINARY", 0)
+        with os.fdopen(os.open(path, flags), "rb") as handle:
+            kind = _not_regular(os.fstat(handle.fileno()).st_mode)
+            if kind is None:
+                data = handle.read(limit + 1)
+                if len(data) > limit:
+                    raise NotReadable(errno.EFBIG, f"larger than {limit:,} bytes, the most smdl reads from one file", path)
+                return data
+    raise NotReadable(errno.EINVAL, f"not a regular file but {kind}", path)
+
+
+def read_bytes(path: str):
+    """A regular file's bytes: ``(bytes | None, diagnostics, io_error)`` (see :func:`read_regular`)."""
     try:
-        kind = _not_regular(os.stat(path).st_mode)
-        if kind is None:
-            flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_BINARY", 0)
-            with os.fdopen(os.open(path, flags), "rb") as handle:
-                kind = _not_regular(os.fstat(handle.fileno()).st_mode)
-                if kind is None:
-                    return handle.read(), [], False
+        return read_regular(path), [], False
+    except NotReadable as exc:
+        hint = " (use - to read standard input)" if exc.errno == errno.EINVAL else ""
+        return None, [UNREADABLE(f"Cannot read file: {exc.strerror}{hint}", anchor=FILE, position=(1, 1, 1, 1))], True
     except (OSError, ValueError) as exc:  # ValueError: a NUL character in the name
         reason = getattr(exc, "strerror", None) or str(exc) or exc.__class__.__name__
         return None, [UNREADABLE(f"Cannot read file: {reason}", anchor=FILE, position=(1, 1, 1, 1))], True
-    message = f"Cannot read file: not a regular file but {kind} (use - to read standard input)"
-    return None, [UNREADABLE(message, anchor=FILE, position=(1, 1, 1, 1))], True
 
 
 def is_regular_file(path: str) -> bool:

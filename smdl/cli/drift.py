@@ -5,13 +5,13 @@ from __future__ import annotations
 import click
 
 from smdl.exit_codes import FINDINGS, OK
+from smdl.read import read_regular
 
 
 def check_file(path: str, data: bytes, action: str = "regenerate it") -> int:
     """0 when ``path`` holds exactly ``data``; else say how it differs and return 1."""
     try:
-        with open(path, "rb") as handle:
-            current = handle.read()
+        current = read_regular(path)
     except OSError as error:
         click.echo(f"smdl: {path}: would be created ({(error.strerror or str(error)).lower()}); run without --check to write it", err=True)
         return FINDINGS

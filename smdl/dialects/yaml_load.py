@@ -9,8 +9,12 @@ is an SM002 diagnostic at the parser's position, never an exception.
 
 from __future__ import annotations
 
+import re
+from bisect import bisect_right
+
 import yaml  # type: ignore[import-untyped]
 from yaml.constructor import SafeConstructor  # type: ignore[import-untyped]
+from yaml.error import Mark  # type: ignore[import-untyped]
 from yaml.nodes import MappingNode, ScalarNode, SequenceNode  # type: ignore[import-untyped]
 
 import smdl.parse  # noqa: F401  (SM002, the syntax rule of every dialect, is defined there)
@@ -27,6 +31,7 @@ ALIAS_BUDGET = 10_000  # nodes an alias may add beyond the text's own size (bill
 
 _TAG = "tag:yaml.org,2002:"
 _STR_TAG = _TAG + "str"
+_MERGE_TAG = _TAG + "merge"
 _PLAIN = {_TAG + t for t in ("null", "bool", "int", "float", "str", "timestamp", "seq", "map")}
 _constructor = SafeConstructor()
 _SCALARS = {
@@ -58,13 +63,78 @@ def compose(text: str):
         )
         return None, [SYNTAX(message, anchor=FILE, position=(1, 1, 1, 1))]
     try:
-        return yaml.compose(text, Loader=LOADER), []
+        root = yaml.compose(text, Loader=LOADER)
     except yaml.MarkedYAMLError as exc:
+        if _OTHER_BREAKS.search(text):
+            fix = _renumbering(text)
+            exc.problem_mark, exc.context_mark = fix(exc.problem_mark), fix(exc.context_mark)
         return None, [_syntax_diagnostic(exc, text)]
     except yaml.YAMLError as exc:  # a reader error (a character YAML forbids) or similar
         return None, [SYNTAX(f"YAML syntax error: {_clean(str(exc))}", anchor=FILE, position=_reader_position(exc, text))]
     except RecursionError:
         return None, [SYNTAX("YAML syntax error: nested too deeply to read", anchor=FILE, position=(1, 1, 1, 1))]
+    if root is not None and _OTHER_BREAKS.search(text):
+        fix = _renumbering(text)
+        for node in _nodes(root):
+            node.start_mark, node.end_mark = fix(node.start_mark), fix(node.end_mark)
+    tagged = _refused_tag_node(root)
+    if tagged is not None:
+        return None, [problem_diagnostic(refused_tag(tagged))]
+    return root, []
+
+
+# YAML ends a line at U+0085, U+2028 and U+2029 too; editors, the Language Server Protocol
+# and the rest of smdl do not (they end lines at LF, CRLF or CR only), so marks after one
+# of them are counted again from the text.
+_OTHER_BREAKS = re.compile("[\x85\u2028\u2029]")
+_BREAKS = re.compile("\r\n?|\n")
+
+
+def _renumbering(text: str):
+    """A function giving a mark again with ``line`` and ``column`` counted from its character
+    ``index`` by ``_BREAKS`` (libyaml's marks are read-only: a new mark is made)."""
+    starts = [0] + [match.end() for match in _BREAKS.finditer(text)]
+
+    def fix(mark):
+        if mark is None or getattr(mark, "index", None) is None:
+            return mark
+        line = bisect_right(starts, mark.index) - 1
+        return Mark(mark.name, mark.index, line, mark.index - starts[line], None, None)
+
+    return fix
+
+
+def _nodes(root):
+    """Every node under ``root`` once (aliases share nodes), without recursion."""
+    stack, seen = [root], set()
+    while stack:
+        node = stack.pop()
+        if id(node) in seen:
+            continue
+        seen.add(id(node))
+        yield node
+        if isinstance(node, SequenceNode):
+            stack.extend(reversed(node.value))
+        elif isinstance(node, MappingNode):
+            for key_node, value_node in reversed(node.value):
+                stack.extend((value_node, key_node))
+
+
+_COLLECTION_TAGS = {SequenceNode: _TAG + "seq", MappingNode: _TAG + "map"}
+
+
+def _refused_tag_node(root):
+    """The first node (in text order) whose tag names no plain type: on a scalar, a list,
+    a mapping or the document itself (`!!python/object/apply:` on a mapping), else None."""
+    if root is None:
+        return None
+    for node in _nodes(root):
+        if isinstance(node, ScalarNode):
+            if node.tag != _STR_TAG and node.tag not in _SCALARS and node.tag != _MERGE_TAG:
+                return node
+        elif node.tag != _COLLECTION_TAGS.get(type(node)):
+            return node
+    return None
 
 
 def _syntax_diagnostic(exc, text: str):
@@ -99,10 +169,11 @@ def _reader_position(exc, text: str):
 
 
 def point(text: str, offset: int):
-    """Span of the character at ``offset``."""
+    """Span of the character at ``offset`` (lines as ``_BREAKS`` ends them)."""
     offset = max(0, min(offset, len(text)))
-    line = text.count("\n", 0, offset) + 1
-    column = offset - (text.rfind("\n", 0, offset) + 1) + 1
+    starts = [0] + [match.end() for match in _BREAKS.finditer(text, 0, offset)]
+    line = bisect_right(starts, offset)
+    column = offset - starts[line - 1] + 1
     return (line, column, line, column + 1)
 
 
@@ -150,7 +221,10 @@ class Builder:
             build = _SCALARS.get(tag)
             if build is None:
                 raise refused_tag(node)
-            return build(node)
+            try:
+                return build(node)
+            except Exception as exc:  # noqa: BLE001 -- `2024-02-30`, `!!int x`, 5,000 digits: the text is at fault
+                raise unreadable_scalar(node, exc) from None
         if tag not in _PLAIN:
             raise refused_tag(node)
         if isinstance(node, SequenceNode):
@@ -177,6 +251,28 @@ class Builder:
         if isinstance(value, bool) or not isinstance(value, (str, int, float)):
             raise YamlProblem(f"YAML error: a mapping key must be text, not {_kind(value)}", node.start_mark, node.end_mark)
         return str(value) if not isinstance(value, str) else value
+
+
+_WHAT = {"null": "null", "bool": "a boolean", "int": "an integer", "float": "a number", "timestamp": "a date or time"}
+
+
+def unreadable_scalar(node, exc: Exception) -> YamlProblem:
+    """SM002 for a scalar whose type YAML resolves (or a tag names) but whose value cannot be built."""
+    import sys
+
+    what = _WHAT.get(node.tag.replace(_TAG, ""), "a value")
+    shown = node.value if len(node.value) <= 40 else node.value[:37] + "..."
+    reason = str(exc) if isinstance(exc, ValueError) else ""
+    if "digits" in reason:
+        reason = f"it has more than {getattr(sys, 'get_int_max_str_digits', lambda: 4300)()} digits"
+    reason = reason.rstrip(".")
+    because = f" ({reason})" if reason else ""
+    return YamlProblem(
+        f"YAML error: `{shown}` reads as {what} but is not a valid one{because}; "
+        f"quote it (`'{shown}'`) if it is meant as text",
+        node.start_mark,
+        node.end_mark,
+    )
 
 
 def refused_tag(node) -> YamlProblem:

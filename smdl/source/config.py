@@ -42,9 +42,10 @@ def find_config(start: str):
 def _tool_table(path: str):
     import tomli
 
+    from smdl.read import read_regular
+
     try:
-        with open(path, "rb") as handle:
-            data = tomli.load(handle)
+        data = tomli.loads(read_regular(path).decode("utf-8"))
     except (OSError, tomli.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise click.UsageError(f"cannot read {_shown(path)}: {exc}") from None
     tool = data.get("tool")

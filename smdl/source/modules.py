@@ -43,11 +43,12 @@ class Module:
 def read_module(file: ModuleFile) -> Module:
     """Read and parse ``file``; problems are recorded in the result, never raised."""
     module = Module(file)
+    from smdl.read import read_regular
+
     try:
-        with open(file.path, "rb") as handle:
-            data = handle.read()
-    except OSError as exc:
-        module.error = f"cannot be read ({exc.strerror or exc.__class__.__name__})"
+        data = read_regular(file.path)
+    except (OSError, ValueError) as exc:
+        module.error = f"cannot be read ({getattr(exc, 'strerror', None) or exc.__class__.__name__})"
         return module
     try:
         tree = ast.parse(data, filename=file.path)

@@ -13,6 +13,8 @@ from __future__ import annotations
 import os
 from typing import NamedTuple
 
+from smdl.read import read_regular
+
 
 class Definition(NamedTuple):
     spec: object  # the bound MachineSpec of its first use
@@ -82,8 +84,7 @@ def extends_chain(machine, label: str) -> list:
     while (os.path.abspath(source), name) not in seen:
         seen.add((os.path.abspath(source), name))
         try:
-            with open(source, "rb") as handle:
-                document = tomli.load(handle)
+            document = tomli.loads(read_regular(source).decode("utf-8"))
         except (OSError, ValueError):
             return chain
         body = document if name is None else document.get("machines", {}).get(name, {})
