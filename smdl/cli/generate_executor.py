@@ -14,7 +14,7 @@ from smdl.cli import CONTEXT
 @click.argument("spec", type=click.Path(dir_okay=False))
 @click.option("-o", "--output", default="-", show_default=True, metavar="FILE.py",
               help="Where to write the executor (`-` for stdout); an existing file is replaced atomically, "
-                   "never the spec itself.")
+                   "never the spec itself nor a state module it names.")
 @click.option("--check", is_flag=True,
               help="Write nothing; exit 1 (and say how) when FILE.py is not what would be generated now.")
 @click.option("--parent", metavar="FILE", help="Compile SPEC merged over this parent spec (legacy YAML children).")
@@ -29,7 +29,7 @@ def executor(spec, output, check, parent):
     A spec with errors is not compiled: its diagnostics are printed (exit 2).
     """
     from smdl.cli.common import load_valid_tree
-    from smdl.cli.output import deliver, refuse_input
+    from smdl.cli.output import deliver, refuse_input, refuse_state_module
     from smdl.codegen.executor import generate_executor
 
     if not check:
@@ -37,6 +37,7 @@ def executor(spec, output, check, parent):
     machine, files = load_valid_tree(spec, parent)
     if not check:
         refuse_input("generate executor", output, [spec, parent], files)
+        refuse_state_module("generate executor", output, machine, spec)
     try:
         text = generate_executor(machine, spec)
     except ValueError as exc:  # the embedded runtime or the parameter placeholders failed their checks
