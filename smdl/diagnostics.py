@@ -115,6 +115,26 @@ def quote(text: str) -> str:
 
 
 _NAME_LIMIT = 80
+_SHOWN = {"\n": "\\n", "\r": "\\r", "\t": "\\t"}
+
+
+def printable(text: str) -> str:
+    """``text`` safe to print on a terminal or in a CI log: control characters escaped.
+
+    The reports pass every message and path through this: a message may echo user text
+    (a reference, a file name, a value read from another file), and a raw escape sequence
+    there could recolour, hide or rewrite the log. C0 and C1 controls and DEL become
+    ``\\uXXXX`` (newline, CR and tab ``\\n``, ``\\r``, ``\\t``), as do the bidirectional
+    overrides and isolates that can reorder what is shown. Everything else is kept.
+    """
+    if text.isprintable():
+        return text
+    return "".join(_SHOWN.get(ch) or (f"\\u{ord(ch):04X}" if _unsafe(ch) else ch) for ch in text)
+
+
+def _unsafe(ch: str) -> bool:
+    code = ord(ch)
+    return code < 0x20 or 0x7F <= code <= 0x9F or 0x202A <= code <= 0x202E or 0x2066 <= code <= 0x2069
 
 
 def name(text) -> str:

@@ -65,6 +65,9 @@ class Run:
 
     def _link(self, body, ref) -> list:
         """Resolve one reference string; SM113 at it when it cannot be. Returns files to load."""
+        if not ref.text:  # `machine = ""`: the schema's SM004 says it; it names nothing, not this file
+            ref.broken = True
+            return []
         path, machine = split(ref.text)
         file = body.file
         new = []

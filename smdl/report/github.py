@@ -8,6 +8,7 @@ the annotation's message.
 
 from __future__ import annotations
 
+from smdl.diagnostics import printable
 from smdl.report import display_path, ordered
 
 
@@ -28,7 +29,7 @@ def format_github(results, summary, color=False) -> str:
         props = ",".join(
             f"{k}={escape_property(str(v))}"
             for k, v in (
-                ("file", display_path(result.path)),
+                ("file", printable(display_path(result.path))),
                 ("line", d.line),
                 ("col", d.column),
                 ("endLine", d.end_line),
@@ -36,8 +37,8 @@ def format_github(results, summary, color=False) -> str:
                 ("title", f"smdl ({d.code})"),
             )
         )
-        message = d.message + "".join(
-            f"\nnote: {display_path(path)}:{line}:{column}: {text}" for path, line, column, text in d.related
+        message = printable(d.message) + "".join(
+            f"\nnote: {printable(display_path(path))}:{line}:{column}: {printable(text)}" for path, line, column, text in d.related
         )
         lines.append(f"::{level} {props}::{escape_data(message)}")
     return "\n".join(lines) + ("\n" if lines else "")

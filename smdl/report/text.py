@@ -5,6 +5,7 @@ Each related location follows on its own indented line: ``    path:line:col: not
 
 from __future__ import annotations
 
+from smdl.diagnostics import printable
 from smdl.report import display_path, ordered
 
 
@@ -26,7 +27,7 @@ def format_text(results, summary, color=False) -> str:
 
 
 def _one_line(message: str) -> str:
-    return message.replace("\r", "\\r").replace("\n", "\\n")
+    return printable(message)
 
 
 def _styler():
