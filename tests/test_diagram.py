@@ -9,6 +9,7 @@ import shutil
 import subprocess
 
 import pytest
+from click.testing import CliRunner
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -156,8 +157,14 @@ def test_output_is_deterministic():
 
 
 HOSTILE = ['"', "\\", "\\N", "a\\nb", "<b>", "{x}", "a|b", "line\nbreak", "ünïcødé ✓", "x;y", "%%", "#35;", "[*]", "-->", "tab\there",
-           "ctl\x01", "end", "'", "]", "]]>", "&amp;", "&", "&#38;", "a]b<c>&d", "\x7f", "\u2028", "𝄞"]
-NAME = st.one_of(st.sampled_from(HOSTILE), st.text(st.characters(blacklist_categories=["Cs"]), min_size=1, max_size=12))
+           "ctl\x01", "end", "'", "]", "]]>", "&amp;", "&", "&#38;", "a]b<c>&d", "\x7f", "\u2028", "𝄞",
+           "&#0;", "&#x1;", "&#xD800;", "&#1114112;", "&bogus;", "a--b", "-->"]
+# Text that looks like an XML character or entity reference: Graphviz copies such text into its SVG as it is.
+ENTITY = st.builds("{}&{}{};".format, st.text(max_size=2),
+                   st.one_of(st.builds("#{}".format, st.integers(0, 0x110001)), st.builds("#x{:X}".format, st.integers(0, 0x110001)),
+                             st.sampled_from(["amp", "lt", "nbsp", "x", "#", "#x"])),
+                   st.sampled_from(["", ";", "&"]))
+NAME = st.one_of(st.sampled_from(HOSTILE), ENTITY, st.text(st.characters(blacklist_categories=["Cs"]), min_size=1, max_size=12))
 
 
 def hostile_spec(names, sm_id=None):
@@ -224,6 +231,30 @@ def test_brackets_and_entities_are_drawn_literally(name):
     svg = svg_of(draw(result))
     assert svg_lines(svg_group(svg, g.stable_id(g.STATE, (name,)))) == [name]
     assert svg_lines(svg)[0] == name  # the title (an HTML-like label)
+
+
+@needs_dot
+@pytest.mark.parametrize("sm_id", ["&#0;", "&#x1;", "&#65;", "&bogus;", "a--b", "&#0;<b>&amp;\"x"])
+def test_an_sm_id_that_looks_like_an_entity_gives_well_formed_svg(sm_id):
+    result = validate_text(spec_toml(sm_id, [sm_id], ["DONE"], {sm_id: {"ok": "DONE"}}))
+    svg = svg_of(draw(result))  # parsing it is the check: `&#0;` made the <title> not XML
+    assert [t.text for t in svg.iter(SVG_NS + "title")][0] == sm_id
+    assert svg_lines(svg_group(svg, g.stable_id(g.STATE, (sm_id,)))) == [sm_id]
+
+
+@needs_dot
+def test_a_composed_diagram_with_an_entity_sm_id_gives_well_formed_svg(tmp_path):
+    import shutil as _shutil
+
+    from smdl.cli import cli
+
+    folder = tmp_path / "composition"
+    _shutil.copytree(ROOT / "examples" / "composition", folder)
+    spec = folder / "pick_and_place.toml"
+    spec.write_text(spec.read_text(encoding="utf-8").replace('sm_id = "pick_and_place"', 'sm_id = "&#0;"'), encoding="utf-8")
+    result = CliRunner().invoke(cli, ["render", "diagram", str(spec)])
+    assert result.exit_code == 0, result.output
+    assert [t.text for t in svg_of(result.stdout).iter(SVG_NS + "title")][0] == "&#0;"
 
 
 def g_visible(text):

@@ -31,12 +31,16 @@ def dot_string(text: str) -> str:
     a name are shown, not interpreted by Graphviz; ``&`` is written ``&amp;`` because
     Graphviz decodes entities in labels (a state named ``&amp;`` would be drawn ``&``).
     """
-    return dot_id(text.replace("&", "&amp;"))
+    return dot_id(text)
 
 
 def dot_id(text: str) -> str:
-    """A DOT double-quoted string for a value Graphviz does not decode entities in (ids, names)."""
-    text = visible(text).replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n")
+    """A DOT double-quoted string (a label, a graph or subgraph name) shown literally.
+
+    ``&`` is written ``&amp;`` here too: Graphviz copies what looks like an entity into
+    its SVG as it is, so a graph named ``&#0;`` gave a ``<title>`` that is not XML.
+    """
+    text = visible(text).replace("&", "&amp;").replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n")
     return f'"{text}"'
 
 
