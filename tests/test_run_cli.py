@@ -111,6 +111,22 @@ def test_events_file_in_missing_folder_exits_2_before_running(tmp_path):
     assert "cannot write events to" in result.stderr and "No such file or directory" in result.stderr
 
 
+def test_an_empty_events_file_name_is_a_usage_error_naming_the_option(tmp_path):
+    result = invoke(DEMO / "pick_and_place.toml", "--events", "", *FAST)
+    assert result.exit_code == 2
+    assert result.stderr == "smdl: --events needs a file name (or - for standard output), not an empty one\n"
+
+
+def test_the_executor_refuses_an_empty_events_file_name_too(tmp_path, capsys):
+    from runtime_support.executors import build_executor
+
+    from smdl.pipeline import validate_text
+
+    module = build_executor(validate_text(single_state("Returns"), "s.toml").spec, tmp_path)
+    assert module.main(["--path", str(TESTS), "--events", ""]) == 2
+    assert "--events needs a file name" in capsys.readouterr().err
+
+
 @pytest.mark.parametrize(
     ("class_name", "message"),
     [
