@@ -1473,8 +1473,10 @@ def _prepare(table: Table, options: RunOptions) -> tuple[Table, dict[str, Any], 
 
 def _open_events(target: str | None, protect: Sequence[str], stdout: Any) -> tuple[Any, OnEvent]:
     """The events file (or None) and its writer; UsageProblem when it cannot or must not be written."""
-    if not target:
+    if target is None:
         return None, None
+    if not target:
+        raise UsageProblem("--events needs a file name (or - for standard output), not an empty one")
     if target == "-":
         return None, EventWriter(stdout)
     overwritten = same_file(target, protect)
