@@ -265,9 +265,11 @@ def test_python_file_with_param_matches_smdl_run(deliver_file, args):
 @pytest.mark.parametrize(("args", "message"), [
     (("--param", "speed=1"), UNKNOWN),
     (("--param", "target"), "smdl: --param 'target': expected NAME=VALUE (no `=`), for example `--param surface=shelf`\n"),
-    (("--param", "no-name=1"), "smdl: --param 'no-name=1': the name `no-name` is not a parameter name (a Python identifier)\n"),
+    (("--param", "speed-1=1"), UNKNOWN.replace("`speed`", "`speed-1`")),
     (("--param", "target=" + "[" * 100_000), "smdl: --param target: the JSON is nested too deeply\n"),
-], ids=["unknown", "no-equals", "not-a-name", "too-deep"])
+    (("--param", "target=" + "9" * 5000), "smdl: --param target: an integer of more than 4300 digits cannot be read; "
+                                          "to pass the digits as text, quote them as a JSON string\n"),
+], ids=["unknown", "no-equals", "not-an-identifier", "too-deep", "too-many-digits"])
 def test_python_file_refuses_bad_param_like_smdl_run(deliver_file, args, message):
     executor = run_file(deliver_file, *args)
     runtime = run_file(SMDL_RUN, *args)

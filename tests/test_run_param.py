@@ -9,6 +9,8 @@ from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import smdl.read
 from smdl.cli import cli
@@ -72,8 +74,13 @@ def invoke(*args):
 
 @pytest.mark.parametrize(("option", "message"), [
     ("label", "--param 'label': expected NAME=VALUE (no `=`), for example `--param surface=shelf`"),
-    ("1abel=x", "--param '1abel=x': the name `1abel` is not a parameter name (a Python identifier)"),
-    ("my-label=x", "--param 'my-label=x': the name `my-label` is not a parameter name (a Python identifier)"),
+    # any name a spec may declare can be given: these are names outer.toml does not declare
+    ("1abel=x", "--param `1abel`: machine `outer` declares no parameter `1abel`; did you mean `label`? "
+                "(its parameters: `label`, `number_of_retries`)"),
+    ("my-label=x", "--param `my-label`: machine `outer` declares no parameter `my-label`; did you mean `label`? "
+                   "(its parameters: `label`, `number_of_retries`)"),
+    ("label=" + "9" * 5000, "--param label: an integer of more than 4300 digits cannot be read; "
+                            "to pass the digits as text, quote them as a JSON string"),
     ("=x", "--param '=x': the parameter name before `=` is missing"),
     ("lable=x", "--param `lable`: machine `outer` declares no parameter `lable`; did you mean `label`? "
                 "(its parameters: `label`, `number_of_retries`)"),
@@ -131,3 +138,59 @@ def test_param_reads_each_file_once(tmp_path, monkeypatch):
     reads.clear()
     assert invoke(spec, "--path", TESTS, "--param", "label=x", "-q").exit_code == 0
     assert dict(reads) == plain == {"outer.toml": 1, "inner.toml": 1}
+
+
+NAMED = """sm_id = "named"
+states = ["ONLY"]
+outcomes = ["DONE", "FAILED"]
+
+[parameters]
+{name} = "done"
+
+[state_descriptions.ONLY]
+state_module_name = "runtime_support.faults"
+state_class_name = "Returns"
+initial_state = true
+transitions = {{ done = "DONE", failed = "FAILED" }}
+arguments = {{ outcome = {{ param = {name} }} }}
+"""
+
+
+def _named(parameter: str) -> str:
+    from smdl.diagnostics import quote
+
+    return NAMED.format(name=quote(parameter))
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.text(st.characters(blacklist_categories=["Cs"]), min_size=1, max_size=12))
+def test_param_names_every_name_validate_accepts(parameter):
+    """The --param grammar against validate's: a name validate accepts can be set, one it
+    refuses (it holds `=`) is refused with SM004 at the parameter."""
+    from smdl.codegen.rootparams import parse_parameters
+    from smdl.pipeline import validate_text
+
+    result = validate_text(_named(parameter), "named.toml")
+    if "=" in parameter:
+        assert [(d.code, "holds `=`" in d.message) for d in result.diagnostics] == [("SM004", True)]
+        return
+    assert not result.errors, result.diagnostics
+    assert parse_parameters([f"{parameter}=[1, 2]"], "named", result.spec.parameters) == {parameter: [1, 2]}
+
+
+@pytest.mark.parametrize("parameter", ["surface-type", "a b", "1st", "ünï", "x.y", "#"])
+def test_a_name_that_is_not_an_identifier_is_bound_in_a_run(tmp_path, parameter):
+    spec = tmp_path / "named.toml"
+    spec.write_text(_named(parameter), encoding="utf-8")
+    assert invoke(spec, "--path", TESTS, "-q").exit_code == 0  # the default: `done`
+    ran = invoke(spec, "--path", TESTS, "--param", f"{parameter}=failed")
+    assert ran.exit_code == 1 and "with outcome `FAILED`" in ran.stderr, ran.stderr
+
+
+@pytest.mark.parametrize("option", ["--set", "--context", "--userdata"])
+def test_every_json_option_says_its_own_words_for_a_very_long_integer(tmp_path, option):
+    specs(tmp_path)
+    value = {"--set": "ONLY.count=" + "9" * 5000, "--context": "deep=" + "9" * 5000, "--userdata": '{"n": ' + "9" * 5000 + "}"}[option]
+    ran = invoke(tmp_path / "flat.toml", "--path", TESTS, option, value)
+    assert ran.exit_code == 2
+    assert "an integer of more than 4300 digits cannot be read" in ran.stderr and "set_int_max_str_digits" not in ran.stderr

@@ -256,6 +256,10 @@ def undeclared_parameter(spec, facts):
     """
     if spec.parameters is None:
         return
+    for parameter in spec.parameters:
+        if "=" in parameter:  # `--param NAME=VALUE` names everything else a spec may declare
+            message = f"Parameter name {name(parameter)} holds `=`, so `--param NAME=VALUE` cannot set it: rename it"
+            yield WRONG_TYPE(message, ("parameters", parameter), KEY)
     for key, parameter in whole_table_references(spec):
         default = spec.parameters.get(parameter)
         if parameter in spec.parameters and not isinstance(default, dict):

@@ -9,14 +9,15 @@ value: the defaults (``PARAMETERS``) overlaid by ``--param NAME=VALUE`` or
 
 Embedded (by :mod:`smdl.codegen.embed`) only in executors whose root declares
 ``[parameters]``; standard library only. ``--param`` values are parsed by the driver's
-own ``parse_context``, exactly as ``smdl run --param`` parses them.
+own JSON reading, exactly as ``smdl run --param`` parses them.
 """
 
 import argparse
+import json
 from collections.abc import Iterable, Mapping
 from typing import Any
 
-from smdl.runtime.driver import UsageProblem, parse_context
+from smdl.runtime.driver import UsageProblem, _json
 
 
 class RootParameter:
@@ -91,8 +92,6 @@ def item_problem(item: str) -> str | None:
         return f"--param {item!r}: expected NAME=VALUE (no `=`), for example `--param surface=shelf`"
     if not key:
         return f"--param {item!r}: the parameter name before `=` is missing"
-    if not key.isidentifier():
-        return f"--param {item!r}: the name `{key}` is not a parameter name (a Python identifier)"
     return None
 
 
@@ -104,17 +103,22 @@ def add_parameter_option(parser: argparse.ArgumentParser) -> None:
 
 def given_values(items: Iterable[str]) -> dict[str, Any]:
     """``--param NAME=VALUE`` options as a mapping (VALUE is JSON, else a string), checked item by
-    item; UsageProblem with the words ``smdl run`` and executors both use."""
-    items = list(items)
+    item; UsageProblem with the words ``smdl run`` and executors both use.
+
+    NAME is the text before the first ``=``: any name a spec may declare (validate refuses
+    only the names holding ``=``, which no option could name).
+    """
+    values: dict[str, Any] = {}
     for item in items:
         problem = item_problem(item)
         if problem is not None:
             raise UsageProblem(problem)
-    try:
-        return parse_context(items)
-    except UsageProblem as exc:  # the driver words it for --context
-        text = str(exc)
-        raise UsageProblem("--param" + text[len("--context"):] if text.startswith("--context") else text) from None
+        key, _, raw = item.partition("=")
+        try:
+            values[key] = _json(raw, f"--param {key}")
+        except json.JSONDecodeError:
+            values[key] = raw
+    return values
 
 
 def parse_parameters(items: Iterable[str], sm_id: str, declared: Mapping[str, Any]) -> dict[str, Any]:

@@ -1386,11 +1386,18 @@ class UsageProblem(Exception):
 
 
 def _json(text: str, option: str) -> Any:
-    """``text`` parsed as JSON; UsageProblem for text nested deeper than the parser goes."""
+    """``text`` parsed as JSON; UsageProblem for text nested deeper than the parser goes, or for
+    an integer longer than Python converts (in smdl's words, not Python's advice)."""
     try:
         return json.loads(text)
     except RecursionError:
         raise UsageProblem(f"{option}: the JSON is nested too deeply") from None
+    except json.JSONDecodeError:
+        raise
+    except ValueError:  # an integer of more digits than int() converts
+        limit = getattr(sys, "get_int_max_str_digits", lambda: 4300)()
+        raise UsageProblem(f"{option}: an integer of more than {limit} digits cannot be read; "
+                           "to pass the digits as text, quote them as a JSON string") from None
 
 
 def parse_userdata(text: str | None) -> dict[str, Any]:
@@ -1399,7 +1406,7 @@ def parse_userdata(text: str | None) -> dict[str, Any]:
         return {}
     try:
         value = _json(text, "--userdata")
-    except ValueError as exc:  # JSONDecodeError, or an int with too many digits
+    except json.JSONDecodeError as exc:
         raise UsageProblem(f"--userdata is not valid JSON ({exc})") from None
     if not isinstance(value, dict):
         raise UsageProblem("--userdata must be a JSON object, for example '{\"count\": 1}'")
@@ -1421,8 +1428,6 @@ def parse_assignments(items: Iterable[str], states: Iterable[str]) -> dict[str, 
             value = _json(raw, f"--set {key}")
         except json.JSONDecodeError:
             value = raw
-        except ValueError as exc:  # an int with too many digits
-            raise UsageProblem(f"--set {key}: {exc}") from None
         overrides.setdefault(state, {})[argument] = value
     return overrides
 
@@ -1438,8 +1443,6 @@ def parse_context(items: Iterable[str]) -> dict[str, Any]:
             context[name] = _json(raw, f"--context {name}")
         except json.JSONDecodeError:
             context[name] = raw
-        except ValueError as exc:  # an int with too many digits
-            raise UsageProblem(f"--context {name}: {exc}") from None
     return context
 
 
