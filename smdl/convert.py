@@ -2,8 +2,8 @@
 
 The converted file says exactly what the YAML file said, in TOML: the first
 description gets ``initial_state = true``, wrapper lists become tables, values are
-written exactly (a null, which TOML cannot hold, stops the conversion and names the
-argument), the header comments are carried over, and the output is deterministic.
+written exactly (a null, which TOML cannot hold, and an integer beyond 64 bits, which
+TOML 1.0 readers must reject, stop the conversion and name the argument), the header comments are carried over, and the output is deterministic.
 Findings about the machine (an undefined target, an unreachable outcome) are carried
 over too: the TOML file validates with the same codes. What TOML cannot say (a state
 described twice, a `remove` without its parent) stops the conversion instead.
@@ -37,6 +37,12 @@ def toml_value(value, where: str) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, int):
+        if not -(2**63) <= value < 2**63:
+            digits = str(value) if abs(value) < 10**40 else f"an integer of {len(str(abs(value)))} digits"
+            raise ConversionError(
+                f"{where} is {digits}, beyond the 64-bit integers of TOML 1.0 (a TOML reader must reject it); "
+                "write it as a string (or a float) before converting"
+            )
         return str(value)
     if isinstance(value, float):
         if math.isnan(value):

@@ -202,6 +202,31 @@ def test_null_argument_is_an_error_naming_it(tmp_path):
     assert result.stdout == ""
 
 
+@pytest.mark.parametrize(("value", "shown"), [
+    (str(2**63), str(2**63)),
+    (str(-(2**63) - 1), str(-(2**63) - 1)),
+    ("[1, " + "9" * 60 + "]", "an integer of 60 digits"),
+])
+def test_an_integer_beyond_64_bits_is_refused_naming_it(tmp_path, value, shown):
+    spec = tmp_path / "big.yaml"
+    spec.write_text(SPEC.replace("value: 0.5", "value: " + value))
+    out = tmp_path / "big.toml"
+    result = CliRunner().invoke(cli, ["convert", str(spec), "-o", str(out)])
+    assert result.exit_code == 2 and not out.exists()
+    assert f"global argument `speed`{'[1]' if value.startswith('[') else ''} is {shown}, beyond the 64-bit integers of TOML 1.0" in result.stderr
+
+
+@pytest.mark.parametrize("value", [2**63 - 1, -(2**63)])
+def test_the_64_bit_limits_themselves_are_written(tmp_path, value):
+    import tomli
+
+    spec = tmp_path / "edge.yaml"
+    spec.write_text(SPEC.replace("value: 0.5", f"value: {value}"))
+    result = CliRunner().invoke(cli, ["convert", str(spec)])
+    assert result.exit_code == 0, result.stderr
+    assert tomli.loads(result.stdout)["arguments"]["speed"] == value
+
+
 def test_bad_yaml_is_an_error_with_its_line(tmp_path):
     spec = tmp_path / "bad.yaml"
     spec.write_text("sm_id: [x\n")
