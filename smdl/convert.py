@@ -172,8 +172,12 @@ def _resolved(source, parent: str) -> dict:
     from smdl.resolve import load_source
 
     base, ended = load_source(parent)
-    if ended is not None or base is None:
+    if ended is not None and ended.io_error:
         raise ConversionError(f"parent {parent} cannot be read; run `smdl validate {parent}`")
+    if ended is not None or base is None:
+        first = ended.diagnostics[0] if ended is not None and ended.diagnostics else None
+        where = f" ({first.code} at line {first.line}: {first.message})" if first is not None else ""
+        raise ConversionError(f"parent {parent} is not a readable spec{where}; run `smdl validate {parent}`")
     if any(d.severity == "error" for d in base.diagnostics):
         raise ConversionError(f"parent {parent} has errors; run `smdl validate {parent}`")
     base_resolution = inherit.standalone(base.document)

@@ -71,19 +71,17 @@ def validate_file(path: str, parent: str | None = None, text: str | None = None)
     if failed is not None or base is None:
         return _parent_failed(child, parent, failed)
     base_resolution = inherit.standalone(base.document)
-    if base.diagnostics or base_resolution.diagnostics or _has_errors(base, base_resolution):
-        return _parent_failed(child, parent, None)
+    own = _analyse(base, base_resolution, base.diagnostics)
+    if own.errors:
+        return _parent_failed(child, parent, None, own)
     mode = inherit.FIRST if child.dialect.name == "yaml" or base.dialect.name == "yaml" else inherit.MARKS
     resolution = inherit.merge(base_resolution.document, child.document, mode)
     return _analyse(child, resolution, child.diagnostics, base)
 
 
-def _has_errors(base, resolution) -> bool:
-    result = _analyse(base, resolution, [])
-    return result.errors > 0
-
-
-def _parent_failed(child, parent, failed):
+def _parent_failed(child, parent, failed, own=None):
+    """SM001 in the child that its parent cannot be used; the parent's own findings go with it
+    as the result of the parent's file (``others``), so each names the file it is about."""
     import smdl.read  # noqa: F401  (SM001)
     from smdl.rules import RULES
 
@@ -93,7 +91,11 @@ def _parent_failed(child, parent, failed):
         detail = f": {first.message} (line {first.line})"
     message = f"Parent spec `{parent}` cannot be used{detail or ': it has errors of its own'}; run `smdl validate {parent}`"
     diagnostic = RULES["SM001"](message, (), KEY, position=(1, 1, 1, 1))
-    return FileResult(child.path, [diagnostic], io_error=failed is not None and failed.io_error, text=child.text)
+    result = FileResult(child.path, [diagnostic], io_error=failed is not None and failed.io_error, text=child.text)
+    parent_result = failed if failed is not None else own
+    if parent_result is not None and parent_result.diagnostics:
+        result.others = [parent_result]
+    return result
 
 
 def _analyse(source, resolution, parse_diagnostics, parent=None) -> FileResult:

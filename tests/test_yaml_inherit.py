@@ -129,3 +129,61 @@ def test_render_and_generate_tests_with_parent(tmp_path):
     result = runner.invoke(cli, ["generate", "tests", child, "--parent", parent, "-o", str(tmp_path / "t")])
     assert result.exit_code == 0, result.output
     assert any("HANDOVER" in p.read_text() for p in (tmp_path / "t").rglob("*.py"))
+
+
+def _typo_parent(tmp_path):
+    parent = tmp_path / "parent.yaml"
+    parent.write_text((EXAMPLES / "yaml" / "pick_bottle.yaml").read_text().replace("state: FIND_OBJECT", "state: FIND_OBJECTX", 1))
+    return parent
+
+
+def test_the_parents_own_findings_name_the_parent_at_its_lines(tmp_path):
+    import json
+
+    parent = _typo_parent(tmp_path)
+    child = EXAMPLES / "yaml" / "pick_bottle_lucy.yaml"
+    result = validate_file(str(child), str(parent))
+    assert [d.code for d in result.diagnostics] == ["SM001"]
+    (own,) = result.others
+    assert own.path == str(parent) and [(d.code, d.line) for d in own.diagnostics] == [("SM101", 14)]
+    report = json.loads(CliRunner().invoke(cli, ["validate", "-f", "json", str(child), "--parent", str(parent)]).stdout)
+    by_file = {entry["path"]: [d["code"] for d in entry["diagnostics"]] for entry in report["files"]}
+    assert by_file == {str(child): ["SM001"], str(parent): ["SM101"]}
+
+
+def test_an_unparsable_parent_is_reported_under_its_own_name(tmp_path):
+    parent = tmp_path / "parent.yaml"
+    parent.write_text("sm_id: [\n")
+    result = CliRunner().invoke(cli, ["validate", str(EXAMPLES / "yaml" / "pick_bottle_lucy.yaml"), "--parent", str(parent)])
+    assert result.exit_code == 1
+    assert f"{parent}:2:1: SM002" in result.stdout and "pick_bottle_lucy.yaml:1:1: SM001" in result.stdout
+
+
+def test_commands_blame_the_parent_when_the_parent_has_the_errors(tmp_path):
+    parent = _typo_parent(tmp_path)
+    child = str(EXAMPLES / "yaml" / "pick_bottle_lucy.yaml")
+    runner = CliRunner()
+    for command in (["run"], ["generate", "executor"], ["generate", "tests", "-o", str(tmp_path / "t")]):
+        result = runner.invoke(cli, [*command, child, "--parent", str(parent)])
+        assert result.exit_code == 2, command
+        assert f"smdl: the parent spec {parent} has errors; fix them first (`smdl validate {parent}`)" in result.stderr, command
+        assert f"{parent}:14:24: SM101" in result.stderr, command
+    drawn = runner.invoke(cli, ["render", "diagram", child, "--parent", str(parent)])
+    assert drawn.exit_code == 2 and f"its parent spec {parent} has errors" in drawn.stderr
+
+
+def test_a_childs_own_errors_give_the_command_that_shows_them(tmp_path):
+    child = tmp_path / "child.yaml"
+    child.write_text((EXAMPLES / "yaml" / "pick_bottle_lucy.yaml").read_text().replace("state: HANDOVER", "state: HANDOVERX", 1))
+    parent = str(EXAMPLES / "yaml" / "pick_bottle.yaml")
+    result = CliRunner().invoke(cli, ["run", str(child), "--parent", parent])
+    assert result.exit_code == 2
+    assert f"smdl: {child} has errors; fix them first (`smdl validate {child} --parent {parent}`)" in result.stderr
+
+
+def test_convert_says_what_is_wrong_with_a_parent_that_is_not_a_spec(tmp_path):
+    parent = tmp_path / "parent.yaml"
+    parent.write_text("sm_id: [\n")
+    result = CliRunner().invoke(cli, ["convert", str(EXAMPLES / "yaml" / "pick_bottle_lucy.yaml"), "--parent", str(parent)])
+    assert result.exit_code == 2
+    assert f"parent {parent} is not a readable spec (SM002 at line 2:" in result.stderr and "cannot be read" not in result.stderr

@@ -43,7 +43,7 @@ def load_valid_spec(path: str, parent: str | None = None, composite: bool = Fals
     Warnings are printed but do not stop the command. ``composite``: the command runs
     nested machines and concurrences (else they are refused with one line).
     """
-    return valid_spec(validate_spec(path, parent), path, composite)
+    return valid_spec(validate_spec(path, parent), path, composite, parent)
 
 
 def load_valid_tree(path: str, parent: str | None = None):
@@ -53,7 +53,7 @@ def load_valid_tree(path: str, parent: str | None = None):
     an output option must never write over any of them.
     """
     result = validate_spec(path, parent)
-    return valid_spec(result, path, composite=True), input_files(result, path, parent)
+    return valid_spec(result, path, composite=True, parent=parent), input_files(result, path, parent)
 
 
 def input_files(result, path: str, parent: str | None = None) -> list[str]:
@@ -61,14 +61,18 @@ def input_files(result, path: str, parent: str | None = None) -> list[str]:
     return [path, *([parent] if parent else []), *(other.path for other in result.others)]
 
 
-def valid_spec(result, path: str, composite: bool = False):
-    """The spec of a validation ``result`` of ``path``, as :func:`load_valid_spec` says."""
+def valid_spec(result, path: str, composite: bool = False, parent: str | None = None):
+    """The spec of a validation ``result`` of ``path`` (over ``parent``), as :func:`load_valid_spec` says."""
     if result.spec is None and not result.errors:
         click.echo(f"smdl: {path} is a library of machines (only `[machines]`): it has no root machine to use", err=True)
         sys.exit(exit_codes.USAGE)
     if tree_errors(result) or result.spec is None:
         print_diagnostics(result)
-        click.echo(f"smdl: {path} has errors; fix them first (`smdl validate {path}`)", err=True)
+        if parent and result.others and any(other.path == parent for other in result.others):
+            click.echo(f"smdl: the parent spec {parent} has errors; fix them first (`smdl validate {parent}`)", err=True)
+        else:
+            over = f" --parent {parent}" if parent else ""
+            click.echo(f"smdl: {path} has errors; fix them first (`smdl validate {path}{over}`)", err=True)
         sys.exit(exit_codes.USAGE)
     if result.diagnostics or any(other.diagnostics for other in result.others):
         print_diagnostics(result)

@@ -83,6 +83,8 @@ def execute(options: Options) -> int:
         print_diagnostics(result)
         if not result.errors and result.document is not None:
             return _fail(f"{options.spec} is a library of machines (only `[machines]`): it has no root machine to draw")
+        if options.parent and any(other.path == options.parent for other in result.others):
+            return _fail(f"{options.spec} cannot be drawn: its parent spec {options.parent} has errors")
         return _fail(f"{options.spec} cannot be drawn: it could not be read as a spec")
     if result.diagnostics:
         print_diagnostics(result)
