@@ -37,6 +37,7 @@ class Options:
         specs_only=False,
         source_roots=(),
         parent=None,
+        references_within=None,
     ):
         self.paths = list(paths)
         self.format = format
@@ -49,6 +50,7 @@ class Options:
         self.specs_only = specs_only
         self.source_roots = list(source_roots)  # --source: check specs against the classes they name
         self.parent = parent  # a parent spec every file is merged over (smdl.resolve)
+        self.references_within = references_within  # references may only name files below (None: the default)
 
 
 def execute(options: Options, stdin=None, stdout=None, stderr=None) -> int:
@@ -125,7 +127,7 @@ def collect(options: Options, stdin=None):
         project = Project(options.source_roots)  # one per run: each module is parsed once
     from smdl.compose import Session
 
-    session = Session()  # composed specs: each file read and reported once per run
+    session = Session(options.references_within)  # composed specs: each file read and reported once per run
     for found in discover(options.paths, skipped):
         try:
             if found.path != STDIN and session.has_reported(found.path):

@@ -70,6 +70,7 @@ def test_a_file_that_changes_during_a_run_is_seen_as_first_read(tmp_path):
 
 
 def test_absolute_and_dot_dot_references(tmp_path):
+    (tmp_path / "pyproject.toml").write_text("", encoding="utf-8")  # the repository root: references stay below it
     (tmp_path / "lib").mkdir()
     (tmp_path / "lib" / "x.toml").write_text('[machines.m]\nstates = ["S"]\noutcomes = ["OK"]\n[machines.m.state_descriptions.S]\nstate_module_name = "m.x"\nstate_class_name = "X"\ninitial_state = true\ntransitions = { ok = "OK" }\n', encoding="utf-8")
     (tmp_path / "a" / "b").mkdir(parents=True)

@@ -7,7 +7,10 @@ import shutil
 import subprocess
 import sys
 
+from click.testing import CliRunner
 from conftest import EXAMPLES
+
+from smdl.cli import cli
 
 COMPOSITION = EXAMPLES / "composition"
 
@@ -140,3 +143,57 @@ def test_validate_reads_each_file_once_even_a_flat_one_referenced_later(tmp_path
     assert sorted(p.rsplit("/", 1)[-1] for p in calls) == ["a_flat.toml", "b_root.toml"]
     assert [r.path.rsplit("/", 1)[-1] for r in results] == ["a_flat.toml", "b_root.toml"]
     assert not skipped and not internal and all(r.diagnostics == [] for r in results)
+
+
+def _outside_setup(tmp_path):
+    repo = tmp_path / "repo"
+    (repo / "specs").mkdir(parents=True)
+    (repo / ".git").mkdir()
+    (tmp_path / "elsewhere.toml").write_text('password = "hunter2"\nstates = "hunter2"\n', encoding="utf-8")
+    spec = repo / "specs" / "use.toml"
+    spec.write_text('sm_id = "u"\nstates = ["S"]\noutcomes = ["OK"]\n[state_descriptions.S]\nmachine = "../../elsewhere.toml"\n'
+                    'initial_state = true\ntransitions = { OK = "OK" }\n', encoding="utf-8")
+    return repo, spec
+
+
+def test_a_reference_outside_the_repository_is_a_finding_and_is_not_read(tmp_path, monkeypatch):
+    import smdl.read
+
+    repo, spec = _outside_setup(tmp_path)
+    read = []
+    original = smdl.read.read_bytes
+    monkeypatch.setattr(smdl.read, "read_bytes", lambda path: read.append(path) or original(path))
+    result = CliRunner().invoke(cli, ["validate", "-f", "json", str(spec)])
+    assert result.exit_code == 1
+    assert "hunter2" not in result.output
+    (entry,) = json.loads(result.stdout)["files"]
+    (finding,) = entry["diagnostics"]
+    assert finding["code"] == "SM113" and "is outside" in finding["message"] and "--references-within" in finding["message"]
+    assert not any("elsewhere" in str(path) for path in read)
+
+
+def test_references_within_widens_the_limit_and_a_file_that_is_no_spec_is_named_not_quoted(tmp_path):
+    repo, spec = _outside_setup(tmp_path)
+    result = CliRunner().invoke(cli, ["validate", "--references-within", str(tmp_path), str(spec)])
+    assert result.exit_code == 1
+    assert "elsewhere.toml` is neither a spec nor a library of machines" in result.stdout
+    assert "hunter2" not in result.output and "password" not in result.output
+
+
+def test_references_within_narrows_the_limit(tmp_path):
+    folder = tmp_path / "specs"
+    (folder / "lib").mkdir(parents=True)
+    (folder / "lib" / "sub.toml").write_text('sm_id = "sub"\nstates = ["S"]\noutcomes = ["OK"]\n[state_descriptions.S]\n'
+                                             'state_module_name = "m.x"\nstate_class_name = "X"\ninitial_state = true\n'
+                                             'transitions = { ok = "OK" }\n', encoding="utf-8")
+    (folder / "r.toml").write_text('sm_id = "r"\nstates = ["S"]\noutcomes = ["OK"]\n[state_descriptions.S]\nmachine = "lib/sub.toml"\n'
+                                   'initial_state = true\ntransitions = { OK = "OK" }\n', encoding="utf-8")
+    assert CliRunner().invoke(cli, ["validate", str(folder / "r.toml")]).exit_code == 0
+    (folder / "only").mkdir()
+    narrowed = CliRunner().invoke(cli, ["validate", "--references-within", str(folder / "only"), str(folder / "r.toml")])
+    assert narrowed.exit_code == 1 and "SM113" in narrowed.stdout and "(--references-within)" in narrowed.stdout
+
+
+def test_references_within_must_be_a_folder(tmp_path):
+    result = CliRunner().invoke(cli, ["validate", "--references-within", str(tmp_path / "nope"), str(tmp_path)])
+    assert result.exit_code == 2

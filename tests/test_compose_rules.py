@@ -107,7 +107,13 @@ CASES = {
     "yaml file": ({"r.toml": use("x.yaml"), "x.yaml": "sm_id: x\n"}, [("r.toml", "SM113", 5, 11, "only TOML specs")]),
     "not a spec": ({"r.toml": use("x.toml"), "x.toml": "[tool.x]\na = 1\n"}, [("r.toml", "SM113", 5, 11, "neither a spec nor a library")]),
     "library root": ({"r.toml": use("lib.toml"), "lib.toml": LIB}, [("r.toml", "SM113", 5, 11, "library without a root machine")]),
-    "up two levels": ({"a/b/r.toml": use("../../sub.toml"), "sub.toml": SUB}, []),
+    "up two levels": ({"a/b/r.toml": use("../../sub.toml"), "sub.toml": SUB, "pyproject.toml": ""}, []),  # in the repository
+    "up out of the repository": ({"a/b/r.toml": use("../../sub.toml"), "sub.toml": SUB, "a/.git": ""},
+                                 [("a/b/r.toml", "SM113", 5, 11, "is outside")]),
+    "up with no repository root: the spec's folder": ({"a/b/r.toml": use("../../sub.toml"), "sub.toml": SUB},
+                                                      [("a/b/r.toml", "SM113", 5, 11, "the folder references must stay in")]),
+    "a link out of the repository": ({"a/r.toml": use("link.toml"), "sub.toml": SUB, "a/pyproject.toml": ""},
+                                     [("a/r.toml", "SM113", 5, 11, "is outside")]),
     "broken ref: no SM119/SM120": ({"r.toml": use("nope.toml", '{ WHATEVER = "DONE" }')}, [("r.toml", "SM107", 3, 21, "`FAILED`"), ("r.toml", "SM113", 5, 11, "")]),
     "extends broken": ({"r.toml": 'extends = "nope.toml"\nsm_id = "r"\n'}, [("r.toml", "SM113", 1, 11, "does not exist")]),
     # --- SM114 ----------------------------------------------------------------------------------
@@ -208,6 +214,8 @@ def run_case(tmp_path, files):
         path = tmp_path / name
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(text, encoding="utf-8")
+    if "a/r.toml" in files and "sub.toml" in files:
+        (tmp_path / "a" / "link.toml").symlink_to(tmp_path / "sub.toml")  # followed: the target is judged
     first = next(iter(files))
     results = validate(str(tmp_path / first))
     found = []

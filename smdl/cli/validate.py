@@ -36,7 +36,10 @@ def _codes(values):
               help="Check specs against the state classes under DIR (read, never imported); repeatable. "
                    "Default: `[tool.smdl] source` in pyproject.toml.")
 @click.option("--parent", metavar="FILE", help="Check each spec merged over this parent spec (legacy YAML children).")
-def validate(paths, format_, select, ignore, strict, exit_zero, specs_only, color, stdin_filename, sources, parent):
+@click.option("--references-within", "within", metavar="DIR", type=click.Path(exists=True, file_okay=False),
+              help="`machine` and `extends` references may only name files under DIR; one outside is SM113, never read. "
+                   "Default: the repository root (the nearest folder upward with .git or pyproject.toml), else the spec's folder.")
+def validate(paths, format_, select, ignore, strict, exit_zero, specs_only, color, stdin_filename, sources, parent, within):
     """Check state machine specs: schema, names and graph.
 
     PATHS are spec files, directories (searched recursively for TOML and legacy YAML files
@@ -61,5 +64,6 @@ def validate(paths, format_, select, ignore, strict, exit_zero, specs_only, colo
         specs_only=specs_only,
         source_roots=source_roots(sources, paths),
         parent=parent,
+        references_within=within,
     )
     sys.exit(execute(options))

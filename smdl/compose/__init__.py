@@ -52,10 +52,10 @@ def uses_composition(document) -> bool:
 class Session:
     """One run of smdl: files read once, each file's results reported once."""
 
-    def __init__(self):
+    def __init__(self, within: str | None = None):
         from smdl.compose.resolve import Run
 
-        self.run = Run()
+        self.run = Run(within)
         self.reported: set = set()  # real paths already returned as results
 
     def has_reported(self, path: str) -> bool:

@@ -134,6 +134,60 @@ class Files:
         return self.by_real.get(_real(path))
 
 
+_MARKERS = (".git", "pyproject.toml")
+_SHAPED = ("state_descriptions", "machines", "extends")  # what a referenced spec or library must have
+
+
+class Within:
+    """Where references may lead: under one folder (``--references-within``), else under the
+    repository root of the referring file (the nearest folder upward holding ``.git`` or
+    ``pyproject.toml``), else its own folder. A reference elsewhere is never read: a spec
+    could otherwise make smdl read any file and quote it in a public CI log."""
+
+    def __init__(self, folder: str | None = None):
+        self.folder = _real(folder) if folder else None
+        self._roots: dict = {}  # real folder of a referring file -> its default root
+
+    def refuses(self, referrer: str, target: str) -> str | None:
+        """None when ``target`` may be read from ``referrer``; else the limit, for the message."""
+        root = self.folder or self._default(os.path.dirname(_real(referrer)))
+        real = _real(target)
+        try:
+            inside = os.path.commonpath([root, real]) == root
+        except ValueError:  # another drive (Windows)
+            inside = False
+        if inside:
+            return None
+        if self.folder:
+            return f"`{_shown(root)}` (--references-within)"
+        return f"`{_shown(root)}`, the folder references must stay in (the repository root; choose another with --references-within DIR)"
+
+    def _default(self, folder: str) -> str:
+        found = self._roots.get(folder)
+        if found is None:
+            found = folder
+            current = folder
+            while True:
+                if any(os.path.exists(os.path.join(current, marker)) for marker in _MARKERS):
+                    found = current
+                    break
+                up = os.path.dirname(current)
+                if up == current:
+                    break
+                current = up
+            self._roots[folder] = found
+        return found
+
+
+def _shown(folder: str) -> str:
+    """A folder as a message shows it: relative to the working directory when below it."""
+    try:
+        relative = os.path.relpath(folder)
+    except ValueError:
+        return folder
+    return folder if relative.startswith("..") else relative
+
+
 def _real(path: str) -> str:
     try:
         return os.path.realpath(path)
@@ -183,8 +237,11 @@ def _read(loaded: Loaded, text):
     if document is None:
         first = diagnostics[0]
         loaded.reason = f"is not valid TOML (line {first.line}: {first.message})"
-    elif not (TOML.is_spec(document) or "machines" in document or "extends" in document):
-        loaded.reason = "is neither a spec nor a library of machines"
+    elif not any(key in document for key in _SHAPED):
+        # Named, never quoted: its findings would echo the values of a file that is no spec
+        # (a pyproject.toml, a secrets file) into the log.
+        loaded.reason = "is neither a spec nor a library of machines (no `state_descriptions`, `machines` or `extends`)"
+        loaded.diagnostics = []
 
 
 def describe(reference: str, loaded: Loaded | None, machine: str | None) -> str:

@@ -23,8 +23,9 @@ from smdl.diagnostics import VALUE, name
 class Run:
     """Everything one run has loaded and resolved: files by real path, their bodies."""
 
-    def __init__(self):
+    def __init__(self, within: str | None = None):
         self.files = references.Files()
+        self.within = references.Within(within)
         self.pending: list = []  # bodies not resolved yet
         self.first_use: dict = {}  # real path -> (referring Loaded, key path) of its first use from another file
         self.prepared: set = set()  # real paths whose bodies are known
@@ -74,6 +75,10 @@ class Run:
         if path:
             base = os.path.dirname(file.path)
             target_path = path if os.path.isabs(path) else os.path.join(base, path)
+            outside = self.within.refuses(file.path, target_path)
+            if outside is not None:
+                message = f"Reference {name(ref.text)} cannot be resolved: `{target_path}` is outside {outside}; it is not read"
+                return self._unresolved(body, ref, message)
             known = self.files.known(target_path)
             file = known or self.files.load(target_path)
             if known is None:
