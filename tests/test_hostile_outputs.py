@@ -113,3 +113,59 @@ def test_printable_escapes_exactly_the_unsafe_characters(text):
     assert (shown == text) == text.isprintable()
     assert shown.replace("\\t", "\t").replace("\\n", "\n").replace("\\u0007", "\x07").replace("\\u007F", "\x7f") \
         .replace("\\u0085", "\x85").replace("\\u202E", "\u202e") == text
+
+
+TYPO_OUTCOME = """\
+sm_id = "t"
+states = ["A", "B"]
+outcomes = ["DONEE", "FAILED"]
+
+[state_descriptions.A]
+state_module_name = "m"
+state_class_name = "C"
+initial_state = true
+transitions = { ok = "B", bad = "FAILED", other = "DONE" }
+
+[state_descriptions.B]
+state_module_name = "m"
+state_class_name = "C"
+transitions = { ok = "DONE", bad = "FAILED", x = "NOWHERE" }
+"""
+
+
+def _findings(text):
+    from smdl.pipeline import validate_text
+
+    return validate_text(text, "t.toml").diagnostics
+
+
+def test_an_outcome_typo_is_one_finding_at_its_cause_and_other_sm101s_stay():
+    found = [(d.code, d.line, d.column) for d in _findings(TYPO_OUTCOME)]
+    assert found == [("SM101", 3, 13), ("SM101", 14, 50)]  # at `"DONEE"` in `outcomes`; NOWHERE keeps its own
+    message = _findings(TYPO_OUTCOME)[0].message
+    assert "2 transitions (`other` of `A`, `ok` of `B`) lead to `DONE`" in message
+    assert "no transition leads to the declared outcome `DONEE`: one of the two names is misspelt" in message
+
+
+def test_a_name_used_by_several_transitions_with_no_declaration_near_it_is_one_finding_at_the_first():
+    text = TYPO_OUTCOME.replace('"DONEE"', '"FINISHED"').replace('"DONE"', '"ELSEWHERE"')
+    (first, other) = _findings(text)
+    assert (first.code, first.line, first.column) == ("SM101", 9, 51)
+    assert first.message.startswith("2 transitions (`other` of `A`, `ok` of `B`) lead to `ELSEWHERE`")
+    assert other.line == 14 and "`NOWHERE`" in other.message
+
+
+def test_one_transition_into_a_name_keeps_its_message():
+    text = TYPO_OUTCOME.replace('ok = "DONE"', 'ok = "DONEE"')
+    (first, _) = _findings(text)
+    assert first.message.startswith("Transition `other` of state `A` leads to `DONE`, which is neither a state nor an outcome; did you mean `DONEE`?")
+
+
+def test_the_diagram_still_marks_every_transition_of_the_one_finding():
+    from smdl.diagram import graph as g
+    from smdl.pipeline import validate_text
+
+    result = validate_text(TYPO_OUTCOME, "t.toml")
+    diagram = g.build(result.spec, result.diagnostics)
+    marked = {(e.source, e.target) for e in diagram.edges if g.UNDEFINED in e.marks}
+    assert len(marked) == 3  # A -> DONE, B -> DONE, B -> NOWHERE

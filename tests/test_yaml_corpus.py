@@ -23,7 +23,8 @@ LOADER = "mas_execution_manager/test/config/"
 pytestmark = pytest.mark.skipif(not CORPUS.is_dir(), reason="the shared corpus (../shared/corpus) is not present")
 
 TIMEOUT = [("SM107", 6, 18)]
-GARBAGE_FAILED = [("SM101", line, 24) for line in (44, 65, 86, 107, 125, 143, 164, 185, 206, 242)]
+# `FAILED` is targeted by ten transitions but not declared: one cause, one SM101 (at the first; the message lists them)
+GARBAGE_FAILED = [("SM101", 44, 24)]
 
 EXPECTED = {
     DOMESTIC + "mdr_demos/mdr_demo_context_aware_hand_over/config/context_aware_hand_over_sm.yaml": [],
@@ -49,8 +50,7 @@ EXPECTED = {
             ("SM105", 113, 15),  # PICK_GARBAGE_BAG, FIND_COLLECTION_ZONE, PERCEIVE_COLLECTION_ZONE: not listed
             ("SM105", 152, 15),
             ("SM105", 173, 15),
-            ("SM101", 158, 24),  # PERCEIVE_TABLE: neither listed nor described
-            ("SM101", 182, 24),
+            ("SM101", 158, 24),  # PERCEIVE_TABLE (two transitions): neither listed nor described
             ("SM004", 227, 22),  # `- argument: {name: null, value: null}`
         ],
         key=lambda f: (f[1], f[2], f[0]),

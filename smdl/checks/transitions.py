@@ -20,7 +20,10 @@ def undefined_target(spec, facts):
     its outcomes. When the state returns that outcome, the machine cannot go on.
     smdl names the state or outcome that was probably meant, and, when the state is
     reachable, what cannot be reached meanwhile (instead of SM106/SM107 findings for
-    each of them: one typo, one finding).
+    each of them: one typo, one finding). Several transitions into the same undefined
+    name are one finding that lists them; when that name is close to a declared outcome
+    no transition leads to, the finding is at that entry of `outcomes`, where one fix
+    (or one rename of the transitions) ends it.
 
     Bad:
         states = ["UNDOCK", "GO_TO_HOME"]
@@ -33,19 +36,52 @@ def undefined_target(spec, facts):
         done = "GO_TO_HOME"
     """
     cut = facts.cut
+    uses: dict = {}  # one finding per undefined name: every transition into it shares one cause
     for state, outcome, target in facts.undefined:
-        message = f"Transition {name(outcome)} of state {name(state)} leads to {name(target)}, which is neither a state nor an outcome"
+        uses.setdefault(target, []).append((state, outcome))
+    targeted = {t for ts in facts.outcome_targets.values() for t in ts}
+    for target, transitions in uses.items():
+        state, outcome = transitions[0]
         meant = facts.meant.get((state, outcome))
-        if meant is not None:
-            message += f"; did you mean {name(meant)}?"
-        consequence = _consequence(cut, (state, outcome), meant is not None)
+        broken = next((t for t in transitions if t in cut.broken), transitions[0])
+        consequence = _consequence(cut, broken, meant is not None)
+        key = ("state_descriptions", state, "transitions", outcome)
+        if len(transitions) == 1:
+            message = f"Transition {name(outcome)} of state {name(state)} leads to {name(target)}, which is neither a state nor an outcome"
+            if meant is not None:
+                message += f"; did you mean {name(meant)}?"
+        elif meant is not None and meant in spec.outcomes and meant not in targeted:
+            # The transitions agree with each other, not with the declaration: one cause, at `outcomes`.
+            key = ("outcomes", spec.outcomes.index(meant))
+            message = (
+                f"{len(transitions)} transitions ({_uses(transitions)}) lead to {name(target)}, which is neither a state "
+                f"nor an outcome, while no transition leads to the declared outcome {name(meant)}: one of the two names "
+                "is misspelt"
+            )
+            consequence = _consequence(cut, broken, False) if consequence else ""
+        else:
+            message = (
+                f"{len(transitions)} transitions ({_uses(transitions)}) lead to {name(target)}, which is neither a state "
+                f"nor an outcome"
+            )
+            if meant is not None:
+                message += f"; did you mean {name(meant)}?"
+        others = tuple(part for pair in transitions[1:] for part in pair)
         yield undefined_target.rule(
             message + consequence,
-            ("state_descriptions", state, "transitions", outcome),
+            key,
             VALUE,
-            subject=(TRANSITION, state, outcome, target),
+            subject=(TRANSITION, state, outcome, *others, target),
             silenced=("SM106", "SM107") if consequence else (),
         )
+
+
+def _uses(transitions) -> str:
+    """``A.ok``-style list of transitions, as a message shows them (at most five, then how many more)."""
+    shown = [f"{name(outcome)} of {name(state)}" for state, outcome in transitions[:5]]
+    if len(transitions) > 5:
+        shown.append(f"{len(transitions) - 5} more")
+    return ", ".join(shown)
 
 
 def _consequence(cut, transition, asked) -> str:

@@ -90,8 +90,8 @@ def _keys(subject, path) -> list:
     kind = subject[0]
     if kind in (d.STATE, d.OUTCOME) and len(subject) == 2:
         return [(kind, path + (subject[1],))]
-    if kind == d.TRANSITION and len(subject) >= 3:
-        return [(kind, path + (subject[1], subject[2]))]
+    if kind == d.TRANSITION and len(subject) >= 3:  # several transitions: (kind, s, o, [s, o]..., target)
+        return [(kind, path + tuple(subject[i : i + 2])) for i in range(1, max(len(subject) - 2, 2), 2)]
     if kind == d.INITIALS:
         return [(kind, path + (state,)) for state in subject[1:]] or [(kind, path)]
     return []

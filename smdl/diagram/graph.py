@@ -222,7 +222,9 @@ def _findings(diagnostics) -> dict:
         if kind in (d.STATE, d.OUTCOME) and len(subject) == 2:
             keys = [subject]
         elif kind == d.TRANSITION and len(subject) >= 3:
-            keys = [subject[:3]]
+            # SM101 for several transitions into one undefined name lists them all:
+            # (transition, state, outcome, [state, outcome]..., target)
+            keys = [(kind, *subject[i : i + 2]) for i in range(1, max(len(subject) - 2, 2), 2)]
         elif kind == d.INITIALS:
             keys = [(kind, state) for state in subject[1:]] or [(kind,)]
         else:
