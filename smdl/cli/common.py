@@ -42,7 +42,7 @@ def load_valid_spec(path: str, parent: str | None = None):
 
     Warnings are printed but do not stop the command.
     """
-    return valid_spec(validate_spec(path, parent), path)
+    return valid_spec(validate_spec(path, parent), path, parent)
 
 
 def load_valid_tree(path: str, parent: str | None = None):
@@ -52,7 +52,7 @@ def load_valid_tree(path: str, parent: str | None = None):
     an output option must never write over any of them.
     """
     result = validate_spec(path, parent)
-    return valid_spec(result, path), input_files(result, path, parent)
+    return valid_spec(result, path, parent), input_files(result, path, parent)
 
 
 def input_files(result, path: str, parent: str | None = None) -> list[str]:
@@ -60,14 +60,18 @@ def input_files(result, path: str, parent: str | None = None) -> list[str]:
     return [path, *([parent] if parent else []), *(other.path for other in result.others)]
 
 
-def valid_spec(result, path: str):
-    """The spec of a validation ``result`` of ``path``, as :func:`load_valid_spec` says."""
+def valid_spec(result, path: str, parent: str | None = None):
+    """The spec of a validation ``result`` of ``path`` (over ``parent``), as :func:`load_valid_spec` says."""
     if result.spec is None and not result.errors:
         click.echo(f"smdl: {path} is a library of machines (only `[machines]`): it has no root machine to use", err=True)
         sys.exit(exit_codes.USAGE)
     if tree_errors(result) or result.spec is None:
         print_diagnostics(result)
-        click.echo(f"smdl: {path} has errors; fix them first (`smdl validate {path}`)", err=True)
+        if parent and result.others and any(other.path == parent for other in result.others):
+            click.echo(f"smdl: the parent spec {parent} has errors; fix them first (`smdl validate {parent}`)", err=True)
+        else:
+            over = f" --parent {parent}" if parent else ""
+            click.echo(f"smdl: {path} has errors; fix them first (`smdl validate {path}{over}`)", err=True)
         sys.exit(exit_codes.USAGE)
     if result.diagnostics or any(other.diagnostics for other in result.others):
         print_diagnostics(result)
