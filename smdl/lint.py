@@ -69,7 +69,17 @@ def _execute(options: Options, stdin, stdout, stderr) -> int:
         stderr.write(f"smdl validate: error: {exc}\n")
         return exit_codes.USAGE
 
-    results, skipped, internal = collect(options, stdin)
+    from smdl.rules import RULES, SHOWN
+
+    def code_shown(code):
+        rule = RULES.get(code)
+        return reported_code(code, rule.silences if rule is not None else (), options)
+
+    token = SHOWN.set(code_shown if options.select or options.ignore else None)
+    try:
+        results, skipped, internal = collect(options, stdin)
+    finally:
+        SHOWN.reset(token)
     for result in results:
         result.diagnostics = [d for d in result.diagnostics if reported(d, options)]
 
@@ -201,17 +211,31 @@ def reported(diagnostic, options: Options) -> bool:
     A finding that kept a check quiet (``Diagnostic.silenced``: an SM101 for the states it
     cuts off, SM102, SM104, SM111) is shown whenever that check is selected, so
     ``--select SM106`` on a file with a typo reports the typo instead of "All checks passed".
+    An ignored code is never shown; the SM106/SM107 findings an ignored SM101 held back are
+    then reported as themselves (:data:`smdl.rules.SHOWN`).
     """
-    if is_gate(diagnostic.code) or enabled(diagnostic.code, options):
+    return reported_code(diagnostic.code, diagnostic.silenced, options)
+
+
+def reported_code(code: str, silenced, options: Options) -> bool:
+    """:func:`reported` for a finding of ``code`` that keeps the codes ``silenced`` quiet."""
+    if is_gate(code) or enabled(code, options):
         return True
-    return any(enabled(silenced, options) for silenced in diagnostic.silenced)
+    if ignored(code, options):
+        return False
+    return any(enabled(other, options) for other in silenced)
+
+
+def ignored(code: str, options: Options) -> bool:
+    """Whether ``--ignore`` names ``code`` (by prefix, or ``ALL``)."""
+    return any(code.startswith(i) or i == "ALL" for i in options.ignore)
 
 
 def enabled(code: str, options: Options) -> bool:
     """``--select`` / ``--ignore`` by code prefix (``SM1`` is every graph check); ``ALL`` is everything."""
     if options.select and not any(code.startswith(s) or s == "ALL" for s in options.select):
         return False
-    return not any(code.startswith(i) or i == "ALL" for i in options.ignore)
+    return not ignored(code, options)
 
 
 def _check_options(options: Options):

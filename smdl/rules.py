@@ -7,9 +7,22 @@ metadata feeds ``smdl rules``, the SARIF ``rules[]`` array and the docs.
 
 from __future__ import annotations
 
+from contextvars import ContextVar
+
 from smdl.diagnostics import ERROR, KEY, SEVERITIES, Diagnostic
 
 RULES: dict = {}
+
+# Whether a finding of a code is shown in this run (``--select`` / ``--ignore``): a check
+# that keeps quiet for a finding of another code speaks for itself when that finding is
+# not shown (``smdl validate --ignore SM101`` reports the states the typo cut off as SM106).
+SHOWN: ContextVar = ContextVar("smdl_shown_codes", default=None)
+
+
+def shown(code: str) -> bool:
+    """Whether findings of ``code`` are shown in this run (all are, outside ``smdl validate``)."""
+    predicate = SHOWN.get()
+    return predicate is None or predicate(code)
 
 
 class Rule:

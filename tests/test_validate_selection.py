@@ -164,7 +164,6 @@ def test_the_examples_have_the_findings_the_cases_assume(tmp_path):
     [
         (TYPO, ("--select", "SM106"), "SM101"),
         (TYPO, ("--select", "SM107"), "SM101"),
-        (TYPO, ("--ignore", "SM101"), "SM101"),  # SM106 and SM107 are still asked for
         (POSTER.replace("initial_state = true", "", 1), ("--select", "SM106"), "SM102"),
         (UNDESCRIBED, ("--select", "SM105"), "SM104"),
         (ENDLESS, ("--select", "SM108"), "SM111"),
@@ -187,3 +186,69 @@ def test_a_finding_that_silences_a_selected_check_is_shown(tmp_path, text, selec
 def test_a_silencing_finding_stays_hidden_when_nothing_it_silences_is_asked_for(tmp_path, text, selection):
     exit_code, found = codes(write(tmp_path, text), *selection)
     assert found == [] and exit_code == 0
+
+
+# An ignored code is never shown; what it held back then speaks for itself ------------------
+
+
+@pytest.mark.parametrize("ignore", ["SM101", "SM101,SM107", "sm101", "SM10"])
+def test_an_ignored_code_is_never_shown(tmp_path, ignore):
+    exit_code, found = codes(write(tmp_path, TYPO), "--ignore", ignore)
+    assert not any(code.startswith("SM10") and code not in ("SM106", "SM107") for code in found)
+    assert "SM101" not in found
+
+
+@pytest.mark.parametrize(
+    ("ignore", "expected"),
+    [
+        ("SM101", ["SM107", "SM106", "SM106", "SM106"]),  # DONE, then SCAN_TABLE, PICK, PLACE in file order
+        ("SM101,SM107", ["SM106", "SM106", "SM106"]),
+        ("SM101,SM106", ["SM107"]),
+    ],
+)
+def test_what_an_ignored_sm101_held_back_is_reported_as_itself(tmp_path, ignore, expected):
+    path = write(tmp_path, TYPO)
+    exit_code, found = codes(path, "--ignore", ignore)
+    assert found == expected
+    assert exit_code == 0  # SM106 and SM107 are warnings
+    assert codes(path, "--ignore", ignore, "--strict")[0] == 1
+
+
+def test_the_states_an_ignored_sm101_cut_off_are_the_ones_it_named(tmp_path):
+    path = write(tmp_path, TYPO)
+    result = CliRunner().invoke(cli, ["validate", "--format", "json", str(path)], catch_exceptions=False)
+    (typo,) = json.loads(result.stdout)["files"][0]["diagnostics"]
+    result = CliRunner().invoke(cli, ["validate", "--format", "json", "--ignore", "SM101", str(path)], catch_exceptions=False)
+    named = [d["message"].split("`")[1] for d in json.loads(result.stdout)["files"][0]["diagnostics"]]
+    assert "`SCAN_TABLE`, `PICK`, `PLACE` and the outcome `DONE` cannot be reached" in typo["message"]
+    assert sorted(named) == sorted(["SCAN_TABLE", "PICK", "PLACE", "DONE"])
+
+
+PATROL = """sm_id = "patrol"
+states = ["A", "B"]
+outcomes = []
+[state_descriptions.A]
+state_module_name = "m"
+state_class_name = "C"
+initial_state = true
+transitions = { done = "B" }
+[state_descriptions.B]
+state_module_name = "m"
+state_class_name = "C"
+transitions = { done = "A" }
+"""
+
+
+def test_ignoring_sm111_hides_it(tmp_path):
+    # The rule's own advice for a machine meant to run until stopped; its traps are SM111's.
+    path = write(tmp_path, PATROL)
+    assert codes(path) == (0, ["SM111"])
+    assert codes(path, "--ignore", "SM111") == (0, [])
+    assert codes(path, "--ignore", "SM111", "--strict") == (0, [])
+
+
+def test_ignore_in_process_leaves_later_runs_alone(tmp_path, capsys):
+    path = write(tmp_path, TYPO)
+    assert execute(Options([str(path)], ignore=["SM101"])) == 0
+    assert execute(Options([str(path)])) == 1
+    assert "SM101" in capsys.readouterr().out

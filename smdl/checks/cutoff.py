@@ -11,6 +11,7 @@ known for certain (the did-you-mean is a guess), so neither is what it would rea
 from __future__ import annotations
 
 from smdl.model import DESCRIPTIONS, GRAPH, INITIAL
+from smdl.rules import shown
 
 
 class CutOff:
@@ -24,7 +25,8 @@ class CutOff:
         self.known = seen is not None and spec.sound(DESCRIPTIONS, INITIAL, GRAPH)
         # (state, outcome) of each undefined target of a reachable state
         self.broken = {(s, o) for s, o, _ in facts.undefined if s in seen} if self.known else set()
-        self.quiet = bool(self.broken)  # SM106 and SM107 say nothing
+        # SM106 and SM107 say nothing, unless the SM101 that names what they would is not shown
+        self.quiet = bool(self.broken) and shown("SM101")
         self.hidden: tuple = ((), ())  # listed states and outcomes that cannot be reached now
         if self.quiet:
             states = [s for s in spec.descriptions if s not in seen and s in spec.listed]

@@ -13,6 +13,7 @@ from smdl.rules import check
     "undefined-target",
     summary="Transition target is neither a state nor an outcome",
     needs=(NAMES,),
+    silences=("SM106", "SM107"),  # only the findings that cut states off (each finding says)
 )
 def undefined_target(spec, facts):
     """
