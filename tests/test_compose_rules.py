@@ -162,7 +162,8 @@ CASES = {
     "not a parameter": ({"r.toml": use("sub.toml", extra="arguments = { sped = 1 }\n"), "sub.toml": SUB}, [("r.toml", "SM121", 8, 15, "`speed`")]),
     "no parameters at all": ({"r.toml": use("sub.toml", extra="arguments = { a = 1 }\n"), "sub.toml": SUB.replace("[parameters]\nspeed = 0.5\n", "").replace('{ param = "speed" }', "1")}, [("r.toml", "SM121", 8, 15, "declares no `[parameters]`")]),
     # --- SM122/SM123 ----------------------------------------------------------------------------
-    "undeclared param": ({"r.toml": SUB.replace('param = "speed"', 'param = "sped"')}, [("r.toml", "SM122", 11, 29, "`speed`"), ("r.toml", "SM123", 5, 1, "`speed`")]),
+    "undeclared param": ({"r.toml": SUB.replace('param = "speed"', 'param = "sped"')}, [("r.toml", "SM122", 11, 29, "did you mean the parameter `speed`")]),  # one typo, one finding
+    "undeclared param, nothing close": ({"r.toml": SUB.replace('param = "speed"', 'param = "qz"')}, [("r.toml", "SM122", 11, 29, "`qz`"), ("r.toml", "SM123", 5, 1, "`speed`")]),
     "param without [parameters] is a table": ({"r.toml": SUB.replace("[parameters]\nspeed = 0.5\n", "")}, []),
     "param nested in arrays": ({"r.toml": SUB.replace('{ v = { param = "speed" } }', '{ v = [1, { deep = [{ param = "x" }] }], w = { param = "speed" } }')}, [("r.toml", "SM122", 11, 43, "`x`")]),
     # --- SM124-SM127 ----------------------------------------------------------------------------

@@ -275,7 +275,8 @@ def undeclared_parameter(spec, facts):
 def unused_parameter(spec, facts):
     """
     A parameter in `[parameters]` is not used by any `{ param = "NAME" }` of the
-    machine, so setting it from a using state has no effect.
+    machine, so setting it from a using state has no effect. A parameter that an
+    SM122 names as the one probably meant is that typo's finding, not this one.
 
     Bad:
         [parameters]
@@ -289,6 +290,12 @@ def unused_parameter(spec, facts):
     if not spec.parameters:
         return
     used = {parameter for _, parameter in parameter_references(spec)}
+    misspelt = [parameter for parameter in used if parameter not in spec.parameters]
+    if misspelt:  # the parameter an SM122 suggests is that finding's, not unused: one typo, one finding
+        from smdl.suggest import Suggester
+
+        suggester = Suggester(list(spec.parameters))
+        used.update(suggester.best(parameter) for parameter in misspelt)
     for parameter in spec.parameters:
         if parameter not in used:
             message = f"Parameter {name(parameter)} is never referenced by a `{{ param = \"{parameter}\" }}` in this machine"
