@@ -274,7 +274,8 @@ def _report_dangling(out: Resolution):
 
 
 def standalone(document: dict, hint: str = "give the parent with `--parent FILE`") -> Resolution:
-    """A machine without a parent: every ``remove`` is SM115 and its state is dropped.
+    """A machine without a parent: every ``remove = true`` is SM115 and its state is dropped
+    (``remove = false`` removes nothing: the state stays, the schema reports the value).
 
     So is every ``replace = true``, its state kept as written (composition only).
     """
@@ -290,10 +291,13 @@ def standalone(document: dict, hint: str = "give the parent with `--parent FILE`
             out.diagnostics.append(NOT_INHERITED(message, ("state_descriptions", state, "replace"), KEY, subject=(STATE, state)))
             kept[state] = {k: v for k, v in body.items() if k != "replace"}
             continue
+        if isinstance(body, dict) and "remove" in body and body["remove"] is not True:
+            # `remove = false` removes nothing: the state stays (its value is the schema's SM004)
+            kept[state] = {k: v for k, v in body.items() if k != "remove"}
+            continue
         if isinstance(body, dict) and "remove" in body:
             message = f"State {name(state)} is marked `remove`, but this machine has no parent to remove it from"
-            if body["remove"] is True:
-                message += f" ({hint})"
+            message += f" ({hint})"
             out.diagnostics.append(NOT_INHERITED(message, ("state_descriptions", state, "remove"), KEY, subject=(STATE, state)))
             out.removed[state] = ("state_descriptions", state, "remove")
             continue

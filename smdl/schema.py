@@ -211,7 +211,9 @@ def _translate(error):
     elif kind == "enum":
         choices = ", ".join(f"`{_literal(v)}`" for v in error.validator_value)
         only = "can only be" if len(error.validator_value) == 1 else "must be one of"
-        yield WRONG_TYPE(f"{_where(path)} {only} {choices}, not {_describe(error.instance)}", path, VALUE)
+        # `false` where only `true` may stand is named as it is written: "not a boolean" would contradict it
+        given = f"`{_literal(error.instance)}`" if isinstance(error.instance, bool) else _describe(error.instance)
+        yield WRONG_TYPE(f"{_where(path)} {only} {choices}, not {given}", path, VALUE)
     else:  # a keyword this translation does not know yet: still a finding, worded by jsonschema
         yield WRONG_TYPE(f"{_where(path)}: {error.message}", path, VALUE)
 
