@@ -134,6 +134,9 @@ def convert_file(path: str, parent: str | None = None):
         raise ConversionError(_first_problem(path, ended.diagnostics, "cannot be read"))
     if source.dialect.name != "yaml":
         raise ConversionError(f"{path} is not a YAML spec (`smdl convert` reads `*.yaml` / `*.yml` files)")
+    if not source.dialect.is_spec(source.document):
+        keys = "`sm_id`, `states`, `outcomes` or `state_descriptions`"
+        raise ConversionError(f"{path} is not a spec: it has none of the top-level keys {keys}; nothing to convert")
     blocking = [d for d in source.diagnostics if d.severity == "error"]
     if blocking:
         located = _locate(blocking, source)
@@ -190,3 +193,22 @@ def _first_problem(path, diagnostics, what):
     first = diagnostics[0]
     more = f" (and {len(diagnostics) - 1} more; see `smdl validate {path}`)" if len(diagnostics) > 1 else ""
     return f"{path}:{first.line}:{first.column}: {first.code} {first.message}{more}"
+
+
+def findings_note(text: str, written: str):
+    """What ``smdl validate`` would say about the converted spec, in one line; None when it is clean.
+
+    ``written`` names the file in the advice (``-`` for standard output).
+    """
+    from smdl.pipeline import validate_text
+
+    diagnostics = validate_text(text, "converted.toml").diagnostics
+    if not diagnostics:
+        return None
+    errors = sum(1 for d in diagnostics if d.severity == "error")
+    warnings = len(diagnostics) - errors
+    counts = [f"{n} {word}{'' if n == 1 else 's'}" for n, word in ((errors, "error"), (warnings, "warning")) if n]
+    codes = ", ".join(dict.fromkeys(d.code for d in diagnostics))
+    what = "the converted spec" if written == "-" else written
+    advice = "validate it" if written == "-" else f"see `smdl validate {written}`"
+    return f"{what} has {' and '.join(counts)} ({codes}), carried over from the YAML file; {advice}"

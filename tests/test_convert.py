@@ -243,3 +243,59 @@ def test_convert_and_export_refuse_to_overwrite_their_inputs(tmp_path):
         assert result.exit_code == 2, result.output
         assert "is the spec itself: refusing to overwrite it" in result.stderr
         assert spec.read_text() == original
+
+
+# What is not a spec is refused; findings in what is written are counted -----------------------
+
+POSTER_YAML = (HERE.parent / "examples" / "yaml" / "pick_bottle.yaml").read_text()
+
+
+@pytest.mark.parametrize(
+    "text",
+    ["foo: 1\nbar: [a]\n", "", "# only a comment\n", "name: robot\nversion: 2\n", "{}\n"],
+    ids=["mapping", "empty", "comment", "config", "empty-mapping"],
+)
+def test_a_yaml_file_that_is_not_a_spec_is_refused(tmp_path, text):
+    plain = tmp_path / "config.yaml"
+    plain.write_text(text)
+    out = tmp_path / "config.toml"
+    result = CliRunner().invoke(cli, ["convert", str(plain), "-o", str(out)])
+    assert result.exit_code == 2
+    assert result.stderr.startswith(f"smdl convert: error: {plain} is not a spec: it has none of the top-level keys `sm_id`")
+    assert not out.exists()
+
+
+def test_a_spec_with_findings_is_written_with_a_note_counting_them(tmp_path):
+    typo = tmp_path / "typo.yaml"
+    typo.write_text(POSTER_YAML.replace("state: FIND_OBJECT", "state: FIND_OBJCT").replace("state: DONE", "state: DONE_"))
+    out = tmp_path / "typo.toml"
+    result = CliRunner().invoke(cli, ["convert", str(typo), "-o", str(out)], catch_exceptions=False)
+    assert result.exit_code == 0
+    found = validate_text(out.read_text(), "typo.toml").diagnostics
+    errors = sum(d.severity == "error" for d in found)
+    assert errors == len(found) >= 3
+    codes = ", ".join(dict.fromkeys(d.code for d in found))
+    note = f"smdl convert: note: {out} has {errors} errors ({codes}), carried over from the YAML file; see `smdl validate {out}`\n"
+    assert result.stderr == f"smdl: wrote {out}\n" + note
+
+
+def test_the_note_counts_warnings_apart_and_names_stdout(tmp_path):
+    unreached = tmp_path / "u.yaml"
+    unreached.write_text(POSTER_YAML.replace("outcomes: [DONE, FAILED]", "outcomes: [DONE, FAILED, TIMEOUT]"))
+    result = CliRunner().invoke(cli, ["convert", str(unreached)], catch_exceptions=False)
+    assert result.exit_code == 0
+    assert result.stderr == "smdl convert: note: the converted spec has 1 warning (SM107), carried over from the YAML file; validate it\n"
+
+
+def test_a_clean_spec_gets_no_note(tmp_path):
+    result = CliRunner().invoke(cli, ["convert", str(HERE.parent / "examples" / "yaml" / "pick_bottle.yaml")], catch_exceptions=False)
+    assert result.exit_code == 0 and result.stderr == ""
+
+
+def test_check_prints_no_note(tmp_path):
+    typo = tmp_path / "typo.yaml"
+    typo.write_text(POSTER_YAML.replace("state: FIND_OBJECT", "state: FIND_OBJCT"))
+    out = tmp_path / "typo.toml"
+    CliRunner().invoke(cli, ["convert", str(typo), "-o", str(out)], catch_exceptions=False)
+    result = CliRunner().invoke(cli, ["convert", str(typo), "-o", str(out), "--check"], catch_exceptions=False)
+    assert result.exit_code == 0 and "smdl convert: note" not in result.stderr

@@ -22,7 +22,8 @@ def convert(spec, output, parent, check):
     The first state described becomes `initial_state = true`, transition and argument
     lists become tables, header comments are kept and values are written exactly. A
     null value (TOML has none) or anything else TOML cannot say stops the conversion
-    with its line (exit 2). Findings about the machine itself are carried over as they are.
+    with its line (exit 2), and so does a YAML file that is not a spec. Findings about the
+    machine itself are carried over as they are, and counted in a note on stderr.
     """
     from smdl.convert import ConversionError, convert_file
 
@@ -38,3 +39,9 @@ def convert(spec, output, parent, check):
     if not check:
         refuse_input("convert", output, [spec, parent])
     deliver("convert", text, output, check, "convert it again")
+    if not check:
+        from smdl.convert import findings_note
+
+        note = findings_note(text, output)
+        if note is not None:
+            click.echo(f"smdl convert: note: {note}", err=True)
