@@ -253,3 +253,41 @@ def test_real_files_with_any_name_in_a_directory(tmp_path_factory, name, fmt):
     if fmt in ("json", "sarif"):
         document = json.loads(out.getvalue())
         assert "SM101" in out.getvalue() and document
+
+
+# A path outside the working directory written relative (`../x.toml`) -------------------------
+
+
+@pytest.mark.parametrize("name", ["../x.toml", "../../up/x.toml", "sub/../../x.toml", "..", "./../x.toml"])
+def test_a_relative_path_out_of_the_working_directory_is_a_file_uri(tmp_path, monkeypatch, name):
+    from smdl.report.sarif import artifact_uri
+
+    inside = tmp_path / "a" / "b" / "repo"
+    inside.mkdir(parents=True)
+    monkeypatch.chdir(inside)
+    uri = artifact_uri(name)
+    assert uri.startswith("file:///")
+    assert unquote_to_bytes(uri[len("file://"):]) == os.fsencode(os.path.normpath(inside / name))
+
+
+@pytest.mark.parametrize(("name", "uri"), [("sub/../x.toml", "x.toml"), ("a/b/../c.toml", "a/c.toml"), ("..x.toml", "..x.toml"), ("x..toml", "x..toml")])
+def test_a_relative_path_that_stays_inside_stays_relative(name, uri):
+    from smdl.report.sarif import artifact_uri
+
+    assert artifact_uri(name) == uri
+
+
+def test_sarif_of_a_spec_beside_the_repository_validates_with_a_file_uri(tmp_path):
+    validator = sarif_schema_validator()
+    repo = tmp_path / "repo"
+    repo.mkdir()
+    (tmp_path / "x.toml").write_bytes(UNDEFINED)
+    (repo / "in.toml").write_bytes(UNDEFINED)
+    result = subprocess.run(
+        [sys.executable, "-m", "smdl", "validate", "--format", "sarif", "../x.toml", "in.toml"],
+        capture_output=True, cwd=repo, timeout=120, text=True,
+    )
+    assert result.returncode == 1, result.stderr
+    document = json.loads(result.stdout)
+    validator.validate(document)
+    assert set(uris(document)) == {(tmp_path / "x.toml").as_uri(), "in.toml"}

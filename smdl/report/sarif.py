@@ -1,7 +1,7 @@
 """``--format sarif``: SARIF 2.1.0, as GitHub code scanning reads it.
 
 Artifact URIs are relative to the working directory where the file is under it,
-else ``file://`` URIs; both are percent-encoded from the file name's bytes, so
+else (an absolute path elsewhere, or ``../x.toml``) ``file://`` URIs; both are percent-encoded from the file name's bytes, so
 spaces, ``#``, ``%``, non-ASCII and non-UTF-8 names all give valid URIs.
 """
 
@@ -43,7 +43,16 @@ def sarif_rules() -> list:
 
 
 def artifact_uri(path: str) -> str:
-    """A relative URI with forward slashes under the working directory, else a ``file://`` URI."""
+    """A relative URI with forward slashes under the working directory, else a ``file://`` URI.
+
+    A relative path that climbs out of the working directory (``../x.toml``) is written as
+    the ``file://`` URI of the file too: code scanning resolves a relative URI against the
+    repository root, where ``../x.toml`` names no file of the repository.
+    """
+    if not os.path.isabs(path) and os.pardir in path.replace(os.sep, "/").split("/"):
+        path = os.path.normpath(path)  # `specs/../x.toml` is `x.toml`
+        if path.replace(os.sep, "/").split("/", 1)[0] == os.pardir:
+            path = os.path.abspath(path)
     if os.path.isabs(path):
         try:
             relative = os.path.relpath(path)
