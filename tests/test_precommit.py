@@ -14,6 +14,9 @@ import sys
 import pytest
 from conftest import EXAMPLES, ROOT
 
+CORPUS = ROOT.parent / "shared" / "corpus"
+needs_corpus = pytest.mark.skipif(not CORPUS.is_dir(), reason="the shared corpus (../shared/corpus) is not present")
+
 yaml = pytest.importorskip("yaml", reason="PyYAML is needed to read .pre-commit-hooks.yaml")
 
 
@@ -37,15 +40,76 @@ def test_hook_has_the_required_keys(hook):
 @pytest.mark.parametrize(
     "path",
     [str(p.relative_to(ROOT)) for p in sorted(EXAMPLES.rglob("*.toml"))]
-    + ["config/experiment_definitions/hbrs/nav_dock_undock.toml.c022", "specs/elevator.toml.hbrs-ground-floor"],
+    + [str(p.relative_to(ROOT)) for p in sorted([*EXAMPLES.rglob("*.yaml"), *EXAMPLES.rglob("*.yml")])]
+    + [
+        "config/experiment_definitions/hbrs/nav_dock_undock.toml.c022",
+        "specs/elevator.toml.hbrs-ground-floor",
+        "mdr_store_groceries/config/store_groceries_sm.yml",
+    ],
 )
 def test_pattern_matches_specs(hook, path):
     assert selected(hook, path)
 
 
-@pytest.mark.parametrize("path", ["pyproject.toml", "sub/pyproject.toml", "ruff.toml", ".ruff.toml", "Cargo.toml", "README.md", "x.tomlx"])
+def test_pattern_matches_the_yaml_examples(hook):
+    yaml_examples = [p for p in EXAMPLES.rglob("*") if p.suffix in (".yaml", ".yml")]
+    assert len(yaml_examples) >= 3  # examples/yaml and the YAML cases of examples/invalid
+    assert all(selected(hook, str(p.relative_to(ROOT))) for p in yaml_examples)
+
+
+@needs_corpus
+def test_pattern_matches_every_spec_of_the_corpus(hook):
+    specs = [p for p in CORPUS.rglob("*") if p.is_file() and (".toml" in p.name or p.suffix in (".yaml", ".yml"))]
+    assert specs
+    for path in specs:
+        relative = str(path.relative_to(CORPUS))
+        if is_spec_file(path):
+            assert selected(hook, relative), relative
+
+
+@pytest.mark.parametrize(
+    "path",
+    [
+        "pyproject.toml", "sub/pyproject.toml", "ruff.toml", ".ruff.toml", "Cargo.toml", "README.md", "x.tomlx",
+        ".pre-commit-config.yaml", "sub/.pre-commit-hooks.yaml", ".github/workflows/ci.yml", ".gitlab-ci.yml",
+        "x.yamlx", "x.yaml.orig", "yaml",
+    ],
+)
 def test_pattern_skips_other_files(hook, path):
     assert not selected(hook, path)
+
+
+def is_spec_file(path) -> bool:
+    from smdl.lint import validate_file
+
+    return validate_file(str(path), must_check=False) is not None
+
+
+NOT_SPECS = {
+    "docker-compose.yml": "services:\n  web:\n    image: robot\n",
+    "config/params.yaml": "max_speed: 0.5\nframes: [map, odom]\n",
+    "helm/template.yaml": "{{ if .Values.x }}\nname: x\n{{ end }}\n",  # not even YAML
+}
+
+
+@pytest.mark.parametrize("name", list(NOT_SPECS))
+def test_a_yaml_file_that_is_not_a_spec_passes_the_hook_entry(tmp_path, hook, name):
+    # What the pattern lets through, the entry (`--specs-only`) skips when it is not a spec.
+    path = tmp_path / name
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(NOT_SPECS[name])
+    run = subprocess.run([sys.executable, "-m", "smdl", *hook["entry"].split()[1:], name], cwd=tmp_path,
+                         capture_output=True, text=True, timeout=120)
+    assert (run.returncode, run.stdout) == (0, ""), run.stderr
+    assert "No spec files to check (1 other file skipped)" in run.stderr
+
+
+def test_the_hook_entry_checks_a_yaml_spec(tmp_path, hook):
+    text = (EXAMPLES / "yaml" / "pick_bottle.yaml").read_text().replace("state: FIND_OBJECT", "state: FIND_OBJCT", 1)
+    (tmp_path / "bottle.yml").write_text(text)
+    run = subprocess.run([sys.executable, "-m", "smdl", *hook["entry"].split()[1:], "bottle.yml"], cwd=tmp_path,
+                         capture_output=True, text=True, timeout=120)
+    assert run.returncode == 1 and re.search(r"^bottle\.yml:\d+:\d+: SM101 ", run.stdout, re.MULTILINE), run.stdout
 
 
 # The hook for real: pre-commit installs smdl from a copy of this working tree into its own
@@ -96,9 +160,9 @@ def smdl_repo(tmp_path_factory):
 
 
 def test_hook_with_pre_commit_try_repo(smdl_repo, tmp_path):
-    # One run (pre-commit builds a fresh environment each time, ~20 s): two good specs, a
-    # truncated one, and other projects' TOML files. Only the truncated spec may fail, and the
-    # summaries must count 3 specs checked and the 4 foreign files the pattern lets through skipped.
+    # One run (pre-commit builds a fresh environment each time, ~20 s): three good specs (one
+    # YAML), a truncated one, and other projects' TOML and YAML files. Only the truncated spec
+    # may fail, and the summaries must count the specs checked and the other files skipped.
     project = tmp_path / "robot"
     for name, text in FOREIGN.items():
         (project / name).parent.mkdir(parents=True, exist_ok=True)
@@ -108,6 +172,10 @@ def test_hook_with_pre_commit_try_repo(smdl_repo, tmp_path):
     shutil.copy(EXAMPLES / "dock_and_enter_elevator.toml", project / "specs" / "dock.toml.site-a")
     truncated = "".join((EXAMPLES / "pick_and_place.toml").read_text().splitlines(keepends=True)[:3])
     (project / "specs" / "bad.toml").write_text(truncated)
+    shutil.copy(EXAMPLES / "yaml" / "pick_bottle.yaml", project / "specs" / "bottle.yaml")
+    for name, text in {**NOT_SPECS, ".github/workflows/ci.yml": "on: push\njobs: {}\n"}.items():
+        (project / name).parent.mkdir(parents=True, exist_ok=True)
+        (project / name).write_text(text)
     git(project, "init", "-q")
     git(project, "add", "-A")
 
@@ -122,4 +190,65 @@ def test_hook_with_pre_commit_try_repo(smdl_repo, tmp_path):
     assert {code for _, code in findings} == {"SM003"}
     checked = sum(int(n) for n in re.findall(r"(?:in \d+ of|All checks passed:) (\d+) files?", run.stdout))
     skipped = sum(int(n) for n in re.findall(r"\((\d+) other files? skipped\)", run.stdout))
-    assert (checked, skipped) == (3, 4), output
+    # 4 specs (one YAML), the 4 foreign TOML files and the 3 YAML files that are not specs
+    # skipped; the workflow is left out by the pattern
+    assert (checked, skipped) == (4, 7), output
+
+
+# The README's .pre-commit-config.yaml, for real, where smdl is not installed ----------------
+
+
+def readme_pre_commit_config() -> str:
+    from docs_support.blocks import read_blocks
+
+    (block,) = [b for b in read_blocks(ROOT / "README.md", ROOT) if b.directive("pre-commit-config")]
+    return block.text
+
+
+def without_smdl_on_path() -> str:
+    """``PATH`` without the folders that hold an ``smdl`` executable (this test's own venv)."""
+    folders = os.environ.get("PATH", "").split(os.pathsep)
+    return os.pathsep.join(f for f in folders if f and not os.path.exists(os.path.join(f, "smdl")))
+
+
+def pre_commit_run(project, home):
+    env = dict(os.environ, PRE_COMMIT_HOME=str(home), PATH=without_smdl_on_path())
+    command = [sys.executable, "-m", "pre_commit", "run", "--all-files", "--color", "never"]
+    return subprocess.run(command, cwd=project, env=env, capture_output=True, text=True, timeout=900)
+
+
+def test_the_readme_config_runs_from_a_clean_pre_commit(smdl_repo, tmp_path):
+    assert shutil.which("smdl", path=without_smdl_on_path()) is None
+    rev = git(smdl_repo, "rev-parse", "HEAD").strip()
+    config = readme_pre_commit_config().replace("<repository URL>", str(smdl_repo)).replace("<commit SHA>", rev)
+    project = tmp_path / "robot"
+    (project / "specs").mkdir(parents=True)
+    shutil.copy(EXAMPLES / "pick_and_place.toml", project / "specs" / "pick_and_place.toml")
+    (project / ".pre-commit-config.yaml").write_text(config)
+    for command in (["render", "diagram", "specs/pick_and_place.toml", "-o", "docs/pick_and_place.mmd"],
+                    ["generate", "tests", "specs/pick_and_place.toml", "-o", "tests/generated"]):
+        (project / command[-1]).parent.mkdir(parents=True, exist_ok=True)
+        subprocess.run([sys.executable, "-m", "smdl", *command], cwd=project, check=True, capture_output=True, timeout=300)
+    git(project, "init", "-q")
+    git(project, "add", "-A")
+
+    home = tmp_path / "pre-commit-home"
+    run = pre_commit_run(project, home)
+    output = run.stdout + run.stderr
+    if run.returncode not in (0, 1) and "An unexpected error has occurred" in output:
+        pytest.skip(f"pre-commit could not create its environment (no network?): {output[-500:]}")
+    assert "not found" not in output, output
+    assert run.returncode == 0, output
+    for name in ("smdl validate", "pick_and_place diagram is current", "pick_and_place generated tests are current"):
+        assert re.search(rf"^{re.escape(name)}\.+Passed$", run.stdout, re.MULTILINE), output
+
+    # the spec changes, the drawn files do not: both drift checks fail, validate still passes
+    spec = project / "specs" / "pick_and_place.toml"
+    spec.write_text(spec.read_text().replace('find_objects_before_picking = "SCAN_TABLE"', 'find_objects_before_picking = "GO_TO_TABLE"', 1))
+    git(project, "add", "-A")
+    run = pre_commit_run(project, home)
+    output = run.stdout + run.stderr
+    assert run.returncode == 1, output
+    assert re.search(r"^smdl validate\.+Passed$", run.stdout, re.MULTILINE), output
+    for name in ("pick_and_place diagram is current", "pick_and_place generated tests are current"):
+        assert re.search(rf"^{re.escape(name)}\.+Failed$", run.stdout, re.MULTILINE), output

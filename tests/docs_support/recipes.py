@@ -105,12 +105,16 @@ def check_pre_commit_config(config: Any, root: Path, where: Path) -> list[str]:
             if hook.get("id") not in shipped:
                 problems.append(f"hook `{hook.get('id')}` is not in .pre-commit-hooks.yaml (it has: {', '.join(shipped)})")
             else:
-                problems += _run_shipped_hook(shipped[hook["id"]], repo)
+                problems += _run_shipped_hook({**shipped[hook["id"]], **hook}, repo)
     return problems
 
 
 def _run_shipped_hook(hook: dict, repo: Path) -> list[str]:
-    """Run the hook's entry on the files of the repository its patterns select, as pre-commit does."""
+    """Run the hook (the shipped definition, overridden by the config's keys) as pre-commit does.
+
+    Its entry and `args` get the files its patterns select, unless `pass_filenames: false`;
+    a drift check (`--check` in its args) is run once without `--check` first, as a user does.
+    """
     files = sorted(
         path.relative_to(repo).as_posix() for path in repo.rglob("*") if path.is_file()
     )
@@ -120,9 +124,11 @@ def _run_shipped_hook(hook: dict, repo: Path) -> list[str]:
     ]
     if not chosen:
         return [f"hook `{hook['id']}` selects none of the specs {files}"]
-    command = " ".join([hook["entry"], *hook.get("args", []), *map(shlex.quote, chosen)])
-    ran = run_commands([Command(command, (), "", 0)], repo, stop_on_error=True)
-    return [] if ran.returncode == 0 else [f"hook `{hook['id']}` failed on {chosen}:\n{''.join(ran.outputs)}"]
+    passed = chosen if hook.get("pass_filenames", True) else []
+    command = " ".join([hook["entry"], *map(shlex.quote, map(str, hook.get("args", []))), *map(shlex.quote, passed)])
+    steps = [_without_check(command)] if "--check" in command.split() else []
+    ran = run_commands([Command(c, (), "", 0) for c in [*steps, command]], repo, stop_on_error=True)
+    return [] if ran.returncode == 0 else [f"hook `{hook.get('name', hook['id'])}` failed on {chosen}:\n{''.join(ran.outputs)}"]
 
 
 def _run_local_hook(hook: dict, repo: Path) -> list[str]:
