@@ -127,13 +127,15 @@ def test_lint_overlay_marks_findings_and_adds_a_legend():
     graph = g.build(result.spec, result.diagnostics)
     marks = {n.name: n.marks for n in graph.nodes}
     assert marks["GO_HOME"] == {g.UNDEFINED}
-    # B, C and DONE are cut off by the undefined target: named by its SM101, not SM106/SM107
+    # B, C and DONE are cut off by the undefined target: named by its SM101, not SM106/SM107,
+    # and drawn grey as it says (the legend names the SM101)
     assert not (marks["B"] | marks["C"] | marks["DONE"]) & {g.UNREACHABLE}
+    assert g.CUT_OFF in marks["B"] & marks["C"] & marks["DONE"]
     assert g.TRAP in marks["LOOP"]
     assert not marks["A"] - {g.INITIAL}
     dangling = [e for e in graph.edges if e.target.startswith("m")]
     assert [(e.labels, e.marks) for e in dangling] == [(("done",), frozenset([g.UNDEFINED]))]
-    assert [m for m, _ in graph.legend] == [g.TRAP, g.UNDEFINED]
+    assert [m for m, _ in graph.legend] == [g.TRAP, g.UNDEFINED, g.CUT_OFF]
     dot = render_text(graph, "dot")
     assert 'label="GO_HOME\\n(undefined)"' in dot and "undefined target (SM101)" in dot
     assert "classDef trap" in render_text(graph, "mermaid")
@@ -411,3 +413,62 @@ def test_big_layouts_render_with_every_state_findable(states, engine):
     assert {f"state-S{i}" for i in range(states)} <= set(groups)
     copies = [cls for key, cls in groups.items() if key.startswith("outcome-FAILED-copy")]
     assert len(copies) == states and set(copies) == {"node outcome-FAILED"}
+
+
+# What an SM101 cuts off is drawn as its message says ------------------------------------------
+
+CUTS_OFF = ROOT / "examples" / "invalid" / "sm101_cuts_off_states.toml"
+C069 = ROOT.parent / "shared" / "corpus" / "ropod_experiment_executor" / "config" / "experiment_definitions" / "hbrs" / "nav_dock_undock.toml.c069"
+
+
+@pytest.mark.parametrize(("fmt", "suffix"), [("dot", "dot"), ("mermaid", "mmd")])
+def test_a_typo_that_cuts_states_off_matches_golden_files(fmt, suffix):
+    golden(f"sm101_cuts_off_states.{suffix}", draw(validate_path(str(CUTS_OFF)), fmt))
+
+
+def cut_off_names(result):
+    """The states and outcomes the SM101 message names as cannot be reached."""
+    (typo,) = [d for d in result.diagnostics if d.code == "SM101" and d.silenced]
+    named = typo.message.split("?", 1)[-1].split(" cannot be reached", 1)[0]
+    return set(re.findall(r"`([^`]+)`", named))
+
+
+def greyed(graph):
+    return {n.name for n in graph.nodes if n.marks & g.GREYED}
+
+
+def test_the_greyed_nodes_are_the_ones_the_sm101_names():
+    result = validate_path(str(CUTS_OFF))
+    graph = g.build(result.spec, result.diagnostics)
+    assert greyed(graph) == cut_off_names(result) != set()
+    assert (g.CUT_OFF, g.LEGEND[g.CUT_OFF]) in graph.legend
+    assert not any(n.marks & g.GREYED for n in graph.nodes if n.name not in cut_off_names(result))
+
+
+@pytest.mark.skipif(not C069.is_file(), reason="the shared corpus (../shared/corpus) is not present")
+def test_c069_draws_done_grey_not_green():
+    result = validate_path(str(C069))
+    assert cut_off_names(result) == {"GET_PATH_PLAN_TO_HOME", "GO_TO_HOME", "DONE"}
+    graph = g.build(result.spec, result.diagnostics)
+    assert greyed(graph) == {"GET_PATH_PLAN_TO_HOME", "GO_TO_HOME", "DONE"}
+    dot = render_text(graph, "dot")
+    (done,) = [line for line in dot.splitlines() if 'id="outcome-DONE"' in line]
+    assert 'fillcolor="#f3f3f3"' in done and "#e2f3df" not in done  # grey, not the success green
+    for state in ("GET_PATH_PLAN_TO_HOME", "GO_TO_HOME"):
+        (line,) = [line for line in dot.splitlines() if f'id="state-{state}"' in line]
+        assert "dashed" in line and 'fontcolor="#9a9a9a"' in line
+    mermaid = render_text(graph, "mermaid")
+    (members,) = [line for line in mermaid.splitlines() if line.strip().startswith("class ") and line.strip().endswith(" unreachable")]
+    ids = {n.id for n in graph.nodes if n.name in {"GET_PATH_PLAN_TO_HOME", "GO_TO_HOME", "DONE"}}
+    assert set(members.split()[1].split(",")) == ids
+    assert "class o0 success" not in mermaid
+
+
+def test_no_lint_draws_nothing_grey():
+    result = validate_path(str(CUTS_OFF))
+    assert greyed(g.build(result.spec, result.diagnostics, lint=False)) == set()
+
+
+def test_a_typo_that_cuts_nothing_off_greys_nothing():
+    result = validate_path(str(ROOT / "examples" / "invalid" / "sm101_undefined_target.toml"))
+    assert greyed(g.build(result.spec, result.diagnostics)) == set()

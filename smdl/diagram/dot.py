@@ -30,6 +30,7 @@ COLORS = {
 
 _LEGEND_STYLE = {
     g.UNREACHABLE: ("grey", "dashed grey"),
+    g.CUT_OFF: ("grey", "dashed grey"),
     g.TRAP: ("red", "red"),
     g.UNDEFINED: ("red", "red dangling edge"),
     g.UNDESCRIBED: ("red", "dashed red"),
@@ -116,7 +117,7 @@ def _node_pairs(node) -> list:
         pairs.append(("penwidth", "2.4"))
     if g.TRAP in marks:
         pairs += [("fillcolor", _q(c["red_fill"])), ("color", _q(c["red"])), ("fontcolor", _q(c["dark_red"])), ("penwidth", "2")]
-    elif g.UNREACHABLE in marks:
+    elif marks & g.GREYED:
         style = "dashed,filled" if node.kind == g.OUTCOME else "rounded,dashed,filled"
         pairs += [("style", _q(style)), ("fillcolor", _q(c["grey_fill"])), ("color", _q(c["grey"])), ("fontcolor", _q(c["grey"]))]
     if marks & {g.UNDEFINED, g.UNDESCRIBED}:
@@ -150,7 +151,7 @@ def _edge_attrs(start: bool, labels: tuple, marks: frozenset) -> str:
         pairs += [("color", _q(c["state_line"])), ("penwidth", "1.4")]
     if marks & {g.UNDEFINED, g.SEVERAL_INITIAL}:
         pairs += [("color", _q(c["red"])), ("fontcolor", _q(c["red"])), ("penwidth", "1.6")]
-    elif g.UNREACHABLE in marks:
+    elif marks & g.GREYED:
         pairs += [("color", _q(c["grey"])), ("fontcolor", _q(c["grey"])), ("style", "dashed")]
     return _attrs(_last_wins(pairs))
 

@@ -26,6 +26,7 @@ MISSING = "missing"  # an undefined transition target
 INITIAL = "initial"
 SUCCESS = "success"  # an outcome counted as success
 UNREACHABLE = "unreachable"  # SM106 state, SM107 outcome, or an edge leaving an unreachable state
+CUT_OFF = "cut_off"  # a state or outcome an SM101 cuts off (it stands for their SM106/SM107), drawn as unreachable
 TRAP = "trap"  # SM108
 UNDEFINED = "undefined"  # SM101: the edge and its dangling target
 UNDESCRIBED = "undescribed"  # SM104: listed in `states`, no description
@@ -36,11 +37,13 @@ LEGEND = {
     UNREACHABLE: "unreachable (SM106, SM107)",
     TRAP: "no outcome reachable: trap (SM108)",
     UNDEFINED: "undefined target (SM101)",
+    CUT_OFF: "cannot be reached because of an undefined target (SM101)",
     UNDESCRIBED: "state not described (SM104)",
     SEVERAL_INITIAL: "several initial states (SM103)",
     NO_INITIAL: "no initial state (SM102)",
 }
 LINT_MARKS = tuple(LEGEND)
+GREYED = frozenset([UNREACHABLE, CUT_OFF])  # the marks drawn grey and dashed
 
 _BY_CODE = {
     "SM101": UNDEFINED,
@@ -128,6 +131,8 @@ class DiagramGraph(NamedTuple):
 def build(spec, diagnostics=(), lint: bool = True, rankdir: str = "LR") -> DiagramGraph:
     """The graph of ``spec``; with ``lint``, ``diagnostics`` mark states and edges."""
     found = _findings(diagnostics) if lint else {}
+    if lint:
+        _mark_cut_off(spec, diagnostics, found)
     names = _Names()
     nodes = []
     start = []
@@ -189,8 +194,7 @@ def _edges(spec, names, nodes, found, lint) -> list:
             labels.append(outcome)
         if found:
             edge_marks = set(found.get((d.TRANSITION, source, outcome), ()))
-            if UNREACHABLE in found.get((STATE, source), ()):
-                edge_marks.add(UNREACHABLE)
+            edge_marks.update(GREYED.intersection(found.get((STATE, source), ())))
             if edge_marks:
                 marks.setdefault(key, set()).update(edge_marks)
     return [Edge(s, t, tuple(labels), frozenset(marks[(s, t)]) if (s, t) in marks else _NONE) for (s, t), labels in merged.items()]
@@ -204,6 +208,19 @@ def _legend(nodes, edges, machine_marks) -> tuple:
     for item in (*nodes, *edges):
         present.update(item.marks)
     return tuple((mark, LEGEND[mark]) for mark in LINT_MARKS if mark in present)
+
+
+def _mark_cut_off(spec, diagnostics, found) -> None:
+    """Mark what an SM101 cuts off, as its message names it (the SM106/SM107 it stands for)."""
+    if not any(diagnostic.code == "SM101" and diagnostic.silenced for diagnostic in diagnostics):
+        return
+    from smdl.checks.graph import GraphFacts
+
+    states, outcomes = GraphFacts(spec).cut.hidden
+    for state in states:
+        found.setdefault((STATE, state), set()).add(CUT_OFF)
+    for outcome in outcomes:
+        found.setdefault((OUTCOME, outcome), set()).add(CUT_OFF)
 
 
 def _findings(diagnostics) -> dict:

@@ -23,7 +23,7 @@ def _class_of(node):
         return "undefined" if marks & {g.UNDEFINED, g.UNDESCRIBED} else None
     if g.TRAP in marks:
         return "trap"
-    if g.UNREACHABLE in marks:
+    if marks & g.GREYED:
         return "unreachable"
     if node.kind == g.OUTCOME:
         return "success" if g.SUCCESS in marks else "outcome"
