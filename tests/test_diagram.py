@@ -7,6 +7,7 @@ import os
 import re
 import shutil
 import subprocess
+import sys
 
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -316,7 +317,8 @@ def test_initial_state_findings_are_marked(flags, code, red):
         assert dot.count('(SM103)", color="#c62828"') == red
         assert mermaid.count("[*] --> ") == red and mermaid.count("#40;SM103#41;") == red
     if code == "SM102":
-        assert "red start arrows" not in dot and "no start arrow: no initial state (SM102)" in dot
+        legend = re.sub(r"<[^>]+>", "", dot)  # the legend without its FONT tags
+        assert "red start arrows" not in legend and "no start arrow: no initial state (SM102)" in legend
         assert "note right of s0\n        no initial state (SM102)\n    end note\n" in mermaid
     no_lint = g.build(result.spec, result.diagnostics, lint=False)
     assert no_lint.legend == () and not any(e.marks for e in no_lint.edges)
@@ -472,3 +474,97 @@ def test_no_lint_draws_nothing_grey():
 def test_a_typo_that_cuts_nothing_off_greys_nothing():
     result = validate_path(str(ROOT / "examples" / "invalid" / "sm101_undefined_target.toml"))
     assert greyed(g.build(result.spec, result.diagnostics)) == set()
+
+
+# The direction goes by the graph's shape; the legend is readable ------------------------------
+
+STORE_GROCERIES = ROOT.parent / "shared" / "corpus" / "mas_domestic_robotics" / "mdr_planning" / "mdr_scenarios" / "mdr_robocup_tasks" / "mdr_store_groceries" / "config" / "store_groceries_sm.yaml"
+
+
+def chain(length, extra=None):
+    """A spec whose states form one chain of ``length`` (each may fail), like the ROPOD runs."""
+    names = [f"S{i}" for i in range(length)]
+    transitions = {name: {"done": names[i + 1] if i + 1 < length else "DONE", "failed": "FAILED"} for i, name in enumerate(names)}
+    return spec_toml("chain", names, ["DONE", "FAILED"], transitions)
+
+
+def test_direction_of_an_empty_or_small_graph_is_left_to_right():
+    from smdl.diagram.layout import direction
+
+    assert direction([], []) == "LR"
+    assert direction(["a"], []) == "LR"
+    assert direction(["start", "a", "b"], [("start", "a"), ("a", "b")]) == "LR"
+
+
+@pytest.mark.parametrize(("length", "expected"), [(3, "LR"), (7, "LR"), (8, "TB"), (20, "TB")])
+def test_a_long_chain_is_drawn_top_to_bottom(length, expected):
+    assert g.build(validate_text(chain(length)).spec, rankdir="auto").rankdir == expected
+
+
+def test_a_wide_machine_stays_left_to_right():
+    # 12 states, all one transition from the initial one: 3 ranks, 12 wide
+    names = ["HUB", *[f"L{i}" for i in range(12)]]
+    transitions = {"HUB": {f"to{i}": f"L{i}" for i in range(12)}, **{f"L{i}": {"done": "DONE"} for i in range(12)}}
+    assert g.build(validate_text(spec_toml("wide", names, ["DONE"], transitions)).spec, rankdir="auto").rankdir == "LR"
+
+
+def test_an_explicit_direction_is_kept():
+    spec = validate_text(chain(20)).spec
+    assert g.build(spec, rankdir="LR").rankdir == "LR"
+    assert g.build(validate_text(chain(3)).spec, rankdir="TB").rankdir == "TB"
+
+
+def test_the_posters_are_still_left_to_right_by_default(tmp_path):
+    for path in POSTERS:
+        run = subprocess.run([sys.executable, "-m", "smdl", "render", "diagram", str(path), "-f", "mermaid"],
+                             capture_output=True, text=True, timeout=120)
+        assert "    direction LR\n" in run.stdout
+        assert run.stdout == (GOLDEN / f"{path.stem}.mmd").read_text(encoding="utf-8")
+
+
+@pytest.mark.skipif(not STORE_GROCERIES.is_file(), reason="the shared corpus (../shared/corpus) is not present")
+def test_store_groceries_is_drawn_top_to_bottom_by_the_command():
+    run = subprocess.run([sys.executable, "-m", "smdl", "render", "diagram", str(STORE_GROCERIES), "-f", "dot"],
+                         capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0
+    assert "graph [rankdir=TB," in run.stdout
+    run = subprocess.run([sys.executable, "-m", "smdl", "render", "diagram", str(STORE_GROCERIES), "-f", "dot", "--rankdir", "LR"],
+                         capture_output=True, text=True, timeout=120)
+    assert "graph [rankdir=LR," in run.stdout
+
+
+@needs_dot
+@pytest.mark.skipif(not STORE_GROCERIES.is_file(), reason="the shared corpus (../shared/corpus) is not present")
+def test_store_groceries_png_is_no_longer_a_strip():
+    import struct
+
+    from smdl.diagram import render
+
+    result = validate_path(str(STORE_GROCERIES))
+    sizes = {}
+    for rankdir in ("auto", "LR"):
+        png = render(g.build(result.spec, result.diagnostics, rankdir=rankdir), "png")
+        sizes[rankdir] = struct.unpack(">II", png[16:24])
+    width, height = sizes["auto"]
+    assert width <= 1.5 * height
+    assert sizes["LR"][0] > 3 * sizes["LR"][1]  # what it was: a strip
+
+
+def contrast(foreground: str, background: str = "#ffffff") -> float:
+    """WCAG 2 contrast ratio of two sRGB colours."""
+
+    def luminance(color):
+        channels = [int(color[i : i + 2], 16) / 255 for i in (1, 3, 5)]
+        linear = [c / 12.92 if c <= 0.04045 else ((c + 0.055) / 1.055) ** 2.4 for c in channels]
+        return 0.2126 * linear[0] + 0.7152 * linear[1] + 0.0722 * linear[2]
+
+    high, low = sorted((luminance(foreground), luminance(background)), reverse=True)
+    return (high + 0.05) / (low + 0.05)
+
+
+def test_every_legend_colour_is_readable_on_white():
+    text = draw(validate_text(UNDEFINED)) + draw(validate_path(str(ROOT / "examples" / "invalid" / "sm106_unreachable_state.toml")))
+    colors = set(re.findall(r'<FONT COLOR="(#[0-9a-f]{6})"', text))
+    assert colors, text
+    for color in colors:
+        assert contrast(color) >= 4.5, color

@@ -18,7 +18,7 @@ class Options(NamedTuple):
     spec: str
     output: str = "-"
     format: str | None = None
-    rankdir: str = "LR"
+    rankdir: str = "auto"
     lint: bool = True
     check: bool = False
     engine: str = "auto"
@@ -30,7 +30,8 @@ class Options(NamedTuple):
 @click.argument("spec", type=click.Path(dir_okay=False))
 @click.option("-o", "--output", default="-", show_default=True, metavar="FILE|-", help="Where to write the diagram; - is standard output.")
 @click.option("--format", "-f", "format_", type=click.Choice([*FORMATS]), help="Output format; default: from the extension of -o (.dot .gv .svg .png .pdf .mmd .md), else dot.")
-@click.option("--rankdir", type=click.Choice(["LR", "TB"]), default="LR", show_default=True, help="Layout direction: left to right or top to bottom.")
+@click.option("--rankdir", type=click.Choice(["auto", "LR", "TB"]), default="auto", show_default=True,
+              help="Layout direction: left to right, top to bottom, or auto: left to right unless the machine is a long chain.")
 @click.option("--lint/--no-lint", default=True, show_default=True, help="Mark unreachable, trapped and undefined states and edges, with a legend.")
 @click.option("--check", is_flag=True, help="Write nothing; exit 1 when FILE differs from what would be drawn now.")
 @click.option("--engine", type=click.Choice(list(ENGINES)), default="auto", show_default=True,

@@ -117,6 +117,10 @@ def build(spec, results=(), lint: bool = True, rankdir: str = "LR", depth: int |
         items.insert(0, g.Node("start", "", g.START))
     edges.extend(builder.edges())
     machine_marks = frozenset(found.get((d.INITIALS, ()), ()))
+    if rankdir == "auto":
+        from smdl.diagram.layout import direction
+
+        rankdir = direction([n.id for n in walk_nodes(items)], [(e.source, e.target) for e in edges])
     graph = ComposedGraph(spec.sm_id, tuple(items), tuple(edges), rankdir, (), machine_marks)
     if lint:
         present = set(machine_marks)

@@ -23,14 +23,17 @@ COLORS = {
     "outcome_line": "#b26a00",
     "grey_fill": "#f3f3f3",
     "grey": "#9a9a9a",
+    "grey_text": "#5f5f5f",  # grey for text on white: 6.4:1 contrast (the legend)
     "red_fill": "#fde4e2",
     "red": "#c62828",
     "dark_red": "#8e1b1b",
 }
 
+# The legend's sample words are in the mark's colour (dark enough to read on white: at least
+# 4.5:1, WCAG AA), its explanation in the text colour.
 _LEGEND_STYLE = {
-    g.UNREACHABLE: ("grey", "dashed grey"),
-    g.CUT_OFF: ("grey", "dashed grey"),
+    g.UNREACHABLE: ("grey_text", "dashed grey"),
+    g.CUT_OFF: ("grey_text", "dashed grey"),
     g.TRAP: ("red", "red"),
     g.UNDEFINED: ("red", "red dangling edge"),
     g.UNDESCRIBED: ("red", "dashed red"),
@@ -162,6 +165,7 @@ def _label(graph) -> str:
     for mark, text in graph.legend:
         color, how = _LEGEND_STYLE[mark]
         rows.append(
-            f'<TR><TD ALIGN="LEFT"><FONT COLOR="{COLORS[color]}" POINT-SIZE="10">{dot_html(how)}: {dot_html(text)}</FONT></TD></TR>'
+            f'<TR><TD ALIGN="LEFT"><FONT POINT-SIZE="11"><FONT COLOR="{COLORS[color]}">{dot_html(how)}</FONT>'
+            f'<FONT COLOR="{COLORS["text"]}">: {dot_html(text)}</FONT></FONT></TD></TR>'
         )
     return '<TABLE BORDER="0" CELLBORDER="0" CELLSPACING="1" CELLPADDING="1">' + "".join(rows) + "</TABLE>"

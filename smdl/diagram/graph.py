@@ -129,7 +129,11 @@ class DiagramGraph(NamedTuple):
 
 
 def build(spec, diagnostics=(), lint: bool = True, rankdir: str = "LR") -> DiagramGraph:
-    """The graph of ``spec``; with ``lint``, ``diagnostics`` mark states and edges."""
+    """The graph of ``spec``; with ``lint``, ``diagnostics`` mark states and edges.
+
+    ``rankdir`` is ``"LR"``, ``"TB"`` or ``"auto"`` (by the graph's shape, see
+    :func:`smdl.diagram.layout.direction`).
+    """
     found = _findings(diagnostics) if lint else {}
     if lint:
         _mark_cut_off(spec, diagnostics, found)
@@ -161,6 +165,10 @@ def build(spec, diagnostics=(), lint: bool = True, rankdir: str = "LR") -> Diagr
         edges[:0] = _start_edges(start, names, found)
     machine_marks = frozenset(found.get((d.INITIALS,), ()))
     legend = _legend(nodes, edges, machine_marks) if lint else ()
+    if rankdir == "auto":
+        from smdl.diagram.layout import direction
+
+        rankdir = direction([n.id for n in nodes], [(e.source, e.target) for e in edges])
     return DiagramGraph(spec.sm_id, tuple(nodes), tuple(edges), rankdir, legend, machine_marks)
 
 

@@ -15,6 +15,11 @@ ids are ``<id>-copy<N>`` and their class is the outcome's id.
 
 The choice is written into the DOT text (``layout=sfdp`` and the options), so the file
 renders the same way with any Graphviz command.
+
+The direction (``--rankdir auto``, the command's default) goes by the graph's shape
+(:func:`direction`): left to right, unless the machine is a long chain, which drawn left to
+right is a strip many times wider than high (store_groceries, 21 states: 5,482 x 1,511 px);
+then top to bottom.
 """
 
 from __future__ import annotations
@@ -78,3 +83,40 @@ def split_hubs(graph, limit: int = HUB_EDGES):
         nodes.append(g.Node(copy_id, hub.name, hub.kind, hub.marks, hub.path, number))
         edges.append(g.Edge(edge.source, copy_id, edge.labels, edge.marks, edge.note))
     return graph._replace(nodes=tuple(nodes), edges=tuple(edges))
+
+
+LONG_RANKS = 8  # more ranks than this, and more than twice as many as the widest rank holds: top to bottom
+DIRECTIONS = ("auto", "LR", "TB")
+
+
+def direction(nodes, edges) -> str:
+    """``"LR"`` or ``"TB"`` for a graph of ``nodes`` (ids) and ``edges`` ((source, target) ids).
+
+    Ranks are the breadth-first levels from the start marker (or from the first node), as
+    Graphviz ranks a machine drawn from its initial state; nodes no level reaches form one more.
+    A machine with more than :data:`LONG_RANKS` ranks, at least twice as many as its widest rank
+    has nodes, is drawn top to bottom: left to right it would be a long, low strip.
+    """
+    nodes = list(nodes)
+    if not nodes:
+        return "LR"
+    following: dict = {}
+    for source, target in edges:
+        if source != target:
+            following.setdefault(source, []).append(target)
+    first = "start" if "start" in following else nodes[0]
+    level = {first: 0}
+    queue = [first]
+    for node in queue:
+        for target in following.get(node, ()):
+            if target not in level:
+                level[target] = level[node] + 1
+                queue.append(target)
+    counts: dict = {}
+    for node in nodes:
+        rank = level.get(node, -1)
+        counts[rank] = counts.get(rank, 0) + 1
+    counts.pop(level.get("start", -2), None)  # the start dot is a rank of its own in both directions
+    ranks = len(counts)
+    widest = max(counts.values(), default=1)
+    return "TB" if ranks > LONG_RANKS and ranks >= 2 * widest else "LR"
