@@ -12,7 +12,7 @@ from smdl.export.scxml import xml_id
 from smdl.runtime import Machine
 
 NS = "{http://www.w3.org/2005/07/scxml}"
-SMDL_CLASS = "{https://smdl.readthedocs.io/scxml}class"
+SMDL_CLASS = "{urn:smdl:scxml}class"
 ANY = "not_in_the_map"  # what a walk returns on a catch-all `outcome` transition
 DEADLINE_S = 10
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import random
+import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -199,3 +200,12 @@ def test_cli_writes_and_checks(tmp_path):
     bad = ROOT / "examples" / "invalid" / "sm101_undefined_target.toml"
     result = runner.invoke(cli, ["export", "scxml", str(bad)])
     assert result.exit_code == 2 and "SM101" in result.stderr
+
+
+def test_the_smdl_namespace_is_a_urn_not_an_address_on_someone_elses_host():
+    spec = validate_path(str(Path(__file__).parents[1] / "examples" / "pick_and_place.toml")).spec
+    text = to_scxml(spec)
+    namespaces = set(re.findall(r'xmlns(?::\w+)?="([^"]+)"', text))
+    assert namespaces == {"http://www.w3.org/2005/07/scxml", "urn:smdl:scxml"}
+    root = ET.fromstring(text)
+    assert any(key.startswith("{urn:smdl:scxml}") for element in root.iter() for key in element.attrib)

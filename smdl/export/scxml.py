@@ -26,7 +26,7 @@ import math
 import re
 
 SCXML_NS = "http://www.w3.org/2005/07/scxml"
-SMDL_NS = "https://smdl.readthedocs.io/scxml"
+SMDL_NS = "urn:smdl:scxml"
 PREEMPT_EVENT = "smdl.preempt"
 PREEMPTED = "smdl.PREEMPTED"
 
