@@ -107,7 +107,7 @@ def _no_spec(summary, options: Options, stderr) -> int:
             stderr.write(f"No spec files to check{skipped}\n")
         return exit_codes.OK
     keys = ", ".join(f"`{k}`" for k in SPEC_KEYS)
-    stderr.write(f"smdl validate: error: no spec files found{skipped}; a spec is a TOML file with any of {keys}\n")
+    stderr.write(f"smdl validate: error: no spec files found{skipped}; a spec is a TOML or YAML file with any of {keys}\n")
     return exit_codes.USAGE
 
 

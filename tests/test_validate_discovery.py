@@ -156,6 +156,13 @@ def test_directory_without_a_spec_prints_one_line(tmp_path):
     assert result.stderr.startswith("smdl validate: error: no spec files found (1 other file skipped)")
 
 
+def test_the_no_spec_line_says_yaml_specs_count_too(tmp_path):
+    (tmp_path / "ci.yml").write_text("on: push\n")
+    result = invoke(tmp_path)
+    assert result.exit_code == 2
+    assert "; a spec is a TOML or YAML file with any of `sm_id`, `states`" in result.stderr
+
+
 def test_empty_directory_in_json_still_prints_a_document(tmp_path):
     result, document = as_json(tmp_path)
     assert result.exit_code == 2

@@ -43,7 +43,7 @@ def diagram(spec, output, format_, rankdir, lint, check, engine, parent, depth):
     """Draw the state diagram of SPEC.
 
     A spec with errors is drawn with its problems marked (its findings are printed on
-    stderr); a spec that is not TOML cannot be drawn. SVG, PNG and PDF need the
+    stderr); a file that cannot be read as a spec (TOML or legacy YAML) cannot be drawn. SVG, PNG and PDF need the
     Graphviz `dot` program.
 
     Exit codes: 0 written (or, with --check, up to date), 1 --check found FILE out of
