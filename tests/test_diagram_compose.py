@@ -346,3 +346,46 @@ def test_nested_concurrences_and_a_machine_without_initial_state(tmp_path):
     # the inner note sits in the region of the inner concurrence (the first one), not after the last region
     note, separator = mermaid.index("        note right of c1"), mermaid.index("        --")
     assert note < separator
+
+
+# What an SM101 cuts off inside a nested machine is drawn grey, as its message says ------------
+
+NESTED_TYPO = """sm_id = "typo_inside"
+states = ["PICK"]
+outcomes = ["DONE", "FAILED"]
+
+[state_descriptions.PICK]
+initial_state = true
+transitions = { PICKED = "DONE", FAILED = "FAILED" }
+
+[state_descriptions.PICK.machine]
+states = ["GRASP", "LIFT"]
+outcomes = ["PICKED", "FAILED"]
+
+[state_descriptions.PICK.machine.state_descriptions.GRASP]
+state_module_name = "m"
+state_class_name = "C"
+initial_state = true
+transitions = { succeeded = "LIFTT", failed_after_retrying = "FAILED" }
+
+[state_descriptions.PICK.machine.state_descriptions.LIFT]
+state_module_name = "m"
+state_class_name = "C"
+transitions = { succeeded = "PICKED", failed = "FAILED" }
+"""
+
+
+def test_a_typo_in_a_nested_machine_greys_what_it_cuts_off(tmp_path):
+    import subprocess
+    import sys
+
+    spec = tmp_path / "typo.toml"
+    spec.write_text(NESTED_TYPO)
+    dot = subprocess.run([sys.executable, "-m", "smdl", "render", "diagram", str(spec), "-f", "dot"], capture_output=True, text=True, timeout=120)
+    assert "`LIFT` and the outcome `PICKED` cannot be reached" in dot.stderr
+    lines = {line.split(' id="')[1].split('"')[0]: line for line in dot.stdout.splitlines() if ' id="' in line and "[" in line}
+    for grey in ("state-PICK.LIFT", "outcome-PICK.PICKED"):
+        assert 'color="#9a9a9a"' in lines[grey] and "dashed" in lines[grey], lines[grey]
+    for plain in ("state-PICK.GRASP", "outcome-PICK.FAILED", "outcome-FAILED"):
+        assert "#9a9a9a" not in lines[plain], lines[plain]
+    assert "cannot be reached because of an undefined target (SM101)" in dot.stdout

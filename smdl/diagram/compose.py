@@ -97,6 +97,8 @@ def cluster_name(path) -> str:
 def build(spec, results=(), lint: bool = True, rankdir: str = "LR", depth: int | None = None) -> ComposedGraph:
     """The graph of the composed ``spec``; ``results`` are the validation results of its files."""
     found = findings(spec, results) if lint else {}
+    if lint:
+        _mark_cut_off(spec, found)
     builder = _Builder(found, lint, depth)
     success = set(spec.default_success_outcomes())
     outcome_nodes = []
@@ -128,6 +130,25 @@ def build(spec, results=(), lint: bool = True, rankdir: str = "LR", depth: int |
             present.update(item.marks)
         graph = graph._replace(legend=tuple((mark, g.LEGEND[mark]) for mark in g.LINT_MARKS if mark in present))
     return graph
+
+
+def _mark_cut_off(spec, found) -> None:
+    """Mark what each SM101 cuts off in its machine, as its message names it (see graph._mark_cut_off)."""
+    from smdl.checks.graph import GraphFacts
+    from smdl.diagram.compose_lint import CUT
+
+    for path in [key[1] for key in found if key[0] == CUT]:
+        machine = spec
+        for name in path:
+            state = machine.descriptions.get(name) if machine is not None else None
+            machine = state.machine if state is not None and state.kind == MACHINE else None
+        if machine is None:
+            continue
+        states, outcomes = GraphFacts(machine).cut.hidden
+        for state in states:
+            found.setdefault((g.STATE, path + (state,)), set()).add(g.CUT_OFF)
+        for outcome in outcomes:
+            found.setdefault((g.OUTCOME, path + (outcome,)), set()).add(g.CUT_OFF)
 
 
 class _Builder:
@@ -189,8 +210,7 @@ class _Builder:
             body = bodies[source]
             tail = body.exits.get(outcome, body.fallback)
             marks = self.marks(d.TRANSITION, path + (source, outcome))
-            if g.UNREACHABLE in self.marks(g.STATE, path + (source,)):
-                marks.add(g.UNREACHABLE)
+            marks.update(g.GREYED & self.marks(g.STATE, path + (source,)))
             if target in bodies:
                 self.edge(tail, bodies[target].entry, outcome, bodies[target].lhead, marks)
             elif target in outcomes:

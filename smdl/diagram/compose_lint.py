@@ -75,7 +75,12 @@ def findings(spec, results) -> dict:
             for path in where[(_real(result.path), prefix)]:
                 for key in _keys(diagnostic.subject, path):
                     marks.setdefault(key, set()).add(mark)
+                if diagnostic.code == "SM101" and diagnostic.silenced:  # it cuts states off in that machine
+                    marks.setdefault((CUT, path), set()).add(g.CUT_OFF)
     return marks
+
+
+CUT = "cut"  # ("cut", machine path): an SM101 in that machine cuts states and outcomes off
 
 
 def _longest(prefixes, key):

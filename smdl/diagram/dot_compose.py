@@ -79,7 +79,7 @@ def _cluster_attrs(cluster) -> str:
         pairs["penwidth"] = "2.4"
     if g.TRAP in marks:
         pairs.update(color=_q(k["red"]), fontcolor=_q(k["dark_red"]), fillcolor=_q(k["red_fill"]), penwidth="2")
-    elif g.UNREACHABLE in marks:
+    elif marks & g.GREYED:
         pairs.update(color=_q(k["grey"]), fontcolor=_q(k["grey"]), fillcolor=_q(k["grey_fill"]), style=_q("dashed,rounded,filled"))
     return _attrs(pairs.items())
 
