@@ -110,6 +110,8 @@ def build(spec, results=(), lint: bool = True, rankdir: str = "LR", depth: int |
     :func:`smdl.diagram.compose_lint.findings`).
     """
     found = findings(spec, results) if lint else {}
+    if lint:
+        _mark_cut_off(spec, found)
     builder = _Builder(found, lint, depth)
     success = set(spec.default_success_outcomes())
     outcome_nodes = []
@@ -130,6 +132,10 @@ def build(spec, results=(), lint: bool = True, rankdir: str = "LR", depth: int |
         items.insert(0, g.Node("start", "", g.START))
     edges.extend(builder.edges())
     machine_marks = frozenset(found.get((d.INITIALS, ()), ()))
+    if rankdir == "auto":
+        from smdl.diagram.layout import direction
+
+        rankdir = direction([n.id for n in walk_nodes(items)], [(e.source, e.target) for e in edges])
     graph = DiagramGraph(spec.sm_id, tuple(items), tuple(edges), rankdir, (), machine_marks)
     if lint:
         present = set(machine_marks)
@@ -137,6 +143,25 @@ def build(spec, results=(), lint: bool = True, rankdir: str = "LR", depth: int |
             present.update(item.marks)
         graph = graph._replace(legend=tuple((mark, g.LEGEND[mark]) for mark in g.LINT_MARKS if mark in present))
     return graph
+
+
+def _mark_cut_off(spec, found) -> None:
+    """Mark what each SM101 cuts off in its machine, as its message names it (see graph._mark_cut_off)."""
+    from smdl.checks.graph import GraphFacts
+    from smdl.diagram.compose_lint import CUT
+
+    for path in [key[1] for key in found if key[0] == CUT]:
+        machine = spec
+        for name in path:
+            state = machine.descriptions.get(name) if machine is not None else None
+            machine = state.machine if state is not None and state.kind == MACHINE else None
+        if machine is None:
+            continue
+        states, outcomes = GraphFacts(machine).cut.hidden
+        for state in states:
+            found.setdefault((g.STATE, path + (state,)), set()).add(g.CUT_OFF)
+        for outcome in outcomes:
+            found.setdefault((g.OUTCOME, path + (outcome,)), set()).add(g.CUT_OFF)
 
 
 class _Builder:
@@ -207,10 +232,11 @@ class _Builder:
             body = bodies[source]
             tail = body.exits.get(outcome, body.fallback)
             marks: set | frozenset = g._NONE
-            if found:  # a transition's own marks, and those of its unreachable source
+            if found:  # a transition's own marks, and those of its greyed source
                 marks = found.get((d.TRANSITION, path + (source, outcome)), g._NONE)
-                if g.UNREACHABLE in found.get((g.STATE, path + (source,)), ()):
-                    marks = {*marks, g.UNREACHABLE}
+                greyed = g.GREYED.intersection(found.get((g.STATE, path + (source,)), ()))
+                if greyed:
+                    marks = {*marks, *greyed}
             if target in bodies:
                 self.edge(tail, bodies[target].entry, outcome, bodies[target].lhead, marks)
             elif target in outcomes:

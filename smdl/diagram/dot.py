@@ -28,13 +28,17 @@ COLORS = {
     "outcome_line": "#b26a00",
     "grey_fill": "#f3f3f3",
     "grey": "#9a9a9a",
+    "grey_text": "#5f5f5f",  # grey for text on white: 6.4:1 contrast (the legend)
     "red_fill": "#fde4e2",
     "red": "#c62828",
     "dark_red": "#8e1b1b",
 }
 
+# The legend's sample words are in the mark's colour (dark enough to read on white: at least
+# 4.5:1, WCAG AA), its explanation in the text colour.
 _LEGEND_STYLE = {
-    g.UNREACHABLE: ("grey", "dashed grey"),
+    g.UNREACHABLE: ("grey_text", "dashed grey"),
+    g.CUT_OFF: ("grey_text", "dashed grey"),
     g.TRAP: ("red", "red"),
     g.UNDEFINED: ("red", "red dangling edge"),
     g.UNDESCRIBED: ("red", "dashed red"),
@@ -110,7 +114,7 @@ def _cluster_attrs(cluster) -> str:
         pairs["penwidth"] = "2.4"
     if g.TRAP in marks:
         pairs.update(color=_q(k["red"]), fontcolor=_q(k["dark_red"]), fillcolor=_q(k["red_fill"]), penwidth="2")
-    elif g.UNREACHABLE in marks:
+    elif marks & g.GREYED:
         pairs.update(color=_q(k["grey"]), fontcolor=_q(k["grey"]), fillcolor=_q(k["grey_fill"]), style=_q("dashed,rounded,filled"))
     return _attrs(pairs.items())
 
@@ -170,7 +174,7 @@ def _node_pairs(node) -> list:
         pairs.append(("penwidth", "2.4"))
     if g.TRAP in marks:
         pairs += [("fillcolor", _q(c["red_fill"])), ("color", _q(c["red"])), ("fontcolor", _q(c["dark_red"])), ("penwidth", "2")]
-    elif g.UNREACHABLE in marks:
+    elif marks & g.GREYED:
         style = "dashed,filled" if node.kind == g.OUTCOME else "rounded,dashed,filled"
         pairs += [("style", _q(style)), ("fillcolor", _q(c["grey_fill"])), ("color", _q(c["grey"])), ("fontcolor", _q(c["grey"]))]
     if marks & {g.UNDEFINED, g.UNDESCRIBED}:
@@ -207,7 +211,7 @@ def _edge_attrs(start: bool, labels: tuple, marks: frozenset) -> str:
         pairs += [("color", _q(c["state_line"])), ("penwidth", "1.4")]
     if marks & {g.UNDEFINED, g.SEVERAL_INITIAL}:
         pairs += [("color", _q(c["red"])), ("fontcolor", _q(c["red"])), ("penwidth", "1.6")]
-    elif g.UNREACHABLE in marks:
+    elif marks & g.GREYED:
         pairs += [("color", _q(c["grey"])), ("fontcolor", _q(c["grey"])), ("style", "dashed")]
     return _attrs(_last_wins(pairs))
 
@@ -218,6 +222,7 @@ def _label(graph) -> str:
     for mark, text in graph.legend:
         color, how = _LEGEND_STYLE[mark]
         rows.append(
-            f'<TR><TD ALIGN="LEFT"><FONT COLOR="{COLORS[color]}" POINT-SIZE="10">{dot_html(how)}: {dot_html(text)}</FONT></TD></TR>'
+            f'<TR><TD ALIGN="LEFT"><FONT POINT-SIZE="11"><FONT COLOR="{COLORS[color]}">{dot_html(how)}</FONT>'
+            f'<FONT COLOR="{COLORS["text"]}">: {dot_html(text)}</FONT></FONT></TD></TR>'
         )
     return '<TABLE BORDER="0" CELLBORDER="0" CELLSPACING="1" CELLPADDING="1">' + "".join(rows) + "</TABLE>"

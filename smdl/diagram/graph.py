@@ -25,6 +25,7 @@ MISSING = "missing"  # an undefined transition target
 INITIAL = "initial"
 SUCCESS = "success"  # an outcome counted as success
 UNREACHABLE = "unreachable"  # SM106 state, SM107 outcome, or an edge leaving an unreachable state
+CUT_OFF = "cut_off"  # a state or outcome an SM101 cuts off (it stands for their SM106/SM107), drawn as unreachable
 TRAP = "trap"  # SM108
 UNDEFINED = "undefined"  # SM101: the edge and its dangling target
 UNDESCRIBED = "undescribed"  # SM104: listed in `states`, no description
@@ -35,11 +36,13 @@ LEGEND = {
     UNREACHABLE: "unreachable (SM106, SM107)",
     TRAP: "no outcome reachable: trap (SM108)",
     UNDEFINED: "undefined target (SM101)",
+    CUT_OFF: "cannot be reached because of an undefined target (SM101)",
     UNDESCRIBED: "state not described (SM104)",
     SEVERAL_INITIAL: "several initial states (SM103)",
     NO_INITIAL: "no initial state (SM102)",
 }
 LINT_MARKS = tuple(LEGEND)
+GREYED = frozenset([UNREACHABLE, CUT_OFF])  # the marks drawn grey and dashed
 
 _BY_CODE = {
     "SM101": UNDEFINED,
