@@ -156,3 +156,26 @@ def test_json_nested_too_deeply_is_a_usage_error(runner, tmp_path, option):
 def test_int_with_too_many_digits_is_a_usage_error(tmp_path):
     code, err = via_cli(spec_file(tmp_path, "runtime_support.faults", "Returns"), "--userdata", '{"n": ' + "9" * 5000 + "}")
     assert code == 2 and "--userdata is not valid JSON" in err
+
+
+def test_entries_named_like_the_userdata_methods_are_items(runner, tmp_path, validator):
+    events = tmp_path / "e.jsonl"
+    code, err = runner(spec_file(tmp_path, HOSTILE, "ShadowsMethods"), "--events", events,
+                       "--userdata", '{"as_dict": 1, "get": 2, "keys": 3}')
+    assert code == 0, err
+    userdata = final_event(events, validator)["userdata"]
+    assert userdata == {"as_dict": "a", "get": "g", "keys": "k", "seen": ["as_dict", "get", "keys", "g", 3]}
+
+
+@pytest.mark.parametrize("name", ["as_dict", "get", "keys"])
+def test_machine_run_with_an_entry_named_like_a_method(name):
+    import smdl
+    from smdl.runtime import Userdata
+
+    machine = smdl.loads(single_state("Returns")).spec
+    events = []
+    result = smdl.runtime.Machine(machine).run(userdata={name: 1}, on_event=events.append)
+    assert result.result == "FINISHED", result.message
+    assert events[-1]["userdata"][name] == 1 and result.userdata[name] == 1
+    board = Userdata({name: 1})
+    assert Userdata(board).as_dict() == {name: 1} and board.keys() == [name] and board.get(name) == 1

@@ -105,3 +105,23 @@ class Preempts(_Done):
 
     def request_preempt(self):
         raise RuntimeError("cannot be told")
+
+
+class ShadowsMethods(_Done):
+    """Writes entries named like the blackboard's methods, then uses those methods."""
+
+    def execute(self, userdata):
+        userdata["as_dict"] = "a"
+        userdata.get = "g"  # an attribute write sets the entry, as for any other name
+        userdata["keys"] = "k"
+        userdata["seen"] = sorted(userdata.keys()) + [userdata.get("get"), len(userdata.as_dict())]
+        return "done"
+
+
+class SurrogateName(_Done):
+    """Leaves a file name that is not UTF-8, as ``os.listdir`` gives it (a lone surrogate), in userdata."""
+
+    def execute(self, userdata):
+        userdata["name"] = b"caf\xe9.txt".decode("utf-8", "surrogateescape")
+        userdata[b"k\xff".decode("utf-8", "surrogateescape")] = 1
+        return "done"

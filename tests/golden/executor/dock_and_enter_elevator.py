@@ -20,6 +20,7 @@ import time
 import traceback
 import uuid
 from collections.abc import Callable, Iterable, Mapping, Sequence
+from types import MethodType
 from typing import Any
 
 # -- smdl.exit_codes -----------------------------------------------------------------------------
@@ -104,8 +105,39 @@ ERROR = "ERROR"
 Plan = Mapping[str, tuple[str, str, Mapping[str, Any]]]
 
 
+class _Method:
+    """A method of :class:`Userdata` that an entry of the same name cannot hide.
+
+    A data descriptor wins over the instance's ``__dict__`` (where the entries live), so
+    ``ud.keys()`` stays the method even when userdata holds an entry ``keys``; that entry is
+    an item (``ud["keys"]``), and ``ud.keys = value`` sets the item.
+    """
+
+    __slots__ = ("function", "name")
+
+    def __init__(self, function: Callable[..., Any]) -> None:
+        self.function = function
+        self.name = function.__name__
+
+    def __get__(self, instance: Any, owner: Any = None) -> Any:
+        return self.function if instance is None else MethodType(self.function, instance)
+
+    def __set__(self, instance: Any, value: Any) -> None:
+        instance.__dict__[self.name] = value
+
+    def __delete__(self, instance: Any) -> None:
+        try:
+            del instance.__dict__[self.name]
+        except KeyError:
+            raise AttributeError(self.name) from None
+
+
 class Userdata:
-    """The blackboard the states of one run share: ``ud.key`` and ``ud["key"]`` are one entry."""
+    """The blackboard the states of one run share: ``ud.key`` and ``ud["key"]`` are one entry.
+
+    ``get``, ``keys`` and ``as_dict`` are always the methods: an entry with one of those
+    names is an item only (see :class:`_Method`).
+    """
 
     def __init__(self, initial: Mapping[str, Any] | None = None, **entries: Any) -> None:
         if initial:
@@ -137,13 +169,16 @@ class Userdata:
     def __len__(self) -> int:
         return len(self.__dict__)
 
+    @_Method
     def get(self, key: str, default: Any = None) -> Any:
         return self.__dict__.get(key, default)
 
+    @_Method
     def keys(self) -> list[str]:
         """The entries' names, as SMACH's ``userdata.keys()`` gives them."""
         return list(self.__dict__)
 
+    @_Method
     def as_dict(self) -> dict[str, Any]:
         """A shallow copy of every entry (what the ``finished`` event reports)."""
         return dict(self.__dict__)
