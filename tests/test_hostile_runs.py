@@ -179,3 +179,16 @@ def test_machine_run_with_an_entry_named_like_a_method(name):
     assert events[-1]["userdata"][name] == 1 and result.userdata[name] == 1
     board = Userdata({name: 1})
     assert Userdata(board).as_dict() == {name: 1} and board.keys() == [name] and board.get(name) == 1
+
+
+def test_a_name_that_is_not_utf8_keeps_the_result_and_is_escaped(runner, tmp_path, validator):
+    events = tmp_path / "e.jsonl"
+    code, err = runner(spec_file(tmp_path, HOSTILE, "SurrogateName"), "--events", events)
+    assert code == 0, err
+    assert "FINISHED" in err and "Traceback" not in err
+    assert b"caf\\udce9.txt" in events.read_bytes()
+    final = final_event(events, validator)  # read as strict UTF-8
+    assert final["result"] == "FINISHED"
+    surrogate = b"caf\xe9.txt".decode("utf-8", "surrogateescape")
+    assert final["userdata"]["name"] == surrogate
+    assert final["userdata"][b"k\xff".decode("utf-8", "surrogateescape")] == 1

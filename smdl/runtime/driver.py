@@ -158,7 +158,7 @@ def _open_events(target: str | None, protect: Sequence[str], stdout: Any) -> tup
     if overwritten is not None:
         raise UsageProblem(f"--events {target!r} would overwrite `{overwritten}`, the file being run: refusing")
     try:
-        handle = open(target, "w", encoding="utf-8")  # noqa: SIM115 -- closed by the caller, after the run
+        handle = open(target, "wb", buffering=0)  # noqa: SIM115 -- closed by the caller, after the run
     except OSError as exc:
         raise UsageProblem(f"cannot write events to {target!r}: {exc.strerror or exc}") from None
     return handle, EventWriter(handle)

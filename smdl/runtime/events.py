@@ -12,11 +12,21 @@ is always written:
   deeper than ``MAX_DEPTH`` becomes ``"<nested too deeply>"``, an int too long to print
   ``"<int of N bits>"``, an object whose repr raises a description of it.
 
+Writing (:class:`EventWriter`): one prebuilt encoder, one write per line. A text that
+UTF-8 cannot hold (a lone surrogate, as ``os.listdir`` gives for a name that is not
+UTF-8) is written as its JSON escape (``\\udce9``), which reads back as the same text.
+An events file is written unbuffered, one ``write`` per line, so a crash loses no event;
+a write that fails part-way through a line (a full disk) is undone, so the file never
+ends in half a line.
+
 Standard library only: generated executors embed this module.
 """
 
+import errno
+import io
 import json
 import math
+import os
 from collections.abc import Callable
 from typing import Any
 
@@ -38,12 +48,16 @@ def event_json(event: Event) -> str:
     return encode_event(event)[0]
 
 
+_ENCODE = json.JSONEncoder(default=_fallback, ensure_ascii=False, allow_nan=False).encode
+_ENCODE_PLAIN = json.JSONEncoder(ensure_ascii=False, allow_nan=False).encode
+
+
 def encode_event(event: Event) -> tuple[str, bool]:
     """The event's JSON line, and whether values had to be rewritten by the rules above."""
     try:
-        return json.dumps(event, default=_fallback, ensure_ascii=False, allow_nan=False), False
+        return _ENCODE(event), False
     except Exception:  # noqa: BLE001 -- anything a value can do wrong: write it the slow, safe way
-        return json.dumps(plain_json(event), ensure_ascii=False, allow_nan=False), True
+        return _ENCODE_PLAIN(plain_json(event)), True
 
 
 def plain_json(value: Any, depth: int = 0, seen: frozenset[int] = frozenset()) -> Any:
@@ -95,20 +109,64 @@ def _key(key: Any) -> str:
 
 
 class EventWriter:
-    """Writes each event as one JSON line and flushes it, so a crash loses none.
+    """Writes each event as one JSON line, so a crash loses none.
 
+    ``stream`` is a text stream (standard output: each line is written, then flushed) or a
+    raw binary file (``open(path, "wb", buffering=0)``, whose ``write`` may write less than
+    it was given): each line is then one ``write``, finished if it came out short, and
+    undone (the file truncated back to its last whole line) when a write fails part-way.
     ``rewritten`` counts the events whose values had to be rewritten to be strict JSON.
     """
 
     def __init__(self, stream: Any) -> None:
         self.stream = stream
         self.rewritten = 0
+        self.size = 0  # bytes of whole lines written (binary files)
+        self._text = not isinstance(stream, (io.RawIOBase, io.BufferedIOBase))
 
     def __call__(self, event: Event) -> None:
-        line, rewritten = encode_event(event)
-        self.rewritten += rewritten
-        self.stream.write(line + "\n")
+        try:
+            line = _ENCODE(event)
+        except Exception:  # noqa: BLE001 -- see encode_event
+            line = _ENCODE_PLAIN(plain_json(event))
+            self.rewritten += 1
+        if self._text:
+            self._write_text(line)
+            return
+        data = (line + "\n").encode("utf-8", "backslashreplace")  # a lone surrogate as its JSON escape
+        try:
+            written = self.stream.write(data)
+            if written != len(data):
+                self._finish(data, written)
+        except BaseException:
+            self.undo()
+            raise
+        self.size += len(data)
+
+    def _write_text(self, line: str) -> None:
+        text = line.encode("utf-8", "backslashreplace").decode("utf-8") + "\n"  # lone surrogates escaped
+        try:
+            self.stream.write(text)
+        except UnicodeEncodeError:  # a stream that is not UTF-8 and cannot hold this text: JSON escapes
+            self.stream.write(json.dumps(json.loads(text), ensure_ascii=True) + "\n")
         self.stream.flush()
+
+    def _finish(self, data: bytes, written: int | None) -> None:
+        """Write the rest of a line that came out short (OSError when nothing more goes)."""
+        done = written or 0
+        while done < len(data):
+            more = self.stream.write(data[done:])
+            if not more:
+                raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+            done += more
+
+    def undo(self) -> None:
+        """Cut the file back to its last whole line (after a write failed part-way)."""
+        try:
+            self.stream.truncate(self.size)
+            self.stream.seek(self.size)
+        except (OSError, ValueError, AttributeError):  # a pipe or a device: nothing to cut
+            pass
 
 
 def fan_out(*callbacks: OnEvent) -> OnEvent:

@@ -7,8 +7,10 @@ Run it with ``python THIS_FILE.py`` (``--help`` for the options), or import it a
 """
 
 import argparse
+import errno
 import importlib
 import inspect
+import io
 import itertools
 import json
 import math
@@ -902,12 +904,16 @@ def event_json(event: Event) -> str:
     return encode_event(event)[0]
 
 
+_ENCODE = json.JSONEncoder(default=_fallback, ensure_ascii=False, allow_nan=False).encode
+_ENCODE_PLAIN = json.JSONEncoder(ensure_ascii=False, allow_nan=False).encode
+
+
 def encode_event(event: Event) -> tuple[str, bool]:
     """The event's JSON line, and whether values had to be rewritten by the rules above."""
     try:
-        return json.dumps(event, default=_fallback, ensure_ascii=False, allow_nan=False), False
+        return _ENCODE(event), False
     except Exception:  # noqa: BLE001 -- anything a value can do wrong: write it the slow, safe way
-        return json.dumps(plain_json(event), ensure_ascii=False, allow_nan=False), True
+        return _ENCODE_PLAIN(plain_json(event)), True
 
 
 def plain_json(value: Any, depth: int = 0, seen: frozenset[int] = frozenset()) -> Any:
@@ -959,20 +965,64 @@ def _key(key: Any) -> str:
 
 
 class EventWriter:
-    """Writes each event as one JSON line and flushes it, so a crash loses none.
+    """Writes each event as one JSON line, so a crash loses none.
 
+    ``stream`` is a text stream (standard output: each line is written, then flushed) or a
+    raw binary file (``open(path, "wb", buffering=0)``, whose ``write`` may write less than
+    it was given): each line is then one ``write``, finished if it came out short, and
+    undone (the file truncated back to its last whole line) when a write fails part-way.
     ``rewritten`` counts the events whose values had to be rewritten to be strict JSON.
     """
 
     def __init__(self, stream: Any) -> None:
         self.stream = stream
         self.rewritten = 0
+        self.size = 0  # bytes of whole lines written (binary files)
+        self._text = not isinstance(stream, (io.RawIOBase, io.BufferedIOBase))
 
     def __call__(self, event: Event) -> None:
-        line, rewritten = encode_event(event)
-        self.rewritten += rewritten
-        self.stream.write(line + "\n")
+        try:
+            line = _ENCODE(event)
+        except Exception:  # noqa: BLE001 -- see encode_event
+            line = _ENCODE_PLAIN(plain_json(event))
+            self.rewritten += 1
+        if self._text:
+            self._write_text(line)
+            return
+        data = (line + "\n").encode("utf-8", "backslashreplace")  # a lone surrogate as its JSON escape
+        try:
+            written = self.stream.write(data)
+            if written != len(data):
+                self._finish(data, written)
+        except BaseException:
+            self.undo()
+            raise
+        self.size += len(data)
+
+    def _write_text(self, line: str) -> None:
+        text = line.encode("utf-8", "backslashreplace").decode("utf-8") + "\n"  # lone surrogates escaped
+        try:
+            self.stream.write(text)
+        except UnicodeEncodeError:  # a stream that is not UTF-8 and cannot hold this text: JSON escapes
+            self.stream.write(json.dumps(json.loads(text), ensure_ascii=True) + "\n")
         self.stream.flush()
+
+    def _finish(self, data: bytes, written: int | None) -> None:
+        """Write the rest of a line that came out short (OSError when nothing more goes)."""
+        done = written or 0
+        while done < len(data):
+            more = self.stream.write(data[done:])
+            if not more:
+                raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+            done += more
+
+    def undo(self) -> None:
+        """Cut the file back to its last whole line (after a write failed part-way)."""
+        try:
+            self.stream.truncate(self.size)
+            self.stream.seek(self.size)
+        except (OSError, ValueError, AttributeError):  # a pipe or a device: nothing to cut
+            pass
 
 
 def fan_out(*callbacks: OnEvent) -> OnEvent:
@@ -1516,7 +1566,7 @@ def _open_events(target: str | None, protect: Sequence[str], stdout: Any) -> tup
     if overwritten is not None:
         raise UsageProblem(f"--events {target!r} would overwrite `{overwritten}`, the file being run: refusing")
     try:
-        handle = open(target, "w", encoding="utf-8")  # noqa: SIM115 -- closed by the caller, after the run
+        handle = open(target, "wb", buffering=0)  # noqa: SIM115 -- closed by the caller, after the run
     except OSError as exc:
         raise UsageProblem(f"cannot write events to {target!r}: {exc.strerror or exc}") from None
     return handle, EventWriter(handle)
