@@ -51,8 +51,18 @@ def run(spec, paths, params, userdata, assignments, events, success, context, co
     --preempt follow goes where the state's outcome leads), a second one stops at once.
 
     Exit codes: 0 a success outcome, 1 another outcome, 2 invalid spec or usage,
-    3 an error during the run, 130 preempted by Ctrl-C.
+    3 an error during the run, 130 preempted by Ctrl-C (SIGTERM 143, SIGHUP 129).
     """
+    try:
+        _run(spec, paths, params, userdata, assignments, events, success, context, construct, preempt,
+             ignore_userdata_keys, legacy, quiet, parent)
+    except KeyboardInterrupt:  # Ctrl-C before the run started (while loading the spec): not click's "Aborted!"
+        click.echo("\nsmdl: interrupted before the run started", err=True)
+        sys.exit(exit_codes.INTERRUPTED)
+
+
+def _run(spec, paths, params, userdata, assignments, events, success, context, construct, preempt,
+         ignore_userdata_keys, legacy, quiet, parent):
     from smdl.cli.common import load_valid_tree
     from smdl.runtime.driver import RunOptions, drive
     from smdl.runtime.machine import Machine

@@ -196,14 +196,18 @@ def drive(
     except UsageProblem as exc:
         err.write(f"smdl: {exc}\n")
         return USAGE
+    except KeyboardInterrupt:
+        err.write("\nsmdl: interrupted before the run started\n")
+        return INTERRUPTED
     for folder in reversed(options.paths):
         if folder not in sys.path:
             sys.path.insert(0, folder)
     progress = Progress(err, table=table) if not options.quiet and is_terminal(err) else None
     result: Result | None = None
     problem: str | None = None
+    signals = CtrlC(preemption, err)
     try:
-        with CtrlC(preemption, err):
+        with signals:
             result = runner(table, board, fan_out(writer, progress), chosen, settings)
     except KeyboardInterrupt:
         result = None
@@ -218,20 +222,24 @@ def drive(
     if isinstance(writer, EventWriter) and writer.rewritten and not options.quiet:
         err.write(f"smdl: {writer.rewritten} event(s) held values that JSON cannot represent (NaN, a value "
                   "containing itself, an object whose repr fails, ...); they were written as text\n")
-    return _report(table, result, problem or closing, options.quiet, err)
+    return _report(table, result, problem or closing, options.quiet, err, signals.signum)
 
 
-def _report(table: Table, result: Result | None, problem: str | None, quiet: bool, err: Any) -> int:
+def _report(table: Table, result: Result | None, problem: str | None, quiet: bool, err: Any,
+            signum: int | None = None) -> int:
+    """Say how the run ended; the exit code. A run a signal preempted or stopped exits 128 + its number."""
     if problem is not None:
         err.write(f"smdl: {problem}\n")
         return RUN_ERROR
+    stopped = INTERRUPTED if signum is None else 128 + signum
     if result is None:
         if not quiet:
             err.write(f"{table.sm_id}: PREEMPTED: interrupted\n")
-        return INTERRUPTED
+        return stopped
     if not quiet:
         err.write(summary_line(table, result) + "\n")
-    return exit_code(result)
+    code = exit_code(result)
+    return stopped if code == INTERRUPTED else code
 
 
 def argument_parser(prog: str | None, description: str) -> argparse.ArgumentParser:

@@ -93,27 +93,48 @@ class Progress:
 
 
 class CtrlC:
-    """First Ctrl-C asks for preemption; a second one interrupts at once (KeyboardInterrupt)."""
+    """Ctrl-C, SIGTERM and SIGHUP during a run: the first asks for preemption, a second one
+    (of any of them) interrupts at once (KeyboardInterrupt).
+
+    ``signum`` is the first signal received (None when none was): the exit code of a run it
+    ended is ``128 + signum`` (130 Ctrl-C, 143 SIGTERM, 129 SIGHUP), as a shell reports a
+    process killed by that signal. Handlers are installed in the main thread only, and the
+    previous ones are put back when the run ends.
+    """
+
+    NAMES = {"SIGINT": "Ctrl-C", "SIGTERM": "SIGTERM", "SIGHUP": "SIGHUP"}
 
     def __init__(self, preemption: Preemption, stream: Any) -> None:
         self.preemption = preemption
         self.stream = stream
         self.count = 0
-        self.previous: Any = None
+        self.signum: int | None = None
+        self.previous: dict[int, Any] = {}
 
-    def __enter__(self) -> None:
+    def __enter__(self) -> "CtrlC":
         if threading.current_thread() is threading.main_thread():
-            self.previous = signal.signal(signal.SIGINT, self._handle)
+            for name in self.NAMES:
+                number = getattr(signal, name, None)  # no SIGHUP on Windows
+                if number is not None:
+                    self.previous[number] = signal.signal(number, self._handle)
+        return self
 
     def __exit__(self, *exc_info: object) -> None:
-        if self.previous is not None:
-            signal.signal(signal.SIGINT, self.previous)
+        for number, previous in self.previous.items():
+            signal.signal(number, previous if previous is not None else signal.SIG_DFL)
+        self.previous = {}
 
     def _handle(self, signum: int, frame: Any) -> None:
         self.count += 1
+        if self.signum is None:
+            self.signum = signum
         if self.count > 1:
             raise KeyboardInterrupt
-        self.stream.write("\nsmdl: preempting (Ctrl-C again to stop at once)\n")
+        if signum == signal.SIGINT:
+            self.stream.write("\nsmdl: preempting (Ctrl-C again to stop at once)\n")
+        else:
+            said = self.NAMES.get(signal.Signals(signum).name, str(signum))
+            self.stream.write(f"\nsmdl: {said} received: preempting (a second signal or Ctrl-C stops at once)\n")
         self.stream.flush()
         self.preemption.request()
 

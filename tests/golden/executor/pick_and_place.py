@@ -1365,27 +1365,48 @@ class Progress:
 
 
 class CtrlC:
-    """First Ctrl-C asks for preemption; a second one interrupts at once (KeyboardInterrupt)."""
+    """Ctrl-C, SIGTERM and SIGHUP during a run: the first asks for preemption, a second one
+    (of any of them) interrupts at once (KeyboardInterrupt).
+
+    ``signum`` is the first signal received (None when none was): the exit code of a run it
+    ended is ``128 + signum`` (130 Ctrl-C, 143 SIGTERM, 129 SIGHUP), as a shell reports a
+    process killed by that signal. Handlers are installed in the main thread only, and the
+    previous ones are put back when the run ends.
+    """
+
+    NAMES = {"SIGINT": "Ctrl-C", "SIGTERM": "SIGTERM", "SIGHUP": "SIGHUP"}
 
     def __init__(self, preemption: Preemption, stream: Any) -> None:
         self.preemption = preemption
         self.stream = stream
         self.count = 0
-        self.previous: Any = None
+        self.signum: int | None = None
+        self.previous: dict[int, Any] = {}
 
-    def __enter__(self) -> None:
+    def __enter__(self) -> "CtrlC":
         if threading.current_thread() is threading.main_thread():
-            self.previous = signal.signal(signal.SIGINT, self._handle)
+            for name in self.NAMES:
+                number = getattr(signal, name, None)  # no SIGHUP on Windows
+                if number is not None:
+                    self.previous[number] = signal.signal(number, self._handle)
+        return self
 
     def __exit__(self, *exc_info: object) -> None:
-        if self.previous is not None:
-            signal.signal(signal.SIGINT, self.previous)
+        for number, previous in self.previous.items():
+            signal.signal(number, previous if previous is not None else signal.SIG_DFL)
+        self.previous = {}
 
     def _handle(self, signum: int, frame: Any) -> None:
         self.count += 1
+        if self.signum is None:
+            self.signum = signum
         if self.count > 1:
             raise KeyboardInterrupt
-        self.stream.write("\nsmdl: preempting (Ctrl-C again to stop at once)\n")
+        if signum == signal.SIGINT:
+            self.stream.write("\nsmdl: preempting (Ctrl-C again to stop at once)\n")
+        else:
+            said = self.NAMES.get(signal.Signals(signum).name, str(signum))
+            self.stream.write(f"\nsmdl: {said} received: preempting (a second signal or Ctrl-C stops at once)\n")
         self.stream.flush()
         self.preemption.request()
 
@@ -1604,14 +1625,18 @@ def drive(
     except UsageProblem as exc:
         err.write(f"smdl: {exc}\n")
         return USAGE
+    except KeyboardInterrupt:
+        err.write("\nsmdl: interrupted before the run started\n")
+        return INTERRUPTED
     for folder in reversed(options.paths):
         if folder not in sys.path:
             sys.path.insert(0, folder)
     progress = Progress(err, table=table) if not options.quiet and is_terminal(err) else None
     result: Result | None = None
     problem: str | None = None
+    signals = CtrlC(preemption, err)
     try:
-        with CtrlC(preemption, err):
+        with signals:
             result = runner(table, board, fan_out(writer, progress), chosen, settings)
     except KeyboardInterrupt:
         result = None
@@ -1626,20 +1651,24 @@ def drive(
     if isinstance(writer, EventWriter) and writer.rewritten and not options.quiet:
         err.write(f"smdl: {writer.rewritten} event(s) held values that JSON cannot represent (NaN, a value "
                   "containing itself, an object whose repr fails, ...); they were written as text\n")
-    return _report(table, result, problem or closing, options.quiet, err)
+    return _report(table, result, problem or closing, options.quiet, err, signals.signum)
 
 
-def _report(table: Table, result: Result | None, problem: str | None, quiet: bool, err: Any) -> int:
+def _report(table: Table, result: Result | None, problem: str | None, quiet: bool, err: Any,
+            signum: int | None = None) -> int:
+    """Say how the run ended; the exit code. A run a signal preempted or stopped exits 128 + its number."""
     if problem is not None:
         err.write(f"smdl: {problem}\n")
         return RUN_ERROR
+    stopped = INTERRUPTED if signum is None else 128 + signum
     if result is None:
         if not quiet:
             err.write(f"{table.sm_id}: PREEMPTED: interrupted\n")
-        return INTERRUPTED
+        return stopped
     if not quiet:
         err.write(summary_line(table, result) + "\n")
-    return exit_code(result)
+    code = exit_code(result)
+    return stopped if code == INTERRUPTED else code
 
 
 def argument_parser(prog: str | None, description: str) -> argparse.ArgumentParser:
