@@ -113,3 +113,23 @@ def test_ctrl_c_before_the_run_starts_exits_130(tmp_path):
     assert proc.returncode == 130, proc.stderr
     assert "Aborted!" not in proc.stderr and "Traceback" not in proc.stderr
     assert "interrupted" in proc.stderr
+
+
+@pytest.mark.parametrize("kind", ["smdl run", "executor"])
+def test_a_thread_left_running_does_not_keep_the_process_alive(tmp_path, kind):
+    spec, _ = spec_for(tmp_path, "LeavesThread")
+    events = tmp_path / "e.jsonl"
+    proc = subprocess.run([*command(tmp_path, kind, spec), "--events", str(events)], capture_output=True, text=True,
+                          env=ENV, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert "FINISHED" in proc.stderr
+    assert "1 thread(s) a state started still run (`left-running`)" in proc.stderr
+    assert final(events)["result"] == "FINISHED"
+
+
+@pytest.mark.parametrize("kind", ["smdl run", "executor"])
+def test_a_thread_that_ends_soon_is_waited_for(tmp_path, kind):
+    spec, _ = spec_for(tmp_path, "LeavesThread", {"hold_s": 0.2})
+    proc = subprocess.run(command(tmp_path, kind, spec), capture_output=True, text=True, env=ENV, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert "thread(s)" not in proc.stderr

@@ -64,7 +64,7 @@ def run(spec, paths, params, userdata, assignments, events, success, context, co
 def _run(spec, paths, params, userdata, assignments, events, success, context, construct, preempt,
          ignore_userdata_keys, legacy, quiet, parent):
     from smdl.cli.common import load_valid_tree
-    from smdl.runtime.driver import RunOptions, drive
+    from smdl.runtime.driver import RunOptions, drive, exit_process
     from smdl.runtime.machine import Machine
 
     if params and (legacy or parent is not None):
@@ -93,7 +93,7 @@ def _run(spec, paths, params, userdata, assignments, events, success, context, c
         stdout=sys.stdout,
         stderr=sys.stderr,
     )
-    sys.exit(code)
+    exit_process(code, sys.stderr)
 
 
 def load_legacy_spec(path: str, quiet: bool, parent: str | None = None):

@@ -8,9 +8,12 @@ and ``same_file`` it imports from smdl are embedded with it.
 
 import argparse
 import json
+import os
 import sys
+import threading
+import time
 from collections.abc import Callable, Iterable, Sequence
-from typing import Any
+from typing import Any, NoReturn
 
 from smdl.exit_codes import FINDINGS, INTERRUPTED, OK, RUN_ERROR, USAGE
 from smdl.fileio import same_file
@@ -20,6 +23,7 @@ from smdl.runtime.terminal import CtrlC, Progress, is_terminal
 from smdl.runtime.text import describe
 
 Runner = Callable[[Table, Any, OnEvent, Sequence[str] | None, Settings], Result]
+THREAD_WAIT_S = 5.0  # how long a process waits, after its run, for threads its states left running
 
 
 class RunOptions:
@@ -278,3 +282,37 @@ def run_options(namespace: argparse.Namespace, protect: Sequence[str] = ()) -> R
         context=namespace.context, construct=namespace.construct, preempt=namespace.preempt,
         check_keys=not namespace.ignore_userdata_keys,
     )
+
+
+def leftover_threads() -> list[threading.Thread]:
+    """The threads that would keep the process alive at exit: running, not daemons, not this one."""
+    here = threading.current_thread()
+    return [thread for thread in threading.enumerate()
+            if thread.is_alive() and not thread.daemon and thread is not here and thread is not threading.main_thread()]
+
+
+def exit_process(code: int, stderr: Any = None, wait_s: float = THREAD_WAIT_S) -> NoReturn:
+    """End the process of a command-line run with ``code``, even when a state left a thread running.
+
+    Python waits at exit for every thread that is not a daemon, so a state that started one and
+    left it running would keep the process alive after its run ended. Such threads get
+    ``wait_s`` seconds to end; those still running then are named on stderr and the process
+    exits without them (``os._exit``, after flushing the standard streams), with the run's code.
+    """
+    threads = leftover_threads()
+    deadline = time.monotonic() + wait_s
+    for thread in threads:
+        thread.join(max(deadline - time.monotonic(), 0.0))
+    running = [thread for thread in threads if thread.is_alive()]
+    if not running:
+        sys.exit(code)
+    err = stderr if stderr is not None else sys.stderr
+    names = ", ".join(f"`{thread.name}`" for thread in running)
+    try:
+        err.write(f"smdl: the run has ended but {len(running)} thread(s) a state started still run ({names}); "
+                  f"waited {wait_s:g} s for them, exiting without them\n")
+        for stream in (sys.stdout, err):
+            stream.flush()
+    except (OSError, ValueError):  # a closed or broken stream: exit all the same
+        pass
+    os._exit(code)

@@ -16,6 +16,7 @@ from smdl.runtime.table import Preemption
 ELLIPSIS = "…"  # the progress line, cut to the terminal's width
 SEPARATORS = "/{ "
 MIN_ROOM = 8  # fewer columns than this for the states: the tail goes, then the line is cut
+STOPPING = ("SIGINT", "SIGTERM", "SIGHUP")  # the signals that preempt a run (Ctrl-C, kill, the terminal closed)
 
 
 class Progress:
@@ -102,8 +103,6 @@ class CtrlC:
     previous ones are put back when the run ends.
     """
 
-    NAMES = {"SIGINT": "Ctrl-C", "SIGTERM": "SIGTERM", "SIGHUP": "SIGHUP"}
-
     def __init__(self, preemption: Preemption, stream: Any) -> None:
         self.preemption = preemption
         self.stream = stream
@@ -111,13 +110,12 @@ class CtrlC:
         self.signum: int | None = None
         self.previous: dict[int, Any] = {}
 
-    def __enter__(self) -> "CtrlC":
+    def __enter__(self) -> None:
         if threading.current_thread() is threading.main_thread():
-            for name in self.NAMES:
+            for name in STOPPING:
                 number = getattr(signal, name, None)  # no SIGHUP on Windows
                 if number is not None:
                     self.previous[number] = signal.signal(number, self._handle)
-        return self
 
     def __exit__(self, *exc_info: object) -> None:
         for number, previous in self.previous.items():
@@ -133,8 +131,7 @@ class CtrlC:
         if signum == signal.SIGINT:
             self.stream.write("\nsmdl: preempting (Ctrl-C again to stop at once)\n")
         else:
-            said = self.NAMES.get(signal.Signals(signum).name, str(signum))
-            self.stream.write(f"\nsmdl: {said} received: preempting (a second signal or Ctrl-C stops at once)\n")
+            self.stream.write(f"\nsmdl: {signal.Signals(signum).name} received: preempting (a second signal or Ctrl-C stops at once)\n")
         self.stream.flush()
         self.preemption.request()
 

@@ -122,3 +122,14 @@ class StoresUnserialisable:
         userdata["tags"] = {"a"}
         userdata.pose = object()
         return "done"
+
+
+class LeavesThread:
+    """Starts a thread that is not a daemon and runs for ``hold_s`` (an hour by default), then returns."""
+
+    def __init__(self, hold_s=3600.0, **kwargs):
+        self.hold_s = hold_s
+
+    def execute(self, userdata):
+        threading.Thread(target=threading.Event().wait, args=(self.hold_s,), name="left-running").start()
+        return "done"

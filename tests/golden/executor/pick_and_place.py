@@ -23,7 +23,7 @@ import traceback
 import uuid
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from types import MethodType
-from typing import Any
+from typing import Any, NoReturn
 
 # -- smdl.exit_codes -----------------------------------------------------------------------------
 
@@ -1288,6 +1288,7 @@ def run_machine(
 ELLIPSIS = "…"  # the progress line, cut to the terminal's width
 SEPARATORS = "/{ "
 MIN_ROOM = 8  # fewer columns than this for the states: the tail goes, then the line is cut
+STOPPING = ("SIGINT", "SIGTERM", "SIGHUP")  # the signals that preempt a run (Ctrl-C, kill, the terminal closed)
 
 
 class Progress:
@@ -1374,8 +1375,6 @@ class CtrlC:
     previous ones are put back when the run ends.
     """
 
-    NAMES = {"SIGINT": "Ctrl-C", "SIGTERM": "SIGTERM", "SIGHUP": "SIGHUP"}
-
     def __init__(self, preemption: Preemption, stream: Any) -> None:
         self.preemption = preemption
         self.stream = stream
@@ -1383,13 +1382,12 @@ class CtrlC:
         self.signum: int | None = None
         self.previous: dict[int, Any] = {}
 
-    def __enter__(self) -> "CtrlC":
+    def __enter__(self) -> None:
         if threading.current_thread() is threading.main_thread():
-            for name in self.NAMES:
+            for name in STOPPING:
                 number = getattr(signal, name, None)  # no SIGHUP on Windows
                 if number is not None:
                     self.previous[number] = signal.signal(number, self._handle)
-        return self
 
     def __exit__(self, *exc_info: object) -> None:
         for number, previous in self.previous.items():
@@ -1405,8 +1403,7 @@ class CtrlC:
         if signum == signal.SIGINT:
             self.stream.write("\nsmdl: preempting (Ctrl-C again to stop at once)\n")
         else:
-            said = self.NAMES.get(signal.Signals(signum).name, str(signum))
-            self.stream.write(f"\nsmdl: {said} received: preempting (a second signal or Ctrl-C stops at once)\n")
+            self.stream.write(f"\nsmdl: {signal.Signals(signum).name} received: preempting (a second signal or Ctrl-C stops at once)\n")
         self.stream.flush()
         self.preemption.request()
 
@@ -1449,6 +1446,7 @@ def shorten(where: str, room: int) -> str:
 
 
 Runner = Callable[[Table, Any, OnEvent, Sequence[str] | None, Settings], Result]
+THREAD_WAIT_S = 5.0  # how long a process waits, after its run, for threads its states left running
 
 
 class RunOptions:
@@ -1709,6 +1707,40 @@ def run_options(namespace: argparse.Namespace, protect: Sequence[str] = ()) -> R
     )
 
 
+def leftover_threads() -> list[threading.Thread]:
+    """The threads that would keep the process alive at exit: running, not daemons, not this one."""
+    here = threading.current_thread()
+    return [thread for thread in threading.enumerate()
+            if thread.is_alive() and not thread.daemon and thread is not here and thread is not threading.main_thread()]
+
+
+def exit_process(code: int, stderr: Any = None, wait_s: float = THREAD_WAIT_S) -> NoReturn:
+    """End the process of a command-line run with ``code``, even when a state left a thread running.
+
+    Python waits at exit for every thread that is not a daemon, so a state that started one and
+    left it running would keep the process alive after its run ended. Such threads get
+    ``wait_s`` seconds to end; those still running then are named on stderr and the process
+    exits without them (``os._exit``, after flushing the standard streams), with the run's code.
+    """
+    threads = leftover_threads()
+    deadline = time.monotonic() + wait_s
+    for thread in threads:
+        thread.join(max(deadline - time.monotonic(), 0.0))
+    running = [thread for thread in threads if thread.is_alive()]
+    if not running:
+        sys.exit(code)
+    err = stderr if stderr is not None else sys.stderr
+    names = ", ".join(f"`{thread.name}`" for thread in running)
+    try:
+        err.write(f"smdl: the run has ended but {len(running)} thread(s) a state started still run ({names}); "
+                  f"waited {wait_s:g} s for them, exiting without them\n")
+        for stream in (sys.stdout, err):
+            stream.flush()
+    except (OSError, ValueError):  # a closed or broken stream: exit all the same
+        pass
+    os._exit(code)
+
+
 SMDL_VERSION = '0.1.0'
 SPEC = 'pick_and_place.toml'
 SM_ID = 'simple_pick_and_place'
@@ -1805,4 +1837,4 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    exit_process(main())
