@@ -21,7 +21,7 @@ from typing import Any
 from smdl.runtime.loading import Builder
 from smdl.runtime.nested import Ended, Level, TreeRun
 from smdl.runtime.prepare import call_quietly
-from smdl.runtime.table import ERROR, PREEMPTED
+from smdl.runtime.table import ERROR, PREEMPTED, ask_to_stop
 from smdl.runtime.text import describe, plain_outcome, safe_repr
 from smdl.runtime.tree import CONCURRENCE, MACHINE, Branch, Concurrence, path_key
 
@@ -106,7 +106,7 @@ class BranchRunner:
         elif self.inner is not None:
             self.inner.request_preempt()
         else:
-            call_quietly(self.state, "request_preempt")
+            ask_to_stop(self.state)
 
     def go(self) -> tuple[str | None, str | None, str | None]:
         """Run the branch once: ``(outcome, ERROR / PREEMPTED or None, message)``; never raises."""
@@ -141,10 +141,12 @@ class BranchRunner:
         if self.control.requested:
             if not follow:
                 return None, PREEMPTED, f"preempted in state `{path_key(self.branch.path)}`"
-            call_quietly(self.state, "request_preempt")  # as the loop does: asked to stop before it runs
+            ask_to_stop(self.state)  # as the loop does: asked to stop before it runs
         entered = time.time()
         try:
             returned = self.state.execute(run.view(name, self.state))
+        except KeyboardInterrupt:  # as in a flat machine: the run ends PREEMPTED (ConcurrentState.execute)
+            raise
         except BaseException as exc:  # noqa: BLE001 -- a branch's fault ends the run as data
             message = f"state `{path_key(self.branch.path)}` raised {describe(exc)}"
             run.fault(name, message, traceback.format_exc())
@@ -191,6 +193,7 @@ class ConcurrentState:
         self.ready = level.shared.ready
         self.runners = [BranchRunner(self, branch) for branch in self.spec.branches.values()]
         self.running: list[BranchRunner] = []
+        self.interrupted: list[str] = []  # branches a KeyboardInterrupt ended, on the last entry
 
     def get_registered_outcomes(self) -> list[str]:
         return list(dict.fromkeys(self.spec.outcomes))
@@ -211,6 +214,8 @@ class ConcurrentState:
             self.control.requested = False  # every branch that saw the request serviced it
         if failure is not None:
             run.bracket(self.name, CONCURRENCE, None, failure[0])
+            if self.interrupted:  # one rule at every depth: a KeyboardInterrupt ends the run PREEMPTED and propagates
+                raise KeyboardInterrupt(failure[1])
             raise Ended((None, failure[0], failure[1], self.name))
         if run.emit is not None:
             run.emit({
@@ -227,10 +232,14 @@ class ConcurrentState:
         condition = threading.Condition()
         ended: dict[str, tuple[str | None, str | None, str | None]] = {}
         order: list[str] = []
+        interrupted = self.interrupted = []
 
         def body(runner: BranchRunner) -> None:
             try:
                 done = runner.go()
+            except KeyboardInterrupt:  # raised in the branch's thread: the engine's thread raises it again
+                done = (None, PREEMPTED, f"interrupted in state `{path_key(runner.branch.path)}`")
+                interrupted.append(runner.branch.name)
             except BaseException as exc:  # noqa: BLE001 -- never lose a branch's end: the engine waits on it
                 done = (None, ERROR, f"branch `{path_key(runner.branch.path)}` failed: {describe(exc)}")
             with condition:
@@ -265,8 +274,8 @@ class ConcurrentState:
                     name = order[checked]
                     checked += 1
                     _, failed, message = ended[name]
-                    if failed == ERROR and failure is None:
-                        failure = (ERROR, message)
+                    if failure is None and (failed == ERROR or name in self.interrupted):
+                        failure = (failed, message)  # type: ignore[assignment]
                     elif decision is None and failure is None and self.spec.preempt == "on_decision":
                         decision = self._first_satisfied({n: ended[n] for n in order[:checked]})
                     if (failure is not None or decision is not None) and not asked:

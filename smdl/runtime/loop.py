@@ -31,6 +31,7 @@ from smdl.runtime.table import (
     Settings,
     Table,
     Userdata,
+    ask_to_stop,
     check_success,
 )
 from smdl.runtime.text import describe, plain_outcome, safe_repr
@@ -165,7 +166,7 @@ def run_steps(table: Table, run: Run, instances: dict[str, Any], build: Callable
         if control.requested:
             if not follow:
                 return _preempted(run, instances, name, None, None)
-            call_quietly(state, "request_preempt")  # SMACH: the next state is preempted before it runs
+            ask_to_stop(state)  # SMACH: the next state is preempted before it runs
         try:
             returned = state.execute(board)
         except KeyboardInterrupt:

@@ -19,8 +19,8 @@ from smdl.runtime.events import OnEvent
 from smdl.runtime.experiment import ExperimentServer
 from smdl.runtime.loading import Builder
 from smdl.runtime.loop import Ending, Run, run_steps
-from smdl.runtime.prepare import build_all, call_quietly
-from smdl.runtime.table import PREEMPTED, Preemption, Settings, Userdata
+from smdl.runtime.prepare import build_all
+from smdl.runtime.table import PREEMPTED, Preemption, Settings, Userdata, ask_to_stop
 from smdl.runtime.tree import CONCURRENCE, MACHINE, Node, Path, path_key
 
 TAGGED = frozenset({"transition", "error", "warning", "feedback", "state_entered", "state_exited",
@@ -163,7 +163,7 @@ class Level:
 
     def preempt(self) -> None:
         """Pass a preemption request to the state running now, at whatever depth."""
-        call_quietly(self.running(), "request_preempt")
+        ask_to_stop(self.running())
 
 
 class NestedMachine:

@@ -4,6 +4,7 @@ Standard library only and no smdl imports except other embedded runtime modules:
 ``smdl generate executor`` embeds this module (see ``smdl/codegen/embed.py``).
 """
 
+import threading
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from types import MethodType
 from typing import Any
@@ -195,6 +196,35 @@ class Table:
         return Table(self.sm_id, self.initial, self.outcomes, self.transitions, plan, self.success)
 
 
+PREEMPT_WAIT_S = 1.0  # how long a request waits for a state's request_preempt() to return
+
+
+def ask_to_stop(state: Any, wait_s: float = PREEMPT_WAIT_S) -> None:
+    """``state.request_preempt()``, if it has one, waited for at most ``wait_s`` seconds.
+
+    It runs in a helper thread (a daemon), so a ``request_preempt()`` that blocks cannot hold
+    up the run, the concurrence that asks it or the signal handler that asked for preemption;
+    one that raises is ignored (the run is preempted all the same). A quick one has returned
+    when this returns.
+    """
+    try:
+        call = getattr(state, "request_preempt", None)
+    except Exception:  # noqa: BLE001 -- a hostile __getattr__: nothing to ask
+        return
+    if not callable(call):
+        return
+    helper = threading.Thread(target=_quietly, args=(call,), name="smdl request_preempt", daemon=True)
+    helper.start()
+    helper.join(wait_s)
+
+
+def _quietly(call: Callable[[], Any]) -> None:
+    try:
+        call()
+    except Exception:  # noqa: BLE001, S110 -- a state's preemption hook cannot stop the run's own
+        pass
+
+
 class Preemption:
     """Thread-safe preemption requests for the runs of one machine.
 
@@ -216,12 +246,7 @@ class Preemption:
             return
         trace, instances = running
         if trace:
-            try:
-                ask = getattr(instances.get(trace[-1]), "request_preempt", None)
-                if callable(ask):
-                    ask()
-            except Exception:  # noqa: BLE001, S110 -- the flag is set: the run still ends PREEMPTED
-                pass
+            ask_to_stop(instances.get(trace[-1]))  # the flag is set: the run ends PREEMPTED whatever it does
 
 
 class Settings:

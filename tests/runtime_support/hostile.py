@@ -125,3 +125,25 @@ class SurrogateName(_Done):
         userdata["name"] = b"caf\xe9.txt".decode("utf-8", "surrogateescape")
         userdata[b"k\xff".decode("utf-8", "surrogateescape")] = 1
         return "done"
+
+
+class BlocksWhenPreempted(_Done):
+    """Returns after a short while; its ``request_preempt()`` never returns."""
+
+    def execute(self, userdata):
+        import threading
+
+        threading.Event().wait(0.3)
+        return "done"
+
+    def request_preempt(self):
+        import threading
+
+        threading.Event().wait()
+
+
+class Interrupts(_Done):
+    """Raises KeyboardInterrupt from its ``execute``."""
+
+    def execute(self, userdata):
+        raise KeyboardInterrupt
