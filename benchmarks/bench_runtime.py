@@ -11,6 +11,15 @@ every figure is printed as a ratio to the floor measured in the same run. The
 variants run in interleaved rounds (each round runs each once), best of the rounds.
 Targets: executor >= 0.5x the floor, runtime >= 0.3x, events on <= 2x events off.
 
+The events file (what ``smdl run --events FILE`` writes: ``EventWriter`` over an unbuffered
+file) is measured too, per event: the time a run with it takes beyond the same run with
+events off, divided by the events written, against the floor of writing the same events
+(collected from one run beforehand) with one prebuilt ``json.JSONEncoder`` and one
+``os.write`` per line, the least a writer that loses nothing in a crash can do. Target:
+<= 1.5x. Every variant runs with the collector in the same state (enabled, collected just
+before), and the floor's events stay alive through every round, so both sides carry the
+same heap.
+
 The peers a user would otherwise pick (python-statemachine, transitions, sismic) are
 installed by ``--setup`` into ``benchmarks/out/peers`` (git-ignored) with this
 interpreter's pip, never into the project's dependencies; a peer that cannot be
@@ -20,6 +29,9 @@ imported is skipped with a message.
 from __future__ import annotations
 
 import argparse
+import gc
+import json
+import os
 import subprocess
 import sys
 import time
@@ -118,6 +130,70 @@ def executor_variant(module, on_event):
         assert module.run(on_event=on_event, states={"A": counter, "B": counter}) == "DONE"
 
     return once
+
+
+def events_file_variant(spec, path):
+    """A run writing its events to ``path`` as ``smdl run --events FILE`` does."""
+    from smdl.runtime import EventWriter, Machine
+
+    def once(n: int) -> None:
+        counter = Countdown(n)
+        with open(path, "wb", buffering=0) as handle:
+            result = Machine(spec, states={"A": counter, "B": counter}).run(on_event=EventWriter(handle))
+        assert result.outcome == "DONE"
+
+    return once
+
+
+def events_floor_variant(events, path):
+    """The floor: the same events written with one prebuilt encoder and one ``os.write`` per line."""
+    encode = json.JSONEncoder(ensure_ascii=False, allow_nan=False).encode
+
+    def once(n: int) -> None:
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+        try:
+            for event in events:
+                os.write(fd, (encode(event) + "\n").encode("utf-8"))
+        finally:
+            os.close(fd)
+
+    return once
+
+
+def collected_events(spec, n: int) -> list:
+    from smdl.runtime import Machine
+
+    counter = Countdown(n)
+    events: list = []
+    Machine(spec, states={"A": counter, "B": counter}).run(on_event=events.append)
+    return events
+
+
+def events_file_costs(spec, n: int, repeats: int) -> None:
+    """Per event: the events file beyond events off, against the floor of writing the same lines."""
+    OUT.mkdir(exist_ok=True)
+    events = collected_events(spec, n)  # alive through every round: the same heap on every side
+    variants = [
+        ("runtime, events off", runtime_variant(spec, None)),
+        ("runtime, --events FILE", events_file_variant(spec, OUT / "bench_events.jsonl")),
+        ("floor: encoder + os.write per line", events_floor_variant(events, OUT / "bench_floor.jsonl")),
+    ]
+    best = [float("inf")] * len(variants)
+    for _ in range(repeats):
+        for index, (_, once) in enumerate(variants):
+            gc.collect()
+            began = time.perf_counter()
+            once(n)
+            best[index] = min(best[index], time.perf_counter() - began)
+    off, on, floor = best
+    per_event = (on - off) / len(events)
+    floor_per_event = floor / len(events)
+    print(f"events file, {len(events):,} events, best of {repeats}:")
+    print(f"  run with events off        {off:8.3f} s")
+    print(f"  run with --events FILE     {on:8.3f} s  ({on / off:.2f}x events off)")
+    print(f"  floor, the same lines      {floor:8.3f} s")
+    print(f"  per event: {per_event * 1e6:.2f} us, floor {floor_per_event * 1e6:.2f} us: "
+          f"{per_event / floor_per_event:.2f}x the floor (target <= 1.5)")
 
 
 def load_executor(spec):
@@ -228,6 +304,8 @@ def main(argv=None) -> int:
     parser.add_argument("--transitions", type=int, default=1_000_000)
     parser.add_argument("--peer-transitions", type=int, default=100_000)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--events-transitions", type=int, default=200_000,
+                        help="transitions of the events-file runs (0: skip them)")
     parser.add_argument("--setup", action="store_true", help="install the peer libraries into benchmarks/out/peers")
     options = parser.parse_args(argv)
     if options.setup:
@@ -266,6 +344,9 @@ def main(argv=None) -> int:
         print(f"{kind}: events on cost {off / on:.2f}x events off (target <= 2)")
     print(f"executor: {rate['executor, events off'] / floor:.3f}x floor (target >= 0.5)")
     print(f"runtime:  {rate['runtime, events off'] / floor:.3f}x floor (target >= 0.3)")
+    if options.events_transitions:
+        print()
+        events_file_costs(spec, options.events_transitions, options.repeats)
     return 0
 
 
