@@ -3,8 +3,10 @@
 ``smdl validate [--specs-only] FILE...`` with no other options is what pre-commit and
 CI run most, on every commit: that form goes straight to :func:`smdl.lint.execute`,
 skipping the import of click (which alone costs three times Python's own start-up).
-Every other command line, including ``--help`` and every other option, is parsed by
-click. Ctrl-C before a command has its own handling ends with one line, exit 130.
+It builds its options with the click command's own :func:`smdl.lint.options_for`
+(``[tool.smdl] source`` included), so it is the same code with fewer imports; a bad
+source root goes on to click, which says so as for any other form. Every other
+command line, including ``--help`` and every other option, is parsed by click. Ctrl-C before a command has its own handling ends with one line, exit 130.
 """
 
 from __future__ import annotations
@@ -17,11 +19,11 @@ _FAST_FLAGS = ("--specs-only",)
 def main(argv=None):
     args = sys.argv[1:] if argv is None else list(argv)
     try:
-        if _plain_validate(args):
-            from smdl.lint import Options, execute
+        options = _fast_options(args)
+        if options is not None:
+            from smdl.lint import execute
 
-            paths = [a for a in args[1:] if a not in _FAST_FLAGS]
-            sys.exit(execute(Options(paths=paths, specs_only="--specs-only" in args[1:])))
+            sys.exit(execute(options))
         from smdl.cli import cli
 
         cli.main(args=args, prog_name="smdl")
@@ -30,6 +32,20 @@ def main(argv=None):
 
         sys.stderr.write("smdl: interrupted\n")
         sys.exit(INTERRUPTED)
+
+
+def _fast_options(args):
+    """The options of a plain ``smdl validate [--specs-only] FILE...``; None for click to parse."""
+    if not _plain_validate(args):
+        return None
+    from smdl.lint import options_for
+    from smdl.source.config import ConfigError
+
+    paths = [a for a in args[1:] if a not in _FAST_FLAGS]
+    try:
+        return options_for(paths, specs_only="--specs-only" in args[1:])
+    except ConfigError:
+        return None  # click reports it, as for every other command line
 
 
 def _plain_validate(args) -> bool:

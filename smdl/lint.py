@@ -51,6 +51,17 @@ class Options:
         self.parent = parent  # a parent spec every file is merged over (smdl.resolve)
 
 
+def options_for(paths, sources=(), **settings) -> Options:
+    """The :class:`Options` of a command line: ``--source`` roots, else ``[tool.smdl] source``.
+
+    The click command and the start-up fast path (:mod:`smdl.entry`) both build their
+    options here; a bad root raises :class:`smdl.source.config.ConfigError`.
+    """
+    from smdl.source.config import source_roots
+
+    return Options(paths=paths, source_roots=source_roots(sources, paths), **settings)
+
+
 def execute(options: Options, stdin=None, stdout=None, stderr=None) -> int:
     """Validate every path of ``options``, print the report, return the exit code."""
     stdout = stdout or sys.stdout

@@ -46,20 +46,23 @@ def validate(paths, format_, select, ignore, strict, exit_zero, specs_only, colo
     Exit codes: 0 no errors, 1 errors (or warnings with --strict), 2 usage, IO or
     internal error, 130 interrupted.
     """
-    from smdl.lint import Options, execute
-    from smdl.source.config import source_roots
+    from smdl.lint import execute, options_for
+    from smdl.source.config import ConfigError
 
-    options = Options(
-        paths=paths,
-        format=format_,
-        select=_codes(select),
-        ignore=_codes(ignore),
-        strict=strict,
-        exit_zero=exit_zero,
-        color=color,
-        stdin_filename=stdin_filename,
-        specs_only=specs_only,
-        source_roots=source_roots(sources, paths),
-        parent=parent,
-    )
+    try:
+        options = options_for(
+            paths,
+            sources,
+            format=format_,
+            select=_codes(select),
+            ignore=_codes(ignore),
+            strict=strict,
+            exit_zero=exit_zero,
+            color=color,
+            stdin_filename=stdin_filename,
+            specs_only=specs_only,
+            parent=parent,
+        )
+    except ConfigError as exc:
+        raise click.UsageError(str(exc)) from None
     sys.exit(execute(options))

@@ -9,11 +9,18 @@ from __future__ import annotations
 
 import os
 
-import click
+
+class ConfigError(Exception):
+    """A bad ``--source`` or ``[tool.smdl] source``: a usage error (exit 2), said by the caller."""
 
 
 def source_roots(options, paths) -> list:
-    """The roots to use (possibly none); bad ones are a usage error (exit 2)."""
+    """The roots to use (possibly none); bad ones raise :class:`ConfigError` (a usage error, exit 2).
+
+    Both ways into ``smdl validate`` (the click command and the start-up fast path of
+    :mod:`smdl.entry`) take their roots from here, so a plain ``smdl validate FILE`` and
+    ``--specs-only`` honour ``[tool.smdl] source`` as every other form does.
+    """
     if options:
         return [_directory(root, "--source") for root in options]
     found = find_config(_start(paths))
@@ -46,7 +53,7 @@ def _tool_table(path: str):
         with open(path, "rb") as handle:
             data = tomli.load(handle)
     except (OSError, tomli.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise click.UsageError(f"cannot read {_shown(path)}: {exc}") from None
+        raise ConfigError(f"cannot read {_shown(path)}: {exc}") from None
     tool = data.get("tool")
     table = tool.get("smdl") if isinstance(tool, dict) else None
     return table if isinstance(table, dict) else None
@@ -57,7 +64,7 @@ def _entries(table: dict, path: str) -> list:
     if isinstance(value, str):
         value = [value]
     if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
-        raise click.UsageError(f"`[tool.smdl] source` in {_shown(path)} must be a folder or an array of folders")
+        raise ConfigError(f"`[tool.smdl] source` in {_shown(path)} must be a folder or an array of folders")
     return value
 
 
@@ -70,7 +77,7 @@ def _start(paths) -> str:
 
 def _directory(path: str, origin: str) -> str:
     if not os.path.isdir(path):
-        raise click.UsageError(f"source folder `{path}` (from {origin}) is not a directory")
+        raise ConfigError(f"source folder `{path}` (from {origin}) is not a directory")
     return path
 
 
