@@ -12,9 +12,8 @@ import os
 import sys
 
 from smdl import exit_codes
-from smdl.detect import SPEC_KEYS, mentions_spec_key
+from smdl.detect import SPEC_KEYS
 from smdl.discover import STDIN, discover
-from smdl.pipeline import FileResult, validate_text
 
 
 class UsageError(Exception):
@@ -123,78 +122,49 @@ def exit_code(results, options: Options, internal=()) -> int:
 
 
 def collect(options: Options, stdin=None):
-    """Validate every spec the paths name: ``(results, skipped paths, internal error messages)``."""
+    """Validate every spec the paths name: ``(results, skipped paths, internal error messages)``.
+
+    Each spec goes through one :class:`smdl.validate.Session` (the service every command
+    uses), so each file a composed spec references is read and reported once per run.
+    """
     from smdl.report import display_path
+    from smdl.validate import Session, Source
 
     results: list = []
     skipped: list = []
     internal: list = []
-    project = None
-    if options.source_roots:
-        from smdl.source import Project
-
-        project = Project(options.source_roots)  # one per run: each module is parsed once
-    from smdl.compose import Session
-
-    session = Session()  # composed specs: each file read and reported once per run
+    session = Session(options.source_roots)
     for found in discover(options.paths, skipped):
         try:
             if found.path != STDIN and session.has_reported(found.path):
                 continue  # already validated as a file another spec references
             if found.path == STDIN:
-                result = _validate_stdin(options, stdin)
+                checked = _validate_stdin(options, stdin, session)
             else:
-                result = validate_file(found.path, found.explicit and not options.specs_only, options.parent, session)
-            if project is not None and result is not None:
-                from smdl.checks.code import add_findings
-
-                add_findings(result, project, session)
+                must_check = found.explicit and not options.specs_only
+                checked = session.validate(Source(found.path), options.parent, only_specs=not must_check)
         except Exception as exc:  # a bug in smdl: report it, go on with the next file
             where = display_path(found.path)
             internal.append(f"smdl: internal error while checking {where}: {exc.__class__.__name__}: {exc} (please report it)")
             continue
-        if result is None:
+        if checked is None:
             skipped.append(found.path)
         else:
-            results.append(result)
-            results.extend(result.others)  # the files a composed spec references, each once per run
-            if found.path != STDIN:
-                session.mark_reported(found.path, result.text)
+            results.extend(checked.results)  # the files a composed spec references, each once per run
     return results, skipped, internal
 
 
-def validate_file(path: str, must_check: bool, parent=None, session=None):
-    """Validate a file; ``None`` when it need not be a spec (found in a walk, or ``--specs-only``) and is not one.
-
-    The dialect is chosen by the file's name (TOML unless a dialect claims it); with
-    ``parent`` the file is resolved over that parent first (``--parent``).
-    """
-    from smdl.read import decode, read_bytes
-
-    if parent is not None:
-        from smdl.resolve import validate_file as validate_over_parent
-
-        return validate_over_parent(path, parent)
-    data, diagnostics, io_error = read_bytes(path)
-    if data is None:
-        return FileResult(path, diagnostics, io_error=io_error)
-    source, diagnostics = decode(path, data)
-    if source is None:
-        if must_check or mentions_spec_key(data.decode("utf-8", errors="replace")):
-            return FileResult(path, diagnostics)
-        return None
-    return validate_text(source.text, path, only_specs=not must_check, session=session)
-
-
-def _validate_stdin(options: Options, stdin):
+def _validate_stdin(options: Options, stdin, session):
+    from smdl.pipeline import FileResult
     from smdl.read import read_stdin
+    from smdl.validate import Checked, Source
 
     name = options.stdin_filename or "<stdin>"
     stream = stdin if stdin is not None else sys.stdin.buffer
     source, diagnostics, io_error = read_stdin(name, stream)
     if source is None:
-        return FileResult(name, diagnostics, io_error=io_error)
-    return validate_text(source.text, name)
+        return Checked(FileResult(name, diagnostics, io_error=io_error), [], [])
+    return session.validate(Source(name, source.text))
 
 
 def is_gate(code: str) -> bool:

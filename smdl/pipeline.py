@@ -15,10 +15,11 @@ from smdl.dialects import choose
 class FileResult:
     """What validation found in one file."""
 
-    __slots__ = ("path", "diagnostics", "spec", "io_error", "text", "dialect", "document", "others")
+    __slots__ = ("path", "diagnostics", "spec", "io_error", "text", "dialect", "document", "others", "parent_text")
 
     def __init__(self, path, diagnostics, spec=None, io_error=False, text="", dialect=None, document=None):
         self.others: list = []  # results of the files a composed spec references (smdl.compose)
+        self.parent_text = ""  # the text of the `--parent` spec this file was merged over (smdl.resolve)
         self.path = path
         self.diagnostics = diagnostics
         self.spec = spec
@@ -49,6 +50,25 @@ def validate_path(path: str, dialect=None) -> FileResult:
     return validate_text(source.text, path, dialect)
 
 
+def validate_file(path: str, only_specs: bool = False, session=None):
+    """Read and validate the file at ``path``; with ``only_specs`` None when it is not a spec.
+
+    The bytes are read once; a file that cannot be decoded is still a result when it must
+    be checked or when its text names a top-level key of the language (a broken spec).
+    """
+    from smdl.detect import mentions_spec_key
+
+    data, diagnostics, io_error = read.read_bytes(path)
+    if data is None:
+        return FileResult(path, diagnostics, io_error=io_error)
+    source, diagnostics = read.decode(path, data)
+    if source is None:
+        if not only_specs or mentions_spec_key(data.decode("utf-8", errors="replace")):
+            return FileResult(path, diagnostics)
+        return None
+    return validate_text(source.text, path, only_specs=only_specs, session=session)
+
+
 def validate_text(text: str, path: str = "<string>", dialect=None, only_specs: bool = False, session=None):
     """Validate spec text; the result's diagnostics are located and sorted.
 
@@ -56,7 +76,8 @@ def validate_text(text: str, path: str = "<string>", dialect=None, only_specs: b
     With ``only_specs`` (files found in a directory, ``--specs-only``) the result is ``None``
     for a file that is not a spec: a document without any top-level key of the language, or
     rejected text in which no line starts with one (so a broken spec still fails).
-    ``session`` shares the files a composed spec references across the files of one run.
+    ``session`` (a :class:`smdl.validate.Session` or a composition session) shares the files
+    a composed spec references across the files of one run.
     """
     from smdl.detect import mentions_spec_key
 
@@ -66,7 +87,7 @@ def validate_text(text: str, path: str = "<string>", dialect=None, only_specs: b
         if only_specs and not (dialect.is_spec(document) if document is not None else mentions_spec_key(text)):
             return None
         spec = None
-        if document is not None and not diagnostics and dialect.name == "toml" and _composed(document):
+        if document is not None and not diagnostics and dialect.composes and _composed(document):
             return composed(path, text, session)
         if document is not None:
             spec, diagnostics = analyse(document, dialect, diagnostics)
@@ -82,9 +103,11 @@ def _composed(document) -> bool:
 
 def composed(path: str, text: str, session=None) -> FileResult:
     """Validate a spec that uses composition: its result, ``others`` the referenced files' results."""
-    from smdl.compose import Session
+    session = getattr(session, "compose", session)
+    if session is None:
+        from smdl.compose import Session
 
-    session = session or Session()
+        session = Session()
     root, others = session.validate(path, text)
     if root is None:  # reported earlier in this session: nothing new to say about it
         root = FileResult(path, [], text=text)
@@ -119,8 +142,11 @@ def analyse(document, dialect=None, earlier=()):
     """
     from smdl import checks
 
-    words = choose("", dialect).words()
+    dialect = choose("", dialect)
+    words = dialect.words()
     diagnostics = list(earlier) + schema.check(document, words)
+    if not dialect.composes:
+        diagnostics.extend(schema.composition_keys(document, words))
     spec = model.build(document, diagnostics)
     diagnostics.extend(checks.run(spec))
     return spec, diagnostics
@@ -145,16 +171,17 @@ def locate(diagnostics, text: str, dialect=None, document=None) -> list:
     if document is not None:
         if locator is None:
             locator = choose("", dialect).locator(text, document)
-        located = [d for d in located if not _suppressed(d, locator)]
+        located = [d for d in located if not suppressed(d, locator)]
     located.sort()
     return located
 
 
-def _suppressed(diagnostic, locator) -> bool:
+def suppressed(diagnostic, locator) -> bool:
     """Whether an inline comment silences ``diagnostic``; never a gate finding (SM001-SM099).
 
     Gate findings made later checks skip: silencing one would show a file that was never
-    checked as clean (as ruff's ``noqa`` cannot hide a syntax error).
+    checked as clean (as ruff's ``noqa`` cannot hide a syntax error). The one suppression
+    rule: every path to a result (a spec alone, over a ``--parent``, composed) applies it.
     """
     if diagnostic.code.startswith("SM0"):
         return False

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from smdl import inherit, read
 from smdl.diagnostics import KEY
-from smdl.pipeline import FileResult
+from smdl.pipeline import FileResult, suppressed
 
 
 def dialect_for(path: str):
@@ -57,7 +57,7 @@ def validate_file(path: str, parent: str | None = None, text: str | None = None)
     child, ended = load_source(path, text)
     if ended is not None:
         return ended
-    if parent is None and child.dialect.name == "toml" and not child.diagnostics:
+    if parent is None and child.dialect.composes and not child.diagnostics:
         from smdl.compose import uses_composition
 
         if uses_composition(child.document):
@@ -75,7 +75,9 @@ def validate_file(path: str, parent: str | None = None, text: str | None = None)
         return _parent_failed(child, parent, None)
     mode = inherit.FIRST if child.dialect.name == "yaml" or base.dialect.name == "yaml" else inherit.MARKS
     resolution = inherit.merge(base_resolution.document, child.document, mode)
-    return _analyse(child, resolution, child.diagnostics, base)
+    result = _analyse(child, resolution, child.diagnostics, base)
+    result.parent_text = base.text
+    return result
 
 
 def _has_errors(base, resolution) -> bool:
@@ -132,11 +134,6 @@ def _written_by_child(key, resolution) -> bool:
 def locate(diagnostics, locator) -> list:
     """Positions from ``locator`` for the diagnostics without one; suppressed ones dropped; sorted."""
     located = [d if d.located else d.at(locator.span(d.key, d.anchor)) for d in diagnostics]
-    located = [d for d in located if not _suppressed(d, locator)]
+    located = [d for d in located if not suppressed(d, locator)]
     located.sort()
     return located
-
-
-def _suppressed(diagnostic, locator) -> bool:
-    codes = locator.suppressions(diagnostic.line)
-    return "*" in codes or diagnostic.code in codes

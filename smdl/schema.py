@@ -165,6 +165,34 @@ def check(document, words=None) -> list:
     return explain(document, words)
 
 
+# Keys of composition (nested machines, concurrences, machine inheritance): only a dialect
+# whose `composes` is true may use them (the composition session reads TOML files only).
+COMPOSITION_TOP = ("extends", "machines", "parameters")
+COMPOSITION_STATE = ("machine", "concurrence")
+
+
+def composition_keys(document, words) -> list:
+    """SM005 for each composition key of ``document``, read in a dialect that does not compose.
+
+    Without it such a spec passed validation and then `run`, `generate` and `export`
+    had no machine to use.
+    """
+    if not isinstance(document, dict):
+        return []
+    found: list = [((key,), "at the top level") for key in COMPOSITION_TOP if key in document]
+    states = document.get("state_descriptions")
+    if isinstance(states, dict):
+        for state, body in states.items():
+            if isinstance(body, dict):
+                where = f"in {words.table} `{words.format_key(('state_descriptions', state))}`"
+                found.extend((("state_descriptions", state, key), where) for key in COMPOSITION_STATE if key in body)
+    return [
+        UNKNOWN_KEY(f"Unknown key {name(path[-1])} {where}: {words.language} specs do not compose: nested "
+                    "machines, concurrences, `extends`, `machines` and `parameters` need a TOML spec (`smdl convert` writes one)", path)
+        for path, where in found
+    ]
+
+
 def explain(document, words=None) -> list:
     """Every schema problem of ``document``, as diagnostics (the slow, complete path)."""
     import jsonschema  # type: ignore[import-untyped]

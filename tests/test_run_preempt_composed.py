@@ -22,7 +22,7 @@ from pathlib import Path
 import pytest
 from runtime_support.trees import leaf_fallbacks
 
-from smdl.cli.common import validate_spec
+from smdl.cli.common import check
 from smdl.runtime import FAILED, FINISHED, PREEMPTED, Machine
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -63,7 +63,7 @@ class Fake:
 
 
 def spec_of(name):
-    result = validate_spec(str(COMPOSITION / name))
+    result = check(str(COMPOSITION / name)).result
     assert not result.errors, result.diagnostics
     return result.spec
 

@@ -13,7 +13,7 @@ from runtime_support.executors import build_executor
 from runtime_support.trees import tree_states
 
 import smdl.runtime.terminal as terminal
-from smdl.cli.common import load_valid_spec
+from smdl.cli.common import load_valid
 from smdl.runtime import Machine
 from smdl.runtime.progress import ActiveStates
 from smdl.runtime.terminal import Progress, fit, shorten
@@ -38,7 +38,7 @@ def clock(monkeypatch):
 
 
 def spec_of(name):
-    return load_valid_spec(str(COMPOSITION / name), None, composite=True)
+    return load_valid(str(COMPOSITION / name), None, composite=True).spec
 
 
 def lines(screen) -> list[str]:

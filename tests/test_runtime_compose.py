@@ -12,7 +12,7 @@ import pytest
 from click.testing import CliRunner
 
 from smdl.cli import cli
-from smdl.cli.common import validate_spec
+from smdl.cli.common import check
 from smdl.runtime import ERROR, FINISHED, PREEMPTED, Machine
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -36,7 +36,7 @@ class Scripted:
 
 
 def spec_of(path):
-    result = validate_spec(str(path))
+    result = check(str(path)).result
     assert not result.errors, result.diagnostics
     return result.spec
 

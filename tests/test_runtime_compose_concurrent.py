@@ -14,7 +14,7 @@ from pathlib import Path
 import jsonschema
 import pytest
 
-from smdl.cli.common import validate_spec
+from smdl.cli.common import check
 from smdl.pipeline import validate_text
 from smdl.runtime import ERROR, FINISHED, PREEMPTED, Machine
 
@@ -76,7 +76,7 @@ def valid(events):
 
 
 def example(**states):
-    spec = validate_spec(str(EXAMPLE)).spec
+    spec = check(str(EXAMPLE)).result.spec
     base = {"PICK": Returns("PICKED"), "SEARCH_AT_GOAL": Returns("FAILED")}
     base.update({key.replace("__", "/"): value for key, value in states.items()})
     return Machine(spec, states=base)

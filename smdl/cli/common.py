@@ -9,15 +9,11 @@ import click
 from smdl import exit_codes
 
 
-def validate_spec(path: str, parent: str | None = None):
-    """Validate ``path`` (over ``parent``, see :mod:`smdl.resolve`); the :class:`smdl.pipeline.FileResult`."""
-    if parent is not None:
-        from smdl.resolve import validate_file
+def check(path: str, parent: str | None = None):
+    """Validate ``path`` (over ``parent``) with the service: a :class:`smdl.validate.Checked`."""
+    from smdl.validate import Session, Source
 
-        return validate_file(path, parent)
-    from smdl.pipeline import validate_path
-
-    return validate_path(path)
+    return Session().validate(Source(path), parent)
 
 
 def print_diagnostics(result, stream=None) -> None:
@@ -32,41 +28,24 @@ def print_diagnostics(result, stream=None) -> None:
     stream.write(formatter("text")(results, Summary(results, []), color))
 
 
-def tree_errors(result) -> int:
-    """Errors in the spec and in every file it references: `validate` fails on any of them."""
-    return result.errors + sum(other.errors for other in result.others)
-
-
-def load_valid_spec(path: str, parent: str | None = None, composite: bool = False):
-    """The :class:`smdl.model.MachineSpec` of ``path``, or print its errors and exit 2.
+def load_valid(path: str, parent: str | None = None, composite: bool = False):
+    """The :class:`smdl.validate.Checked` of ``path`` when it is usable, or print its errors and exit 2.
 
     Warnings are printed but do not stop the command. ``composite``: the command runs
-    nested machines and concurrences (else they are refused with one line).
+    nested machines and concurrences (else they are refused with one line). The answer's
+    ``spec`` is the bound tree and its ``inputs`` every file it was read from: an output
+    option must never write over any of them.
     """
-    return valid_spec(validate_spec(path, parent), path, composite)
+    return usable(check(path, parent), path, composite)
 
 
-def load_valid_tree(path: str, parent: str | None = None):
-    """The bound tree of ``path`` (as :func:`load_valid_spec` with ``composite``) and every file it was read from.
-
-    The files are the spec, its ``--parent`` and each file its machines reference or extend:
-    an output option must never write over any of them.
-    """
-    result = validate_spec(path, parent)
-    return valid_spec(result, path, composite=True), input_files(result, path, parent)
-
-
-def input_files(result, path: str, parent: str | None = None) -> list[str]:
-    """``path``, then ``parent``, then the files ``result``'s composed spec references."""
-    return [path, *([parent] if parent else []), *(other.path for other in result.others)]
-
-
-def valid_spec(result, path: str, composite: bool = False):
-    """The spec of a validation ``result`` of ``path``, as :func:`load_valid_spec` says."""
+def usable(checked, path: str, composite: bool = False):
+    """``checked`` when its machine may be used, as :func:`load_valid` says; else exit 2."""
+    result = checked.result
     if result.spec is None and not result.errors:
         click.echo(f"smdl: {path} is a library of machines (only `[machines]`): it has no root machine to use", err=True)
         sys.exit(exit_codes.USAGE)
-    if tree_errors(result) or result.spec is None:
+    if not checked.usable:
         print_diagnostics(result)
         click.echo(f"smdl: {path} has errors; fix them first (`smdl validate {path}`)", err=True)
         sys.exit(exit_codes.USAGE)
@@ -74,7 +53,7 @@ def valid_spec(result, path: str, composite: bool = False):
         print_diagnostics(result)
     if not composite:
         refuse_composite(result.spec)
-    return result.spec
+    return checked
 
 
 def refuse_composite(spec) -> None:

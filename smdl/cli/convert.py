@@ -36,5 +36,5 @@ def convert(spec, output, parent, check):
     from smdl.cli.output import deliver, refuse_input
 
     if not check:
-        refuse_input("convert", output, [spec, parent])
+        refuse_input("convert", output, [spec, parent], parent)
     deliver("convert", text, output, check, "convert it again")

@@ -31,19 +31,19 @@ def scxml(spec, output, parent, check):
     import sys
 
     from smdl import exit_codes
-    from smdl.cli.common import load_valid_tree
+    from smdl.cli.common import load_valid
     from smdl.cli.output import deliver, refuse_input
     from smdl.export.scxml import to_scxml
 
     if not check:
-        refuse_input("export", output, [spec, parent])
+        refuse_input("export", output, [spec, parent], parent)
     from smdl.export.scxml_tree import ExportError
 
-    machine, files = load_valid_tree(spec, parent)
+    checked = load_valid(spec, parent, composite=True)
     if not check:
-        refuse_input("export", output, [spec, parent], files)
+        refuse_input("export", output, checked.inputs, parent)
     try:
-        text = to_scxml(machine, os.path.basename(spec))
+        text = to_scxml(checked.spec, os.path.basename(spec))
     except ExportError as error:
         click.echo(f"smdl: {error}", err=True)
         sys.exit(exit_codes.USAGE)

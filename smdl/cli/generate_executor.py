@@ -28,17 +28,17 @@ def executor(spec, output, check, parent):
     (`--param NAME=VALUE` too, when the root machine declares `[parameters]`).
     A spec with errors is not compiled: its diagnostics are printed (exit 2).
     """
-    from smdl.cli.common import load_valid_tree
+    from smdl.cli.common import load_valid
     from smdl.cli.output import deliver, refuse_input
     from smdl.codegen.executor import generate_executor
 
     if not check:
-        refuse_input("generate executor", output, [spec, parent])
-    machine, files = load_valid_tree(spec, parent)
+        refuse_input("generate executor", output, [spec, parent], parent)
+    checked = load_valid(spec, parent, composite=True)
     if not check:
-        refuse_input("generate executor", output, [spec, parent], files)
+        refuse_input("generate executor", output, checked.inputs, parent)
     try:
-        text = generate_executor(machine, spec)
+        text = generate_executor(checked.spec, spec)
     except ValueError as exc:  # the embedded runtime or the parameter placeholders failed their checks
         click.echo(f"smdl generate executor: internal error: {exc}", err=True)
         sys.exit(exit_codes.USAGE)

@@ -41,10 +41,11 @@ def tests(spec, output, target, force, check, parent):
 
 
 def execute(options: Options) -> int:
-    from smdl.cli.common import load_valid_spec
+    from smdl.cli.common import load_valid
     from smdl.testgen import files
 
-    spec = load_valid_spec(options.spec, options.parent, composite=True)
+    checked = load_valid(options.spec, options.parent, composite=True)
+    spec = checked.spec
     if spec.initial_state is None:
         click.echo(f"smdl: {options.spec} has no initial state; nothing to test", err=True)
         return USAGE
@@ -53,9 +54,9 @@ def execute(options: Options) -> int:
         return USAGE
     planned = files.plan(spec, options.spec, options.output, options.target)
     if options.check:
-        return _check(files.check(planned, inputs=[options.spec]))
+        return _check(files.check(planned, inputs=checked.inputs))
     try:
-        actions = files.write(planned, force=options.force, inputs=[options.spec])
+        actions = files.write(planned, force=options.force, inputs=checked.inputs)
     except OSError as error:
         click.echo(f"smdl: cannot write to {options.output}: {error.strerror or error}", err=True)
         return USAGE

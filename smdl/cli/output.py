@@ -12,19 +12,18 @@ import click
 from smdl import exit_codes
 
 
-def refuse_input(command: str, output: str, inputs, referenced=()) -> None:
-    """Exit 2 when ``output`` is one of ``inputs`` (the spec first, then its parent) or of the
-    files the composed spec ``referenced``: writing would destroy it."""
-    from smdl.fileio import same_file
+def refuse_input(command: str, output: str, inputs, parent: str | None = None) -> None:
+    """Exit 2 when ``output`` is one of ``inputs`` (the spec first, then its parent, then the
+    files a composed spec references: :attr:`smdl.validate.Checked.inputs`): writing would
+    destroy it. Before the spec is validated, ``inputs`` is the spec and its parent."""
+    from smdl.validate import clash as input_clash
 
-    if output == "-":
-        return
     inputs = [path for path in inputs if path]
-    clash = same_file(output, [*inputs, *referenced])
+    clash = input_clash(output, inputs)
     if clash is not None:
         if clash == inputs[0]:
             what = "the spec itself"
-        elif clash in inputs:
+        elif parent is not None and clash == parent:
             what = f"the parent spec {clash}"
         else:
             what = f"{clash}, a file the spec references"

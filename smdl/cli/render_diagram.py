@@ -71,14 +71,15 @@ def execute(options: Options) -> int:
         return _fail(problem)
     if options.check and options.output == "-":
         return _fail("--check needs the file to compare with: -o FILE")
-    from smdl.fileio import same_file
+    from smdl.validate import clash as input_clash
 
     if not options.check:
-        if same_file(options.output, [options.spec] if options.parent is None else [options.spec, options.parent]):
+        if input_clash(options.output, [options.spec, options.parent]):
             return _fail(f"refusing to write the diagram over its spec `{options.spec}`: choose another -o FILE")
-    from smdl.cli.common import print_diagnostics, validate_spec
+    from smdl.cli.common import check, print_diagnostics
 
-    result = validate_spec(options.spec, options.parent)
+    checked = check(options.spec, options.parent)
+    result = checked.result
     if result.spec is None:
         print_diagnostics(result)
         if not result.errors and result.document is not None:
@@ -87,7 +88,7 @@ def execute(options: Options) -> int:
     if result.diagnostics:
         print_diagnostics(result)
     if not options.check:
-        clash = same_file(options.output, [other.path for other in result.others])
+        clash = checked.clash(options.output)
         if clash:
             return _fail(f"refusing to write the diagram over `{clash}`, a file the spec references: choose another -o FILE")
     from smdl.diagram import render

@@ -53,7 +53,7 @@ def run(spec, paths, params, userdata, assignments, events, success, context, co
     Exit codes: 0 a success outcome, 1 another outcome, 2 invalid spec or usage,
     3 an error during the run, 130 preempted by Ctrl-C.
     """
-    from smdl.cli.common import load_valid_tree
+    from smdl.cli.common import load_valid
     from smdl.runtime.driver import RunOptions, drive
     from smdl.runtime.machine import Machine
 
@@ -61,13 +61,14 @@ def run(spec, paths, params, userdata, assignments, events, success, context, co
         click.echo("smdl: --param binds parameters of a spec's root machine; it cannot be combined with "
                    f"{'--legacy' if legacy else '--parent'}", err=True)
         sys.exit(exit_codes.USAGE)
-    files = [spec]  # --events must never overwrite any of them
+    files = [spec]  # every input of the machine: --events must never overwrite any of them
     if legacy:
-        tree = load_legacy_spec(spec, quiet, parent)
+        tree = load_legacy_spec(spec, quiet, parent, files)
     elif params and parent is None:
         tree = load_with_parameters(spec, params, files)
     else:
-        tree, files = load_valid_tree(spec, parent)
+        checked = load_valid(spec, parent, composite=True)
+        tree, files = checked.spec, checked.inputs
     machine = Machine(tree)
     folder = os.path.dirname(os.path.abspath(spec))
     options = RunOptions(
@@ -86,13 +87,19 @@ def run(spec, paths, params, userdata, assignments, events, success, context, co
     sys.exit(code)
 
 
-def load_legacy_spec(path: str, quiet: bool, parent: str | None = None):
-    """The spec of ``path`` under the original loaders' rules (``--legacy``), or print why not and exit 2."""
+def load_legacy_spec(path: str, quiet: bool, parent: str | None = None, files: list | None = None):
+    """The spec of ``path`` under the original loaders' rules (``--legacy``), or print why not and exit 2.
+
+    ``files``, when given, becomes every input of the machine (the spec, its parent, ...).
+    """
     from smdl import exit_codes
-    from smdl.cli.common import print_diagnostics, validate_spec
+    from smdl.cli.common import check, print_diagnostics
     from smdl.legacy_run import FORGIVEN, legacy_spec
 
-    result = validate_spec(path, parent)
+    checked = check(path, parent)
+    result = checked.result
+    if files is not None:
+        files[:] = checked.inputs
     spec, warnings, errors = legacy_spec(result)
     if spec is None:
         print_diagnostics(result)
@@ -116,29 +123,24 @@ def load_with_parameters(path: str, items, files: list | None = None):
     root is bound again with the given values; one session serves both, so no file is
     read or resolved twice.
     """
-    from smdl import exit_codes, read
-    from smdl.cli.common import load_valid_spec, valid_spec
-    from smdl.compose import Session
+    from smdl import exit_codes
+    from smdl.cli.common import usable
     from smdl.compose.bodies import ROOT_BODY
     from smdl.compose.tree import NotATable, instantiate
-    from smdl.pipeline import validate_text
     from smdl.runtime.driver import UsageProblem
+    from smdl.validate import Session, Source
 
-    source, _, _ = read.read_path(path)
-    if source is None:  # reported as every command reports it
-        load_valid_spec(path, None, composite=True)
-        sys.exit(exit_codes.USAGE)
     session = Session()
-    result = validate_text(source.text, path, session=session)
-    spec = valid_spec(result, path, composite=True)
+    checked = usable(session.validate(Source(path)), path, composite=True)
+    spec = checked.spec
     if files is not None:
-        files.extend(other.path for other in result.others)
+        files[:] = checked.inputs
     try:
         values = param_values(spec, items)
     except UsageProblem as exc:
         click.echo(f"smdl: {exc}", err=True)
         sys.exit(exit_codes.USAGE)
-    body = session.run.load(path, source.text).bodies.get(ROOT_BODY)
+    body = session.compose.run.load(path, checked.result.text).bodies.get(ROOT_BODY)
     if body is None or body.spec is None:
         click.echo(f"smdl: {path}: cannot bind parameters of this spec", err=True)
         sys.exit(exit_codes.USAGE)

@@ -71,6 +71,29 @@ class Session:
         if text:
             self.run.files.remember(path, text)
 
+    def files_of(self, path: str) -> list:
+        """``(path, text)`` of each file the machines of ``path`` reference, transitively, in load
+        order (``path`` itself left out); empty when this session never loaded ``path``."""
+        from smdl.compose.references import _real
+
+        start = self.run.files.by_real.get(_real(path))
+        if start is None:
+            return []
+        seen = {start.real}
+        queue = [start]
+        found = []
+        while queue:
+            loaded = queue.pop(0)
+            for body in (loaded.bodies or {}).values():
+                for ref in body.refs:
+                    target = ref.target.file if ref.target is not None else None
+                    if target is not None and target.real not in seen:
+                        seen.add(target.real)
+                        found.append(target)
+                        queue.append(target)
+        found.sort(key=lambda f: f.order)
+        return [(f.path, f.text) for f in found]
+
     def validate(self, path: str, text: str | None = None):
         """``(root result or None if already reported, results of other newly loaded files)``."""
         from smdl.pipeline import _no_gc

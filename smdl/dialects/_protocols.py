@@ -26,6 +26,7 @@ class Dialect(Protocol):
     """One input language: detect by name, parse, tell a spec, locate, word."""
 
     name: str  # "toml" | "yaml"
+    composes: bool  # whether its specs may nest machines, run concurrences, use `extends` (else SM005)
 
     def claims(self, path: str) -> bool:
         """Whether files of this name are written in this dialect (by name only)."""

@@ -15,6 +15,7 @@ _POSITION_SUFFIX = re.compile(r"\s*\(at (?:line \d+, column \d+|end of document)
 
 class TomlDialect:
     name = "toml"
+    composes = True  # nested machines, concurrences, `extends`: read by smdl.compose
 
     def claims(self, path: str) -> bool:
         """``*.toml`` and the ``*.toml.<site>`` variants of a spec."""

@@ -30,6 +30,7 @@ class YamlDialect:
     """The :class:`smdl.dialects.Dialect` of legacy YAML specs."""
 
     name = "yaml"
+    composes = False  # the original loaders had no nested machines: composition keys are SM005
 
     def __init__(self):
         self._last: tuple | None = None  # (text, root node) of the last parse, for the locator

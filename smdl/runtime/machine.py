@@ -111,20 +111,23 @@ class Machine:
 
 
 def load(path) -> Machine:
-    """Validate the spec at ``path`` and build its machine; :class:`SpecError` when it has errors."""
-    from smdl.pipeline import validate_path
+    """Validate the spec at ``path`` and build its machine; :class:`SpecError` when it, or any
+    file it references, has errors (as ``smdl validate`` and ``smdl run`` refuse it)."""
+    from smdl.validate import Session, Source
 
-    return _machine(validate_path(str(path)), str(path))
+    return _machine(Session().validate(Source(str(path))), str(path))
 
 
 def loads(text: str, filename: str = "<string>") -> Machine:
     """Like :func:`load`, from spec text; ``filename`` names it in diagnostics."""
-    from smdl.pipeline import validate_text
+    from smdl.validate import Session, Source
 
-    return _machine(validate_text(text, filename), filename)
+    return _machine(Session().validate(Source(filename, text)), filename)
 
 
-def _machine(result, path: str) -> Machine:
-    if result.errors or result.spec is None:
-        raise SpecError(path, [d for d in result.diagnostics if d.severity == "error"] or result.diagnostics)
-    return Machine(result.spec)
+def _machine(checked, path: str) -> Machine:
+    if not checked.usable:
+        found = [(result.path, d) for result in checked.results for d in result.diagnostics]
+        shown = [(where, d) for where, d in found if d.severity == "error"] or found
+        raise SpecError(path, [d for _, d in shown], [path if where == checked.path else where for where, _ in shown])
+    return Machine(checked.spec)
