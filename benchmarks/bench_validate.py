@@ -75,7 +75,15 @@ def interleaved(repeat: int, *fns) -> list:
 
 
 def cold(args, repeat: int) -> float:
-    env = dict(os.environ, PYTHONDONTWRITEBYTECODE="0")
+    """Median wall time of ``args`` in a fresh process, bytecode present (as after ``pip install``).
+
+    Every command measured here, the ``python -c pass`` floor included, runs under the same
+    environment: ``PYTHONDONTWRITEBYTECODE`` removed (any value, even "0", turns writing off
+    for one side only when set by hand), and one untimed run first writes the bytecode.
+    """
+    env = dict(os.environ)
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    subprocess.run(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env, check=False)
     times = []
     for _ in range(repeat):
         start = time.perf_counter()

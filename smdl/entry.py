@@ -39,7 +39,7 @@ def _fast_options(args):
     if not _plain_validate(args):
         return None
     from smdl.lint import options_for
-    from smdl.source.config import ConfigError
+    from smdl.validate.config import ConfigError
 
     paths = [a for a in args[1:] if a not in _FAST_FLAGS]
     try:

@@ -54,9 +54,9 @@ def options_for(paths, sources=(), **settings) -> Options:
     """The :class:`Options` of a command line: ``--source`` roots, else ``[tool.smdl] source``.
 
     The click command and the start-up fast path (:mod:`smdl.entry`) both build their
-    options here; a bad root raises :class:`smdl.source.config.ConfigError`.
+    options here; a bad root raises :class:`smdl.validate.config.ConfigError`.
     """
-    from smdl.source.config import source_roots
+    from smdl.validate.config import source_roots
 
     return Options(paths=paths, source_roots=source_roots(sources, paths), **settings)
 

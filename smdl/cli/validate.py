@@ -47,7 +47,7 @@ def validate(paths, format_, select, ignore, strict, exit_zero, specs_only, colo
     internal error, 130 interrupted.
     """
     from smdl.lint import execute, options_for
-    from smdl.source.config import ConfigError
+    from smdl.validate.config import ConfigError
 
     try:
         options = options_for(
