@@ -90,7 +90,7 @@ def current_words():
     """How the messages being made name things: the checked dialect's :class:`~smdl.dialects.Words`."""
     chosen = _WORDS.get()
     if chosen is None:
-        from smdl.dialects import TOML_WORDS
+        from smdl.dialects.base import TOML_WORDS
 
         return TOML_WORDS
     return chosen

@@ -20,7 +20,6 @@ ends (two edits or more) can then be missed: rarely what was meant.
 
 from __future__ import annotations
 
-import difflib
 from bisect import bisect_left
 
 _CUTOFF = 0.6
@@ -156,6 +155,8 @@ def _closest(word, pool):
     """
     size = len(word)
     ranked = sorted(((_bound(size, item, word), item) for item in pool), reverse=True)
+    import difflib  # only when a name is misspelt: a clean spec never pays for it
+
     matcher = difflib.SequenceMatcher()
     matcher.set_seq2(word)
     best_score, best = _CUTOFF, None

@@ -7,7 +7,7 @@ import re
 
 from smdl.detect import SPEC_KEYS
 from smdl.diagnostics import FILE, VALUE
-from smdl.dialects import TOML_WORDS, Words
+from smdl.dialects.base import TOML_WORDS, Words, claims_toml
 from smdl.parse import SYNTAX
 
 _POSITION_SUFFIX = re.compile(r"\s*\(at (?:line \d+, column \d+|end of document)\)$")
@@ -18,8 +18,7 @@ class TomlDialect:
     composes = True  # nested machines, concurrences, `extends`: read by smdl.compose
 
     def claims(self, path: str) -> bool:
-        """``*.toml`` and the ``*.toml.<site>`` variants of a spec."""
-        return path.endswith(".toml") or ".toml." in path
+        return claims_toml(path)
 
     def parse(self, text: str):
         """``(document | None, diagnostics)``; syntax errors are SM002 at tomli's position."""

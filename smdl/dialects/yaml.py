@@ -8,7 +8,6 @@ when a finding needs a position, records where each neutral key path is written.
 
 from __future__ import annotations
 
-import os
 import re
 from bisect import bisect_right
 
@@ -16,7 +15,7 @@ from yaml.nodes import MappingNode, ScalarNode, SequenceNode  # type: ignore[imp
 
 from smdl.detect import SPEC_KEYS
 from smdl.diagnostics import FILE, HEADER, KEY, TABLE, VALUE, format_key
-from smdl.dialects import Words
+from smdl.dialects.base import Words, claims_yaml
 from smdl.dialects.yaml_form import Form, Spans
 from smdl.dialects.yaml_load import YamlProblem, compose, node_span, problem_diagnostic
 
@@ -36,7 +35,7 @@ class YamlDialect:
         self._last: tuple | None = None  # (text, root node) of the last parse, for the locator
 
     def claims(self, path: str) -> bool:
-        return os.path.basename(str(path)).lower().endswith((".yaml", ".yml"))
+        return claims_yaml(path)
 
     def parse(self, text: str):
         """``(neutral document | None, diagnostics)`` of a spec read on its own.

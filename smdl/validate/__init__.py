@@ -18,8 +18,6 @@ generated or exported (:attr:`Checked.usable`), and the hash of the resolved mac
 
 from __future__ import annotations
 
-import hashlib
-
 
 class Source:
     """A spec to validate: ``path`` read once, or ``text`` (an unsaved buffer) named ``path``."""
@@ -83,6 +81,8 @@ class Checked:
     def digest(self) -> str:
         """A stable hash of the resolved machine: the same inputs give the same hash, a
         change in any of them another (file names are left out, so a moved project keeps it)."""
+        import hashlib
+
         hasher = hashlib.sha256()
         for text in self.texts:
             data = text.encode("utf-8", errors="surrogatepass")

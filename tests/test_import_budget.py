@@ -1,0 +1,66 @@
+"""Import by need: what `smdl validate` loads for each kind of spec (issue 16, cold start).
+
+Each case runs the console script's entry in a fresh interpreter and reads ``sys.modules``
+afterwards. A flat TOML spec must not load PyYAML, jinja2, networkx, difflib, click, the
+runtime, the generators or the composition session: the cold-start budget (<= 3.5x
+``python -c pass``, measured by benchmarks/bench_validate.py) depends on it.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+from conftest import EXAMPLES
+
+PROBE = """
+import json, sys
+from smdl.entry import main
+try:
+    main(sys.argv[1:])
+except SystemExit:
+    pass
+sys.stdout.flush()
+sys.__stderr__.write("\\n" + json.dumps(sorted(sys.modules)) + "\\n")
+"""
+
+HEAVY = (
+    "yaml", "jinja2", "networkx", "difflib", "click", "hashlib",
+    "smdl.runtime", "smdl.diagram", "smdl.codegen", "smdl.testgen", "smdl.export", "smdl.convert",
+    "smdl.dialects.yaml", "smdl.compose.resolve", "smdl.compose.references", "smdl.source",
+)
+
+
+def loaded(*args, cwd=None) -> set:
+    done = subprocess.run([sys.executable, "-c", PROBE, *args], capture_output=True, text=True, cwd=cwd, timeout=120)
+    return set(json.loads(done.stderr.strip().splitlines()[-1]))
+
+
+def heavy(modules) -> list:
+    return sorted(m for m in modules if any(m == h or m.startswith(h + ".") for h in HEAVY))
+
+
+@pytest.mark.parametrize("spec", ["pick_and_place.toml", "dock_and_enter_elevator.toml", "invalid/sm102_no_initial_state.toml"])
+def test_flat_toml_spec_loads_nothing_heavy(spec):
+    modules = loaded("validate", str(EXAMPLES / spec))
+    assert "smdl.pipeline" in modules  # it did validate
+    assert heavy(modules) == []
+
+
+def test_the_hook_form_on_several_flat_specs_loads_nothing_heavy():
+    specs = [str(EXAMPLES / "pick_and_place.toml"), str(EXAMPLES / "dock_and_enter_elevator.toml")]
+    assert heavy(loaded("validate", "--specs-only", *specs)) == []
+
+
+def test_a_misspelt_name_loads_difflib_for_its_did_you_mean(tmp_path):
+    spec = tmp_path / "typo.toml"
+    spec.write_text((EXAMPLES / "pick_and_place.toml").read_text().replace('"SCAN_TABLE"', '"SCAN_TABEL"', 1))
+    assert "difflib" in loaded("validate", str(spec))
+
+
+def test_yaml_and_composed_specs_load_what_they_need():
+    assert "yaml" in loaded("validate", str(EXAMPLES / "yaml" / "pick_bottle.yaml"))
+    composed = loaded("validate", str(EXAMPLES / "composition" / "pick_and_place.toml"))
+    assert "smdl.compose.resolve" in composed and "yaml" not in composed
