@@ -11,8 +11,8 @@ format, and reports by neutral key path; the caller locates the findings.
 from __future__ import annotations
 
 from smdl.diagnostics import ERROR, KEY, STATE, TRANSITION, VALUE, name
+from smdl.gates import WRONG_TYPE
 from smdl.rules import RULES, define
-from smdl.schema import WRONG_TYPE
 
 
 def _rule(code, slug, summary, explanation):

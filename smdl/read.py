@@ -10,25 +10,8 @@ from __future__ import annotations
 import os
 import stat
 
-from smdl.diagnostics import ERROR, FILE
-from smdl.rules import define
-
-UNREADABLE = define(
-    "SM001",
-    "unreadable-file",
-    ERROR,
-    "File cannot be read or is not UTF-8 text",
-    """
-    The file could not be opened, or its bytes are not UTF-8. TOML files must be
-    UTF-8; a UTF-8 byte order mark at the start is accepted and ignored.
-
-    Bad:
-        (a file saved as Latin-1: `sm_id = "d\\xe9mo"`)
-
-    Good:
-        sm_id = "démo"   # saved as UTF-8
-    """,
-)
+from smdl.diagnostics import FILE
+from smdl.gates import UNREADABLE
 
 _BOM = "\ufeff"
 

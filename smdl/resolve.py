@@ -86,15 +86,14 @@ def _has_errors(base, resolution) -> bool:
 
 
 def _parent_failed(child, parent, failed):
-    import smdl.read  # noqa: F401  (SM001)
-    from smdl.rules import RULES
+    from smdl.gates import UNREADABLE
 
     detail = ""
     if failed is not None and failed.diagnostics:
         first = failed.diagnostics[0]
         detail = f": {first.message} (line {first.line})"
     message = f"Parent spec `{parent}` cannot be used{detail or ': it has errors of its own'}; run `smdl validate {parent}`"
-    diagnostic = RULES["SM001"](message, (), KEY, position=(1, 1, 1, 1))
+    diagnostic = UNREADABLE(message, (), KEY, position=(1, 1, 1, 1))
     return FileResult(child.path, [diagnostic], io_error=failed is not None and failed.io_error, text=child.text)
 
 

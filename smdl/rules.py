@@ -1,8 +1,12 @@
-"""The registry of diagnostic codes.
+"""The registry of diagnostic codes, at the bottom of smdl: it imports none of its users.
 
-Every code smdl can emit is a :class:`Rule` registered here, by the stage that emits
-it (read, parse, schema) or by the ``@check`` decorator on a graph check. The same
-metadata feeds ``smdl rules``, the SARIF ``rules[]`` array and the docs.
+Every code smdl can emit is a :class:`Rule`, defined by the module that emits it (with
+:func:`define`, or the ``@check`` decorator of a graph check). :data:`CATALOGUE` declares
+those modules, in one place: :func:`get` and :func:`all_rules` load them by name when
+a code is asked for, so no module imports another only to have its rules registered
+(``tests/test_architecture.py`` keeps the catalogue complete). The same metadata feeds
+``smdl rules``, the SARIF ``rules[]`` array and the code table in the docs
+(:func:`markdown_table`).
 """
 
 from __future__ import annotations
@@ -10,6 +14,22 @@ from __future__ import annotations
 from smdl.diagnostics import ERROR, KEY, SEVERITIES, Diagnostic
 
 RULES: dict = {}
+
+# Every module that defines codes, in code order of what it defines.
+CATALOGUE = (
+    "smdl.gates",  # SM001-SM005: unreadable, syntax, schema
+    "smdl.checks.transitions",
+    "smdl.checks.initial",
+    "smdl.checks.names",
+    "smdl.checks.reachability",
+    "smdl.checks.paths",
+    "smdl.compose.references",  # SM113, SM114
+    "smdl.inherit",  # SM115-SM117
+    "smdl.checks.composition",
+    "smdl.checks.concurrence",
+    "smdl.checks.code",  # the --source checks, SM2xx
+    "smdl.checks.code_args",
+)
 
 
 class Rule:
@@ -75,17 +95,36 @@ def check(code, name, severity=ERROR, summary="", needs=(), silences=()):
     return register
 
 
-def all_rules() -> list:
-    """Every registered rule, sorted by code (imports every stage that defines rules)."""
-    import smdl.checks  # noqa: F401  (registers the graph checks)
-    import smdl.checks.code  # noqa: F401  (the --source checks)
-    import smdl.compose.references  # noqa: F401  (references: SM113, SM114)
-    import smdl.inherit  # noqa: F401  (inheritance: SM115-SM117)
-    import smdl.parse  # noqa: F401
-    import smdl.read  # noqa: F401
-    import smdl.schema  # noqa: F401
+def load_catalogue() -> None:
+    """Import every module of :data:`CATALOGUE` (by name): each registers its codes."""
+    import importlib
 
+    for module in CATALOGUE:
+        importlib.import_module(module)
+
+
+def get(code: str) -> Rule:
+    """The rule of ``code``, loading the catalogue when it is not registered yet; KeyError if unknown."""
+    rule = RULES.get(code)
+    if rule is None:
+        load_catalogue()
+        rule = RULES[code]
+    return rule
+
+
+def all_rules() -> list:
+    """Every rule of the catalogue, sorted by code."""
+    load_catalogue()
     return [RULES[code] for code in sorted(RULES)]
+
+
+def markdown_table() -> str:
+    """The code table of the docs (docs/commands/validate.md), made from the registry."""
+    lines = ["| code | name | severity | summary |", "|---|---|---|---|"]
+    for rule in all_rules():
+        summary = rule.summary.replace("|", "\\|")
+        lines.append(f"| {rule.code} | `{rule.name}` | {rule.severity} | {summary} |")
+    return "\n".join(lines) + "\n"
 
 
 def explanation_sections(rule: Rule) -> dict:

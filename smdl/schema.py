@@ -15,73 +15,8 @@ from __future__ import annotations
 
 from contextvars import ContextVar
 
-from smdl.diagnostics import ERROR, KEY, TABLE, VALUE, did_you_mean, name
-from smdl.rules import define
-
-MISSING_KEY = define(
-    "SM003",
-    "missing-key",
-    ERROR,
-    "Required key missing",
-    """
-    A key the language requires is not there. At the top level these are `sm_id`,
-    `states`, `outcomes` and `state_descriptions`; every state description needs
-    `state_module_name`, `state_class_name` and `transitions`.
-
-    Bad:
-        [state_descriptions.PICK]
-        state_module_name = "mdr_manipulation_behaviours.pick"
-        [state_descriptions.PICK.transitions]
-        succeeded = "DONE"
-
-    Good:
-        [state_descriptions.PICK]
-        state_module_name = "mdr_manipulation_behaviours.pick"
-        state_class_name = "Pick"
-        [state_descriptions.PICK.transitions]
-        succeeded = "DONE"
-    """,
-)
-
-WRONG_TYPE = define(
-    "SM004",
-    "wrong-type",
-    ERROR,
-    "Value of the wrong type or form",
-    """
-    A value has the wrong TOML type (a string where a boolean is expected, a table
-    where an array is expected) or the wrong form (an empty name, a module path that
-    is not a dotted Python name).
-
-    Bad:
-        initial_state = "yes"
-        state_module_name = "mdr_perception_behaviours. perceive_planes"
-
-    Good:
-        initial_state = true
-        state_module_name = "mdr_perception_behaviours.perceive_planes"
-    """,
-)
-
-UNKNOWN_KEY = define(
-    "SM005",
-    "unknown-key",
-    ERROR,
-    "Unknown key",
-    """
-    A key the language does not know. It is usually a typo, and the state machine
-    loader would silently ignore it: a misspelt `initial_state` leaves the machine
-    without its initial state. Arguments of a state belong in its `arguments` table.
-
-    Bad:
-        [state_descriptions.GO_TO_TABLE]
-        initial_sate = true
-
-    Good:
-        [state_descriptions.GO_TO_TABLE]
-        initial_state = true
-    """,
-)
+from smdl.diagnostics import KEY, TABLE, VALUE, did_you_mean, name
+from smdl.gates import MISSING_KEY, UNKNOWN_KEY, WRONG_TYPE  # noqa: F401  (SM003-SM005, also for the schema's users)
 
 _WORDS: ContextVar = ContextVar("smdl_schema_words", default=None)
 

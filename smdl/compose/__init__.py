@@ -152,7 +152,7 @@ def _tree(loaded):
     from smdl.compose.references import UNRESOLVED
     from smdl.compose.tree import NotATable, TooLarge, instantiate
     from smdl.diagnostics import ERROR as SEVERITY_ERROR
-    from smdl.rules import RULES
+    from smdl.gates import WRONG_TYPE
 
     body = loaded.bodies.get(ROOT_BODY)
     if body is None or body.failed or body.spec is None:
@@ -166,5 +166,5 @@ def _tree(loaded):
         return None
     except NotATable as exc:  # a using state binds a non-table to a whole-table parameter
         if not any(d.severity == SEVERITY_ERROR for d in loaded.diagnostics):  # else that error is the cause
-            loaded.diagnostics.append(RULES["SM004"](f"{str(exc)[0].upper()}{str(exc)[1:]}", (), "file"))
+            loaded.diagnostics.append(WRONG_TYPE(f"{str(exc)[0].upper()}{str(exc)[1:]}", (), "file"))
         return None

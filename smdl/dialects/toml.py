@@ -8,7 +8,7 @@ import re
 from smdl.detect import SPEC_KEYS
 from smdl.diagnostics import FILE, VALUE
 from smdl.dialects.base import TOML_WORDS, Words, claims_toml
-from smdl.parse import SYNTAX
+from smdl.gates import SYNTAX
 
 _POSITION_SUFFIX = re.compile(r"\s*\(at (?:line \d+, column \d+|end of document)\)$")
 

@@ -15,13 +15,10 @@ from __future__ import annotations
 
 from yaml.nodes import MappingNode, ScalarNode, SequenceNode  # type: ignore[import-untyped]
 
-import smdl.checks.names  # noqa: F401  (defines SM110)
+from smdl import rules
 from smdl.diagnostics import KEY, VALUE, did_you_mean, name
 from smdl.dialects.yaml_load import Builder, duplicate_key, node_span
-from smdl.rules import RULES
-from smdl.schema import MISSING_KEY, UNKNOWN_KEY, WRONG_TYPE
-
-DUPLICATE = RULES["SM110"]
+from smdl.gates import MISSING_KEY, UNKNOWN_KEY, WRONG_TYPE
 
 STATE_KEYS = ("name", "state_module_name", "state_class_name", "transitions", "arguments", "remove")
 TRANSITION_KEYS = ("name", "state")
@@ -139,7 +136,7 @@ class Form:
                     f"State {name(state_name)} is described twice (first at line {lines[state_name]}); "
                     "the second description is ignored"
                 )
-                self.problem(DUPLICATE, message, path + (index,), name_node)
+                self.problem(rules.get("SM110"), message, path + (index,), name_node)
                 continue
             if not out:
                 body["initial_state"] = True  # SMACH made the first added state initial
@@ -247,7 +244,7 @@ class Form:
                 self.problem(MISSING_KEY, f"Transition {name(outcome)} of state {name(state_name)} has no `state:` target", key, name_node)
                 continue
             if outcome in out:
-                self.problem(DUPLICATE, f"Transition {name(outcome)} of state {name(state_name)} is given twice", key, name_node)
+                self.problem(rules.get("SM110"), f"Transition {name(outcome)} of state {name(state_name)} is given twice", key, name_node)
                 continue
             value_node = target[2]
             if not (isinstance(value_node, ScalarNode) and value_node.tag == _STR):
@@ -284,7 +281,7 @@ class Form:
                 self.problem(MISSING_KEY, message, key, name_node)
                 continue
             if argument in out:
-                self.problem(DUPLICATE, f"Argument {name(argument)} of {owner} is given twice", key, name_node)
+                self.problem(rules.get("SM110"), f"Argument {name(argument)} of {owner} is given twice", key, name_node)
                 continue
             self.record(key, name_node, None, anchor)
             out[argument] = self.plain(key, value[2])

@@ -13,11 +13,8 @@ import yaml  # type: ignore[import-untyped]
 from yaml.constructor import SafeConstructor  # type: ignore[import-untyped]
 from yaml.nodes import MappingNode, ScalarNode, SequenceNode  # type: ignore[import-untyped]
 
-import smdl.parse  # noqa: F401  (SM002, the syntax rule of every dialect, is defined there)
 from smdl.diagnostics import FILE, VALUE
-from smdl.rules import RULES
-
-SYNTAX = RULES["SM002"]
+from smdl.gates import SYNTAX
 
 LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml when installed: same nodes, faster
 C_LOADER = LOADER is not yaml.SafeLoader
