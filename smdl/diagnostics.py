@@ -129,14 +129,3 @@ def name(text) -> str:
 
 def _printable(text: str) -> bool:
     return text.isprintable() and "`" not in text
-
-
-def did_you_mean(word, candidates, what: str = "") -> str:
-    """``"; did you mean `X`?"`` for the closest candidate, or ``""`` when none is close.
-
-    For one word; a check with many findings builds one :class:`smdl.suggest.Suggester`
-    and asks it for each, so the names are indexed once.
-    """
-    from smdl.suggest import Suggester
-
-    return Suggester(candidates).hint(word, what)

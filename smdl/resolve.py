@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from smdl import inherit, read
 from smdl.diagnostics import KEY
-from smdl.pipeline import FileResult, suppressed
+from smdl.result import FileResult, suppressed
 
 
 def dialect_for(path: str):
@@ -98,9 +98,10 @@ def _parent_failed(child, parent, failed):
 
 
 def _analyse(source, resolution, parse_diagnostics, parent=None) -> FileResult:
-    from smdl.pipeline import _no_gc, analyse
+    from smdl.pipeline import analyse
+    from smdl.result import no_gc
 
-    with _no_gc():
+    with no_gc():
         spec, found = analyse(resolution.document, source.dialect, list(parse_diagnostics) + resolution.diagnostics)
         found = [d for d in found if not (d.code == "SM101" and d.key in resolution.dangling)]
     if parent is not None:

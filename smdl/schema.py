@@ -15,8 +15,9 @@ from __future__ import annotations
 
 from contextvars import ContextVar
 
-from smdl.diagnostics import KEY, TABLE, VALUE, did_you_mean, name
+from smdl.diagnostics import KEY, TABLE, VALUE, name
 from smdl.gates import MISSING_KEY, UNKNOWN_KEY, WRONG_TYPE  # noqa: F401  (SM003-SM005, also for the schema's users)
+from smdl.suggest import did_you_mean
 
 _WORDS: ContextVar = ContextVar("smdl_schema_words", default=None)
 

@@ -22,6 +22,8 @@ from __future__ import annotations
 
 from bisect import bisect_left
 
+from smdl.diagnostics import name
+
 _CUTOFF = 0.6
 _EXACT = 100  # names of a similar length compared one by one with the word
 _LONGEST = 120  # longer words get no suggestion: no one misspells a name that long by hand
@@ -55,8 +57,6 @@ class Suggester:
 
     def hint(self, word, what: str = "") -> str:
         """``"; did you mean `X`?"`` for the closest name, or ``""`` when none is close."""
-        from smdl.diagnostics import name
-
         match = self.best(word)
         if match is None:
             return ""
@@ -184,3 +184,12 @@ def _bound(size, item, word) -> float:
         matches = min(size, other)
     total = size + other
     return 2.0 * matches / total if total else 1.0
+
+
+def did_you_mean(word, candidates, what: str = "") -> str:
+    """``"; did you mean `X`?"`` for the closest candidate, or ``""`` when none is close.
+
+    For one word; a check with many findings builds one :class:`Suggester` and asks it
+    for each, so the names are indexed once.
+    """
+    return Suggester(candidates).hint(word, what)

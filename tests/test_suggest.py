@@ -9,8 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from smdl import suggest
-from smdl.diagnostics import did_you_mean
-from smdl.suggest import Suggester
+from smdl.suggest import Suggester, did_you_mean
 
 words = st.text(alphabet="abAB_1é", max_size=7)
 

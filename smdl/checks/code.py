@@ -11,10 +11,11 @@ The rules about arguments and userdata are in :mod:`smdl.checks.code_args`.
 
 from __future__ import annotations
 
-from smdl.diagnostics import STATE, TABLE, TRANSITION, VALUE, WARNING, did_you_mean, name
+from smdl.diagnostics import STATE, TABLE, TRANSITION, VALUE, WARNING, name
 from smdl.model import DESCRIPTIONS, GRAPH
 from smdl.rules import define
 from smdl.source import Lookup
+from smdl.suggest import did_you_mean
 
 # Constructor parameters the run context fills by name (ROPOD's `Cls(name, experiment_server, **kwargs)`,
 # mas' `Cls(save_sm_state=False, **kwargs)`, smdl's `sm_id` and `state_name`).
@@ -267,7 +268,6 @@ unparsed = define(
     """,
 )
 
-from smdl.checks import code_args  # noqa: E402,F401  (registers SM205, SM206, SM208)
 
 
 def add_findings(result, project, session=None) -> None:
@@ -278,15 +278,18 @@ def add_findings(result, project, session=None) -> None:
     """
     if result.spec is None:
         return
+    from smdl import rules
     from smdl.checks.code_place import Reports, merge
+
+    rules.load_catalogue()  # every source check registers itself (those of smdl.checks.code_args too)
     from smdl.checks.code_tree import scopes
-    from smdl.pipeline import _no_gc
+    from smdl.result import no_gc
 
     reports = project.reports
     if reports is None:
         reports = project.reports = Reports()
     reports.register(result)
-    with _no_gc():  # the parsed modules are many small objects, as a parsed spec is
+    with no_gc():  # the parsed modules are many small objects, as a parsed spec is
         tree, bodies, root_body = result.spec, None, None
         if tree.is_composite:
             tree, bodies, root_body = _composed(result, session)

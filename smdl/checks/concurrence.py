@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 from smdl.checks.composition import composites
-from smdl.diagnostics import KEY, STATE, TABLE, VALUE, WARNING, did_you_mean, name
+from smdl.diagnostics import KEY, STATE, TABLE, VALUE, WARNING, name
 from smdl.model import CONCURRENCE, DESCRIPTIONS, MACHINE
 from smdl.rules import check
+from smdl.suggest import did_you_mean
 
 
 def _concurrences(spec):

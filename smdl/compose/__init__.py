@@ -96,9 +96,9 @@ class Session:
 
     def validate(self, path: str, text: str | None = None):
         """``(root result or None if already reported, results of other newly loaded files)``."""
-        from smdl.pipeline import _no_gc
+        from smdl.result import no_gc
 
-        with _no_gc():
+        with no_gc():
             return self._validate(path, text)
 
     def _validate(self, path, text):
@@ -128,7 +128,7 @@ def validate(path: str, text: str | None = None, session: Session | None = None)
 
 
 def _result(loaded, run, is_root):
-    from smdl.pipeline import FileResult, locate
+    from smdl.result import FileResult, locate
 
     spec = _tree(loaded) if is_root else None
     diagnostics = list(loaded.diagnostics)

@@ -13,8 +13,9 @@ from __future__ import annotations
 
 import os
 
-from smdl.diagnostics import ERROR, did_you_mean, name
+from smdl.diagnostics import ERROR, name
 from smdl.rules import define
+from smdl.suggest import did_you_mean
 
 UNRESOLVED = define(
     "SM113",

@@ -16,9 +16,10 @@ from __future__ import annotations
 from yaml.nodes import MappingNode, ScalarNode, SequenceNode  # type: ignore[import-untyped]
 
 from smdl import rules
-from smdl.diagnostics import KEY, VALUE, did_you_mean, name
+from smdl.diagnostics import KEY, VALUE, name
 from smdl.dialects.yaml_load import Builder, duplicate_key, node_span
 from smdl.gates import MISSING_KEY, UNKNOWN_KEY, WRONG_TYPE
+from smdl.suggest import did_you_mean
 
 STATE_KEYS = ("name", "state_module_name", "state_class_name", "transitions", "arguments", "remove")
 TRANSITION_KEYS = ("name", "state")
