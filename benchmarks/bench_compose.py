@@ -72,7 +72,7 @@ def write_composed(folder: Path) -> list:
 _FLAT_TIMER = """
 import sys, time
 sys.path.insert(0, sys.argv[1])
-from smdl.pipeline import validate_text
+from smdl.validate.pipeline import validate_text
 text = open(sys.argv[2], encoding="utf-8").read()
 times = []
 for _ in range(int(sys.argv[3])):

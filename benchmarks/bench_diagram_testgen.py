@@ -57,9 +57,9 @@ def sparse_exit_spec(n: int, seed: int = 7) -> str:
 def bench_dot(states: int, repeat: int) -> None:
     import tomli
 
-    from smdl.diagram import render_text
-    from smdl.diagram.graph import build
-    from smdl.pipeline import validate_text
+    from smdl.generate.diagram import render_text
+    from smdl.generate.diagram.graph import build
+    from smdl.validate.pipeline import validate_text
 
     text = chain_spec(states)
     result = validate_text(text)
@@ -90,11 +90,11 @@ def _graphviz(dot_text: str, fmt: str, timeout: float):
 
 
 def bench_layout(states: list, floor_timeout: float) -> None:
-    from smdl.diagram import render
-    from smdl.diagram.dot import render_dot
-    from smdl.diagram.graph import build
-    from smdl.diagram.layout import choose
-    from smdl.pipeline import validate_text
+    from smdl.generate.diagram import render
+    from smdl.generate.diagram.dot import render_dot
+    from smdl.generate.diagram.graph import build
+    from smdl.generate.diagram.layout import choose
+    from smdl.validate.pipeline import validate_text
 
     print(f"SVG/PNG of big machines: layout chosen by size vs plain `dot -Tsvg` (floor, stopped after {floor_timeout:.0f} s)")
     for shape, make in (("chain", chain_spec), ("random", sparse_exit_spec)):
@@ -119,9 +119,9 @@ def bench_layout(states: list, floor_timeout: float) -> None:
 
 
 def bench_testgen(name: str, text: str) -> None:
-    from smdl.pipeline import validate_text
-    from smdl.testgen.files import plan
-    from smdl.testgen.paths import cover, lower_bounds
+    from smdl.generate.testgen.files import plan
+    from smdl.generate.testgen.paths import cover, lower_bounds
+    from smdl.validate.pipeline import validate_text
 
     result = validate_text(text)
     assert result.errors == 0, result.diagnostics[:3]

@@ -26,7 +26,7 @@ sys.path.insert(0, str(ROOT))
 import tomli  # noqa: E402
 from timing import best_of  # noqa: E402
 
-from smdl.pipeline import validate_text  # noqa: E402
+from smdl.validate.pipeline import validate_text  # noqa: E402
 
 
 def _state(lines, state, transitions, initial=False):

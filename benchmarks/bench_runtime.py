@@ -121,8 +121,8 @@ def executor_variant(module, on_event):
 
 
 def load_executor(spec):
-    from smdl.codegen.executor import generate_executor
     from smdl.fileio import write_atomic
+    from smdl.generate.codegen.executor import generate_executor
 
     OUT.mkdir(exist_ok=True)
     path = OUT / "bench_executor.py"

@@ -27,11 +27,12 @@ sys.path.insert(0, str(ROOT))
 import tomli  # noqa: E402
 from timing import best_of  # noqa: E402
 
-from smdl import checks, model, parse, schema  # noqa: E402
-from smdl.dialects.toml import TOML  # noqa: E402
-from smdl.index import build as build_index  # noqa: E402
-from smdl.pipeline import FileResult, locate, validate_text  # noqa: E402
+from smdl import checks  # noqa: E402
+from smdl.language import model, parse, schema  # noqa: E402
+from smdl.language.dialects.toml import TOML  # noqa: E402
+from smdl.language.index import build as build_index  # noqa: E402
 from smdl.report import Summary, formatter  # noqa: E402
+from smdl.validate.pipeline import FileResult, locate, validate_text  # noqa: E402
 
 SIZES = (10, 1_000, 10_000, 100_000)
 

@@ -22,8 +22,8 @@ sys.path.insert(0, str(ROOT))
 import yaml  # noqa: E402
 from timing import best_of  # noqa: E402
 
-from smdl.dialects.yaml_load import C_LOADER, LOADER  # noqa: E402
-from smdl.pipeline import validate_text  # noqa: E402
+from smdl.language.dialects.yaml_load import C_LOADER, LOADER  # noqa: E402
+from smdl.validate.pipeline import validate_text  # noqa: E402
 
 
 def make_spec(n: int, seed: int = 7, defect: bool = False) -> str:

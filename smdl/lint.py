@@ -12,8 +12,8 @@ import os
 import sys
 
 from smdl import exit_codes
-from smdl.detect import SPEC_KEYS
-from smdl.discover import STDIN, discover
+from smdl.language.detect import SPEC_KEYS
+from smdl.validate.discover import STDIN, discover
 
 
 class UsageError(Exception):
@@ -155,9 +155,9 @@ def collect(options: Options, stdin=None):
 
 
 def _validate_stdin(options: Options, stdin, session):
-    from smdl.pipeline import FileResult
-    from smdl.read import read_stdin
+    from smdl.language.read import read_stdin
     from smdl.validate import Checked, Source
+    from smdl.validate.pipeline import FileResult
 
     name = options.stdin_filename or "<stdin>"
     stream = stdin if stdin is not None else sys.stdin.buffer

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import textwrap
 
-from smdl.pipeline import FileResult, validate_path, validate_text
+from smdl.validate.pipeline import FileResult, validate_path, validate_text
 
 
 class Has(str):

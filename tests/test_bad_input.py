@@ -12,9 +12,9 @@ from conftest import EXAMPLES, ROOT
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from smdl.pipeline import validate_text
-from smdl.read import decode
+from smdl.language.read import decode
 from smdl.rules import all_rules
+from smdl.validate.pipeline import validate_text
 
 KNOWN_CODES = {rule.code for rule in all_rules()}
 POSTER = (EXAMPLES / "pick_and_place.toml").read_text()

@@ -83,7 +83,7 @@ def test_a_spec_that_only_extends_works_in_every_command(tmp_path):
 
 
 def test_the_resolved_child_is_the_design_s(tmp_path):
-    from smdl.pipeline import validate_path
+    from smdl.validate.pipeline import validate_path
 
     spec = validate_path(str(COMPOSITION / "pick_bottle_lucy.toml")).spec
     assert spec.sm_id == "pick_bottle_lucy" and spec.states == ("GO_TO_TABLE", "GRASP_OBJECT", "HANDOVER")
@@ -95,7 +95,7 @@ def test_the_resolved_child_is_the_design_s(tmp_path):
 
 
 def test_the_tree_of_a_composed_spec_is_bound():
-    from smdl.pipeline import validate_path
+    from smdl.validate.pipeline import validate_path
 
     spec = validate_path(str(COMPOSITION / "move_while_scanning.toml")).spec
     assert spec.is_composite and spec.path == ()
@@ -113,7 +113,7 @@ def test_the_tree_of_a_composed_spec_is_bound():
 
 
 def test_in_file_extends_and_inline():
-    from smdl.pipeline import validate_path
+    from smdl.validate.pipeline import validate_path
 
     spec = validate_path(str(COMPOSITION / "in_file_extends.toml")).spec
     careful = spec.descriptions["PICK_GLASS"].machine
@@ -125,7 +125,8 @@ def test_in_file_extends_and_inline():
 
 
 def test_validate_reads_each_file_once_even_a_flat_one_referenced_later(tmp_path, monkeypatch):
-    from smdl import lint, read
+    from smdl import lint
+    from smdl.language import read
 
     (tmp_path / "a_flat.toml").write_text(
         'sm_id = "flat"\nstates = ["S"]\noutcomes = ["OK"]\n[state_descriptions.S]\nstate_module_name = "m.x"\n'

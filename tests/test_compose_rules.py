@@ -255,7 +255,7 @@ def test_findings_inside_named_and_inline_machines_are_at_their_own_lines(tmp_pa
 
 
 def test_reading_each_file_once(tmp_path, monkeypatch):
-    from smdl import read
+    from smdl.language import read
 
     calls = []
     original = read.read_bytes

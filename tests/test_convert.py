@@ -10,10 +10,10 @@ import pytest
 from click.testing import CliRunner
 
 from smdl.cli import cli
-from smdl.convert import ConversionError, convert_file, toml_value
-from smdl.pipeline import validate_text
-from smdl.resolve import validate_file
+from smdl.generate.convert import ConversionError, convert_file, toml_value
 from smdl.runtime import Machine, table_of
+from smdl.validate.parent import validate_file
+from smdl.validate.pipeline import validate_text
 
 CORPUS = Path(__file__).parents[1].parent / "shared" / "corpus"
 HERE = Path(__file__).parent

@@ -12,9 +12,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from smdl.diagram import graph as g
-from smdl.diagram import render_text
-from smdl.pipeline import validate_path, validate_text
+from smdl.generate.diagram import graph as g
+from smdl.generate.diagram import render_text
+from smdl.validate.pipeline import validate_path, validate_text
 from tests.testgen_support.specs import EXAMPLES, POSTERS, ROOT, corpus_files, spec_toml
 
 GOLDEN = ROOT / "tests" / "golden" / "diagrams"
@@ -71,7 +71,7 @@ def test_poster_examples_top_to_bottom_match_golden_files(path):
 @needs_dot
 @pytest.mark.parametrize("path", POSTERS, ids=lambda p: p.stem)
 def test_poster_svg_is_made_from_the_golden_dot(path):
-    from smdl.diagram import render
+    from smdl.generate.diagram import render
 
     svg = render(g.build(validate_path(str(path)).spec), "svg").decode()
     assert svg.lstrip().startswith("<?xml") and "</svg>" in svg
@@ -227,7 +227,7 @@ def test_brackets_and_entities_are_drawn_literally(name):
 
 
 def g_visible(text):
-    from smdl.diagram.text import visible
+    from smdl.generate.diagram.text import visible
 
     return visible(text)
 
@@ -267,7 +267,7 @@ def test_markdown_wraps_mermaid_in_a_fence():
 
 def test_findings_are_read_from_their_subject_not_their_key_path():
     """A finding placed anywhere (no key path at all) marks what its subject names."""
-    from smdl.diagnostics import ERROR, WARNING, Diagnostic
+    from smdl.rules.diagnostics import ERROR, WARNING, Diagnostic
 
     text = spec_toml("m", ["A", "B"], ["DONE", "FAILED"], {"A": {"ok": "B", "bad": "FAILED"}, "B": {"ok": "DONE"}})
     spec = validate_text(text).spec
@@ -373,7 +373,7 @@ def _chain(n):
 
 @pytest.mark.parametrize(("states", "engine"), [(5, "dot"), (37, "dot"), (38, "dot-fast"), (75, "dot-fast"), (76, "sfdp"), (400, "sfdp")])
 def test_layout_is_chosen_by_size(states, engine):
-    from smdl.diagram import layout
+    from smdl.generate.diagram import layout
 
     graph = _chain(states)  # 4 edges per state, plus the start arrow
     assert layout.choose(graph).name == engine
@@ -386,7 +386,7 @@ def test_layout_is_chosen_by_size(states, engine):
 
 
 def test_hub_outcomes_are_drawn_once_per_edge_in_big_layouts():
-    from smdl.diagram import layout
+    from smdl.generate.diagram import layout
 
     graph = _chain(80)
     split = layout.split_hubs(graph)
@@ -402,7 +402,7 @@ def test_hub_outcomes_are_drawn_once_per_edge_in_big_layouts():
 @needs_dot
 @pytest.mark.parametrize(("states", "engine"), [(60, "dot-fast"), (120, "sfdp")])
 def test_big_layouts_render_with_every_state_findable(states, engine):
-    from smdl.diagram import layout
+    from smdl.generate.diagram import layout
 
     graph = _chain(states)
     assert layout.choose(graph).name == engine

@@ -10,10 +10,10 @@ import sys
 
 import pytest
 
-from smdl.diagram import compose as c
-from smdl.diagram import graph as g
-from smdl.diagram import render_text
-from smdl.pipeline import validate_path
+from smdl.generate.diagram import compose as c
+from smdl.generate.diagram import graph as g
+from smdl.generate.diagram import render_text
+from smdl.validate.pipeline import validate_path
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 COMPOSITION = os.path.join(ROOT, "examples", "composition")

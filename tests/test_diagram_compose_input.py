@@ -12,11 +12,11 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from smdl.diagnostics import quote
-from smdl.diagram import compose as c
-from smdl.diagram import graph as g
-from smdl.diagram import render_text
-from smdl.pipeline import validate_path, validate_text
+from smdl.generate.diagram import compose as c
+from smdl.generate.diagram import graph as g
+from smdl.generate.diagram import render_text
+from smdl.rules.diagnostics import quote
+from smdl.validate.pipeline import validate_path, validate_text
 from tests.test_diagram_compose import (
     COMPOSED,
     COMPOSITION,

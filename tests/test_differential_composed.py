@@ -22,9 +22,9 @@ from hypothesis import HealthCheck, given, settings
 from runtime_support.executors import build_executor, comparable
 from runtime_support.release import Release
 
-from smdl.pipeline import validate_text
 from smdl.runtime import Machine
 from smdl.runtime.tree import TreeTable
+from smdl.validate.pipeline import validate_text
 
 _SPECS: dict[str, object] = {}
 _EXECUTORS: dict[str, object] = {}

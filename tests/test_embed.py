@@ -7,7 +7,7 @@ import importlib
 
 import pytest
 
-from smdl.codegen.embed import RUNTIME, Part, defined_names, embed, runtime_parts
+from smdl.generate.codegen.embed import RUNTIME, Part, defined_names, embed, runtime_parts
 
 WRAPPED = '''"""A module whose imports are wrapped over several lines."""
 
@@ -79,7 +79,7 @@ def test_the_executor_carries_every_runtime_name():
 
 def test_executor_template_names_do_not_shadow_embedded_ones():
     import smdl
-    from smdl.codegen.executor import generate_executor
+    from smdl.generate.codegen.executor import generate_executor
 
     spec = smdl.loads(
         'sm_id = "m"\nstates = ["A"]\noutcomes = ["DONE"]\n[state_descriptions.A]\nstate_module_name = "x"\n'

@@ -22,10 +22,10 @@ from runtime_support.trees import leaf_fallbacks, tree_states, unordered
 
 import smdl
 from smdl.cli import cli
-from smdl.codegen.executor import generate_executor
-from smdl.codegen.literal import needs_datetime, python_literal
-from smdl.pipeline import validate_text
+from smdl.generate.codegen.executor import generate_executor
+from smdl.generate.codegen.literal import needs_datetime, python_literal
 from smdl.runtime import Machine
+from smdl.validate.pipeline import validate_text
 
 ROOT = Path(__file__).resolve().parent.parent
 GOLDEN = ROOT / "tests" / "golden" / "executor"

@@ -25,10 +25,10 @@ from runtime_support.trees import unordered
 
 import smdl
 from smdl.cli import cli
-from smdl.codegen.executor import executor_context, generate_executor
-from smdl.codegen.executor_params import check_only_values_differ, parameterised
-from smdl.codegen.rootparams import RootParameter, bind_value
 from smdl.compose.tree import instantiate
+from smdl.generate.codegen.executor import executor_context, generate_executor
+from smdl.generate.codegen.executor_params import check_only_values_differ, parameterised
+from smdl.generate.codegen.rootparams import RootParameter, bind_value
 from smdl.runtime import Machine
 
 TESTS = ROOT / "tests"
@@ -110,7 +110,7 @@ def test_the_placeholder_tree_differs_from_the_validated_one_in_argument_values_
 
 
 def test_a_placeholder_tree_of_another_shape_is_refused():
-    from smdl.codegen.executor import _tree_context
+    from smdl.generate.codegen.executor import _tree_context
 
     spec = spec_of(DELIVER)
     placeholders = parameterised(spec)
@@ -294,7 +294,7 @@ def test_flat_python_file_binds_param(tmp_path):
 
 
 def test_cli_reports_a_failed_placeholder_check_in_one_line(tmp_path, monkeypatch):
-    import smdl.codegen.executor_params as executor_params
+    import smdl.generate.codegen.executor_params as executor_params
 
     def refuse(bound, marked, defaults):
         raise ValueError("binding the root's parameters changes the executor's `sm_id`")
@@ -336,7 +336,7 @@ def not_a_reference(value) -> bool:
                                                                  HealthCheck.function_scoped_fixture])
 @given(default=TOML_VALUES.filter(not_a_reference), given_value=TOML_VALUES)
 def test_any_toml_default_is_compiled_and_rebound_exactly(tmp_path, default, given_value):
-    from smdl.pipeline import validate_text
+    from smdl.validate.pipeline import validate_text
 
     text = (f'sm_id = "one"\nstates = ["A"]\noutcomes = ["DONE"]\n[parameters]\nvalue = {toml_text(default)}\n'
             '[state_descriptions.A]\nstate_module_name = "runtime_support.recorder"\nstate_class_name = "Records"\n'

@@ -15,8 +15,8 @@ from runtime_support.executors import build_executor
 from runtime_support.specs import single_state
 
 from smdl.cli import cli
-from smdl.pipeline import validate_text
 from smdl.resources import data_dir
+from smdl.validate.pipeline import validate_text
 
 TESTS = Path(__file__).resolve().parent
 HOSTILE = "runtime_support.hostile"

@@ -28,8 +28,8 @@ sys.__stderr__.write("\\n" + json.dumps(sorted(sys.modules)) + "\\n")
 
 HEAVY = (
     "yaml", "jinja2", "networkx", "difflib", "click", "hashlib",
-    "smdl.runtime", "smdl.diagram", "smdl.codegen", "smdl.testgen", "smdl.export", "smdl.convert",
-    "smdl.dialects.yaml", "smdl.compose.resolve", "smdl.compose.references", "smdl.source",
+    "smdl.runtime", "smdl.generate.diagram", "smdl.generate.codegen", "smdl.generate.testgen", "smdl.generate.export", "smdl.generate.convert",
+    "smdl.language.dialects.yaml", "smdl.compose.resolve", "smdl.compose.references", "smdl.source",
 )
 
 
@@ -45,7 +45,7 @@ def heavy(modules) -> list:
 @pytest.mark.parametrize("spec", ["pick_and_place.toml", "dock_and_enter_elevator.toml", "invalid/sm102_no_initial_state.toml"])
 def test_flat_toml_spec_loads_nothing_heavy(spec):
     modules = loaded("validate", str(EXAMPLES / spec))
-    assert "smdl.pipeline" in modules  # it did validate
+    assert "smdl.validate.pipeline" in modules  # it did validate
     assert heavy(modules) == []
 
 

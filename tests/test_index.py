@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from smdl.diagnostics import KEY, TABLE, VALUE
-from smdl.index import build
+from smdl.language.index import build
+from smdl.rules.diagnostics import KEY, TABLE, VALUE
 
 TEXT = '''#:schema ../schemas/smdl-spec.schema.json
 sm_id = "x"  # trailing comment

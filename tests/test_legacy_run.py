@@ -5,8 +5,8 @@ from __future__ import annotations
 import pytest
 from test_run_context import NO_INITIAL
 
-from smdl.legacy_run import legacy_spec
-from smdl.pipeline import validate_path, validate_text
+from smdl.validate.legacy import legacy_spec
+from smdl.validate.pipeline import validate_path, validate_text
 
 
 def test_no_initial_state_starts_at_the_first_description_and_the_original_is_unchanged():

@@ -8,9 +8,9 @@ from pathlib import Path
 import pytest
 import tomli
 
-from smdl.diagnostics import HEADER, KEY, TABLE, VALUE
-from smdl.dialects.toml_locator import TomlLocator
-from smdl.index import PositionIndex
+from smdl.language.dialects.toml_locator import TomlLocator
+from smdl.language.index import PositionIndex
+from smdl.rules.diagnostics import HEADER, KEY, TABLE, VALUE
 
 ROOT = Path(__file__).resolve().parents[1]
 CORPUS = ROOT.parent / "shared" / "corpus"
@@ -159,7 +159,7 @@ def test_targeted_equals_full_on_random_toml(text):
 def test_scanner_fast_paths_record_what_the_general_path_records(text):
     from unittest import mock
 
-    import smdl.index as index_module
+    import smdl.language.index as index_module
 
     try:
         tomli.loads(text)

@@ -9,11 +9,11 @@ from conftest import EXAMPLES
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from smdl import dialects, schema
-from smdl.dialects.toml import SPEC_KEYS, TOML
-from smdl.index import PositionIndex
-from smdl.pipeline import validate_path, validate_text
+from smdl.language import dialects, schema
+from smdl.language.dialects.toml import SPEC_KEYS, TOML
+from smdl.language.index import PositionIndex
 from smdl.rules import all_rules
+from smdl.validate.pipeline import validate_path, validate_text
 
 KNOWN_CODES = {rule.code for rule in all_rules()}
 POSTER = (EXAMPLES / "pick_and_place.toml").read_text(encoding="utf-8")

@@ -126,7 +126,7 @@ def test_unwritable_output_is_reported(tmp_path):
 
 
 def test_pdf_dates_are_normalised():
-    from smdl.diagram.graphviz import normalise_pdf
+    from smdl.generate.diagram.graphviz import normalise_pdf
 
     made = b"<< /Producer (cairo)\n   /CreationDate (D:20261215032947Z)\n   /ModDate (D:20261215032948+01'00') >>"
     assert normalise_pdf(made) == b"<< /Producer (cairo)\n   /CreationDate (D:19700101000000Z)\n   /ModDate (D:19700101000000+01'00') >>"
@@ -139,7 +139,7 @@ def test_pdf_check_does_not_depend_on_the_second_it_was_drawn(tmp_path, monkeypa
     import re
     import subprocess
 
-    from smdl.diagram import graphviz
+    from smdl.generate.diagram import graphviz
 
     real_run = subprocess.run
     seconds = iter(range(10, 60))

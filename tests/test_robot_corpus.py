@@ -11,9 +11,9 @@ from __future__ import annotations
 import pytest
 from robot_support.fixtures import SPECS, require_corpus, ros_session
 
-from smdl.legacy_run import legacy_spec
-from smdl.pipeline import validate_path
 from smdl.runtime import Machine
+from smdl.validate.legacy import legacy_spec
+from smdl.validate.pipeline import validate_path
 
 # spec -> (outcome, why) for every spec that does not reach DONE
 NOT_DONE = {

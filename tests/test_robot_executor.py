@@ -12,8 +12,8 @@ from runtime_support.executors import build_executor
 from runtime_support.specs import spec_text
 
 import smdl
-from smdl.codegen.executor import generate_executor
-from smdl.pipeline import validate_path
+from smdl.generate.codegen.executor import generate_executor
+from smdl.validate.pipeline import validate_path
 
 M = "robot_support.conventions"
 

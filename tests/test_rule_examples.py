@@ -11,8 +11,8 @@ import re
 import pytest
 from conftest import EXAMPLES, invalid_examples, parent_of, valid_examples
 
-from smdl.pipeline import validate_path
 from smdl.rules import all_rules
+from smdl.validate.pipeline import validate_path
 
 _EXPECT = re.compile(rb"^# expect: (SM\d{3}):(\d+):(\d+)\s*$", re.M)
 
@@ -25,7 +25,7 @@ def expected(path):
 def test_invalid_example_gives_exactly_its_findings(path):
     wanted = expected(path)
     assert wanted, f"{path.name} states no expected finding"
-    from smdl.resolve import validate_file
+    from smdl.validate.parent import validate_file
 
     found = sorted((d.code, d.line, d.column) for d in validate_file(str(path), parent_of(path)).diagnostics)
     assert found == wanted

@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from rulecase import M, S, check, problems, source, subjects
 
-from smdl.diagnostics import INITIALS, OUTCOME, STATE, TRANSITION
+from smdl.rules.diagnostics import INITIALS, OUTCOME, STATE, TRANSITION
 
 
 def col(row: str, fragment: str) -> int:

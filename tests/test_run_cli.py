@@ -237,7 +237,7 @@ def test_events_file_must_not_be_the_spec(tmp_path):
 def test_executor_events_file_must_not_be_the_executor(tmp_path):
     from runtime_support.executors import build_executor
 
-    from smdl.pipeline import validate_text
+    from smdl.validate.pipeline import validate_text
 
     module = build_executor(validate_text(single_state("Returns"), "s.toml").spec, tmp_path)
     before = Path(module.__file__).read_text(encoding="utf-8")

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-import smdl.read
+import smdl.language.read
 from smdl.cli import cli
 
 ROOT = Path(__file__).resolve().parent.parent

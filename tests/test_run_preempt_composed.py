@@ -242,7 +242,7 @@ def test_a_reentered_concurrence_does_not_keep_the_stop_its_decision_asked_last_
 
 
 def spec_from_text(text):
-    from smdl.pipeline import validate_text
+    from smdl.validate.pipeline import validate_text
 
     result = validate_text(text, "looping.toml")
     assert not result.errors, result.diagnostics

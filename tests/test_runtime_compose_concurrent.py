@@ -15,8 +15,8 @@ import jsonschema
 import pytest
 
 from smdl.cli.common import check
-from smdl.pipeline import validate_text
 from smdl.runtime import ERROR, FINISHED, PREEMPTED, Machine
+from smdl.validate.pipeline import validate_text
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "composition" / "move_while_scanning.toml"

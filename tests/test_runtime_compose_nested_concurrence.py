@@ -21,8 +21,8 @@ from runtime_support.executors import build_executor, comparable
 from runtime_support.trees import tree_states, unordered
 
 import smdl
-from smdl.pipeline import validate_text
 from smdl.runtime import ERROR, FAILED, FINISHED, PREEMPTED, Machine
+from smdl.validate.pipeline import validate_text
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "composition" / "nested_concurrence.toml"

@@ -11,7 +11,7 @@ from conftest import valid_examples
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from smdl import model, schema
+from smdl.language import model, schema
 
 
 def test_schema_is_valid_draft_07_with_an_id():
@@ -120,7 +120,7 @@ def test_schema_ships_as_json():
 
 
 def test_a_misspelt_required_key_is_one_finding():
-    from smdl.pipeline import validate_text
+    from smdl.validate.pipeline import validate_text
 
     text = 'sm_id = "a"\nstates = ["A"]\noutcomes = ["DONE"]\n[state_descriptions.A]\nstate_module_name = "m"\n'
     text += 'state_class_name = "C"\ninitial_state = true\ntrasitions = { a = "DONE" }\n'
@@ -179,7 +179,7 @@ def test_argument_names_are_not_constrained():
 
 
 def _findings(text):
-    from smdl.pipeline import validate_text
+    from smdl.validate.pipeline import validate_text
 
     return [(d.code, d.line, d.column, d.message, d.key) for d in validate_text(text).diagnostics]
 

@@ -11,7 +11,7 @@ import fastjsonschema
 import pytest
 from conftest import EXAMPLES, ROOT
 
-from smdl import _schema_validator, schema_compile
+from smdl.language import _schema_validator, schema_compile
 from smdl.resources import schema_path
 
 HOW = f"the schema changed: regenerate the compiled validator with `{schema_compile.COMMAND}` and commit it"

@@ -15,9 +15,9 @@ import pytest
 from click.testing import CliRunner
 
 from smdl.cli import cli
-from smdl.export.scxml import PREEMPT_EVENT, PREEMPTED, event, to_scxml, xml_id
-from smdl.pipeline import validate_path, validate_text
+from smdl.generate.export.scxml import PREEMPT_EVENT, PREEMPTED, event, to_scxml, xml_id
 from smdl.runtime import Machine
+from smdl.validate.pipeline import validate_path, validate_text
 
 statemachine_io = pytest.importorskip("statemachine.io", reason="python-statemachine 3 (a test dependency) is not installed")
 

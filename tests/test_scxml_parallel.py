@@ -19,8 +19,8 @@ from hypothesis import strategies as st
 from scxml_drive import NS, Replay, leaf_paths, leaves, load, random_walk, send
 
 from smdl.cli import cli
-from smdl.export.scxml import PREEMPT_EVENT, PREEMPTED, to_scxml, xml_id
-from smdl.pipeline import validate_path, validate_text
+from smdl.generate.export.scxml import PREEMPT_EVENT, PREEMPTED, to_scxml, xml_id
+from smdl.validate.pipeline import validate_path, validate_text
 
 pytest.importorskip("statemachine.io", reason="python-statemachine 3 (a test dependency) is not installed")
 

@@ -452,8 +452,8 @@ def test_a_file_used_by_two_specs_is_told_once(tmp_path):
 
 def test_add_findings_without_the_session_loads_the_tree_again(tmp_path):
     from smdl.checks.code import add_findings
-    from smdl.pipeline import validate_path
     from smdl.source import Project
+    from smdl.validate.pipeline import validate_path
 
     look = leaf("Look", 'seen = "WAIT", failed = "FAIL", gone = "FAIL"')
     run(tmp_path, {"root.toml": USER, "sub.toml": SUB.format(look=look, wait=leaf("Wait", 'done = "OK"'))})

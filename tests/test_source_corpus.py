@@ -19,8 +19,8 @@ from conftest import CORPUS
 
 from smdl.checks.code import add_findings
 from smdl.lint import Options, collect
-from smdl.pipeline import validate_path
 from smdl.source import Project
+from smdl.validate.pipeline import validate_path
 
 CODE = CORPUS / "code"
 SPECS = CORPUS / "ropod_experiment_executor" / "config" / "experiment_definitions"
@@ -145,7 +145,7 @@ def test_each_module_is_parsed_once_per_run(corpus_dir, monkeypatch):
 
 
 def test_mas_classes_pass_outcomes_through_scenario_state_base(project):
-    from smdl.model import StateSpec
+    from smdl.language.model import StateSpec
     from smdl.source import lookup
 
     state = StateSpec("PICK", "mdr_manipulation_behaviours.pick_closest_from_surface", "PickClosestFromSurface")

@@ -11,9 +11,9 @@ from test_rule_examples import expected
 
 from smdl.checks.code import add_findings
 from smdl.lint import Options, execute
-from smdl.pipeline import validate_path
 from smdl.rules import RULES, all_rules
 from smdl.source import Project
+from smdl.validate.pipeline import validate_path
 
 SOURCE = EXAMPLES / "source"
 INVALID = sorted((SOURCE / "invalid").glob("*.toml"))

@@ -8,7 +8,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from smdl.model import StateSpec
+from smdl.language.model import StateSpec
 from smdl.source import Lookup, Project, lookup
 
 

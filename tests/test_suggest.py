@@ -8,8 +8,8 @@ import random
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from smdl import suggest
-from smdl.suggest import Suggester, did_you_mean
+from smdl.rules import suggest
+from smdl.rules.suggest import Suggester, did_you_mean
 
 words = st.text(alphabet="abAB_1é", max_size=7)
 

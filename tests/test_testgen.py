@@ -10,9 +10,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from smdl.pipeline import validate_path, validate_text
-from smdl.testgen import files
-from smdl.testgen.paths import cover, lower_bounds, outcome_runs
+from smdl.generate.testgen import files
+from smdl.generate.testgen.paths import cover, lower_bounds, outcome_runs
+from smdl.validate.pipeline import validate_path, validate_text
 from tests.testgen_support.run import counts, pytest_in, taken_transitions
 from tests.testgen_support.specs import EXAMPLES, POSTERS, chain_spec, corpus_files, spec_toml
 

@@ -14,10 +14,10 @@ from pathlib import Path
 import pytest
 import tomli
 
-from smdl.pipeline import validate_path
-from smdl.testgen import files
-from smdl.testgen.paths import cover
-from smdl.testgen.tree import definitions
+from smdl.generate.testgen import files
+from smdl.generate.testgen.paths import cover
+from smdl.generate.testgen.tree import definitions
+from smdl.validate.pipeline import validate_path
 from tests.testgen_support.run import counts, import_module, pytest_in
 
 ROOT = Path(__file__).resolve().parent.parent

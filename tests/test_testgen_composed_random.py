@@ -20,11 +20,11 @@ from pathlib import Path
 from composed_strategies import Case, Conc, Use, composed_cases, spec_text
 from hypothesis import HealthCheck, given, settings
 
-from smdl.pipeline import validate_path, validate_text
-from smdl.testgen import files
-from smdl.testgen.files import shown
-from smdl.testgen.paths import cover
-from smdl.testgen.tree import definitions
+from smdl.generate.testgen import files
+from smdl.generate.testgen.files import shown
+from smdl.generate.testgen.paths import cover
+from smdl.generate.testgen.tree import definitions
+from smdl.validate.pipeline import validate_path, validate_text
 from tests.testgen_support.run import counts, import_module, pytest_in
 
 SPEC = "random.toml"

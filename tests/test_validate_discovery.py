@@ -68,7 +68,7 @@ def smdl_process(*args, **kwargs):
 )
 @pytest.mark.parametrize("dialect", ["toml", "yaml"])
 def test_is_spec_document(document, spec, dialect):
-    from smdl.dialects import DIALECTS
+    from smdl.language.dialects import DIALECTS
 
     (chosen,) = [d for d in DIALECTS if d.name == dialect]
     assert chosen.is_spec(document) is spec
@@ -91,7 +91,7 @@ def test_is_spec_document(document, spec, dialect):
     ],
 )
 def test_broken_text_mentions_a_spec_key(text, spec):
-    from smdl.detect import mentions_spec_key
+    from smdl.language.detect import mentions_spec_key
 
     assert mentions_spec_key(text) is spec
 
@@ -360,8 +360,8 @@ toml_like = st.lists(
 def test_detection_follows_its_rule(text):
     import tomli
 
-    from smdl.detect import SPEC_KEYS, mentions_spec_key
-    from smdl.pipeline import validate_text
+    from smdl.language.detect import SPEC_KEYS, mentions_spec_key
+    from smdl.validate.pipeline import validate_text
 
     result = validate_text(text, "x.toml", only_specs=True)
     try:

@@ -14,9 +14,9 @@ from conftest import EXAMPLES, SARIF_SCHEMA
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from smdl.diagnostics import Diagnostic
-from smdl.pipeline import FileResult
 from smdl.report import Summary, formatter
+from smdl.rules.diagnostics import Diagnostic
+from smdl.validate.pipeline import FileResult
 
 UNDEFINED = (EXAMPLES / "invalid" / "sm101_undefined_target.toml").read_bytes()
 URI_CHARACTERS = set(string.ascii_letters + string.digits + "-._~:/?#[]@!$&'()*+,;=%")

@@ -117,7 +117,7 @@ def test_is_gate(code, gate):
     ["# smdl: ignore", "# smdl: ignore[SM004]", "# smdl: ignore[SM004, SM106]"],
 )
 def test_an_inline_comment_never_hides_a_gate_finding(tmp_path, comment):
-    from smdl.pipeline import validate_text
+    from smdl.validate.pipeline import validate_text
 
     text = YES.replace("initial_state = \"yes\"", f"initial_state = \"yes\"  {comment}")
     assert f"initial_state = \"yes\"  {comment}" in text
@@ -126,7 +126,7 @@ def test_an_inline_comment_never_hides_a_gate_finding(tmp_path, comment):
 
 
 def test_an_inline_comment_still_hides_a_graph_finding():
-    from smdl.pipeline import validate_text
+    from smdl.validate.pipeline import validate_text
 
     text = """sm_id = "m"
 states = ["A", "B"]

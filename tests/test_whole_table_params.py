@@ -10,7 +10,7 @@ import sys
 
 import pytest
 
-from smdl.pipeline import validate_text
+from smdl.validate.pipeline import validate_text
 
 LEAF_MODULE = '''
 class S:

@@ -8,8 +8,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from smdl.cli import cli
-from smdl.pipeline import validate_text
 from smdl.rules import all_rules
+from smdl.validate.pipeline import validate_text
 
 CODES = {rule.code for rule in all_rules()}
 SPEC = """\

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from smdl.resolve import validate_file
+from smdl.validate.parent import validate_file
 
 CORPUS = Path(__file__).parents[1].parent / "shared" / "corpus"
 DOMESTIC = "mas_domestic_robotics/mdr_planning/mdr_scenarios/"

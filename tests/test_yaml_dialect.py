@@ -6,8 +6,8 @@ import textwrap
 
 import pytest
 
-from smdl.dialects.yaml import DIALECT
-from smdl.resolve import validate_file
+from smdl.language.dialects.yaml import DIALECT
+from smdl.validate.parent import validate_file
 
 HEAD = """\
 sm_id: demo
@@ -158,7 +158,7 @@ def test_deep_nesting_is_a_finding():
 
 
 def test_huge_file_is_refused(monkeypatch):
-    from smdl.dialects import yaml_load
+    from smdl.language.dialects import yaml_load
 
     monkeypatch.setattr(yaml_load, "MAX_BYTES", 1000)
     result = validate_file("big.yaml", text=HEAD + A * 20)
@@ -192,7 +192,7 @@ def test_boolean_names_say_how_to_quote():
 
 
 def test_messages_speak_yaml():
-    from smdl.pipeline import validate_text
+    from smdl.validate.pipeline import validate_text
 
     unknown = validate_text(HEAD + A.replace("state_class_name:", "speed: 3\n        state_class_name:", 1) + B, "x.yaml")
     (finding,) = [d for d in unknown.diagnostics if d.code == "SM005"]

@@ -7,9 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from smdl.convert import convert_file
-from smdl.export.scxml import to_scxml
-from smdl.resolve import validate_file
+from smdl.generate.convert import convert_file
+from smdl.generate.export.scxml import to_scxml
+from smdl.validate.parent import validate_file
 
 ROOT = Path(__file__).parents[1]
 GOLDEN = Path(__file__).parent / "golden"

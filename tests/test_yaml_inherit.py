@@ -6,9 +6,9 @@ from pathlib import Path
 
 from click.testing import CliRunner
 
-from smdl import inherit
 from smdl.cli import cli
-from smdl.resolve import validate_file
+from smdl.language import inherit
+from smdl.validate.parent import validate_file
 
 EXAMPLES = Path(__file__).parents[1] / "examples"
 

@@ -11,11 +11,11 @@ The rules about arguments and userdata are in :mod:`smdl.checks.code_args`.
 
 from __future__ import annotations
 
-from smdl.diagnostics import STATE, TABLE, TRANSITION, VALUE, WARNING, name
-from smdl.model import DESCRIPTIONS, GRAPH
+from smdl.language.model import DESCRIPTIONS, GRAPH
 from smdl.rules import define
+from smdl.rules.diagnostics import STATE, TABLE, TRANSITION, VALUE, WARNING, name
+from smdl.rules.suggest import did_you_mean
 from smdl.source import Lookup
-from smdl.suggest import did_you_mean
 
 # Constructor parameters the run context fills by name (ROPOD's `Cls(name, experiment_server, **kwargs)`,
 # mas' `Cls(save_sm_state=False, **kwargs)`, smdl's `sm_id` and `state_name`).
@@ -283,7 +283,7 @@ def add_findings(result, project, session=None) -> None:
 
     rules.load_catalogue()  # every source check registers itself (those of smdl.checks.code_args too)
     from smdl.checks.code_tree import scopes
-    from smdl.result import no_gc
+    from smdl.language.result import no_gc
 
     reports = project.reports
     if reports is None:

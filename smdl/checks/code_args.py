@@ -10,7 +10,7 @@ from __future__ import annotations
 import functools
 
 from smdl.checks.code import CONTEXT, listing, related, rule, subject, what
-from smdl.diagnostics import TABLE, WARNING, name
+from smdl.rules.diagnostics import TABLE, WARNING, name
 
 _SHOWN = 6
 

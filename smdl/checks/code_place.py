@@ -12,7 +12,7 @@ run, so a file used by several specs is told each thing once.
 
 from __future__ import annotations
 
-from smdl.diagnostics import VALUE
+from smdl.rules.diagnostics import VALUE
 
 _SHOWN = 6  # uses named in a message or as related locations
 

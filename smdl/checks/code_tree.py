@@ -11,7 +11,7 @@ when a leaf starts flows down the tree: one blackboard serves the whole run.
 
 from __future__ import annotations
 
-from smdl.model import CONCURRENCE, GRAPH, INITIAL, LEAF, MACHINE, NAMES
+from smdl.language.model import CONCURRENCE, GRAPH, INITIAL, LEAF, MACHINE, NAMES
 from smdl.source import Lookup, lookup
 from smdl.source.flow import ALL, entries
 

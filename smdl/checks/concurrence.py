@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 from smdl.checks.composition import composites
-from smdl.diagnostics import KEY, STATE, TABLE, VALUE, WARNING, name
-from smdl.model import CONCURRENCE, DESCRIPTIONS, MACHINE
+from smdl.language.model import CONCURRENCE, DESCRIPTIONS, MACHINE
 from smdl.rules import check
-from smdl.suggest import did_you_mean
+from smdl.rules.diagnostics import KEY, STATE, TABLE, VALUE, WARNING, name
+from smdl.rules.suggest import did_you_mean
 
 
 def _concurrences(spec):
@@ -41,7 +41,7 @@ def no_branches(spec, facts):
 
 
 def _dotted(key) -> str:
-    from smdl.diagnostics import format_key
+    from smdl.rules.diagnostics import format_key
 
     return format_key(key)
 

@@ -10,7 +10,7 @@ known for certain (the did-you-mean is a guess), so neither is what it would rea
 
 from __future__ import annotations
 
-from smdl.model import DESCRIPTIONS, GRAPH, INITIAL
+from smdl.language.model import DESCRIPTIONS, GRAPH, INITIAL
 
 
 class CutOff:
@@ -36,7 +36,7 @@ class CutOff:
 
 def listing(states, outcomes, shown: int = 5) -> str:
     """``"`A`, `B` and the outcome `DONE`"``: states and outcomes named in a message."""
-    from smdl.diagnostics import name
+    from smdl.rules.diagnostics import name
 
     parts = [name(s) for s in states[:shown]]
     if len(states) > shown:

@@ -68,7 +68,7 @@ class GraphFacts:
         return self.memo("meant", self._meant)
 
     def _meant(self) -> dict:
-        from smdl.suggest import Suggester
+        from smdl.rules.suggest import Suggester
 
         if not self.undefined:
             return {}

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from smdl.diagnostics import HEADER, INITIALS, KEY, name
-from smdl.model import DESCRIPTIONS, INITIAL
+from smdl.language.model import DESCRIPTIONS, INITIAL
 from smdl.rules import check
+from smdl.rules.diagnostics import HEADER, INITIALS, KEY, name
 
 
 @check(

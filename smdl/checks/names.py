@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from smdl.diagnostics import OUTCOME, STATE, TABLE, VALUE, format_key, name
-from smdl.model import DESCRIPTIONS, NAMES, SUCCESS
+from smdl.language.model import DESCRIPTIONS, NAMES, SUCCESS
 from smdl.rules import check
-from smdl.suggest import Suggester
+from smdl.rules.diagnostics import OUTCOME, STATE, TABLE, VALUE, format_key, name
+from smdl.rules.suggest import Suggester
 
 
 @check(

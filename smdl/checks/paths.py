@@ -12,9 +12,9 @@ any name, as before.
 from __future__ import annotations
 
 from smdl.checks.composition import composites
-from smdl.diagnostics import KEY, STATE, name
-from smdl.model import DESCRIPTIONS
+from smdl.language.model import DESCRIPTIONS
 from smdl.rules import check
+from smdl.rules.diagnostics import KEY, STATE, name
 
 
 @check("SM128", "slash-in-composed-name", summary="A state or branch name of a composed machine contains `/`",

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 from smdl.checks.loops import smallest_reachable
-from smdl.diagnostics import OUTCOME, STATE, TABLE, VALUE, WARNING, name
-from smdl.model import DESCRIPTIONS, GRAPH, INITIAL, NAMES
+from smdl.language.model import DESCRIPTIONS, GRAPH, INITIAL, NAMES
 from smdl.rules import check
+from smdl.rules.diagnostics import OUTCOME, STATE, TABLE, VALUE, WARNING, name
 
 _SHOWN = 5
 

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 from smdl.checks.cutoff import listing
-from smdl.diagnostics import TRANSITION, VALUE, name
-from smdl.model import NAMES
+from smdl.language.model import NAMES
 from smdl.rules import check
+from smdl.rules.diagnostics import TRANSITION, VALUE, name
 
 
 @check(

@@ -24,7 +24,7 @@ def convert(spec, output, parent, check):
     null value (TOML has none) or anything else TOML cannot say stops the conversion
     with its line (exit 2). Findings about the machine itself are carried over as they are.
     """
-    from smdl.convert import ConversionError, convert_file
+    from smdl.generate.convert import ConversionError, convert_file
 
     try:
         text, notes = convert_file(spec, parent)

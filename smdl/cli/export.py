@@ -33,11 +33,11 @@ def scxml(spec, output, parent, check):
     from smdl import exit_codes
     from smdl.cli.common import load_valid
     from smdl.cli.output import deliver, refuse_input
-    from smdl.export.scxml import to_scxml
+    from smdl.generate.export.scxml import to_scxml
 
     if not check:
         refuse_input("export", output, [spec, parent], parent)
-    from smdl.export.scxml_tree import ExportError
+    from smdl.generate.export.scxml_tree import ExportError
 
     checked = load_valid(spec, parent, composite=True)
     if not check:

@@ -30,7 +30,7 @@ def executor(spec, output, check, parent):
     """
     from smdl.cli.common import load_valid
     from smdl.cli.output import deliver, refuse_input
-    from smdl.codegen.executor import generate_executor
+    from smdl.generate.codegen.executor import generate_executor
 
     if not check:
         refuse_input("generate executor", output, [spec, parent], parent)

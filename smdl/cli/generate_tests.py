@@ -42,7 +42,7 @@ def tests(spec, output, target, force, check, parent):
 
 def execute(options: Options) -> int:
     from smdl.cli.common import load_valid
-    from smdl.testgen import files
+    from smdl.generate.testgen import files
 
     checked = load_valid(options.spec, options.parent, composite=True)
     spec = checked.spec

@@ -9,9 +9,9 @@ from typing import NamedTuple
 import click
 
 from smdl.cli.drift import check_file
-from smdl.diagram import EXTENSIONS, FORMATS
-from smdl.diagram.layout import ENGINES
 from smdl.exit_codes import OK, USAGE
+from smdl.generate.diagram import EXTENSIONS, FORMATS
+from smdl.generate.diagram.layout import ENGINES
 
 
 class Options(NamedTuple):
@@ -91,8 +91,8 @@ def execute(options: Options) -> int:
         clash = checked.clash(options.output)
         if clash:
             return _fail(f"refusing to write the diagram over `{clash}`, a file the spec references: choose another -o FILE")
-    from smdl.diagram import render
-    from smdl.diagram.graphviz import GraphvizError
+    from smdl.generate.diagram import render
+    from smdl.generate.diagram.graphviz import GraphvizError
 
     graph = _graph(result, options)
     try:
@@ -107,11 +107,11 @@ def execute(options: Options) -> int:
 def _graph(result, options: Options):
     """The picture of a validated spec: flat as in wave 1, composed with clusters."""
     if result.spec.is_composite:
-        from smdl.diagram.compose import build as build_composed
+        from smdl.generate.diagram.compose import build as build_composed
 
         results = [result, *result.others]
         return build_composed(result.spec, results, lint=options.lint, rankdir=options.rankdir, depth=options.depth)
-    from smdl.diagram.graph import build
+    from smdl.generate.diagram.graph import build
 
     return build(result.spec, result.diagnostics, lint=options.lint, rankdir=options.rankdir)
 

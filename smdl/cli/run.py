@@ -94,7 +94,7 @@ def load_legacy_spec(path: str, quiet: bool, parent: str | None = None, files: l
     """
     from smdl import exit_codes
     from smdl.cli.common import check, print_diagnostics
-    from smdl.legacy_run import FORGIVEN, legacy_spec
+    from smdl.validate.legacy import FORGIVEN, legacy_spec
 
     checked = check(path, parent)
     result = checked.result
@@ -154,10 +154,10 @@ def load_with_parameters(path: str, items, files: list | None = None):
 def param_values(spec, items) -> dict:
     """The ``--param`` values for the root machine ``spec``; UsageProblem says what is wrong
     (an unknown name with the declared ones and a did-you-mean, which executors cannot offer)."""
-    from smdl.codegen.rootparams import given_values
-    from smdl.diagnostics import name as shown
+    from smdl.generate.codegen.rootparams import given_values
+    from smdl.rules.diagnostics import name as shown
+    from smdl.rules.suggest import Suggester
     from smdl.runtime.driver import UsageProblem
-    from smdl.suggest import Suggester
 
     values = given_values(items)
     declared = list(spec.parameters or {})

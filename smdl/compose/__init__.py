@@ -96,7 +96,7 @@ class Session:
 
     def validate(self, path: str, text: str | None = None):
         """``(root result or None if already reported, results of other newly loaded files)``."""
-        from smdl.result import no_gc
+        from smdl.language.result import no_gc
 
         with no_gc():
             return self._validate(path, text)
@@ -128,7 +128,7 @@ def validate(path: str, text: str | None = None, session: Session | None = None)
 
 
 def _result(loaded, run, is_root):
-    from smdl.result import FileResult, locate
+    from smdl.language.result import FileResult, locate
 
     spec = _tree(loaded) if is_root else None
     diagnostics = list(loaded.diagnostics)
@@ -151,8 +151,8 @@ def _tree(loaded):
     from smdl.compose.bodies import ROOT_BODY
     from smdl.compose.references import UNRESOLVED
     from smdl.compose.tree import NotATable, TooLarge, instantiate
-    from smdl.diagnostics import ERROR as SEVERITY_ERROR
-    from smdl.gates import WRONG_TYPE
+    from smdl.rules.diagnostics import ERROR as SEVERITY_ERROR
+    from smdl.rules.gates import WRONG_TYPE
 
     body = loaded.bodies.get(ROOT_BODY)
     if body is None or body.failed or body.spec is None:

@@ -7,10 +7,10 @@ nested body are already resolved. Findings are made with keys relative to the bo
 
 from __future__ import annotations
 
-from smdl import inherit, model
-from smdl.diagnostics import name
-from smdl.model import CONCURRENCE, LEAF, MACHINE
-from smdl.schema import MISSING_KEY
+from smdl.language import inherit, model
+from smdl.language.model import CONCURRENCE, LEAF, MACHINE
+from smdl.language.schema import MISSING_KEY
+from smdl.rules.diagnostics import name
 
 _SCHEMA_CODES = ("SM003", "SM004", "SM005")
 

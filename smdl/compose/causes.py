@@ -7,8 +7,8 @@ the finding says which nested machine or concurrence is why.
 
 from __future__ import annotations
 
-from smdl.diagnostics import name
-from smdl.model import LEAF
+from smdl.language.model import LEAF
+from smdl.rules.diagnostics import name
 
 
 def explain(found, body, spec, facts) -> list:

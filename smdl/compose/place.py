@@ -8,7 +8,7 @@ as a related location; a finding the parent has itself is not repeated for the c
 
 from __future__ import annotations
 
-from smdl.diagnostics import HEADER, KEY, TABLE, VALUE
+from smdl.rules.diagnostics import HEADER, KEY, TABLE, VALUE
 
 
 def place(body, found, run) -> None:

@@ -13,9 +13,9 @@ from __future__ import annotations
 
 import os
 
-from smdl.diagnostics import ERROR, name
 from smdl.rules import define
-from smdl.suggest import did_you_mean
+from smdl.rules.diagnostics import ERROR, name
+from smdl.rules.suggest import did_you_mean
 
 UNRESOLVED = define(
     "SM113",
@@ -150,9 +150,9 @@ def _unreadable(message: str) -> str:
 
 
 def _read(loaded: Loaded, text):
-    from smdl import read
-    from smdl.dialects import choose, for_path
-    from smdl.dialects.toml import TOML
+    from smdl.language import read
+    from smdl.language.dialects import choose, for_path
+    from smdl.language.dialects.toml import TOML
 
     if text is None:
         if not os.path.lexists(loaded.path):

@@ -17,7 +17,7 @@ from smdl.compose import references
 from smdl.compose.bodies import ROOT_BODY, discover
 from smdl.compose.place import place
 from smdl.compose.references import CYCLE, UNRESOLVED, describe, split
-from smdl.diagnostics import VALUE, name
+from smdl.rules.diagnostics import VALUE, name
 
 
 class Run:
@@ -146,6 +146,6 @@ class Run:
 
 def _schema(loaded):
     """The schema findings of a whole file, once (each body's share is read by the resolver)."""
-    from smdl import schema
+    from smdl.language import schema
 
     loaded.diagnostics.extend(schema.check(loaded.document, loaded.dialect.words()))

@@ -9,7 +9,7 @@ arrays and tables. A ``machine`` state's ``arguments`` are that binding.
 
 from __future__ import annotations
 
-from smdl.model import CONCURRENCE, MACHINE, ConcurrenceSpec, MachineSpec, StateSpec
+from smdl.language.model import CONCURRENCE, MACHINE, ConcurrenceSpec, MachineSpec, StateSpec
 
 LIMIT = 100_000  # machines in one tree: reuse can grow a tree exponentially
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import json
 
-from smdl.diagnostics import format_key
 from smdl.report import display_path
+from smdl.rules.diagnostics import format_key
 
 
 def diagnostic_dict(d) -> dict:

@@ -151,10 +151,10 @@ class Session:
         With ``only_specs`` (a file found in a walk, ``--specs-only``) the answer is None
         for a file that is not a spec.
         """
-        from smdl import pipeline
+        from smdl.validate import pipeline
 
         if parent is not None:
-            from smdl.resolve import validate_file as over_parent
+            from smdl.validate.parent import validate_file as over_parent
 
             result = over_parent(source.path, parent, source.text)
         elif source.text is None:

@@ -6,7 +6,7 @@ import importlib.util
 import itertools
 import sys
 
-from smdl.codegen.executor import generate_executor
+from smdl.generate.codegen.executor import generate_executor
 
 _counter = itertools.count()
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from smdl.diagnostics import quote
+from smdl.rules.diagnostics import quote
 
 
 def toml_string(value: str) -> str:

@@ -6,7 +6,7 @@ from pathlib import Path
 
 from runtime_support.specs import toml_value as _value
 
-from smdl.diagnostics import quote
+from smdl.rules.diagnostics import quote
 
 ROOT = Path(__file__).resolve().parent.parent.parent
 # Composed examples reference other files (they cannot be copied alone) and nest machines,

@@ -1,0 +1,99 @@
+"""What validation says about one file, and the rules every path to it shares.
+
+:class:`FileResult` is the result of one file (its findings, spec, text, dialect);
+:func:`locate` gives findings their positions and applies the one suppression rule
+(:func:`suppressed`); :class:`no_gc` pauses the collector while a spec is analysed.
+The flat pipeline (:mod:`smdl.pipeline`), ``--parent`` (:mod:`smdl.resolve`) and
+composition (:mod:`smdl.compose`) all build their results here.
+"""
+
+from __future__ import annotations
+
+from smdl.language.dialects import choose
+
+
+class FileResult:
+    """What validation found in one file."""
+
+    __slots__ = ("path", "diagnostics", "spec", "io_error", "text", "dialect", "document", "others", "parent_text")
+
+    def __init__(self, path, diagnostics, spec=None, io_error=False, text="", dialect=None, document=None):
+        self.others: list = []  # results of the files a composed spec references (smdl.compose)
+        self.parent_text = ""  # the text of the `--parent` spec this file was merged over (smdl.resolve)
+        self.path = path
+        self.diagnostics = diagnostics
+        self.spec = spec
+        self.io_error = io_error
+        self.text = text
+        self.dialect = dialect  # the dialect that read `text` (None: nothing was parsed)
+        self.document = document  # the neutral document, when the text parsed
+
+    def add(self, found) -> None:
+        """Add later findings (e.g. ``--source`` checks): located, suppressions applied, sorted."""
+        if found:
+            self.diagnostics = locate([*self.diagnostics, *found], self.text, self.dialect, self.document)
+
+    @property
+    def errors(self) -> int:
+        return sum(1 for d in self.diagnostics if d.severity == "error")
+
+    @property
+    def warnings(self) -> int:
+        return sum(1 for d in self.diagnostics if d.severity == "warning")
+
+
+class no_gc:
+    """Pause the cyclic garbage collector while a spec is parsed and analysed.
+
+    A parsed spec is millions of small acyclic objects; the collector's repeated full
+    passes over them made large specs superlinear (100,000 states: 2x slower).
+    """
+
+    def __enter__(self):
+        import gc
+
+        self.was_enabled = gc.isenabled()
+        gc.disable()
+
+    def __exit__(self, *exc):
+        import gc
+
+        if self.was_enabled:
+            gc.enable()
+
+
+def locate(diagnostics, text: str, dialect=None, document=None) -> list:
+    """Fill in the positions of ``diagnostics`` and drop those suppressed inline; sorted.
+
+    Suppressions are read only from text the dialect parsed (``document`` not None):
+    comments cannot be told from strings in text the parser rejected.
+    """
+    if not diagnostics:
+        return []
+    locator = None
+    located = []
+    for diagnostic in diagnostics:
+        if not diagnostic.located:
+            if locator is None:
+                locator = choose("", dialect).locator(text, document)
+            diagnostic = diagnostic.at(locator.span(diagnostic.key, diagnostic.anchor))
+        located.append(diagnostic)
+    if document is not None:
+        if locator is None:
+            locator = choose("", dialect).locator(text, document)
+        located = [d for d in located if not suppressed(d, locator)]
+    located.sort()
+    return located
+
+
+def suppressed(diagnostic, locator) -> bool:
+    """Whether an inline comment silences ``diagnostic``; never a gate finding (SM001-SM099).
+
+    Gate findings made later checks skip: silencing one would show a file that was never
+    checked as clean (as ruff's ``noqa`` cannot hide a syntax error). The one suppression
+    rule: every path to a result (a spec alone, over a ``--parent``, composed) applies it.
+    """
+    if diagnostic.code.startswith("SM0"):
+        return False
+    codes = locator.suppressions(diagnostic.line)
+    return "*" in codes or diagnostic.code in codes
