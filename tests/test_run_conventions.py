@@ -247,7 +247,7 @@ def test_outcome_problems_name_both_directions():
 
 
 def test_source_checks_know_the_same_run_context_names():
-    from smdl.checks.code import CONTEXT
     from smdl.runtime.loading import CONTEXT_NAMES
+    from smdl.source.check import CONTEXT
 
     assert frozenset(CONTEXT_NAMES) == CONTEXT == frozenset(run_context("sm", "S"))

@@ -451,8 +451,8 @@ def test_a_file_used_by_two_specs_is_told_once(tmp_path):
 
 
 def test_add_findings_without_the_session_loads_the_tree_again(tmp_path):
-    from smdl.checks.code import add_findings
     from smdl.source import Project
+    from smdl.source.check import add_findings
     from smdl.validate.pipeline import validate_path
 
     look = leaf("Look", 'seen = "WAIT", failed = "FAIL", gone = "FAIL"')

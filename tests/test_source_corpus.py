@@ -17,9 +17,9 @@ from __future__ import annotations
 import pytest
 from conftest import CORPUS
 
-from smdl.checks.code import add_findings
 from smdl.lint import Options, collect
 from smdl.source import Project
+from smdl.source.check import add_findings
 from smdl.validate.pipeline import validate_path
 
 CODE = CORPUS / "code"

@@ -9,10 +9,10 @@ import pytest
 from conftest import EXAMPLES
 from test_rule_examples import expected
 
-from smdl.checks.code import add_findings
 from smdl.lint import Options, execute
 from smdl.rules import RULES, all_rules
 from smdl.source import Project
+from smdl.source.check import add_findings
 from smdl.validate.pipeline import validate_path
 
 SOURCE = EXAMPLES / "source"

@@ -8,9 +8,9 @@ spec has no composite state and no parameters, so these checks end at once.
 
 from __future__ import annotations
 
-from smdl.compose.tree import kind_of, reference
 from smdl.language.model import DESCRIPTIONS, LEAF, MACHINE
 from smdl.language.schema import WRONG_TYPE
+from smdl.language.values import kind_of, reference
 from smdl.rules import check
 from smdl.rules.diagnostics import KEY, STATE, TABLE, TRANSITION, VALUE, WARNING, format_key, name
 from smdl.rules.suggest import did_you_mean

@@ -27,8 +27,8 @@ CATALOGUE = (
     "smdl.language.inherit",  # SM115-SM117
     "smdl.checks.composition",
     "smdl.checks.concurrence",
-    "smdl.checks.code",  # the --source checks, SM2xx
-    "smdl.checks.code_args",
+    "smdl.source.check",  # the --source checks, SM2xx
+    "smdl.source.check_args",
 )
 
 

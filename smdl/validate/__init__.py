@@ -171,7 +171,7 @@ class Session:
         return Checked(result, inputs, texts, parent)
 
     def _add_source_findings(self, result) -> None:
-        from smdl.checks.code import add_findings
+        from smdl.source.check import add_findings
 
         if self._project is None:
             from smdl.source import Project

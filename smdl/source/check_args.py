@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import functools
 
-from smdl.checks.code import CONTEXT, listing, related, rule, subject, what
 from smdl.rules.diagnostics import TABLE, WARNING, name
+from smdl.source.check import CONTEXT, listing, related, rule, subject, what
 
 _SHOWN = 6
 

@@ -279,11 +279,11 @@ def add_findings(result, project, session=None) -> None:
     if result.spec is None:
         return
     from smdl import rules
-    from smdl.checks.code_place import Reports, merge
+    from smdl.source.check_place import Reports, merge
 
     rules.load_catalogue()  # every source check registers itself (those of smdl.checks.code_args too)
-    from smdl.checks.code_tree import scopes
     from smdl.language.result import no_gc
+    from smdl.source.check_tree import scopes
 
     reports = project.reports
     if reports is None:
@@ -303,9 +303,9 @@ def add_findings(result, project, session=None) -> None:
 
 def _composed(result, session):
     """``(bound tree, body index, root body)`` of a composed spec's result."""
-    from smdl.checks.code_tree import body_index
     from smdl.compose import Session
     from smdl.compose.bodies import ROOT_BODY
+    from smdl.source.check_tree import body_index
 
     tree = result.spec
     if session is None:
