@@ -10,6 +10,7 @@ arrays and tables. A ``machine`` state's ``arguments`` are that binding.
 from __future__ import annotations
 
 from smdl.language.model import CONCURRENCE, MACHINE, ConcurrenceSpec, MachineSpec, StateSpec
+from smdl.language.values import kind_of, reference
 
 LIMIT = 100_000  # machines in one tree: reuse can grow a tree exponentially
 
@@ -86,22 +87,6 @@ def _state(state: StateSpec, values, bind) -> StateSpec:
         copy.concurrence = ConcurrenceSpec(branches, source.outcome_map, source.default_outcome, source.preempt)
         copy.concurrence.singles = source.singles
     return copy
-
-
-def reference(value):
-    """N when ``value`` is a parameter reference ``{ param = "N" }``, else None.
-
-    The one definition of a reference: the binding below replaces exactly these
-    (when N is bound), and the checks SM122/SM123 count exactly these.
-    """
-    if isinstance(value, dict) and len(value) == 1 and isinstance(value.get("param"), str):
-        return value["param"]
-    return None
-
-
-def kind_of(value) -> str:
-    """What a value that is not a table is, in words: ``a string``, ``an integer`` ..."""
-    return {bool: "a boolean", str: "a string", int: "an integer", float: "a float", list: "an array"}.get(type(value), "a value")
 
 
 def _table(arguments, values, where: str) -> dict:
