@@ -258,3 +258,23 @@ def test_examples_are_usable_through_the_service():
     for path in sorted(COMPOSITION.glob("*.toml")):
         checked = Session().validate(Source(str(path)))
         assert checked.usable or checked.spec is None, path  # a library has no root machine
+
+
+# One `# smdl: ignore` grammar ------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("comment", [
+    "# smdl: ignore[SM106]", "#smdl:ignore[sm106]", "# smdl: ignore[ SM107 , SM106 ]", "# smdl: ignore",
+    "# why: smdl: ignore[SM106]", "# smdl: ignore[SM107]", "# smdl ignore[SM106]", "# smdl: ignore[]",
+])
+def test_toml_and_yaml_read_a_suppression_the_same_way(comment):
+    from smdl.language.dialects import for_path
+
+    toml_text = f'sm_id = "x"  {comment}\n'
+    yaml_text = f"sm_id: x  {comment}\n"
+    toml = for_path("a.toml")
+    yaml_dialect = for_path("a.yaml")
+    from_toml = toml.locator(toml_text, toml.parse(toml_text)[0]).suppressions(1)
+    document, _ = yaml_dialect.parse_child(yaml_text)
+    from_yaml = yaml_dialect.locator(yaml_text, document).suppressions(1)
+    assert from_toml == from_yaml

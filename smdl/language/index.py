@@ -2,7 +2,7 @@
 
 tomli gives values but no positions, so this module scans the same text once more
 and records, for every key path, the span of its key, of its value and of its table
-header. It is part of the TOML dialect (:mod:`smdl.dialects.toml`), used only when a
+header. It is part of the TOML dialect (:mod:`smdl.language.dialects.toml`), used only when a
 finding needs a position, and only for text tomli has accepted. The scanner is still
 total: on any text it either finishes or stops with what it found, never raising.
 
@@ -11,7 +11,7 @@ Key paths are tuples of keys and array indices, as in the parsed document:
 ``("list", 0, "x")`` for the first ``[[list]]`` table.
 Spans are ``(line, column, end_line, end_column)``: 1-based, in characters, end exclusive.
 
-Strings and scalars are skipped by :mod:`smdl.toml_lex` (linear time, bounded memory).
+Strings and scalars are skipped by :mod:`smdl.language.toml_lex` (linear time, bounded memory).
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ from bisect import bisect_right
 
 import tomli
 
+from smdl.language.result import suppressed_codes
 from smdl.language.toml_lex import (
     LITERAL,
     basic_string_end,
@@ -42,13 +43,12 @@ _SIMPLE_HEADER = re.compile(r"\[([A-Za-z0-9_-]+(?:\.[A-Za-z0-9_-]+)*)\]")
 _SIMPLE_PAIR = re.compile(
     r"([A-Za-z0-9_-]+)[ \t]*=[ \t]*(\"[^\"\\\n]*\"(?!\")|'[^'\n]*'(?!')|[A-Za-z0-9_+\-.:]+)(?=[ \t]*(?:#|\r?\n|\Z))"
 )
-_SUPPRESSION = re.compile(r"smdl:\s*ignore(?:\[([^\]]*)\])?")
 
 
 class PositionIndex:
     """Spans of keys, values and table headers of one TOML text.
 
-    Built over the whole text by default; :mod:`smdl.dialects.toml_locator` builds
+    Built over the whole text by default; :mod:`smdl.language.dialects.toml_locator` builds
     partial ones over a few pieces (``scan=False`` and :meth:`scan_piece`).
     """
 
@@ -139,18 +139,6 @@ def file_start(text: str):
     end = text.find("\n")
     first_line = text if end < 0 else text[:end]
     return (1, 1, 1, max(2, len(first_line.rstrip("\r")) + 1) if first_line else 1)
-
-
-def suppressed_codes(comment) -> frozenset:
-    """The codes a comment's ``smdl: ignore[...]`` names; ``{"*"}`` for a bare ignore."""
-    if not comment:
-        return frozenset()
-    match = _SUPPRESSION.search(comment)
-    if not match:
-        return frozenset()
-    if match.group(1) is None:
-        return frozenset({"*"})
-    return frozenset(code.strip().upper() for code in match.group(1).split(",") if code.strip())
 
 
 class _Scanner:

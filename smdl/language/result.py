@@ -3,13 +3,31 @@
 :class:`FileResult` is the result of one file (its findings, spec, text, dialect);
 :func:`locate` gives findings their positions and applies the one suppression rule
 (:func:`suppressed`); :class:`no_gc` pauses the collector while a spec is analysed.
-The flat pipeline (:mod:`smdl.pipeline`), ``--parent`` (:mod:`smdl.resolve`) and
+The flat pipeline (:mod:`smdl.validate.pipeline`), ``--parent`` (:mod:`smdl.validate.parent`) and
 composition (:mod:`smdl.compose`) all build their results here.
 """
 
 from __future__ import annotations
 
+import re
+
 from smdl.language.dialects import choose
+
+# The one grammar of an inline suppression, in every dialect: `smdl: ignore` (every code) or
+# `smdl: ignore[SM106, SM107]`, anywhere in a comment; each dialect finds its comments.
+_SUPPRESSION = re.compile(r"smdl:\s*ignore(?:\[([^\]]*)\])?")
+
+
+def suppressed_codes(comment) -> frozenset:
+    """The codes a comment's ``smdl: ignore[...]`` names; ``{"*"}`` for a bare ignore."""
+    if not comment:
+        return frozenset()
+    match = _SUPPRESSION.search(comment)
+    if not match:
+        return frozenset()
+    if match.group(1) is None:
+        return frozenset({"*"})
+    return frozenset(code.strip().upper() for code in match.group(1).split(",") if code.strip())
 
 
 class FileResult:
@@ -19,7 +37,7 @@ class FileResult:
 
     def __init__(self, path, diagnostics, spec=None, io_error=False, text="", dialect=None, document=None):
         self.others: list = []  # results of the files a composed spec references (smdl.compose)
-        self.parent_text = ""  # the text of the `--parent` spec this file was merged over (smdl.resolve)
+        self.parent_text = ""  # the text of the `--parent` spec this file was merged over (smdl.validate.parent)
         self.path = path
         self.diagnostics = diagnostics
         self.spec = spec

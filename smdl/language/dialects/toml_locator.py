@@ -16,7 +16,8 @@ from __future__ import annotations
 
 import re
 
-from smdl.language.index import PositionIndex, file_start, suppressed_codes
+from smdl.language.index import PositionIndex, file_start
+from smdl.language.result import suppressed_codes
 from smdl.language.toml_lex import basic_string_end
 from smdl.rules.diagnostics import FILE
 
@@ -32,7 +33,7 @@ _FIRST_HEADER = re.compile(r"^[ \t]*\[\[?[ \t]*(?!(?:true|false|inf|nan)(?![A-Za
 
 
 class TomlLocator:
-    """A lazy :class:`smdl.dialects.Locator` over one TOML text tomli accepted."""
+    """A lazy :class:`smdl.language.dialects.Locator` over one TOML text tomli accepted."""
 
     def __init__(self, text: str, document):
         self.text = text

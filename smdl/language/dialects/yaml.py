@@ -1,8 +1,8 @@
 """The legacy YAML dialect (mas_execution_manager's list-of-wrappers form).
 
 Read with PyYAML's composer (libyaml's when available): safe, positions from the
-nodes' marks. :mod:`smdl.dialects.yaml_load` composes within bounds,
-:mod:`smdl.dialects.yaml_form` turns the wrapper lists into the neutral document and,
+nodes' marks. :mod:`smdl.language.dialects.yaml_load` composes within bounds,
+:mod:`smdl.language.dialects.yaml_form` turns the wrapper lists into the neutral document and,
 when a finding needs a position, records where each neutral key path is written.
 """
 
@@ -17,16 +17,14 @@ from smdl.language.detect import SPEC_KEYS
 from smdl.language.dialects.base import Words, claims_yaml
 from smdl.language.dialects.yaml_form import Form, Spans
 from smdl.language.dialects.yaml_load import YamlProblem, compose, node_span, problem_diagnostic
+from smdl.language.result import suppressed_codes
 from smdl.rules.diagnostics import FILE, HEADER, KEY, TABLE, VALUE, format_key
-
-_SUPPRESS = re.compile(r"smdl:\s*ignore(?:\[([^\]]*)\])?")
-
 
 YAML_WORDS = Words("YAML", "mapping", "list", "key", format_key)
 
 
 class YamlDialect:
-    """The :class:`smdl.dialects.Dialect` of legacy YAML specs."""
+    """The :class:`smdl.language.dialects.Dialect` of legacy YAML specs."""
 
     name = "yaml"
     composes = False  # the original loaders had no nested machines: composition keys are SM005
@@ -41,7 +39,7 @@ class YamlDialect:
         """``(neutral document | None, diagnostics)`` of a spec read on its own.
 
         A YAML spec names no parent (it was given from outside), so here a state marked
-        `remove` is SM115 and is dropped; :mod:`smdl.resolve` reads children with
+        `remove` is SM115 and is dropped; :mod:`smdl.validate.parent` reads children with
         :meth:`parse_child` and merges them over their parent instead.
         """
         document, diagnostics = self.parse_child(text)
@@ -141,12 +139,7 @@ class YamlLocator:
         for match in re.finditer(r"(?:^|(?<=\s))#", content):
             if self._inside_scalar(start + match.start()):
                 continue  # a `#` inside a quoted or block string is not a comment
-            found = _SUPPRESS.search(content, match.end())
-            if not found:
-                return frozenset()
-            if found.group(1) is None:
-                return frozenset({"*"})
-            return frozenset(code.strip().upper() for code in found.group(1).split(",") if code.strip())
+            return suppressed_codes(content[match.end():])  # the one grammar, as in TOML
         return frozenset()
 
     def _inside_scalar(self, offset: int) -> bool:
