@@ -117,7 +117,7 @@ def stages(text: str, repeat: int) -> dict:
 def peak_memory_mb(path: str) -> float:
     code = (
         "import resource, sys; sys.path.insert(0, sys.argv[2]);"
-        "from smdl.pipeline import validate_path; validate_path(sys.argv[1]);"
+        "from smdl.validate.pipeline import validate_path; validate_path(sys.argv[1]);"
         "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)"
     )
     out = subprocess.run([sys.executable, "-c", code, path, str(ROOT)], capture_output=True, text=True, check=True)

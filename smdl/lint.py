@@ -2,8 +2,8 @@
 
 :func:`execute` takes an :class:`Options` and returns the exit code, so it can be
 called from the click command, from the start-up fast path in :mod:`smdl.entry`, and
-from tests, without click. Which files are looked at is :mod:`smdl.discover`; which
-of them are specs is :mod:`smdl.detect`.
+from tests, without click. Which files are looked at is :mod:`smdl.validate.discover`; which
+of them are specs is :mod:`smdl.language.detect`.
 """
 
 from __future__ import annotations
@@ -47,7 +47,7 @@ class Options:
         self.stdin_filename = stdin_filename
         self.specs_only = specs_only
         self.source_roots = list(source_roots)  # --source: check specs against the classes they name
-        self.parent = parent  # a parent spec every file is merged over (smdl.resolve)
+        self.parent = parent  # a parent spec every file is merged over (smdl.validate.parent)
 
 
 def options_for(paths, sources=(), **settings) -> Options:

@@ -1,4 +1,4 @@
-"""Embedding runtime modules into an executor by their syntax trees (smdl.codegen.embed)."""
+"""Embedding runtime modules into an executor by their syntax trees (smdl.generate.codegen.embed)."""
 
 from __future__ import annotations
 

@@ -119,13 +119,13 @@ def test_param_binds_down_the_tree(tmp_path):
 def test_param_reads_each_file_once(tmp_path, monkeypatch):
     spec = specs(tmp_path)
     reads = collections.Counter()
-    original = smdl.read.read_bytes
+    original = smdl.language.read.read_bytes
 
     def counted(path, *args, **kwargs):
         reads[Path(path).name] += 1
         return original(path, *args, **kwargs)
 
-    monkeypatch.setattr(smdl.read, "read_bytes", counted)
+    monkeypatch.setattr(smdl.language.read, "read_bytes", counted)
     assert invoke(spec, "--path", TESTS, "-q").exit_code == 0
     plain = dict(reads)
     reads.clear()

@@ -64,7 +64,7 @@ def test_model_reads_exactly_the_keys_the_schema_allows():
     )
     model.build(document)
     definition = schema.load_schema()
-    # `extends`, `machines`, `remove` and `replace` are resolved before the model (smdl.compose, smdl.inherit)
+    # `extends`, `machines`, `remove` and `replace` are resolved before the model (smdl.compose, smdl.language.inherit)
     assert top == set(definition["properties"]) - {"extends", "machines"}
     assert state == set(definition["definitions"]["state"]["properties"]) - {"remove", "replace"}
 

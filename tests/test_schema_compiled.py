@@ -1,4 +1,4 @@
-"""The shipped compiled validator (smdl/_schema_validator.py) is the schema's, and start-up stays light."""
+"""The shipped compiled validator (smdl/language/_schema_validator.py) is the schema's, and start-up stays light."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The inheritance resolver on neutral documents (smdl.inherit), and --parent from the commands."""
+"""The inheritance resolver on neutral documents (smdl.language.inherit), and --parent from the commands."""
 
 from __future__ import annotations
 

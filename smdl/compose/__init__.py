@@ -5,12 +5,12 @@ it exactly as before. For one that does (:func:`uses_composition`), :func:`valid
 loads the file and everything it references (each file once per run, keyed by real
 path: :mod:`smdl.compose.references`), resolves every machine body of every loaded
 file (:mod:`smdl.compose.resolve`, :mod:`smdl.compose.build`: inheritance first,
-then checks per machine) and returns one :class:`smdl.pipeline.FileResult` per file,
+then checks per machine) and returns one :class:`smdl.validate.pipeline.FileResult` per file,
 each finding in the file that holds the text at fault.
 
-The tree API, for the runtime, diagrams and test generators (:mod:`smdl.model`):
+The tree API, for the runtime, diagrams and test generators (:mod:`smdl.language.model`):
 
-- ``result.spec`` of the root file is the bound root :class:`~smdl.model.MachineSpec`
+- ``result.spec`` of the root file is the bound root :class:`~smdl.language.model.MachineSpec`
   (None for a library, a file with only ``[machines]``). ``spec.is_composite`` says
   whether any state nests; ``spec.walk()`` yields every machine of the tree.
 - ``MachineSpec.path`` is the tuple of state (and branch) names from the root,
@@ -20,7 +20,7 @@ The tree API, for the runtime, diagrams and test generators (:mod:`smdl.model`):
   ``StateSpec.machine`` the nested bound MachineSpec of a machine state (its
   ``arguments`` are the parameter binding); ``StateSpec.reference`` the string
   written (None inline); ``StateSpec.concurrence`` a
-  :class:`~smdl.model.ConcurrenceSpec` (``branches``, ``outcome_map`` in document
+  :class:`~smdl.language.model.ConcurrenceSpec` (``branches``, ``outcome_map`` in document
   order, ``default_outcome``, ``preempt``, ``outcomes``) whose branches are
   StateSpecs without transitions.
 - Inheritance is resolved: a spec that only uses ``extends`` is a flat tree.

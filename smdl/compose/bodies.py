@@ -47,7 +47,7 @@ class Body:
         self.sites: dict = {}  # (state, *branch path) -> Ref of its machine
         self.done = False
         self.failed = False  # unusable: its parent cannot be resolved (reported there)
-        self.resolution = None  # smdl.inherit.Resolution of the body over its parent
+        self.resolution = None  # smdl.language.inherit.Resolution of the body over its parent
         self.spec = None  # the unbound MachineSpec (states linked to nested bodies' specs)
         self.facts = None
         self.reachable_outcomes: frozenset = frozenset()

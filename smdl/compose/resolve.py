@@ -5,7 +5,7 @@ the stack: files are loaded breadth-first from a worklist, bodies are ordered by
 depth-first search with an explicit stack (a reference to a body still on the stack
 closes a cycle: SM114, and that edge is dropped), and each body is then resolved after
 everything it references. A body is resolved over its fully resolved parent with
-:func:`smdl.inherit.merge`, built into an unbound :class:`smdl.model.MachineSpec`, its
+:func:`smdl.language.inherit.merge`, built into an unbound :class:`smdl.language.model.MachineSpec`, its
 composite states linked to the specs of the bodies they name, and checked once.
 """
 

@@ -1,6 +1,6 @@
 """The bound tree of a root machine (rules R3 and R4), built without recursion.
 
-Each use of a machine becomes its own :class:`smdl.model.MachineSpec` with its
+Each use of a machine becomes its own :class:`smdl.language.model.MachineSpec` with its
 ``path`` (state names from the root), its parameter binding applied: the machine's
 defaults overlaid by the using state's arguments (themselves bound in the user's
 machine), and every ``{ param = "N" }`` of its arguments replaced, recursively into

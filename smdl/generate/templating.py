@@ -6,10 +6,10 @@ the output in one of two ways, never by pasting its text between quotes:
 
 - in a template, through the ``py`` filter (``repr``: strings, names, lists of names);
 - as text the caller made safe for its target before rendering: Python expressions
-  from :func:`smdl.codegen.literal.python_literal` (every value of the executor, and
+  from :func:`smdl.generate.codegen.literal.python_literal` (every value of the executor, and
   the argument values of state tests, which ``repr`` cannot always write), names in
-  generated comments from ``smdl.testgen.files.shown`` (``repr`` when odd), and DOT and
-  Mermaid statements escaped by :mod:`smdl.diagram.text`. The executor also receives
+  generated comments from ``smdl.generate.testgen.files.shown`` (``repr`` when odd), and DOT and
+  Mermaid statements escaped by :mod:`smdl.generate.diagram.text`. The executor also receives
   smdl's own runtime source, copied in by AST.
 """
 

@@ -1,7 +1,7 @@
 """Parsing, whatever the dialect: a by-name entry point.
 
-Each dialect (:mod:`smdl.dialects`) parses its own text and reports its syntax errors
-under SM002 (:data:`smdl.gates.SYNTAX`), at the parser's line and column; this module
+Each dialect (:mod:`smdl.language.dialects`) parses its own text and reports its syntax errors
+under SM002 (:data:`smdl.rules.gates.SYNTAX`), at the parser's line and column; this module
 only dispatches.
 """
 

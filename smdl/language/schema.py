@@ -2,12 +2,12 @@
 
 Two validators read the same schema. A compiled one answers "valid or not" fast,
 which is all a clean file needs: it is generated from the schema by fastjsonschema
-into :mod:`smdl._schema_validator` and shipped, so start-up neither imports
-fastjsonschema nor compiles (``python -m smdl.schema_compile`` after editing the
+into :mod:`smdl.language._schema_validator` and shipped, so start-up neither imports
+fastjsonschema nor compiles (``python -m smdl.language.schema_compile`` after editing the
 schema; a test keeps the two in sync). Only when it says no does the full jsonschema
 validator run to list every problem, which is translated here into SM003 (missing
 key), SM004 (wrong type or form) and SM005 (unknown key), worded in the dialect's
-terms (:class:`smdl.dialects.Words`: table, key, array for TOML) rather than JSON
+terms (:class:`smdl.language.dialects.Words`: table, key, array for TOML) rather than JSON
 Schema terms.
 """
 
@@ -23,7 +23,7 @@ _WORDS: ContextVar = ContextVar("smdl_schema_words", default=None)
 
 
 def current_words():
-    """How the messages being made name things: the checked dialect's :class:`~smdl.dialects.Words`."""
+    """How the messages being made name things: the checked dialect's :class:`~smdl.language.dialects.Words`."""
     chosen = _WORDS.get()
     if chosen is None:
         from smdl.language.dialects.base import TOML_WORDS

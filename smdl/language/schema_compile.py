@@ -1,7 +1,7 @@
-"""Generate :mod:`smdl._schema_validator`, the shipped compiled form of the spec schema.
+"""Generate :mod:`smdl.language._schema_validator`, the shipped compiled form of the spec schema.
 
-    python -m smdl.schema_compile           # after editing schemas/smdl-spec.schema.json
-    python -m smdl.schema_compile --check   # exit 1 if the shipped module is out of date
+    python -m smdl.language.schema_compile           # after editing schemas/smdl-spec.schema.json
+    python -m smdl.language.schema_compile --check   # exit 1 if the shipped module is out of date
 
 Compiling the schema with fastjsonschema at start-up cost about a third of a small
 validate run; the generated code is committed instead. It is made self-contained (its
@@ -17,7 +17,7 @@ import sys
 from pathlib import Path
 
 MODULE = Path(__file__).resolve().parent / "_schema_validator.py"
-COMMAND = "python -m smdl.schema_compile"
+COMMAND = "python -m smdl.language.schema_compile"
 
 _EXCEPTIONS = '''
 
@@ -44,7 +44,7 @@ def schema_bytes() -> bytes:
 
 
 def generate() -> str:
-    """The source of :mod:`smdl._schema_validator` for the current schema."""
+    """The source of :mod:`smdl.language._schema_validator` for the current schema."""
     import json
 
     import fastjsonschema

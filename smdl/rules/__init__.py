@@ -78,7 +78,7 @@ def check(code, name, severity=ERROR, summary="", needs=(), silences=()):
     computed once for all checks.
 
     ``needs`` names the parts of the model the check relies on (see
-    :meth:`smdl.model.MachineSpec.sound`); when any is unsound because of an earlier
+    :meth:`smdl.language.model.MachineSpec.sound`); when any is unsound because of an earlier
     finding the check is skipped, so one root cause gives one diagnostic.
     ``silences`` names the codes that a finding of this rule keeps quiet (SM102: no
     SM106/SM107 without an initial state); a check may say per finding instead

@@ -3,7 +3,7 @@
 One module defines all five, so every stage and dialect that reports one (reading,
 each dialect's parser, the schema, the YAML form, composition) imports it from here.
 A gate finding makes later checks skip the file, so it is never hidden by ``--select``,
-``--ignore`` or an inline ``# smdl: ignore`` (see :func:`smdl.pipeline.suppressed`).
+``--ignore`` or an inline ``# smdl: ignore`` (see :func:`smdl.validate.pipeline.suppressed`).
 """
 
 from __future__ import annotations

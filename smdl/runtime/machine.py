@@ -1,4 +1,4 @@
-"""A runnable machine built from a validated :class:`smdl.model.MachineSpec`."""
+"""A runnable machine built from a validated :class:`smdl.language.model.MachineSpec`."""
 
 from __future__ import annotations
 

@@ -1,7 +1,7 @@
 """What a run works on and what it gives back: the table, the blackboard, the result.
 
 Standard library only and no smdl imports except other embedded runtime modules:
-``smdl generate executor`` embeds this module (see ``smdl/codegen/embed.py``).
+``smdl generate executor`` embeds this module (see ``smdl/generate/codegen/embed.py``).
 """
 
 from collections.abc import Iterable, Mapping, Sequence

@@ -4,7 +4,7 @@ A composed spec becomes a tree of :class:`Node` objects (one per machine use, si
 use has its own parameter binding); a :class:`TreeTable` holds the root node and a flat
 ``plan`` of every leaf at every depth keyed by its path shown as ``"PICK/GRASP"``, so the
 command-line driver's ``--set PICK/GRASP.arg=value`` and class loading work on it
-unchanged. Not embedded in generated executors (see ``smdl/codegen/embed.py``).
+unchanged. Not embedded in generated executors (see ``smdl/generate/codegen/embed.py``).
 """
 
 from collections.abc import Mapping

@@ -37,7 +37,7 @@ class Lookup:
 
 
 def lookup(project: Project, state) -> Lookup:
-    """Find the class of ``state`` (a :class:`smdl.model.StateSpec`) under the project's roots."""
+    """Find the class of ``state`` (a :class:`smdl.language.model.StateSpec`) under the project's roots."""
     if not state.sound or not state.module or not state.class_name:
         return Lookup(Lookup.UNKNOWN)
     module = project.module(state.module)

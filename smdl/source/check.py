@@ -2,11 +2,11 @@
 
 These rules run only when source roots are given; each looks at facts that
 :mod:`smdl.source` is certain of and says nothing where the code is dynamic. They run
-on every leaf of the tree (:mod:`smdl.checks.code_tree`): each machine's states and
+on every leaf of the tree (:mod:`smdl.source.check_tree`): each machine's states and
 each concurrence's leaf branches, in every use of every machine, with the arguments
 bound for that use. Findings point into the file that declares the leaf
-(:mod:`smdl.checks.code_place`); those about a class carry its location as ``related``.
-The rules about arguments and userdata are in :mod:`smdl.checks.code_args`.
+(:mod:`smdl.source.check_place`); those about a class carry its location as ``related``.
+The rules about arguments and userdata are in :mod:`smdl.source.check_args`.
 """
 
 from __future__ import annotations
@@ -281,7 +281,7 @@ def add_findings(result, project, session=None) -> None:
     from smdl import rules
     from smdl.source.check_place import Reports, merge
 
-    rules.load_catalogue()  # every source check registers itself (those of smdl.checks.code_args too)
+    rules.load_catalogue()  # every source check registers itself (those of smdl.source.check_args too)
     from smdl.language.result import no_gc
     from smdl.source.check_tree import scopes
 

@@ -1,7 +1,7 @@
 """``--source`` checks of what a spec gives a class: arguments (SM205, SM206) and userdata (SM208).
 
-Registered by :mod:`smdl.checks.code`, which holds the rest; each check takes one
-:class:`smdl.checks.code_tree.Scope` (one use of a machine) and yields findings with
+Registered by :mod:`smdl.source.check`, which holds the rest; each check takes one
+:class:`smdl.source.check_tree.Scope` (one use of a machine) and yields findings with
 keys relative to its body.
 """
 

@@ -74,7 +74,7 @@ class Project:
         self.roots = SourceRoots(roots)
         self._modules: dict[str, Module | None] = {}
         self._facts: dict = {}  # (module, class) -> ClassFacts, filled by smdl.source.facts
-        self.reports = None  # what the --source checks said in this run (smdl.checks.code_place.Reports)
+        self.reports = None  # what the --source checks said in this run (smdl.source.check_place.Reports)
 
     def module(self, name: str) -> Module | None:
         """The parsed module ``name`` (cached), or None when it is not under the roots."""

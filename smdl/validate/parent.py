@@ -1,7 +1,7 @@
 """Validate a spec file in any dialect, optionally over an externally given parent.
 
 ``--parent FILE`` (validate, run, render, generate, convert) reads the parent and the
-child with their own dialects, merges them with :mod:`smdl.inherit`, and checks the
+child with their own dialects, merges them with :mod:`smdl.language.inherit`, and checks the
 resolved machine. Findings are reported in the child's file: a finding about a part
 the child did not write points at the nearest thing the child wrote and names the
 parent's line as a related location.

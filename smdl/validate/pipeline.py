@@ -1,7 +1,7 @@
 """The validation pipeline for one spec: read -> decode -> parse -> schema -> model -> checks -> locate.
 
 Every stage returns its result plus diagnostics; a stage that cannot go on stops this
-file only. The dialect (:mod:`smdl.dialects`, chosen by file name, TOML by default)
+file only. The dialect (:mod:`smdl.language.dialects`, chosen by file name, TOML by default)
 parses the text and, last, locates the findings that need a position and drops those
 suppressed inline; everything in between reads the neutral document only.
 """

@@ -1,7 +1,7 @@
 """The view-model of ``smdl generate executor``: a spec as the literals the template places.
 
 Every value from the spec is turned into Python source here, by
-:func:`smdl.codegen.literal.python_literal`; the template only arranges them. The
+:func:`smdl.generate.codegen.literal.python_literal`; the template only arranges them. The
 runtime's modules are embedded by their syntax trees, so the executor runs the
 runtime's own loop and driver.
 """
@@ -17,7 +17,7 @@ TEMPLATE = "executor.py.j2"
 
 
 def engine_source(extra_imports=(), composite: bool = False, more=()) -> str:
-    """The runtime's core and driver as one block of source (see :mod:`smdl.codegen.embed`).
+    """The runtime's core and driver as one block of source (see :mod:`smdl.generate.codegen.embed`).
 
     ``extra_imports`` (module names) join the merged import block; ``composite`` adds the
     engine of nested machines and concurrences (flat executors stay as they were);
@@ -33,7 +33,7 @@ def executor_context(spec, spec_name: str) -> dict:
     """Everything the template needs, as Python source strings.
 
     A root that declares ``[parameters]`` is compiled from its tree bound to placeholders
-    (:mod:`smdl.codegen.executor_params`), checked to differ from the validated tree in
+    (:mod:`smdl.generate.codegen.executor_params`), checked to differ from the validated tree in
     argument values only; the module binds them when it runs.
     """
     from smdl.generate.codegen.executor_params import check_only_values_differ, parameterised, parameters_literals, part

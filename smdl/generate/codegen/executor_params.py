@@ -1,11 +1,11 @@
 """The root's ``[parameters]`` in ``smdl generate executor``: a tree whose root parameters are placeholders.
 
 The validated tree has the defaults substituted. Here the unbound root is bound again
-with one :class:`~smdl.codegen.rootparams.RootParameter` per root parameter, through the
+with one :class:`~smdl.generate.codegen.rootparams.RootParameter` per root parameter, through the
 same :func:`smdl.compose.tree.instantiate` that ``smdl run --param`` uses, so each
 placeholder lands exactly where that parameter's value would (whole, at every depth).
 The generated module swaps them for the bound values before it runs
-(:mod:`smdl.codegen.rootparams`). Specs whose root declares no parameters never come here.
+(:mod:`smdl.generate.codegen.rootparams`). Specs whose root declares no parameters never come here.
 """
 
 from __future__ import annotations

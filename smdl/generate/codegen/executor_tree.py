@@ -13,7 +13,7 @@ import os
 from smdl.generate.codegen.literal import python_literal
 from smdl.runtime.tree import TreeTable, path_key
 
-# The modules a composite executor embeds after the flat runtime's (see smdl.codegen.embed).
+# The modules a composite executor embeds after the flat runtime's (see smdl.generate.codegen.embed).
 COMPOSITE = (
     "smdl.runtime.progress",
     "smdl.runtime.tree",

@@ -26,7 +26,7 @@ _MOMENTS = (datetime.datetime, datetime.date, datetime.time)
 
 def python_literal(value) -> str:
     """An expression that evaluates to ``value`` (str, int, float, bool, datetime, list, dict, and a
-    root parameter's placeholder, for executors that carry :mod:`smdl.codegen.rootparams`)."""
+    root parameter's placeholder, for executors that carry :mod:`smdl.generate.codegen.rootparams`)."""
     heights = _heights(value)
     if heights.get(id(value), 0) <= CHUNK:
         return _literal(value, {})
@@ -61,7 +61,7 @@ def _literal(value, names: dict[int, str]) -> str:
         return "{" + ", ".join(items) + "}"
     if isinstance(value, _MOMENTS):
         return _moment(value)
-    if isinstance(value, RootParameter):  # bound when the executor runs (smdl.codegen.rootparams)
+    if isinstance(value, RootParameter):  # bound when the executor runs (smdl.generate.codegen.rootparams)
         return f"RootParameter({_literal(value.name, names)})"
     raise TypeError(f"no Python literal for a value of type {type(value).__name__}")
 

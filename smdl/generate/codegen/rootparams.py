@@ -7,7 +7,7 @@ Before the first state runs, :func:`bind_plan` replaces each placeholder by the 
 value: the defaults (``PARAMETERS``) overlaid by ``--param NAME=VALUE`` or
 ``run(params=...)``. Values never shape the tree, so nothing else needs binding.
 
-Embedded (by :mod:`smdl.codegen.embed`) only in executors whose root declares
+Embedded (by :mod:`smdl.generate.codegen.embed`) only in executors whose root declares
 ``[parameters]``; standard library only. ``--param`` values are parsed by the driver's
 own ``parse_context``, exactly as ``smdl run --param`` parses them.
 """

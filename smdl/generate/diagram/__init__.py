@@ -1,8 +1,8 @@
 """State diagrams: model -> intermediate graph -> one small renderer per format.
 
-:mod:`smdl.diagram.graph` extracts the picture once (states, outcomes, merged edges,
-lint marks); :mod:`smdl.diagram.dot` and :mod:`smdl.diagram.mermaid` only draw it, and
-:mod:`smdl.diagram.graphviz` turns DOT into SVG, PNG or PDF with the `dot` program.
+:mod:`smdl.generate.diagram.graph` extracts the picture once (states, outcomes, merged edges,
+lint marks); :mod:`smdl.generate.diagram.dot` and :mod:`smdl.generate.diagram.mermaid` only draw it, and
+:mod:`smdl.generate.diagram.graphviz` turns DOT into SVG, PNG or PDF with the `dot` program.
 """
 
 from __future__ import annotations

@@ -9,7 +9,7 @@ from which the parent's transitions leave. Composites deeper than ``depth`` are 
 nodes (kind :data:`COLLAPSED`) whose outcomes are plain edges.
 
 Node ids stay generated; stable ids are qualified by the path of states from the root
-(``state-PICK.GRASP``, ``outcome-PICK.PICKED``), see :func:`smdl.diagram.graph.stable_id`.
+(``state-PICK.GRASP``, ``outcome-PICK.PICKED``), see :func:`smdl.generate.diagram.graph.stable_id`.
 """
 
 from __future__ import annotations

@@ -41,7 +41,7 @@ _LEGEND_STYLE = {
 def render_dot(graph, engine: str = "auto") -> str:
     """The DOT text of ``graph`` (deterministic: same graph, same text).
 
-    ``engine`` picks the layout (see :mod:`smdl.diagram.layout`); it is written into the
+    ``engine`` picks the layout (see :mod:`smdl.generate.diagram.layout`); it is written into the
     text, so any Graphviz command renders the file the same way.
     """
     from smdl.generate.diagram.layout import arrange

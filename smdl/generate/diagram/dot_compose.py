@@ -1,4 +1,4 @@
-"""Graphviz DOT of a composed machine (:mod:`smdl.diagram.compose`): clusters, exits, outcome maps.
+"""Graphviz DOT of a composed machine (:mod:`smdl.generate.diagram.compose`): clusters, exits, outcome maps.
 
 The flat renderer's styles and template are reused; this module only adds what nesting
 needs: ``compound=true``, one ``subgraph cluster_...`` per expanded composite, small exit

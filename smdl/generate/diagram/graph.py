@@ -86,9 +86,9 @@ class Node(NamedTuple):
     kind: str
     marks: frozenset = frozenset()
     path: tuple = ()  # names of the enclosing machines' states, for nested machines (empty: top level)
-    copy: int = 0  # > 0: the N-th drawing of an outcome drawn once per incoming edge (smdl.diagram.layout)
+    copy: int = 0  # > 0: the N-th drawing of an outcome drawn once per incoming edge (smdl.generate.diagram.layout)
     label: str = ""  # the text drawn, when not the name (a collapsed composite); rows of an outcome map
-    rows: tuple = ()  # an outcome map node (smdl.diagram.compose): (port, text) per entry
+    rows: tuple = ()  # an outcome map node (smdl.generate.diagram.compose): (port, text) per entry
 
     @property
     def stable_id(self) -> str:

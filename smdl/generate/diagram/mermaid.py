@@ -52,7 +52,7 @@ def _legend(graph) -> dict | None:
     """The legend as a note beside the first node (Mermaid has no graph label), or None.
 
     A machine with no node at all gets a lone ``legend`` state to carry it. The lines
-    are smdl's own fixed texts (:data:`smdl.diagram.graph.LEGEND`), written as they are:
+    are smdl's own fixed texts (:data:`smdl.generate.diagram.graph.LEGEND`), written as they are:
     a note's body is plain text up to ``end note``.
     """
     if not graph.legend:

@@ -1,4 +1,4 @@
-"""Mermaid ``stateDiagram-v2`` of a composed machine (:mod:`smdl.diagram.compose`).
+"""Mermaid ``stateDiagram-v2`` of a composed machine (:mod:`smdl.generate.diagram.compose`).
 
 Mermaid cannot draw an edge between inner states of different composites, so a
 composite is ``state c0 { [*] --> ... }`` holding its states and its exits (inner states

@@ -7,8 +7,8 @@ returns is the event ``outcome.<name>``, and each transition is a ``<transition>
 that event. Machine outcomes are top-level ``<final>`` states, and the run-level
 preemption of smdl is the external event ``smdl.preempt`` leading to
 ``<final id="smdl.PREEMPTED">``. The root machine's ``[parameters]`` are the
-``<datamodel>`` (:mod:`smdl.export.scxml_data`); composed machines are
-:mod:`smdl.export.scxml_tree`'s.
+``<datamodel>`` (:mod:`smdl.generate.export.scxml_data`); composed machines are
+:mod:`smdl.generate.export.scxml_tree`'s.
 
 Names become XML ids injectively: letters, digits, ``-`` and ``_`` stay, anything else
 (and a ``_`` that starts ``_x``, and a leading digit or ``-``) is written ``_xHHHH_``
@@ -82,7 +82,7 @@ def _xml_char(ch: str) -> bool:
 
 
 def to_scxml(spec, source_name: str = "") -> str:
-    """The SCXML text of a valid :class:`smdl.model.MachineSpec` (deterministic)."""
+    """The SCXML text of a valid :class:`smdl.language.model.MachineSpec` (deterministic)."""
     lines = ['<?xml version="1.0" encoding="UTF-8"?>']
     if source_name:
         lines.append(f"<!-- {_comment(source_name)}: exported by `smdl export scxml`; outcomes are events `outcome.NAME` -->")

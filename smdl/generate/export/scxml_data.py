@@ -1,7 +1,7 @@
 """The root machine's ``[parameters]`` as the SCXML datamodel (composition design, section 10).
 
 Each parameter is ``<data id="NAME" expr="VALUE"/>`` with its value as an ECMAScript
-literal (:func:`smdl.export.scxml.ecmascript`). A data id is a variable of the ECMAScript
+literal (:func:`smdl.generate.export.scxml.ecmascript`). A data id is a variable of the ECMAScript
 datamodel, so it is escaped like a state id with ``-`` escaped too (``_x002D_``), which
 keeps it an ECMAScript name and the escaping one-to-one. XML ids are one namespace, so a
 parameter whose id is also a root state's or outcome's is refused rather than renamed.

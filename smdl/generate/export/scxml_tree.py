@@ -6,7 +6,7 @@ escaped name never holds a dot, and a name ``smdl`` is escaped too, so that the 
 ids the export adds cannot meet a path); each sub-outcome is a ``<final>`` whose
 ``<donedata>`` is the outcome name, and the parent's transitions are guarded
 ``done.state.ID`` transitions. A ``concurrence`` is a ``<parallel>``
-(:mod:`smdl.export.scxml_parallel`).
+(:mod:`smdl.generate.export.scxml_parallel`).
 
 Inside a concurrence several leaves run at once and every region sees every event, so a
 leaf there names its ``<invoke id="ID.smdl.invoke">`` and takes an ``outcome.NAME`` event

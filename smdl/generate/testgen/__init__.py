@@ -1,5 +1,5 @@
 """Generated pytest suites: transition-covering runs (networkx), then files from templates.
 
-:mod:`smdl.testgen.paths` computes the runs; :mod:`smdl.testgen.files` turns them into
+:mod:`smdl.generate.testgen.paths` computes the runs; :mod:`smdl.generate.testgen.files` turns them into
 test modules and writes them without ever losing a file a user edited.
 """

@@ -1,10 +1,10 @@
 """The files of a generated suite for a composed spec (design section 9).
 
-One machine-test module per distinct machine definition (:mod:`smdl.testgen.tree`),
+One machine-test module per distinct machine definition (:mod:`smdl.generate.testgen.tree`),
 run alone as bound at its first use: covering runs and shortest runs per outcome of its
 own transitions with every composite state scripted whole; integration tests of its
-``machine`` states (:mod:`smdl.testgen.composite`); tests of its concurrences
-(:mod:`smdl.testgen.concurrence`). One state-test skeleton per leaf use (path), with the
+``machine`` states (:mod:`smdl.generate.testgen.composite`); tests of its concurrences
+(:mod:`smdl.generate.testgen.concurrence`). One state-test skeleton per leaf use (path), with the
 arguments bound there. Flat specs never come here.
 """
 
@@ -59,7 +59,7 @@ def _machine_names(found) -> list:
 
 
 def _from_run(definition, run) -> Script:
-    """A covering (or per-outcome) run of :mod:`smdl.testgen.paths` as a script: every state faked."""
+    """A covering (or per-outcome) run of :mod:`smdl.generate.testgen.paths` as a script: every state faked."""
     script = Script(definition)
     script.scripted(set())
     script.walk(run.steps)

@@ -1,6 +1,6 @@
 """Input languages ("dialects") behind one small interface, chosen by file name.
 
-The pipeline reads bytes, decodes them (:mod:`smdl.read`), then hands the text to a
+The pipeline reads bytes, decodes them (:mod:`smdl.language.read`), then hands the text to a
 :class:`Dialect`: it parses the text into the NEUTRAL document (the TOML-shaped dict
 the schema and the model read), says whether a document is a spec, locates key paths
 for the findings that need a position, and says how messages name its structures.

@@ -1,7 +1,7 @@
-"""The :class:`Dialect` and :class:`Locator` protocols (see :mod:`smdl.dialects`).
+"""The :class:`Dialect` and :class:`Locator` protocols (see :mod:`smdl.language.dialects`).
 
 Kept apart so that validating a file does not import :mod:`typing` (a few
-milliseconds of start-up); ``smdl.dialects.Dialect`` loads this module on first use.
+milliseconds of start-up); ``smdl.language.dialects.Dialect`` loads this module on first use.
 """
 
 from __future__ import annotations
@@ -47,5 +47,5 @@ class Dialect(Protocol):
         ...
 
     def words(self):
-        """How messages name this dialect's structures: a :class:`smdl.dialects.Words`."""
+        """How messages name this dialect's structures: a :class:`smdl.language.dialects.Words`."""
         ...

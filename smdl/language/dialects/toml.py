@@ -1,5 +1,5 @@
 """The TOML dialect: tomli parses (the single source of truth for values), and the
-position index of :mod:`smdl.index` locates key paths when a finding needs it."""
+position index of :mod:`smdl.language.index` locates key paths when a finding needs it."""
 
 from __future__ import annotations
 
