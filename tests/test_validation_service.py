@@ -278,3 +278,18 @@ def test_toml_and_yaml_read_a_suppression_the_same_way(comment):
     document, _ = yaml_dialect.parse_child(yaml_text)
     from_yaml = yaml_dialect.locator(yaml_text, document).suppressions(1)
     assert from_toml == from_yaml
+
+
+def test_generate_tests_never_replaces_a_referenced_spec_even_with_force(tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    referenced = out / "test_top__state__b.py"  # named like the state test `generate tests` plans for B
+    referenced.write_text(LEAF.format(name="leaf"))
+    top = TOP.replace('"ref.toml"', '"out/test_top__state__b.py"').replace('states = ["A"]', 'states = ["A", "B"]')
+    top = top.replace('transitions = { DONE = "DONE" }', 'transitions = { DONE = "B" }')
+    top += '\n[state_descriptions.B]\nstate_module_name = "m"\nstate_class_name = "C"\ntransitions = { done = "DONE" }\n'
+    (tmp_path / "top.toml").write_text(top)
+    assert smdl_cli("validate", "top.toml", cwd=tmp_path).returncode == 0
+    done = smdl_cli("generate", "tests", "top.toml", "-o", "out", "--force", cwd=tmp_path)
+    assert done.returncode == 2 and "test_top__state__b.py" in done.stderr
+    assert referenced.read_text() == LEAF.format(name="leaf")
