@@ -5,7 +5,7 @@ it exactly as before. For one that does (:func:`uses_composition`), :func:`valid
 loads the file and everything it references (each file once per run, keyed by real
 path: :mod:`smdl.compose.references`), resolves every machine body of every loaded
 file (:mod:`smdl.compose.resolve`, :mod:`smdl.compose.build`: inheritance first,
-then checks per machine) and returns one :class:`smdl.validate.pipeline.FileResult` per file,
+then checks per machine) and returns one :class:`smdl.language.result.FileResult` per file,
 each finding in the file that holds the text at fault.
 
 The tree API, for the runtime, diagrams and test generators (:mod:`smdl.language.model`):

@@ -35,7 +35,7 @@ class Source:
 class Checked:
     """The outcome of validating one source.
 
-    ``result`` is the spec's own :class:`smdl.validate.pipeline.FileResult` (located findings after
+    ``result`` is the spec's own :class:`smdl.language.result.FileResult` (located findings after
     the one suppression rule); ``others`` those of the files a composed spec references
     (each reported once per session); ``inputs`` every file the resolved machine was read
     from: the spec, its parent, each file it references (transitively), in that order.
