@@ -73,9 +73,9 @@ def exit_everywhere_spec(n: int, seed: int = 7) -> str:
 def bench_dot(states: int, repeat: int) -> None:
     import tomli
 
-    from smdl.diagram import render_text
-    from smdl.diagram.compose import build
-    from smdl.pipeline import validate_text
+    from smdl.generate.diagram import render_text
+    from smdl.generate.diagram.compose import build
+    from smdl.validate.pipeline import validate_text
 
     text = chain_spec(states)
     result = validate_text(text)
@@ -106,11 +106,11 @@ def _graphviz(dot_text: str, fmt: str, timeout: float):
 
 
 def bench_layout(states: list, floor_timeout: float) -> None:
-    from smdl.diagram import render
-    from smdl.diagram.compose import build
-    from smdl.diagram.dot import render_dot
-    from smdl.diagram.layout import choose
-    from smdl.pipeline import validate_text
+    from smdl.generate.diagram import render
+    from smdl.generate.diagram.compose import build
+    from smdl.generate.diagram.dot import render_dot
+    from smdl.generate.diagram.layout import choose
+    from smdl.validate.pipeline import validate_text
 
     print(f"SVG/PNG of big machines: layout chosen by size vs plain `dot -Tsvg` (floor, stopped after {floor_timeout:.0f} s)")
     for shape, make in (("chain", chain_spec), ("random", sparse_exit_spec)):
@@ -135,9 +135,9 @@ def bench_layout(states: list, floor_timeout: float) -> None:
 
 
 def bench_testgen(name: str, text: str) -> None:
-    from smdl.pipeline import validate_text
-    from smdl.testgen.files import plan
-    from smdl.testgen.paths import cover, lower_bounds
+    from smdl.generate.testgen.files import plan
+    from smdl.generate.testgen.paths import cover, lower_bounds
+    from smdl.validate.pipeline import validate_text
 
     result = validate_text(text)
     assert result.errors == 0, result.diagnostics[:3]
@@ -162,8 +162,8 @@ def bench_testgen(name: str, text: str) -> None:
 def bench_testgen_scaling(sizes: list) -> None:
     from timing import timed
 
-    from smdl.pipeline import validate_text
-    from smdl.testgen.files import plan, write
+    from smdl.generate.testgen.files import plan, write
+    from smdl.validate.pipeline import validate_text
 
     print(f"generate tests of a machine with an exit from every state: plan and write every file ({' vs '.join(map(str, sizes))} states)")
     walls, cpus = [], []

@@ -197,8 +197,8 @@ def events_file_costs(spec, n: int, repeats: int) -> None:
 
 
 def load_executor(spec):
-    from smdl.codegen.executor import generate_executor
     from smdl.fileio import write_atomic
+    from smdl.generate.codegen.executor import generate_executor
 
     OUT.mkdir(exist_ok=True)
     path = OUT / "bench_executor.py"

@@ -29,11 +29,12 @@ sys.path.insert(0, str(ROOT))
 import tomli  # noqa: E402
 from timing import best_of, interleaved  # noqa: E402
 
-from smdl import checks, model, parse, schema  # noqa: E402
-from smdl.dialects.toml import TOML  # noqa: E402
-from smdl.index import build as build_index  # noqa: E402
-from smdl.pipeline import FileResult, locate, validate_text  # noqa: E402
+from smdl import checks  # noqa: E402
+from smdl.language import model, parse, schema  # noqa: E402
+from smdl.language.dialects.toml import TOML  # noqa: E402
+from smdl.language.index import build as build_index  # noqa: E402
 from smdl.report import Summary, formatter  # noqa: E402
+from smdl.validate.pipeline import FileResult, locate, validate_text  # noqa: E402
 
 SIZES = (10, 1_000, 10_000, 100_000)
 
@@ -65,7 +66,15 @@ def best(fn, repeat: int) -> float:
 
 
 def cold(args, repeat: int) -> float:
-    env = dict(os.environ, PYTHONDONTWRITEBYTECODE="0")
+    """Median wall time of ``args`` in a fresh process, bytecode present (as after ``pip install``).
+
+    Every command measured here, the ``python -c pass`` floor included, runs under the same
+    environment: ``PYTHONDONTWRITEBYTECODE`` removed (any value, even "0", turns writing off
+    for one side only when set by hand), and one untimed run first writes the bytecode.
+    """
+    env = dict(os.environ)
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    subprocess.run(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env, check=False)
     times = []
     for _ in range(repeat):
         start = time.perf_counter()
@@ -98,7 +107,7 @@ def stages(text: str, repeat: int) -> dict:
 def peak_memory_mb(path: str) -> float:
     code = (
         "import resource, sys; sys.path.insert(0, sys.argv[2]);"
-        "from smdl.pipeline import validate_path; validate_path(sys.argv[1]);"
+        "from smdl.validate.pipeline import validate_path; validate_path(sys.argv[1]);"
         "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)"
     )
     out = subprocess.run([sys.executable, "-c", code, path, str(ROOT)], capture_output=True, text=True, check=True)

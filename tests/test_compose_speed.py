@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 
 from smdl.checks import composition
 from smdl.compose.tree import reference, substitute
-from smdl.pipeline import validate_text
+from smdl.validate.pipeline import validate_text
 
 SPEC = """
 sm_id = "part"

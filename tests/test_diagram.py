@@ -15,10 +15,10 @@ from golden_support import compare
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from smdl.diagram import compose as c
-from smdl.diagram import graph as g
-from smdl.diagram import render_text
-from smdl.pipeline import FileResult, validate_path, validate_text
+from smdl.generate.diagram import compose as c
+from smdl.generate.diagram import graph as g
+from smdl.generate.diagram import render_text
+from smdl.validate.pipeline import FileResult, validate_path, validate_text
 from tests.testgen_support.specs import EXAMPLES, POSTERS, ROOT, corpus_files, spec_toml
 
 GOLDEN = ROOT / "tests" / "golden" / "diagrams"
@@ -70,7 +70,7 @@ def test_poster_examples_top_to_bottom_match_golden_files(path):
 @needs_dot
 @pytest.mark.parametrize("path", POSTERS, ids=lambda p: p.stem)
 def test_poster_svg_is_made_from_the_golden_dot(path):
-    from smdl.diagram import render
+    from smdl.generate.diagram import render
 
     svg = render(c.build(validate_path(str(path)).spec), "svg").decode()
     assert svg.lstrip().startswith("<?xml") and "</svg>" in svg
@@ -258,7 +258,7 @@ def test_a_composed_diagram_with_an_entity_sm_id_gives_well_formed_svg(tmp_path)
 
 
 def g_visible(text):
-    from smdl.diagram.text import visible
+    from smdl.generate.diagram.text import visible
 
     return visible(text)
 
@@ -298,7 +298,7 @@ def test_markdown_wraps_mermaid_in_a_fence():
 
 def test_findings_are_read_from_their_subject_not_their_key_path():
     """A finding placed anywhere (no key path at all) marks what its subject names."""
-    from smdl.diagnostics import ERROR, WARNING, Diagnostic
+    from smdl.rules.diagnostics import ERROR, WARNING, Diagnostic
 
     text = spec_toml("m", ["A", "B"], ["DONE", "FAILED"], {"A": {"ok": "B", "bad": "FAILED"}, "B": {"ok": "DONE"}})
     spec = validate_text(text).spec
@@ -405,7 +405,7 @@ def _chain(n):
 
 @pytest.mark.parametrize(("states", "engine"), [(5, "dot"), (37, "dot"), (38, "dot-fast"), (75, "dot-fast"), (76, "sfdp"), (400, "sfdp")])
 def test_layout_is_chosen_by_size(states, engine):
-    from smdl.diagram import layout
+    from smdl.generate.diagram import layout
 
     graph = _chain(states)  # 4 edges per state, plus the start arrow
     assert layout.choose(graph).name == engine
@@ -418,7 +418,7 @@ def test_layout_is_chosen_by_size(states, engine):
 
 
 def test_hub_outcomes_are_drawn_once_per_edge_in_big_layouts():
-    from smdl.diagram import layout
+    from smdl.generate.diagram import layout
 
     graph = _chain(80)
     split = layout.split_hubs(graph)
@@ -434,7 +434,7 @@ def test_hub_outcomes_are_drawn_once_per_edge_in_big_layouts():
 @needs_dot
 @pytest.mark.parametrize(("states", "engine"), [(60, "dot-fast"), (120, "sfdp")])
 def test_big_layouts_render_with_every_state_findable(states, engine):
-    from smdl.diagram import layout
+    from smdl.generate.diagram import layout
 
     graph = _chain(states)
     assert layout.choose(graph).name == engine
@@ -517,7 +517,7 @@ def chain(length, extra=None):
 
 
 def test_direction_of_an_empty_or_small_graph_is_left_to_right():
-    from smdl.diagram.layout import direction
+    from smdl.generate.diagram.layout import direction
 
     assert direction([], []) == "LR"
     assert direction(["a"], []) == "LR"
@@ -566,7 +566,7 @@ def test_store_groceries_is_drawn_top_to_bottom_by_the_command():
 def test_store_groceries_png_is_no_longer_a_strip():
     import struct
 
-    from smdl.diagram import render
+    from smdl.generate.diagram import render
 
     result = validate_path(str(STORE_GROCERIES))
     sizes = {}

@@ -11,10 +11,10 @@ import sys
 import pytest
 from golden_support import compare
 
-from smdl.diagram import compose as c
-from smdl.diagram import graph as g
-from smdl.diagram import render_text
-from smdl.pipeline import validate_path
+from smdl.generate.diagram import compose as c
+from smdl.generate.diagram import graph as g
+from smdl.generate.diagram import render_text
+from smdl.validate.pipeline import validate_path
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 COMPOSITION = os.path.join(ROOT, "examples", "composition")
@@ -357,7 +357,7 @@ def test_every_machine_draws_its_states_then_its_outcomes_then_its_undefined_tar
 @pytest.mark.parametrize("depth", [0, None])
 def test_a_composed_picture_keeps_the_dot_layout_of_composites_even_with_every_composite_a_box(depth):
     """The layout follows whether composite states are drawn (as clusters or boxes), not whether clusters are."""
-    from smdl.diagram import layout
+    from smdl.generate.diagram import layout
 
     graph = graph_of(os.path.join(COMPOSITION, "pick_and_place.toml"), depth=depth)
     assert graph.composed and layout.choose(graph, "sfdp").name == "dot-fast" and not layout.choose(graph).split_hubs

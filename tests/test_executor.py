@@ -25,11 +25,11 @@ from runtime_support.trees import leaf_fallbacks, tree_states, unordered
 
 import smdl
 from smdl.cli import cli
-from smdl.codegen.embed import defined_names
-from smdl.codegen.executor import executor_context, generate_executor
-from smdl.codegen.literal import needs_datetime, python_literal
-from smdl.pipeline import validate_text
+from smdl.generate.codegen.embed import defined_names
+from smdl.generate.codegen.executor import executor_context, generate_executor
+from smdl.generate.codegen.literal import needs_datetime, python_literal
 from smdl.runtime import Machine
+from smdl.validate.pipeline import validate_text
 
 ROOT = Path(__file__).resolve().parent.parent
 POSTER = [ROOT / "examples" / "pick_and_place.toml", ROOT / "examples" / "dock_and_enter_elevator.toml"]
@@ -82,14 +82,14 @@ def test_golden_marker_hides_only_the_engine():
 @pytest.mark.parametrize("composite, extra, more", [
     (False, (), ()),
     (True, ("datetime",), ()),
-    (True, (), ("smdl.codegen.rootparams",)),
+    (True, (), ("smdl.generate.codegen.rootparams",)),
 ])
 def test_embedded_runtime_is_the_runtime_source(composite, extra, more):
     """Every statement the executor embeds is the runtime's own source text, in the runtime's order,
     and nothing else is embedded but the merged imports."""
-    from smdl.codegen.embed import RUNTIME, runtime_parts
-    from smdl.codegen.executor import engine_source
-    from smdl.codegen.executor_tree import COMPOSITE
+    from smdl.generate.codegen.embed import RUNTIME, runtime_parts
+    from smdl.generate.codegen.executor import engine_source
+    from smdl.generate.codegen.executor_tree import COMPOSITE
 
     engine = engine_source(extra, composite, more)
     modules = (*(COMPOSITE if composite else ()), *more)

@@ -106,7 +106,7 @@ def test_other_commands_print_findings_escaped_too(tmp_path):
 
 @pytest.mark.parametrize("text", ["plain", "tab\there", "new\nline", "bell\x07", "del\x7f", "c1\x85", "rtl\u202eltr", "ok é ✓", ""])
 def test_printable_escapes_exactly_the_unsafe_characters(text):
-    from smdl.diagnostics import printable
+    from smdl.rules.diagnostics import printable
 
     shown = printable(text)
     assert all(ch.isprintable() or ch in "\u00a0" for ch in shown)
@@ -134,7 +134,7 @@ transitions = { ok = "DONE", bad = "FAILED", x = "NOWHERE" }
 
 
 def _findings(text):
-    from smdl.pipeline import validate_text
+    from smdl.validate.pipeline import validate_text
 
     return validate_text(text, "t.toml").diagnostics
 
@@ -162,8 +162,8 @@ def test_one_transition_into_a_name_keeps_its_message():
 
 
 def test_the_diagram_still_marks_every_transition_of_the_one_finding():
-    from smdl.diagram import graph as g
-    from smdl.pipeline import validate_text
+    from smdl.generate.diagram import graph as g
+    from smdl.validate.pipeline import validate_text
 
     result = validate_text(TYPO_OUTCOME, "t.toml")
     diagram = g.build(result.spec, result.diagnostics)

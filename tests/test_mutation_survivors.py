@@ -23,7 +23,7 @@ from hypothesis import strategies as st
 
 import smdl
 from smdl.cli import cli
-from smdl.convert import convert_file
+from smdl.generate.convert import convert_file
 from smdl.runtime import FINISHED, PREEMPTED, Machine
 from smdl.runtime.concurrent import ConcurrentState
 from smdl.runtime.tree import Concurrence

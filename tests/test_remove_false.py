@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 from conftest import EXAMPLES
 
-from smdl.pipeline import validate_text
+from smdl.validate.pipeline import validate_text
 
 SPEC = """sm_id = "m"
 states = ["A", "B"]

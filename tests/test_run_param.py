@@ -12,7 +12,7 @@ from click.testing import CliRunner
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import smdl.read
+import smdl.language.read
 from smdl.cli import cli
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -126,13 +126,13 @@ def test_param_binds_down_the_tree(tmp_path):
 def test_param_reads_each_file_once(tmp_path, monkeypatch):
     spec = specs(tmp_path)
     reads = collections.Counter()
-    original = smdl.read.read_bytes
+    original = smdl.language.read.read_bytes
 
     def counted(path, *args, **kwargs):
         reads[Path(path).name] += 1
         return original(path, *args, **kwargs)
 
-    monkeypatch.setattr(smdl.read, "read_bytes", counted)
+    monkeypatch.setattr(smdl.language.read, "read_bytes", counted)
     assert invoke(spec, "--path", TESTS, "-q").exit_code == 0
     plain = dict(reads)
     reads.clear()
@@ -157,7 +157,7 @@ arguments = {{ outcome = {{ param = {name} }} }}
 
 
 def _named(parameter: str) -> str:
-    from smdl.diagnostics import quote
+    from smdl.rules.diagnostics import quote
 
     return NAMED.format(name=quote(parameter))
 
@@ -167,8 +167,8 @@ def _named(parameter: str) -> str:
 def test_param_names_every_name_validate_accepts(parameter):
     """The --param grammar against validate's: a name validate accepts can be set, one it
     refuses (it holds `=`) is refused with SM004 at the parameter."""
-    from smdl.codegen.rootparams import parse_parameters
-    from smdl.pipeline import validate_text
+    from smdl.generate.codegen.rootparams import parse_parameters
+    from smdl.validate.pipeline import validate_text
 
     result = validate_text(_named(parameter), "named.toml")
     if "=" in parameter:

@@ -15,8 +15,8 @@ from pathlib import Path
 import pytest
 from runtime_support.specs import single_state, spec_text
 
-from smdl.codegen.executor import generate_executor
-from smdl.pipeline import validate_text
+from smdl.generate.codegen.executor import generate_executor
+from smdl.validate.pipeline import validate_text
 
 ROOT = Path(__file__).resolve().parent.parent
 TESTS = ROOT / "tests"

@@ -18,7 +18,7 @@ import sys
 import pytest
 from conftest import EXAMPLES, ROOT
 
-from smdl import schema
+from smdl.language import schema
 
 SCHEMA = ROOT / "schemas" / "smdl-spec.schema.json"
 TOML_EXAMPLES = sorted(p for p in EXAMPLES.rglob("*.toml") if "invalid" not in p.parts)

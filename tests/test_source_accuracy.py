@@ -10,7 +10,7 @@ import textwrap
 
 import pytest
 
-from smdl.model import StateSpec
+from smdl.language.model import StateSpec
 from smdl.source import Lookup, Project, lookup
 
 

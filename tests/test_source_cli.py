@@ -107,20 +107,20 @@ def test_a_module_linked_to_an_endless_device_is_not_read(tmp_path):
 
 
 def test_a_module_over_the_size_cap_is_not_read(tmp_path, monkeypatch):
-    import smdl.read
+    import smdl.language.read
 
     proj = _module_replaced(tmp_path, lambda path: path.write_text("x = 1\n" * 10_000))
     cap = max(p.stat().st_size for p in proj.rglob("*") if p.name != "navigation.py" and p.is_file())
-    monkeypatch.setattr(smdl.read, "MAX_BYTES", cap)
+    monkeypatch.setattr(smdl.language.read, "MAX_BYTES", cap)
     result = run(["--source", str(proj), str(proj / "fetch.toml")])
     assert f"`fetch_states.navigation` of state `GO_TO_TABLE` cannot be read (larger than {cap:,} bytes, the most smdl reads from one file)" in result.output
 
 
 def test_a_pyproject_over_the_size_cap_is_a_usage_error(tmp_path, monkeypatch):
-    import smdl.read
+    import smdl.language.read
 
     proj = project_copy(tmp_path, '[tool.smdl]\nsource = ["."]\n' + "# padding\n" * 300)
-    monkeypatch.setattr(smdl.read, "MAX_BYTES", (proj / "fetch.toml").stat().st_size)
+    monkeypatch.setattr(smdl.language.read, "MAX_BYTES", (proj / "fetch.toml").stat().st_size)
     result = run([str(proj / "fetch.toml")])
     assert result.exit_code == 2
     assert f"cannot read pyproject.toml: larger than {(proj / 'fetch.toml').stat().st_size:,} bytes, the most smdl reads from one file" in result.output.replace(str(proj) + "/", "")

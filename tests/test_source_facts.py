@@ -9,7 +9,7 @@ from conftest import examples
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from smdl.model import StateSpec
+from smdl.language.model import StateSpec
 from smdl.source import Lookup, Project, lookup
 
 

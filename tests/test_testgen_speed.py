@@ -10,9 +10,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from smdl.pipeline import validate_text
-from smdl.testgen import files
-from smdl.testgen.paths import _Machine, cover
+from smdl.generate.testgen import files
+from smdl.generate.testgen.paths import _Machine, cover
+from smdl.validate.pipeline import validate_text
 from tests.testgen_support.specs import spec_toml
 
 

@@ -8,11 +8,12 @@ spec has no composite state and no parameters, so these checks end at once.
 
 from __future__ import annotations
 
-from smdl.compose.tree import kind_of, reference
-from smdl.diagnostics import KEY, STATE, TABLE, TRANSITION, VALUE, WARNING, did_you_mean, format_key, name
-from smdl.model import DESCRIPTIONS, LEAF, MACHINE
+from smdl.language.model import DESCRIPTIONS, LEAF, MACHINE
+from smdl.language.schema import WRONG_TYPE
+from smdl.language.values import kind_of, reference
 from smdl.rules import check
-from smdl.schema import WRONG_TYPE
+from smdl.rules.diagnostics import KEY, STATE, TABLE, TRANSITION, VALUE, WARNING, format_key, name
+from smdl.rules.suggest import did_you_mean
 
 
 def composites(spec):
@@ -307,7 +308,7 @@ def unused_parameter(spec, facts):
     used = {parameter for _, parameter in parameter_references(spec)}
     misspelt = [parameter for parameter in used if parameter not in spec.parameters]
     if misspelt:  # the parameter an SM122 suggests is that finding's, not unused: one typo, one finding
-        from smdl.suggest import Suggester
+        from smdl.rules.suggest import Suggester
 
         suggester = Suggester(list(spec.parameters))
         used.update(suggester.best(parameter) for parameter in misspelt)

@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 from smdl.checks.composition import composites
-from smdl.diagnostics import KEY, STATE, TABLE, VALUE, WARNING, did_you_mean, name
-from smdl.model import CONCURRENCE, DESCRIPTIONS, MACHINE
+from smdl.language.model import CONCURRENCE, DESCRIPTIONS, MACHINE
 from smdl.rules import check
+from smdl.rules.diagnostics import KEY, STATE, TABLE, VALUE, WARNING, name
+from smdl.rules.suggest import did_you_mean
 
 
 def _concurrences(spec):
@@ -40,7 +41,7 @@ def no_branches(spec, facts):
 
 
 def _dotted(key) -> str:
-    from smdl.diagnostics import format_key
+    from smdl.rules.diagnostics import format_key
 
     return format_key(key)
 

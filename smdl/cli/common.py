@@ -9,15 +9,11 @@ import click
 from smdl import exit_codes
 
 
-def validate_spec(path: str, parent: str | None = None):
-    """Validate ``path`` (over ``parent``, see :mod:`smdl.resolve`); the :class:`smdl.pipeline.FileResult`."""
-    if parent is not None:
-        from smdl.resolve import validate_file
+def check(path: str, parent: str | None = None):
+    """Validate ``path`` (over ``parent``) with the service: a :class:`smdl.validate.Checked`."""
+    from smdl.validate import Session, Source
 
-        return validate_file(path, parent)
-    from smdl.pipeline import validate_path
-
-    return validate_path(path)
+    return Session().validate(Source(path), parent)
 
 
 def print_diagnostics(result, stream=None) -> None:
@@ -32,40 +28,24 @@ def print_diagnostics(result, stream=None) -> None:
     stream.write(formatter("text")(results, Summary(results, []), color))
 
 
-def tree_errors(result) -> int:
-    """Errors in the spec and in every file it references: `validate` fails on any of them."""
-    return result.errors + sum(other.errors for other in result.others)
+def load_valid(path: str, parent: str | None = None):
+    """The :class:`smdl.validate.Checked` of ``path`` when it is usable, or print its errors and exit 2.
 
-
-def load_valid_spec(path: str, parent: str | None = None):
-    """The :class:`smdl.model.MachineSpec` of ``path`` (flat or composed), or print its errors and exit 2.
-
-    Warnings are printed but do not stop the command.
+    Warnings are printed but do not stop the command. The answer's ``spec`` is the bound
+    tree (flat or composed) and its ``inputs`` every file it was read from: an output option
+    must never write over any of them.
     """
-    return valid_spec(validate_spec(path, parent), path, parent)
+    return usable(check(path, parent), path)
 
 
-def load_valid_tree(path: str, parent: str | None = None):
-    """The bound tree of ``path`` (as :func:`load_valid_spec`) and every file it was read from.
-
-    The files are the spec, its ``--parent`` and each file its machines reference or extend:
-    an output option must never write over any of them.
-    """
-    result = validate_spec(path, parent)
-    return valid_spec(result, path, parent), input_files(result, path, parent)
-
-
-def input_files(result, path: str, parent: str | None = None) -> list[str]:
-    """``path``, then ``parent``, then the files ``result``'s composed spec references."""
-    return [path, *([parent] if parent else []), *(other.path for other in result.others)]
-
-
-def valid_spec(result, path: str, parent: str | None = None):
-    """The spec of a validation ``result`` of ``path`` (over ``parent``), as :func:`load_valid_spec` says."""
+def usable(checked, path: str):
+    """``checked`` when its machine may be used, as :func:`load_valid` says; else exit 2."""
+    result = checked.result
+    parent = checked.parent
     if result.spec is None and not result.errors:
         click.echo(f"smdl: {path} is a library of machines (only `[machines]`): it has no root machine to use", err=True)
         sys.exit(exit_codes.USAGE)
-    if tree_errors(result) or result.spec is None:
+    if not checked.usable:
         print_diagnostics(result)
         if parent and result.others and any(other.path == parent for other in result.others):
             click.echo(f"smdl: the parent spec {parent} has errors; fix them first (`smdl validate {parent}`)", err=True)
@@ -75,4 +55,4 @@ def valid_spec(result, path: str, parent: str | None = None):
         sys.exit(exit_codes.USAGE)
     if result.diagnostics or any(other.diagnostics for other in result.others):
         print_diagnostics(result)
-    return result.spec
+    return checked

@@ -25,7 +25,7 @@ def convert(spec, output, parent, check):
     with its line (exit 2), and so does a YAML file that is not a spec. Findings about the
     machine itself are carried over as they are, and counted in a note on stderr.
     """
-    from smdl.convert import ConversionError, convert_file
+    from smdl.generate.convert import ConversionError, convert_file
 
     try:
         text, notes = convert_file(spec, parent)
@@ -37,10 +37,10 @@ def convert(spec, output, parent, check):
     from smdl.cli.output import deliver, refuse_input
 
     if not check:
-        refuse_input("convert", output, [spec, parent])
+        refuse_input("convert", output, [spec, parent], parent)
     deliver("convert", text, output, check, "convert it again")
     if not check:
-        from smdl.convert import findings_note
+        from smdl.generate.convert import findings_note
 
         note = findings_note(text, output)
         if note is not None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import click
 
 from smdl.exit_codes import FINDINGS, OK
-from smdl.read import read_regular
+from smdl.language.read import read_regular
 
 
 def check_file(path: str, data: bytes, action: str = "regenerate it") -> int:

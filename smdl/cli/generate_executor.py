@@ -28,18 +28,18 @@ def executor(spec, output, check, parent):
     (`--param NAME=VALUE` too, when the root machine declares `[parameters]`).
     A spec with errors is not compiled: its diagnostics are printed (exit 2).
     """
-    from smdl.cli.common import load_valid_tree
+    from smdl.cli.common import load_valid
     from smdl.cli.output import deliver, refuse_input, refuse_state_module
-    from smdl.codegen.executor import generate_executor
+    from smdl.generate.codegen.executor import generate_executor
 
     if not check:
-        refuse_input("generate executor", output, [spec, parent])
-    machine, files = load_valid_tree(spec, parent)
+        refuse_input("generate executor", output, [spec, parent], parent)
+    checked = load_valid(spec, parent)
     if not check:
-        refuse_input("generate executor", output, [spec, parent], files)
-        refuse_state_module("generate executor", output, machine, spec)
+        refuse_input("generate executor", output, checked.inputs, parent)
+        refuse_state_module("generate executor", output, checked.spec, spec)
     try:
-        text = generate_executor(machine, spec)
+        text = generate_executor(checked.spec, spec)
     except ValueError as exc:  # the embedded runtime or the parameter placeholders failed their checks
         click.echo(f"smdl generate executor: internal error: {exc}", err=True)
         sys.exit(exit_codes.USAGE)

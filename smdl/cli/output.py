@@ -12,19 +12,18 @@ import click
 from smdl import exit_codes
 
 
-def refuse_input(command: str, output: str, inputs, referenced=()) -> None:
-    """Exit 2 when ``output`` is one of ``inputs`` (the spec first, then its parent) or of the
-    files the composed spec ``referenced``: writing would destroy it."""
-    from smdl.fileio import same_file
+def refuse_input(command: str, output: str, inputs, parent: str | None = None) -> None:
+    """Exit 2 when ``output`` is one of ``inputs`` (the spec first, then its parent, then the
+    files a composed spec references: :attr:`smdl.validate.Checked.inputs`): writing would
+    destroy it. Before the spec is validated, ``inputs`` is the spec and its parent."""
+    from smdl.validate import clash as input_clash
 
-    if output == "-":
-        return
     inputs = [path for path in inputs if path]
-    clash = same_file(output, [*inputs, *referenced])
+    clash = input_clash(output, inputs)
     if clash is not None:
         if clash == inputs[0]:
             what = "the spec itself"
-        elif clash in inputs:
+        elif parent is not None and clash == parent:
             what = f"the parent spec {clash}"
         else:
             what = f"{clash}, a file the spec references"
@@ -91,7 +90,7 @@ def refuse_state_module(command: str, output: str, machine, spec: str) -> None:
 
 def _leaf_modules(machine):
     """``(module, state name)`` of every leaf state in the tree of ``machine``, each module once."""
-    from smdl.model import CONCURRENCE, LEAF, MACHINE
+    from smdl.language.model import CONCURRENCE, LEAF, MACHINE
 
     seen_modules: set = set()
     seen_machines: set = set()
@@ -115,8 +114,8 @@ def _leaf_modules(machine):
 
 def _configured_roots(spec: str):
     """The ``[tool.smdl] source`` roots near ``spec`` (False when there are none or they are unusable)."""
-    from smdl.source.config import source_roots
     from smdl.source.roots import SourceRoots
+    from smdl.validate.config import source_roots
 
     try:
         roots = source_roots((), [spec])

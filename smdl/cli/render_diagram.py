@@ -9,9 +9,9 @@ from typing import NamedTuple
 import click
 
 from smdl.cli.drift import check_file
-from smdl.diagram import EXTENSIONS, FORMATS
-from smdl.diagram.layout import ENGINES
 from smdl.exit_codes import OK, USAGE
+from smdl.generate.diagram import EXTENSIONS, FORMATS
+from smdl.generate.diagram.layout import ENGINES
 
 
 class Options(NamedTuple):
@@ -72,14 +72,15 @@ def execute(options: Options) -> int:
         return _fail(problem)
     if options.check and options.output == "-":
         return _fail("--check needs the file to compare with: -o FILE")
-    from smdl.fileio import same_file
+    from smdl.validate import clash as input_clash
 
     if not options.check:
-        if same_file(options.output, [options.spec] if options.parent is None else [options.spec, options.parent]):
+        if input_clash(options.output, [options.spec, options.parent]):
             return _fail(f"refusing to write the diagram over its spec `{options.spec}`: choose another -o FILE")
-    from smdl.cli.common import print_diagnostics, validate_spec
+    from smdl.cli.common import check, print_diagnostics
 
-    result = validate_spec(options.spec, options.parent)
+    checked = check(options.spec, options.parent)
+    result = checked.result
     if result.spec is None:
         print_diagnostics(result)
         if not result.errors and result.document is not None:
@@ -90,11 +91,11 @@ def execute(options: Options) -> int:
     if result.diagnostics:
         print_diagnostics(result)
     if not options.check:
-        clash = same_file(options.output, [other.path for other in result.others])
+        clash = checked.clash(options.output)
         if clash:
             return _fail(f"refusing to write the diagram over `{clash}`, a file the spec references: choose another -o FILE")
-    from smdl.diagram import render
-    from smdl.diagram.graphviz import GraphvizError
+    from smdl.generate.diagram import render
+    from smdl.generate.diagram.graphviz import GraphvizError
 
     graph = _graph(result, options)
     try:
@@ -108,7 +109,7 @@ def execute(options: Options) -> int:
 
 def _graph(result, options: Options):
     """The picture of a validated spec, its findings (and its referenced files') marked."""
-    from smdl.diagram.compose import build
+    from smdl.generate.diagram.compose import build
 
     return build(result.spec, [result, *result.others], lint=options.lint, rankdir=options.rankdir, depth=options.depth)
 

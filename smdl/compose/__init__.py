@@ -5,12 +5,12 @@ it exactly as before. For one that does (:func:`uses_composition`), :func:`valid
 loads the file and everything it references (each file once per run, keyed by real
 path: :mod:`smdl.compose.references`), resolves every machine body of every loaded
 file (:mod:`smdl.compose.resolve`, :mod:`smdl.compose.build`: inheritance first,
-then checks per machine) and returns one :class:`smdl.pipeline.FileResult` per file,
+then checks per machine) and returns one :class:`smdl.language.result.FileResult` per file,
 each finding in the file that holds the text at fault.
 
-The tree API, for the runtime, diagrams and test generators (:mod:`smdl.model`):
+The tree API, for the runtime, diagrams and test generators (:mod:`smdl.language.model`):
 
-- ``result.spec`` of the root file is the bound root :class:`~smdl.model.MachineSpec`
+- ``result.spec`` of the root file is the bound root :class:`~smdl.language.model.MachineSpec`
   (None for a library, a file with only ``[machines]``). ``spec.is_composite`` says
   whether any state nests; ``spec.walk()`` yields every machine of the tree.
 - ``MachineSpec.path`` is the tuple of state (and branch) names from the root,
@@ -20,7 +20,7 @@ The tree API, for the runtime, diagrams and test generators (:mod:`smdl.model`):
   ``StateSpec.machine`` the nested bound MachineSpec of a machine state (its
   ``arguments`` are the parameter binding); ``StateSpec.reference`` the string
   written (None inline); ``StateSpec.concurrence`` a
-  :class:`~smdl.model.ConcurrenceSpec` (``branches``, ``outcome_map`` in document
+  :class:`~smdl.language.model.ConcurrenceSpec` (``branches``, ``outcome_map`` in document
   order, ``default_outcome``, ``preempt``, ``outcomes``) whose branches are
   StateSpecs without transitions.
 - Inheritance is resolved: a spec that only uses ``extends`` is a flat tree.
@@ -71,11 +71,34 @@ class Session:
         if text:
             self.run.files.remember(path, text)
 
+    def files_of(self, path: str) -> list:
+        """``(path, text)`` of each file the machines of ``path`` reference, transitively, in load
+        order (``path`` itself left out); empty when this session never loaded ``path``."""
+        from smdl.compose.references import _real
+
+        start = self.run.files.by_real.get(_real(path))
+        if start is None:
+            return []
+        seen = {start.real}
+        queue = [start]
+        found = []
+        while queue:
+            loaded = queue.pop(0)
+            for body in (loaded.bodies or {}).values():
+                for ref in body.refs:
+                    target = ref.target.file if ref.target is not None else None
+                    if target is not None and target.real not in seen:
+                        seen.add(target.real)
+                        found.append(target)
+                        queue.append(target)
+        found.sort(key=lambda f: f.order)
+        return [(f.path, f.text) for f in found]
+
     def validate(self, path: str, text: str | None = None):
         """``(root result or None if already reported, results of other newly loaded files)``."""
-        from smdl.pipeline import _no_gc
+        from smdl.language.result import no_gc
 
-        with _no_gc():
+        with no_gc():
             return self._validate(path, text)
 
     def _validate(self, path, text):
@@ -105,7 +128,7 @@ def validate(path: str, text: str | None = None, session: Session | None = None)
 
 
 def _result(loaded, run, is_root):
-    from smdl.pipeline import FileResult, locate
+    from smdl.language.result import FileResult, locate
 
     spec = _tree(loaded) if is_root else None
     diagnostics = list(loaded.diagnostics)
@@ -128,8 +151,8 @@ def _tree(loaded):
     from smdl.compose.bodies import ROOT_BODY
     from smdl.compose.references import UNRESOLVED
     from smdl.compose.tree import NotATable, TooLarge, instantiate
-    from smdl.diagnostics import ERROR as SEVERITY_ERROR
-    from smdl.rules import RULES
+    from smdl.rules.diagnostics import ERROR as SEVERITY_ERROR
+    from smdl.rules.gates import WRONG_TYPE
 
     body = loaded.bodies.get(ROOT_BODY)
     if body is None or body.failed or body.spec is None:
@@ -143,5 +166,5 @@ def _tree(loaded):
         return None
     except NotATable as exc:  # a using state binds a non-table to a whole-table parameter
         if not any(d.severity == SEVERITY_ERROR for d in loaded.diagnostics):  # else that error is the cause
-            loaded.diagnostics.append(RULES["SM004"](f"{str(exc)[0].upper()}{str(exc)[1:]}", (), "file"))
+            loaded.diagnostics.append(WRONG_TYPE(f"{str(exc)[0].upper()}{str(exc)[1:]}", (), "file"))
         return None

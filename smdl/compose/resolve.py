@@ -5,7 +5,7 @@ the stack: files are loaded breadth-first from a worklist, bodies are ordered by
 depth-first search with an explicit stack (a reference to a body still on the stack
 closes a cycle: SM114, and that edge is dropped), and each body is then resolved after
 everything it references. A body is resolved over its fully resolved parent with
-:func:`smdl.inherit.merge`, built into an unbound :class:`smdl.model.MachineSpec`, its
+:func:`smdl.language.inherit.merge`, built into an unbound :class:`smdl.language.model.MachineSpec`, its
 composite states linked to the specs of the bodies they name, and checked once.
 """
 
@@ -17,7 +17,7 @@ from smdl.compose import references
 from smdl.compose.bodies import ROOT_BODY, discover
 from smdl.compose.place import place
 from smdl.compose.references import CYCLE, UNRESOLVED, describe, split
-from smdl.diagnostics import VALUE, name
+from smdl.rules.diagnostics import VALUE, name
 
 
 class Run:
@@ -154,6 +154,6 @@ class Run:
 
 def _schema(loaded):
     """The schema findings of a whole file, once (each body's share is read by the resolver)."""
-    from smdl import schema
+    from smdl.language import schema
 
     loaded.diagnostics.extend(schema.check(loaded.document, loaded.dialect.words()))

@@ -8,8 +8,8 @@ the annotation's message.
 
 from __future__ import annotations
 
-from smdl.diagnostics import printable
 from smdl.report import display_path, ordered
+from smdl.rules.diagnostics import printable
 
 
 def escape_data(text: str) -> str:

@@ -5,8 +5,8 @@ Each related location follows on its own indented line: ``    path:line:col: not
 
 from __future__ import annotations
 
-from smdl.diagnostics import printable
 from smdl.report import display_path, ordered
+from smdl.rules.diagnostics import printable
 
 
 def format_text(results, summary, color=False) -> str:

@@ -43,7 +43,7 @@ class Module:
 def read_module(file: ModuleFile) -> Module:
     """Read and parse ``file``; problems are recorded in the result, never raised."""
     module = Module(file)
-    from smdl.read import read_regular
+    from smdl.language.read import read_regular
 
     try:
         data = read_regular(file.path)

@@ -109,7 +109,7 @@ class Project:
         self._read: dict[str, tuple | None] = {}  # module file -> its (mtime, size) when read
         self._modules: dict[str, Module | None] = {}
         self._facts: dict = {}  # (module, class) -> ClassFacts, filled by smdl.source.facts
-        self.reports = None  # what the --source checks said in this run (smdl.checks.code_place.Reports)
+        self.reports = None  # what the --source checks said in this run (smdl.source.check_place.Reports)
         self._suggester = None  # did-you-mean over every module name under the roots (built on first use)
 
     def module(self, name: str) -> Module | None:
@@ -131,7 +131,7 @@ class Project:
         import difflib
 
         if self._suggester is None:
-            from smdl.suggest import Suggester
+            from smdl.rules.suggest import Suggester
 
             self._suggester = Suggester(sorted(self.roots.index()))
         meant = self._suggester.best(name)
