@@ -18,8 +18,6 @@ generated or exported (:attr:`Checked.usable`), and the hash of the resolved mac
 
 from __future__ import annotations
 
-from typing import Any
-
 
 class Source:
     """A spec to validate: ``path`` read once, or ``text`` (an unsaved buffer) named ``path``."""
@@ -118,7 +116,7 @@ class Session:
         self.source_roots = list(source_roots)
         self.references_within = references_within  # references may only name files below (None: the default)
         self._compose = None
-        self._project: Any = None
+        self._project: object = None  # the smdl.source.Project, made on first use
         self._flat: list = []  # (path, text) of the files validated before a spec composed
         self._reported: set = set()  # their real paths
 
