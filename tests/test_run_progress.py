@@ -38,7 +38,7 @@ def clock(monkeypatch):
 
 
 def spec_of(name):
-    return load_valid_spec(str(COMPOSITION / name), None, composite=True)
+    return load_valid_spec(str(COMPOSITION / name), None)
 
 
 def lines(screen) -> list[str]:
