@@ -38,7 +38,7 @@ def clock(monkeypatch):
 
 
 def spec_of(name):
-    return load_valid(str(COMPOSITION / name), None, composite=True).spec
+    return load_valid(str(COMPOSITION / name), None).spec
 
 
 def lines(screen) -> list[str]:
