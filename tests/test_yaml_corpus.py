@@ -44,10 +44,11 @@ EXPECTED = {
     TASKS + "mdr_store_groceries/config/store_groceries_sm_lab.yaml": [("SM104", 5, 211), *TIMEOUT],  # EXIT undescribed
     TASKS + "mdr_take_out_garbage/config/take_out_garbage_sm.yaml": sorted(
         [
-            ("SM104", 5, 91),  # PICK_OBJECT listed; the description calls it PICK_GARBAGE_BAG
+            # PICK_OBJECT listed; the description calls it PICK_GARBAGE_BAG: one finding, the two paired
+            # by the word they share (it stands for PICK_GARBAGE_BAG's SM105)
+            ("SM104", 5, 91),
             *GARBAGE_FAILED,  # `FAILED` is targeted but not declared
-            ("SM105", 113, 15),  # PICK_GARBAGE_BAG, FIND_COLLECTION_ZONE, PERCEIVE_COLLECTION_ZONE: not listed
-            ("SM105", 152, 15),
+            ("SM105", 152, 15),  # FIND_COLLECTION_ZONE, PERCEIVE_COLLECTION_ZONE: not listed
             ("SM105", 173, 15),
             ("SM101", 158, 24),  # PERCEIVE_TABLE: neither listed nor described
             ("SM101", 182, 24),
