@@ -39,7 +39,7 @@ def scxml(spec, output, parent, check):
         refuse_input("export", output, [spec, parent], parent)
     from smdl.generate.export.scxml_tree import ExportError
 
-    checked = load_valid(spec, parent, composite=True)
+    checked = load_valid(spec, parent)
     if not check:
         refuse_input("export", output, checked.inputs, parent)
     try:
