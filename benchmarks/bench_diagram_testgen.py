@@ -135,7 +135,7 @@ def bench_layout(states: list, floor_timeout: float) -> None:
 
 
 def bench_testgen(name: str, text: str) -> None:
-    from smdl.generate.testgen.files import plan
+    from smdl.generate.testgen.composed import plan
     from smdl.generate.testgen.paths import cover, lower_bounds
     from smdl.validate.pipeline import validate_text
 
@@ -162,7 +162,8 @@ def bench_testgen(name: str, text: str) -> None:
 def bench_testgen_scaling(sizes: list) -> None:
     from timing import timed
 
-    from smdl.generate.testgen.files import plan, write
+    from smdl.generate.testgen.composed import plan
+    from smdl.generate.testgen.files import write
     from smdl.validate.pipeline import validate_text
 
     print(f"generate tests of a machine with an exit from every state: plan and write every file ({' vs '.join(map(str, sizes))} states)")

@@ -8,7 +8,7 @@ import re
 import threading
 import xml.etree.ElementTree as ET
 
-from smdl.generate.export.scxml import xml_id
+from smdl.generate.export.scxml_text import xml_id
 from smdl.runtime import Machine
 
 NS = "{http://www.w3.org/2005/07/scxml}"

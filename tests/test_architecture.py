@@ -37,13 +37,6 @@ LAYERS = [
 # Import circles inside the generators that the removal of their flat/composed twins takes
 # apart (each is a dispatcher and the helpers it shares with the module it dispatches to).
 # Nothing may join them; the list only shrinks.
-KNOWN_CIRCLES = [
-    {"smdl.generate.export.scxml", "smdl.generate.export.scxml_data", "smdl.generate.export.scxml_parallel",
-     "smdl.generate.export.scxml_tree"},
-    {"smdl.generate.testgen.composed", "smdl.generate.testgen.composite", "smdl.generate.testgen.concurrence",
-     "smdl.generate.testgen.files"},
-]
-
 MAX_TOP_LEVEL = 8
 
 
@@ -153,8 +146,7 @@ def test_the_circle_finder_finds_circles():
 
 
 def test_no_import_circle():
-    unexpected = [sorted(c) for c in circles(GRAPH) if not any(c <= known for known in KNOWN_CIRCLES)]
-    assert unexpected == []
+    assert [sorted(c) for c in circles(GRAPH)] == []
 
 
 def test_every_module_imports_only_its_layer_and_below():

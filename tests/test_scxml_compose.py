@@ -15,7 +15,8 @@ from click.testing import CliRunner
 from golden_support import compare
 
 from smdl.cli import cli
-from smdl.generate.export.scxml import PREEMPT_EVENT, PREEMPTED, event, to_scxml, xml_id
+from smdl.generate.export.scxml import to_scxml
+from smdl.generate.export.scxml_text import PREEMPT_EVENT, PREEMPTED, event, xml_id
 from smdl.runtime import Machine
 from smdl.validate.pipeline import validate_path, validate_text
 

@@ -17,7 +17,7 @@ from scxml_drive import load, unescape
 from smdl.cli import cli
 from smdl.generate.export.scxml import to_scxml
 from smdl.generate.export.scxml_data import data_id
-from smdl.generate.export.scxml_tree import ExportError
+from smdl.generate.export.scxml_text import ExportError
 from smdl.validate.pipeline import validate_path, validate_text
 
 pytest.importorskip("statemachine.io", reason="python-statemachine 3 (a test dependency) is not installed")

@@ -20,7 +20,8 @@ from hypothesis import strategies as st
 from scxml_drive import NS, Replay, leaf_paths, leaves, load, random_walk, send
 
 from smdl.cli import cli
-from smdl.generate.export.scxml import PREEMPT_EVENT, PREEMPTED, to_scxml, xml_id
+from smdl.generate.export.scxml import to_scxml
+from smdl.generate.export.scxml_text import PREEMPT_EVENT, PREEMPTED, xml_id
 from smdl.validate.pipeline import validate_path, validate_text
 
 pytest.importorskip("statemachine.io", reason="python-statemachine 3 (a test dependency) is not installed")

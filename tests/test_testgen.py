@@ -11,7 +11,7 @@ from conftest import examples
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from smdl.generate.testgen import files
+from smdl.generate.testgen import composed, files
 from smdl.generate.testgen.paths import cover, lower_bounds, outcome_runs
 from smdl.validate.pipeline import validate_path, validate_text
 from tests.testgen_support.run import counts, pytest_in, taken_transitions
@@ -25,7 +25,7 @@ def valid_specs():
 
 def generate(spec_path, outdir, target="runtime"):
     spec = validate_path(str(spec_path)).spec
-    return spec, files.write(files.plan(spec, str(spec_path), outdir, target))
+    return spec, files.write(composed.plan(spec, str(spec_path), outdir, target))
 
 
 def coverable(spec):
@@ -205,7 +205,7 @@ def test_unreachable_state_is_reported_as_not_coverable(tmp_path):
     text = spec_toml("partly", ["A", "B"], ["DONE"], {"A": {"done": "DONE"}, "B": {"done": "DONE", "again": "B"}})
     (tmp_path / "spec.toml").write_text(text)
     spec = validate_text(text).spec
-    files.write(files.plan(spec, str(tmp_path / "spec.toml"), tmp_path / "tests"))
+    files.write(composed.plan(spec, str(tmp_path / "spec.toml"), tmp_path / "tests"))
     header = files.machine_file(spec, tmp_path / "tests").read_text()
     assert "# Coverage: 1 of 3 transitions (33.3%)" in header
     assert "# Not coverable (its state cannot be reached from the initial state): B --done--> DONE" in header
@@ -220,7 +220,7 @@ def test_hostile_names_generate_valid_python(tmp_path):
     assert validate_text(text).errors == 0
     (tmp_path / "spec.toml").write_text(text, encoding="utf-8")
     spec = validate_text(text).spec
-    actions = files.write(files.plan(spec, str(tmp_path / "spec.toml"), tmp_path / "tests"))
+    actions = files.write(composed.plan(spec, str(tmp_path / "spec.toml"), tmp_path / "tests"))
     assert len({a.path.name for a in actions}) == len(odd) + 1
     for action in actions:
         compile(action.path.read_text(encoding="utf-8"), str(action.path), "exec")
@@ -244,7 +244,7 @@ def test_state_tests_are_skeletons_that_skip_or_report_todo(tmp_path):
     text = text.replace('state_class_name = "State0"', 'state_class_name = "Thing"')
     (tmp_path / "spec.toml").write_text(text)
     spec = validate_text(text).spec
-    files.write(files.plan(spec, str(tmp_path / "spec.toml"), tmp_path / "tests"))
+    files.write(composed.plan(spec, str(tmp_path / "spec.toml"), tmp_path / "tests"))
     state_file = tmp_path / "tests" / "test_one__state__a.py"
     body = state_file.read_text()
     assert "ARGUMENTS = {'speed': 2}" in body and "def test_returns_done(state):" in body and "def test_returns_failed(state):" in body
@@ -283,7 +283,7 @@ def test_user_files_are_never_overwritten(tmp_path):
     assert {a.path.name: a.action for a in actions}["test_dock_and_enter_elevator__state__extra.py"] == "created"
     assert dock.read_text() == "# mine\n"
     spec = validate_path(str(spec_path)).spec
-    actions = files.write(files.plan(spec, str(spec_path), out), force=True)
+    actions = files.write(composed.plan(spec, str(spec_path), out), force=True)
     assert {a.path.name: a.action for a in actions}[dock.name] == "replaced"
     assert dock.read_text() != "# mine\n"
     assert not [p for p in out.iterdir() if p.name.startswith(".")]  # no temporary files left
@@ -292,8 +292,8 @@ def test_user_files_are_never_overwritten(tmp_path):
 def test_generation_is_deterministic(tmp_path):
     for path in POSTERS:
         spec = validate_path(str(path)).spec
-        first = [p.text for p in files.plan(spec, str(path), tmp_path)]
-        assert [p.text for p in files.plan(spec, str(path), tmp_path)] == first
+        first = [p.text for p in composed.plan(spec, str(path), tmp_path)]
+        assert [p.text for p in composed.plan(spec, str(path), tmp_path)] == first
 
 
 def test_long_chain_cover_is_near_its_lower_bound():
@@ -380,5 +380,5 @@ def test_arguments_nested_deeper_than_200_compile(tmp_path):
     text = spec_toml("deep", ["A"], ["DONE"], {"A": {"ok": "DONE"}}, arguments={"A": {"list": deep, "table": nested}})
     result = validate_text(text)
     assert result.errors == 0 and result.spec.state_arguments("A")["list"] == deep
-    for item in files.plan(result.spec, str(tmp_path / "spec.toml"), tmp_path):
+    for item in composed.plan(result.spec, str(tmp_path / "spec.toml"), tmp_path):
         compile(item.text, str(item.path), "exec")

@@ -14,7 +14,7 @@ import pytest
 import tomli
 from golden_support import compare_folder
 
-from smdl.generate.testgen import files
+from smdl.generate.testgen import composed, files
 from smdl.generate.testgen.paths import cover
 from smdl.generate.testgen.tree import definitions
 from smdl.validate.pipeline import validate_path
@@ -49,7 +49,7 @@ def copy_examples(folder: Path) -> Path:
 
 def generate(spec_path: Path, outdir: Path, target="runtime"):
     spec = validate_path(str(spec_path)).spec
-    planned = files.plan(spec, str(spec_path), outdir, target)
+    planned = composed.plan(spec, str(spec_path), outdir, target)
     actions = files.write(planned)
     assert not [a for a in actions if a.action == files.BLOCKED], actions
     return spec, planned
@@ -267,5 +267,5 @@ def test_generated_suites_fail_for_every_changed_transition(tmp_path):
 def test_golden_suites(name):
     spec_path = COMPOSITION / name
     spec = validate_path(str(spec_path)).spec
-    planned = files.plan(spec, str(spec_path), GOLDEN / spec_path.stem)
+    planned = composed.plan(spec, str(spec_path), GOLDEN / spec_path.stem)
     compare_folder(f"testgen/{spec_path.stem}", {item.path.name + ".txt": item.text for item in planned})

@@ -22,7 +22,7 @@ from composed_strategies import Case, Conc, Use, composed_cases, spec_text
 from conftest import examples
 from hypothesis import HealthCheck, given, settings
 
-from smdl.generate.testgen import files
+from smdl.generate.testgen import composed, files
 from smdl.generate.testgen.files import shown
 from smdl.generate.testgen.paths import cover
 from smdl.generate.testgen.tree import definitions
@@ -44,7 +44,7 @@ def generate(case_text: str, folder: Path, target: str = "runtime") -> list:
     (folder / SPEC).write_text(case_text, encoding="utf-8")
     result = validate_path(str(folder / SPEC))
     assert result.errors == 0 and result.spec is not None, case_text
-    planned = files.plan(result.spec, str(folder / SPEC), folder / "tests", target)
+    planned = composed.plan(result.spec, str(folder / SPEC), folder / "tests", target)
     actions = files.write(planned)
     assert not [a for a in actions if a.action == files.BLOCKED], actions
     for item in planned:

@@ -10,7 +10,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from smdl.generate.testgen import files
+from smdl.generate.testgen import composed, files
 from smdl.generate.testgen.paths import _Machine, cover
 from smdl.validate.pipeline import validate_text
 from tests.testgen_support.specs import spec_toml
@@ -149,7 +149,7 @@ def syncs(monkeypatch):
 
 def test_writing_a_suite_syncs_once_per_folder(tmp_path, syncs):
     spec = validate_text(wide_spec(40)).spec
-    planned = files.plan(spec, str(tmp_path / "spec.toml"), tmp_path / "tests")
+    planned = composed.plan(spec, str(tmp_path / "spec.toml"), tmp_path / "tests")
     actions = files.write(planned)
     assert [a.action for a in actions] == ["created"] * 41
     for item in planned:

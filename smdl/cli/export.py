@@ -37,7 +37,7 @@ def scxml(spec, output, parent, check):
 
     if not check:
         refuse_input("export", output, [spec, parent], parent)
-    from smdl.generate.export.scxml_tree import ExportError
+    from smdl.generate.export.scxml_text import ExportError
 
     checked = load_valid(spec, parent)
     if not check:

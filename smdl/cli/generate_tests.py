@@ -42,7 +42,7 @@ def tests(spec, output, target, force, check, parent):
 
 def execute(options: Options) -> int:
     from smdl.cli.common import load_valid
-    from smdl.generate.testgen import files
+    from smdl.generate.testgen import composed, files
 
     checked = load_valid(options.spec, options.parent)
     spec = checked.spec
@@ -52,7 +52,7 @@ def execute(options: Options) -> int:
     if os.path.exists(options.output) and not os.path.isdir(options.output):
         click.echo(f"smdl: {options.output} is a file, not a folder: -o names the folder to write the tests to", err=True)
         return USAGE
-    planned = files.plan(spec, options.spec, options.output, options.target)
+    planned = composed.plan(spec, options.spec, options.output, options.target)
     if options.check:
         return _check(files.check(planned, inputs=checked.inputs))
     try:

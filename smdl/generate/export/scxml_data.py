@@ -1,7 +1,7 @@
 """The root machine's ``[parameters]`` as the SCXML datamodel (composition design, section 10).
 
 Each parameter is ``<data id="NAME" expr="VALUE"/>`` with its value as an ECMAScript
-literal (:func:`smdl.generate.export.scxml.ecmascript`). A data id is a variable of the ECMAScript
+literal (:func:`smdl.generate.export.scxml_text.ecmascript`). A data id is a variable of the ECMAScript
 datamodel, so it is escaped like a state id with ``-`` escaped too (``_x002D_``), which
 keeps it an ECMAScript name and the escaping one-to-one. XML ids are one namespace, so a
 parameter whose id is also a root state's or outcome's is refused rather than renamed.
@@ -11,7 +11,7 @@ values of the invokes they reach.
 
 from __future__ import annotations
 
-from smdl.generate.export.scxml import attr, ecmascript, xml_id
+from smdl.generate.export.scxml_text import ExportError, attr, ecmascript, xml_id
 
 
 def data_id(name: str) -> str:
@@ -21,8 +21,6 @@ def data_id(name: str) -> str:
 
 def datamodel(lines: list, spec, ident) -> None:
     """``<datamodel>`` with one ``<data>`` per root parameter; ``ident`` writes the root's state ids."""
-    from smdl.generate.export.scxml_tree import ExportError
-
     taken = {ident(name): name for name in (*spec.descriptions, *spec.outcomes)}
     lines.append("  <datamodel>")
     for name, value in spec.parameters.items():

@@ -35,12 +35,17 @@ from smdl.generate.testgen.script import Script
 from smdl.generate.testgen.tree import definitions, extends_chain, path_text
 
 
-def plan(spec, spec_path, outdir, target: str, spec_rel: str) -> list:
-    """Every file of the suite: one machine-test module per definition, then the state tests."""
+def plan(spec, spec_path, outdir, target: str = "runtime") -> list:
+    """Every file of the suite for ``spec``, with its text: one machine-test module per
+    definition (the whole machine for a tree of one machine of leaves), then one per leaf.
+
+    :mod:`smdl.generate.testgen.files` writes or checks them.
+    """
     from smdl.generate.codegen.executor_tree import source_files
     from smdl.generate.templating import render
 
     outdir = Path(outdir)
+    spec_rel = Path(os.path.relpath(os.path.abspath(spec_path), os.path.abspath(outdir))).as_posix()
     found = definitions(spec, os.path.basename(str(spec_path)))
     names = _machine_names(found)
     planned = []

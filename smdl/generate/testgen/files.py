@@ -78,15 +78,6 @@ def state_file(spec, outdir, state_slug: str) -> Path:
     return Path(outdir) / f"test_{slug(spec.sm_id)}__state__{state_slug}.py"
 
 
-def plan(spec, spec_path, outdir, target: str = "runtime") -> list:
-    """Every file of the suite for ``spec``, with its text: the machine tests, then one per leaf (:mod:`smdl.generate.testgen.composed`)."""
-    from smdl.generate.testgen import composed
-
-    outdir = Path(outdir)
-    spec_rel = Path(os.path.relpath(os.path.abspath(spec_path), os.path.abspath(outdir))).as_posix()
-    return composed.plan(spec, spec_path, outdir, target, spec_rel)
-
-
 def flat_machine_module(spec, spec_path, spec_rel: str, target: str) -> str:
     """The machine-test module of a tree of one machine of leaves: the whole machine, run as a whole.
 
