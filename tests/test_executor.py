@@ -79,6 +79,20 @@ def test_golden_marker_hides_only_the_engine():
         without_engine("ENGINE\nENGINE\n", "ENGINE\n")
 
 
+def source_segments(text: str, nodes) -> list:
+    """The source text of each node (``ast.get_source_segment`` splits the whole text on every call)."""
+    lines = text.splitlines(keepends=True)
+
+    def segment(node):
+        first, last = node.lineno - 1, node.end_lineno - 1
+        if first == last:
+            return lines[first].encode()[node.col_offset:node.end_col_offset].decode()
+        head = lines[first].encode()[node.col_offset:].decode()
+        return head + "".join(lines[first + 1:last]) + lines[last].encode()[:node.end_col_offset].decode()
+
+    return [segment(node) for node in nodes]
+
+
 @pytest.mark.parametrize("composite, extra, more", [
     (False, (), ()),
     (True, ("datetime",), ()),
@@ -99,14 +113,15 @@ def test_embedded_runtime_is_the_runtime_source(composite, extra, more):
     expected = []
     for part in parts:
         assert part.text == Path(importlib.import_module(part.module).__file__).read_text(encoding="utf-8")
-        tree = ast.parse(part.text)
-        for index, node in enumerate(tree.body):
+        taken = []
+        for index, node in enumerate(ast.parse(part.text).body):
             if isinstance(node, (ast.Import, ast.ImportFrom)) or (index == 0 and isinstance(node, ast.Expr)):
                 continue  # imports are merged; a module docstring is not embedded
             if part.names is not None and not set(defined_names(node)) & set(part.names):
                 continue
-            expected.append(ast.get_source_segment(part.text, node))
-    assert [ast.get_source_segment(engine, node) for node in embedded] == expected
+            taken.append(node)
+        expected += source_segments(part.text, taken)
+    assert source_segments(engine, embedded) == expected
 
     def imported(tree):
         return {(type(node).__name__, getattr(node, "module", None), alias.name, alias.asname)
