@@ -331,7 +331,7 @@ def test_endless_run_scripts_preemption_after_its_last_transition():
     assert outcome_runs(spec) == {}
 
 
-@pytest.mark.parametrize("target", ["runtime", "executor"])
+@pytest.mark.parametrize("target", ["runtime", pytest.param("executor", marks=pytest.mark.slow)])
 @pytest.mark.parametrize("text", [ENDLESS, PARTLY_TRAPPED], ids=["endless", "partly-trapped"])
 def test_generated_suite_of_machine_without_a_way_out_passes_and_catches_a_change(tmp_path, text, target):
     spec_path = tmp_path / "spec.toml"
