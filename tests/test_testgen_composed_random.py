@@ -280,7 +280,7 @@ def test_random_one_transition_mutants_fail_the_generated_suite(tmp_path):
     STATS["mutants"] = {"specs": len(cases), "killed": killed, "equivalent survivors": equivalent,
                         "survived": len(survived)}
     print(STATS)  # shown with -s
-    assert killed >= 20, STATS
+    assert killed >= examples(20), STATS  # 20 of the 30 specs the full profile draws
     assert survived == [], survived
 
 
