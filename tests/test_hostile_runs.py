@@ -155,4 +155,4 @@ def test_json_nested_too_deeply_is_a_usage_error(runner, tmp_path, option):
 
 def test_int_with_too_many_digits_is_a_usage_error(tmp_path):
     code, err = via_cli(spec_file(tmp_path, "runtime_support.faults", "Returns"), "--userdata", '{"n": ' + "9" * 5000 + "}")
-    assert code == 2 and "--userdata is not valid JSON" in err
+    assert code == 2 and "--userdata: an integer of more than 4300 digits cannot be read" in err and "set_int_max_str_digits" not in err
