@@ -107,6 +107,24 @@ def test_folder_in_the_way_is_a_clear_error_and_nothing_is_written(tmp_path):
     assert check.exit_code == 1 and "a folder is in the way" in check.stderr
 
 
+def test_a_fifo_in_the_way_is_reported_not_waited_on(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    import pytest
+
+    if not hasattr(os, "mkfifo"):
+        pytest.skip("no FIFOs here")
+    spec, out = _spec(tmp_path), tmp_path / "tests"
+    out.mkdir()
+    os.mkfifo(out / "test_dock_and_enter_elevator__state__dock.py")
+    done = subprocess.run([sys.executable, "-m", "smdl", "generate", "tests", str(spec), "-o", str(out)],
+                          capture_output=True, text=True, timeout=60, stdin=subprocess.DEVNULL)
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert "test_dock_and_enter_elevator__state__dock.py: cannot be read (not a regular file but a named pipe (fifo))" in done.stderr
+
+
 def test_output_that_is_a_file_is_a_usage_error(tmp_path):
     spec = _spec(tmp_path)
     before = spec.read_bytes()

@@ -283,10 +283,11 @@ def check(planned, inputs=()) -> list:
 
 
 def _read(path: Path) -> bytes | None:
-    """The file's bytes, or None when there is none; OSError (a folder, no permission) for the caller."""
+    """The file's bytes, or None when there is none; OSError (a folder, a FIFO, no permission) for the caller."""
+    from smdl.read import read_regular
+
     try:
-        with open(path, "rb") as handle:
-            return handle.read()
+        return read_regular(path)
     except FileNotFoundError:
         return None
     except NotADirectoryError:
