@@ -133,3 +133,29 @@ def test_a_thread_that_ends_soon_is_waited_for(tmp_path, kind):
     proc = subprocess.run(command(tmp_path, kind, spec), capture_output=True, text=True, env=ENV, timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert "thread(s)" not in proc.stderr
+
+
+def test_threads_running_before_the_run_are_not_its_own(tmp_path):
+    """In a process that already runs threads (an application embedding smdl, a test runner),
+    ``smdl run`` waits only for the threads its run started."""
+    import threading
+
+    from click.testing import CliRunner
+
+    from smdl.cli import cli
+    from smdl.runtime.driver import leftover_threads, running_threads
+
+    release = threading.Event()
+    other = threading.Thread(target=release.wait, name="started-before", daemon=False)
+    other.start()
+    try:
+        before = running_threads()
+        assert other in leftover_threads() and other not in leftover_threads(before)
+        spec = tmp_path / "m.toml"
+        spec.write_text(single_state("Returns"), encoding="utf-8")
+        result = CliRunner().invoke(cli, ["run", str(spec), "--path", str(TESTS)], catch_exceptions=False)
+        assert result.exit_code == 0, result.stderr
+        assert "thread(s)" not in result.stderr
+    finally:
+        release.set()
+        other.join()

@@ -64,8 +64,10 @@ def run(spec, paths, params, userdata, assignments, events, success, context, co
 def _run(spec, paths, params, userdata, assignments, events, success, context, construct, preempt,
          ignore_userdata_keys, legacy, quiet, parent):
     from smdl.cli.common import load_valid_tree
-    from smdl.runtime.driver import RunOptions, drive, exit_process
+    from smdl.runtime.driver import RunOptions, drive, exit_process, running_threads
     from smdl.runtime.machine import Machine
+
+    before = running_threads()
 
     if params and (legacy or parent is not None):
         click.echo("smdl: --param binds parameters of a spec's root machine; it cannot be combined with "
@@ -93,7 +95,7 @@ def _run(spec, paths, params, userdata, assignments, events, success, context, c
         stdout=sys.stdout,
         stderr=sys.stderr,
     )
-    exit_process(code, sys.stderr)
+    exit_process(code, before, sys.stderr)
 
 
 def load_legacy_spec(path: str, quiet: bool, parent: str | None = None):

@@ -1731,22 +1731,30 @@ def run_options(namespace: argparse.Namespace, protect: Sequence[str] = ()) -> R
     )
 
 
-def leftover_threads() -> list[threading.Thread]:
-    """The threads that would keep the process alive at exit: running, not daemons, not this one."""
+def running_threads() -> frozenset[threading.Thread]:
+    """Every thread running now (taken before a run, so that :func:`exit_process` knows the run's own)."""
+    return frozenset(threading.enumerate())
+
+
+def leftover_threads(before: frozenset[threading.Thread] = frozenset()) -> list[threading.Thread]:
+    """The threads started since ``before`` that would keep the process alive at exit: running,
+    not daemons, not this one."""
     here = threading.current_thread()
     return [thread for thread in threading.enumerate()
-            if thread.is_alive() and not thread.daemon and thread is not here and thread is not threading.main_thread()]
+            if thread.is_alive() and not thread.daemon and thread is not here and thread not in before]
 
 
-def exit_process(code: int, stderr: Any = None, wait_s: float = THREAD_WAIT_S) -> NoReturn:
+def exit_process(code: int, before: frozenset[threading.Thread] = frozenset(), stderr: Any = None,
+                 wait_s: float = THREAD_WAIT_S) -> NoReturn:
     """End the process of a command-line run with ``code``, even when a state left a thread running.
 
     Python waits at exit for every thread that is not a daemon, so a state that started one and
-    left it running would keep the process alive after its run ended. Such threads get
-    ``wait_s`` seconds to end; those still running then are named on stderr and the process
-    exits without them (``os._exit``, after flushing the standard streams), with the run's code.
+    left it running would keep the process alive after its run ended. Such threads (started
+    since ``before``, :func:`running_threads` taken before the run) get ``wait_s`` seconds to
+    end; those still running then are named on stderr and the process exits without them
+    (``os._exit``, after flushing the standard streams), with the run's code.
     """
-    threads = leftover_threads()
+    threads = leftover_threads(before)
     deadline = time.monotonic() + wait_s
     for thread in threads:
         thread.join(max(deadline - time.monotonic(), 0.0))
@@ -1846,4 +1854,5 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    exit_process(main())
+    before = running_threads()
+    exit_process(main(), before)
