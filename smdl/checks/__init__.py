@@ -6,7 +6,7 @@ imports them all, and :func:`run` calls every check whose needs are sound.
 
 from __future__ import annotations
 
-from smdl.checks import composition, concurrence, initial, names, paths, reachability, transitions  # noqa: F401  (register checks)
+from smdl.checks import composition, concurrence, depth, initial, names, paths, reachability, transitions  # noqa: F401  (register checks)
 from smdl.checks.graph import GraphFacts
 from smdl.rules import RULES
 

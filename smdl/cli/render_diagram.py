@@ -86,6 +86,11 @@ def execute(options: Options) -> int:
         return _fail(f"{options.spec} cannot be drawn: it could not be read as a spec")
     if result.diagnostics:
         print_diagnostics(result)
+    if any(d.code == "SM129" for r in (result, *result.others) for d in r.diagnostics):
+        from smdl.checks.depth import MAX_DEPTH
+
+        return _fail(f"{options.spec} cannot be drawn: its machines and concurrences nest more than {MAX_DEPTH} "
+                     "levels deep (SM129)")
     if not options.check:
         clash = same_file(options.output, [other.path for other in result.others])
         if clash:
