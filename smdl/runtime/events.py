@@ -1,8 +1,8 @@
 """Monitoring events as strict JSON lines, whatever the states left in userdata.
 
-The fast path is one ``json.dumps``. When it fails (a value that refers to itself, an
-int too long to print, NaN or infinity, an object whose ``__repr__`` raises, nesting
-deeper than JSON can hold) the event is first turned into plain JSON values with the
+The fast path is one call of a prebuilt ``json.JSONEncoder``. When it fails (a value
+that refers to itself, an int too long to print, NaN or infinity, an object whose
+``__repr__`` raises, nesting deeper than JSON can hold) the event is first turned into plain JSON values with the
 rules below, so an events file is always valid JSON and the final ``finished`` event
 is always written:
 
