@@ -27,14 +27,17 @@ def chain(folder, n, close=False):
 
 def test_a_200_deep_chain_of_files_resolves_without_recursion(tmp_path):
     results = validate(chain(tmp_path, 200))
-    assert len(results) == 200 and all(r.diagnostics == [] for r in results)
     assert max(len(m.path) for m in results[0].spec.walk()) == 199
+    # deeper than smdl runs (SM129): said once, in the file where the nesting passes 100 levels
+    found = [(os.path.basename(r.path), d.code) for r in results for d in r.diagnostics]
+    assert len(results) == 200 and found == [("m98.toml", "SM129")]
 
 
 def test_a_200_file_cycle_is_one_sm114_with_a_shortened_chain(tmp_path):
     results = validate(chain(tmp_path, 200, close=True))
-    found = [(os.path.basename(r.path), d) for r in results for d in r.diagnostics]
+    found = [(os.path.basename(r.path), d) for r in results for d in r.diagnostics if d.code != "SM129"]
     assert [(f, d.code, d.line, d.column) for f, d in found] == [("m199.toml", "SM114", 6, 11)]
+    assert sum(d.code == "SM129" for r in results for d in r.diagnostics) == 1  # the chain is 200 levels deep
     message = found[0][1].message
     assert "`m0.toml` → `m1.toml`" in message and "…" in message and len(message) < 400
 
