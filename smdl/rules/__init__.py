@@ -29,6 +29,7 @@ CATALOGUE = (
     "smdl.language.inherit",  # SM115-SM117
     "smdl.checks.composition",
     "smdl.checks.concurrence",
+    "smdl.checks.depth",  # SM129
     "smdl.source.check",  # the --source checks, SM2xx
     "smdl.source.check_args",
 )

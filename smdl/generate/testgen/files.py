@@ -247,7 +247,7 @@ def check(planned, inputs=()) -> list:
 
 def _read(path: Path) -> bytes | None:
     """The file's bytes, or None when there is none; OSError (a folder, a FIFO, no permission) for the caller."""
-    from smdl.read import read_regular
+    from smdl.language.read import read_regular
 
     try:
         return read_regular(path)
