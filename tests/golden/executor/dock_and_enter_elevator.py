@@ -6,7 +6,7 @@ Run it with ``python THIS_FILE.py`` (``--help`` for the options), or import it a
 ``run()``. It runs the same loop and emits the same monitoring events as ``smdl run``.
 """
 
-# [embedded runtime: 1587 lines, sha256 67c14a2ef681d1574eb9838f51c861ad2c9c609933bb07c2d242113c48fe3d28]
+# [embedded runtime: 1770 lines, sha256 519756b97a2345d12932871f8ad903349e455f0385bfa2c08e5aed5e874a95da]
 
 
 SMDL_VERSION = '0.1.0'
@@ -90,4 +90,5 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    before = running_threads()
+    exit_process(main(), before)
