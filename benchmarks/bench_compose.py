@@ -5,7 +5,13 @@
 1. A composed machine of 10,000 leaf states spread over 100 files (a root whose 100
    states each run the root machine of one file of 100 states, with parameters) is
    validated from disk, compared with `tomli.loads` of the same 101 texts.
-   Target: <= 2.5x.
+   Target: <= 2.5x. The same again with `extends`: each file's root machine extends a
+   `[machines.base]` of the same file holding the 100 states, and changes a parameter's
+   default, one state's arguments and another's transition. Target: <= 2.5x. And with
+   one shared parent: the 100 files each extend `base.toml` (100 states) and set two
+   arguments of every state (102 files; less text for as many resolved states).
+   Floor and validation are timed in turn and alike (`timing.py`: the garbage collector
+   emptied, then paused for each call, as smdl pauses it itself).
 2. A flat spec of 10,000 states is validated by this checkout and by REF (default
    `main`, exported with `git archive` into a temporary folder and run in a
    subprocess), each timed the same way. Target: this checkout <= 1.05x REF.
@@ -25,7 +31,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 import tomli  # noqa: E402
 from bench_validate import make_spec  # noqa: E402
-from timing import best_of  # noqa: E402
+from timing import interleaved  # noqa: E402
 
 FILES = 100
 STATES = 100
@@ -46,6 +52,29 @@ def sub_machine(index: int) -> str:
     return "\n".join(lines)
 
 
+def extending_machine(index: int) -> str:
+    """One file of the `extends` case: its STATES states in `[machines.base]`, the root machine extending it."""
+    base = sub_machine(index).replace(f'sm_id = "part_{index}"', "[machines.base]", 1)
+    base = base.replace("[parameters]", "[machines.base.parameters]").replace("[state_descriptions.", "[machines.base.state_descriptions.")
+    child = [f'sm_id = "part_{index}"', 'extends = "#base"', "", "[parameters]", "retries = 2", "",
+             "[state_descriptions.S0]", 'arguments = { timeout_s = 5.0 }', "",
+             f"[state_descriptions.S{STATES - 1}]", f'transitions = {{ failed = "S{STATES - 2}" }}', ""]
+    return "\n".join(child) + "\n" + base
+
+
+def shared_parent() -> str:
+    """The parent of the shared-parent case: one file's STATES states (its sm_id is `base`)."""
+    return sub_machine(0).replace('sm_id = "part_0"', 'sm_id = "base"', 1)
+
+
+def extending_child(index: int) -> str:
+    """One file of the shared-parent case: it extends `base.toml` and sets two arguments of every state."""
+    lines = [f'sm_id = "part_{index}"', 'extends = "base.toml"', "", "[parameters]", "retries = 2", ""]
+    for i in range(STATES):
+        lines += [f"[state_descriptions.S{i}]", f'arguments = {{ speed = {i % 7}.5, surface = {{ param = "surface" }} }}', ""]
+    return "\n".join(lines)
+
+
 def root_machine() -> str:
     lines = ['sm_id = "composed"', "states = [" + ", ".join(f'"USE_{i}"' for i in range(FILES)) + "]",
              'outcomes = ["DONE", "FAILED"]', ""]
@@ -58,12 +87,15 @@ def root_machine() -> str:
     return "\n".join(lines)
 
 
-def write_composed(folder: Path) -> list:
+def write_composed(folder: Path, part=sub_machine, parent=None) -> list:
     (folder / "parts").mkdir(parents=True, exist_ok=True)
     texts = [root_machine()]
     (folder / "root.toml").write_text(texts[0], encoding="utf-8")
+    if parent is not None:
+        texts.append(parent())
+        (folder / "parts" / "base.toml").write_text(texts[-1], encoding="utf-8")
     for i in range(FILES):
-        text = sub_machine(i)
+        text = part(i)
         (folder / "parts" / f"part_{i}.toml").write_text(text, encoding="utf-8")
         texts.append(text)
     return texts
@@ -105,15 +137,19 @@ def main(argv=None) -> int:
 
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
-        texts = write_composed(folder / "composed")
-        floor = best_of(repeat, lambda: [tomli.loads(t) for t in texts])
-        results = validate(str(folder / "composed" / "root.toml"))
-        assert len(results) == FILES + 1 and not any(r.diagnostics for r in results), "the composed machine must be clean"
-        leaves = sum(1 for m in results[0].spec.walk() for s in m.descriptions.values() if s.kind == "leaf")
-        assert leaves == FILES * STATES
-        composed = best_of(repeat, lambda: validate(str(folder / "composed" / "root.toml")))
-        print(f"composed: {leaves} leaf states in {FILES + 1} files: validate {composed * 1000:.1f} ms, "
-              f"tomli.loads {floor * 1000:.1f} ms, ratio {composed / floor:.2f}x (target <= 2.5x)")
+        cases = (("composed", sub_machine, None), ("with extends", extending_machine, None),
+                 ("extending one shared parent", extending_child, shared_parent))
+        for label, part, parent in cases:
+            where = folder / label.replace(" ", "_")
+            texts = write_composed(where, part, parent)
+            results = validate(str(where / "root.toml"))
+            assert len(results) == len(texts) and not any(r.diagnostics for r in results), f"the {label} machine must be clean"
+            leaves = sum(1 for m in results[0].spec.walk() for s in m.descriptions.values() if s.kind == "leaf")
+            assert leaves == FILES * STATES
+            floor, composed = interleaved(repeat, lambda texts=texts: [tomli.loads(t) for t in texts],
+                                          lambda where=where: validate(str(where / "root.toml")))
+            print(f"{label}: {leaves} leaf states in {len(texts)} files: validate {composed * 1000:.1f} ms, "
+                  f"tomli.loads {floor * 1000:.1f} ms, ratio {composed / floor:.2f}x (target <= 2.5x)")
 
         spec = folder / "flat.toml"
         spec.write_text(make_spec(10_000), encoding="utf-8")
