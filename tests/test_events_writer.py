@@ -10,6 +10,7 @@ import json
 import os
 
 import pytest
+from conftest import examples
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from runtime_support.specs import single_state
@@ -49,7 +50,7 @@ def whole_lines(path):
     return [json.loads(line) for line in data.decode("utf-8").splitlines()]
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples(60), deadline=None)
 @given(room=st.integers(min_value=0, max_value=2_000))
 def test_a_write_that_fails_part_way_leaves_whole_lines(tmp_path_factory, room):
     path = tmp_path_factory.mktemp("disk") / "e.jsonl"

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
+from conftest import examples
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -162,7 +163,7 @@ def _named(parameter: str) -> str:
     return NAMED.format(name=quote(parameter))
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=examples(150), deadline=None)
 @given(st.text(st.characters(blacklist_categories=["Cs"]), min_size=1, max_size=12))
 def test_param_names_every_name_validate_accepts(parameter):
     """The --param grammar against validate's: a name validate accepts can be set, one it

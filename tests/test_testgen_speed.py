@@ -7,6 +7,7 @@ import random
 
 import networkx as nx
 import pytest
+from conftest import examples
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -59,7 +60,7 @@ def spec_of(text):
     return spec if spec is not None and spec.initial_state in spec.descriptions else None
 
 
-@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(200), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(machines(), st.data())
 def test_nearest_is_the_networkx_search(text, data):
     spec = spec_of(text)
@@ -80,7 +81,7 @@ def test_nearest_is_the_networkx_search(text, data):
             wanted_set.discard(data.draw(st.sampled_from(sorted(wanted_set))))
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(150), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(machines())
 def test_cover_is_the_one_networkx_searches_gave(text):
     spec = spec_of(text)

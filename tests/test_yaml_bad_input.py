@@ -134,7 +134,7 @@ _TAGGED = st.builds("{} {}".format, st.sampled_from(["!!int", "!!float", "!!bool
 _NUMBERS = st.builds("{}{}".format, st.sampled_from(["", "-", "+", "0x", "0o", "0b", "0"]), st.text("0123456789_.:eE", max_size=12))
 
 
-@settings(max_examples=300, deadline=None, suppress_health_check=list(HealthCheck))
+@settings(max_examples=examples(300), deadline=None, suppress_health_check=list(HealthCheck))
 @given(st.one_of(_DATES, _TAGGED, _NUMBERS), st.sampled_from(["value", "key", "top", "list"]))
 def test_no_scalar_construction_escapes_as_an_exception(scalar, where):
     if where == "value":
