@@ -298,7 +298,7 @@ def test_a_spec_with_findings_is_written_with_a_note_counting_them(tmp_path):
     assert result.exit_code == 0
     found = validate_text(out.read_text(), "typo.toml").diagnostics
     errors = sum(d.severity == "error" for d in found)
-    assert errors == len(found) >= 3
+    assert errors == len(found) >= 2  # the two typos: one SM101 each, however many transitions lead there
     codes = ", ".join(dict.fromkeys(d.code for d in found))
     note = f"smdl convert: note: {out} has {errors} errors ({codes}), carried over from the YAML file; see `smdl validate {out}`\n"
     assert result.stderr == f"smdl: wrote {out}\n" + note

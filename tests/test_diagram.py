@@ -469,7 +469,7 @@ def greyed(graph):
 
 def test_the_greyed_nodes_are_the_ones_the_sm101_names():
     result = validate_path(str(CUTS_OFF))
-    graph = g.build(result.spec, result.diagnostics)
+    graph = c.build(result.spec, [result])
     assert greyed(graph) == cut_off_names(result) != set()
     assert (g.CUT_OFF, g.LEGEND[g.CUT_OFF]) in graph.legend
     assert not any(n.marks & g.GREYED for n in graph.nodes if n.name not in cut_off_names(result))
@@ -479,7 +479,7 @@ def test_the_greyed_nodes_are_the_ones_the_sm101_names():
 def test_c069_draws_done_grey_not_green():
     result = validate_path(str(C069))
     assert cut_off_names(result) == {"GET_PATH_PLAN_TO_HOME", "GO_TO_HOME", "DONE"}
-    graph = g.build(result.spec, result.diagnostics)
+    graph = c.build(result.spec, [result])
     assert greyed(graph) == {"GET_PATH_PLAN_TO_HOME", "GO_TO_HOME", "DONE"}
     dot = render_text(graph, "dot")
     (done,) = [line for line in dot.splitlines() if 'id="outcome-DONE"' in line]
@@ -496,12 +496,12 @@ def test_c069_draws_done_grey_not_green():
 
 def test_no_lint_draws_nothing_grey():
     result = validate_path(str(CUTS_OFF))
-    assert greyed(g.build(result.spec, result.diagnostics, lint=False)) == set()
+    assert greyed(c.build(result.spec, [result], lint=False)) == set()
 
 
 def test_a_typo_that_cuts_nothing_off_greys_nothing():
     result = validate_path(str(ROOT / "examples" / "invalid" / "sm101_undefined_target.toml"))
-    assert greyed(g.build(result.spec, result.diagnostics)) == set()
+    assert greyed(c.build(result.spec, [result])) == set()
 
 
 # The direction goes by the graph's shape; the legend is readable ------------------------------
@@ -526,20 +526,20 @@ def test_direction_of_an_empty_or_small_graph_is_left_to_right():
 
 @pytest.mark.parametrize(("length", "expected"), [(3, "LR"), (7, "LR"), (8, "TB"), (20, "TB")])
 def test_a_long_chain_is_drawn_top_to_bottom(length, expected):
-    assert g.build(validate_text(chain(length)).spec, rankdir="auto").rankdir == expected
+    assert c.build(validate_text(chain(length)).spec, rankdir="auto").rankdir == expected
 
 
 def test_a_wide_machine_stays_left_to_right():
     # 12 states, all one transition from the initial one: 3 ranks, 12 wide
     names = ["HUB", *[f"L{i}" for i in range(12)]]
     transitions = {"HUB": {f"to{i}": f"L{i}" for i in range(12)}, **{f"L{i}": {"done": "DONE"} for i in range(12)}}
-    assert g.build(validate_text(spec_toml("wide", names, ["DONE"], transitions)).spec, rankdir="auto").rankdir == "LR"
+    assert c.build(validate_text(spec_toml("wide", names, ["DONE"], transitions)).spec, rankdir="auto").rankdir == "LR"
 
 
 def test_an_explicit_direction_is_kept():
     spec = validate_text(chain(20)).spec
-    assert g.build(spec, rankdir="LR").rankdir == "LR"
-    assert g.build(validate_text(chain(3)).spec, rankdir="TB").rankdir == "TB"
+    assert c.build(spec, rankdir="LR").rankdir == "LR"
+    assert c.build(validate_text(chain(3)).spec, rankdir="TB").rankdir == "TB"
 
 
 def test_the_posters_are_still_left_to_right_by_default(tmp_path):
@@ -571,7 +571,7 @@ def test_store_groceries_png_is_no_longer_a_strip():
     result = validate_path(str(STORE_GROCERIES))
     sizes = {}
     for rankdir in ("auto", "LR"):
-        png = render(g.build(result.spec, result.diagnostics, rankdir=rankdir), "png")
+        png = render(c.build(result.spec, [result], rankdir=rankdir), "png")
         sizes[rankdir] = struct.unpack(">II", png[16:24])
     width, height = sizes["auto"]
     assert width <= 1.5 * height

@@ -78,10 +78,10 @@ transitions = { DONE = "DONE" }
     '[machines.sub.state_descriptions.X]\nstate_module_name = "m"\nstate_class_name = "C"\ninitial_state = true\ntransitions = { ok = "DONE" }\n',
 ])
 def test_an_empty_reference_is_one_finding_not_also_a_cycle(tmp_path, text):
-    from smdl.lint import validate_file
+    from smdl.validate import Session, Source
 
     (tmp_path / "e.toml").write_text(text, encoding="utf-8")
-    result = validate_file(str(tmp_path / "e.toml"), True)
+    result = Session().validate(Source(str(tmp_path / "e.toml"))).result
     assert [d.code for d in result.diagnostics] == ["SM004"], result.diagnostics
     assert "must not be empty" in result.diagnostics[0].message
 
@@ -162,10 +162,11 @@ def test_one_transition_into_a_name_keeps_its_message():
 
 
 def test_the_diagram_still_marks_every_transition_of_the_one_finding():
+    from smdl.generate.diagram import compose
     from smdl.generate.diagram import graph as g
     from smdl.validate.pipeline import validate_text
 
     result = validate_text(TYPO_OUTCOME, "t.toml")
-    diagram = g.build(result.spec, result.diagnostics)
+    diagram = compose.build(result.spec, [result])
     marked = {(e.source, e.target) for e in diagram.edges if g.UNDEFINED in e.marks}
     assert len(marked) == 3  # A -> DONE, B -> DONE, B -> NOWHERE

@@ -47,6 +47,7 @@ def waiting_concurrence(outcome_map, names):
     state = object.__new__(ConcurrentState)
     state.spec = Concurrence(("BOTH",), {}, outcome_map, "failed", "on_decision")
     state.runners = [SimpleNamespace(branch=SimpleNamespace(name=n), preempt=lambda: None) for n in names]
+    state.interrupted = []  # no branch ended by a KeyboardInterrupt
     return state
 
 

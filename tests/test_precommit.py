@@ -80,9 +80,9 @@ def test_pattern_skips_other_files(hook, path):
 
 
 def is_spec_file(path) -> bool:
-    from smdl.lint import validate_file
+    from smdl.validate import Session, Source
 
-    return validate_file(str(path), must_check=False) is not None
+    return Session().validate(Source(str(path)), only_specs=True) is not None
 
 
 NOT_SPECS = {

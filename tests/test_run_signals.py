@@ -100,11 +100,11 @@ def test_ctrl_c_before_the_run_starts_exits_130(tmp_path):
     script = (
         "import os, signal, sys\n"
         "import smdl.cli.common as common\n"
-        "loading = common.load_valid_tree\n"
+        "loading = common.load_valid\n"
         "def interrupted(*args, **kwargs):\n"
         "    os.kill(os.getpid(), signal.SIGINT)\n"
         "    return loading(*args, **kwargs)\n"
-        "common.load_valid_tree = interrupted\n"
+        "common.load_valid = interrupted\n"
         "from smdl.entry import main\n"
         "main(sys.argv[1:])\n"
     )

@@ -417,8 +417,11 @@ def test_sm201_does_not_name_a_module_without_the_class(tmp_path):
 def test_corpus_misspelt_targets_name_the_state_near_the_mistake(corpus_dir):
     found = corpus_findings(corpus_dir, *MDR_TASKS, "mdr_take_out_garbage", "config", "take_out_garbage_sm.yaml")
     hints = [m for code, _, m in found if code == "SM101" and "`PERCEIVE_TABLE`" in m]
-    # FIND_COLLECTION_ZONE.succeeded and PERCEIVE_COLLECTION_ZONE.failed (its retry) lead to `PERCEIVE_TABLE`
-    assert len(hints) == 2 and all(m.endswith("did you mean `PERCEIVE_COLLECTION_ZONE`?") for m in hints)
+    # FIND_COLLECTION_ZONE.succeeded and PERCEIVE_COLLECTION_ZONE.failed (its retry) lead to `PERCEIVE_TABLE`:
+    # one finding for the one undefined name, naming both
+    (hint,) = hints
+    assert "`FIND_COLLECTION_ZONE`" in hint and "`PERCEIVE_COLLECTION_ZONE`)" in hint
+    assert hint.endswith("did you mean `PERCEIVE_COLLECTION_ZONE`?")
     # the listed `PICK_OBJECT` has no table and the described `PICK_GARBAGE_BAG` is not listed, at the same place
     assert any(code == "SM104" and "`PICK_OBJECT`" in m and "`[state_descriptions.PICK_GARBAGE_BAG]`" in m for code, _, m in found)
 
