@@ -210,9 +210,9 @@ def findings_note(text: str, written: str):
 
     ``written`` names the file in the advice (``-`` for standard output).
     """
-    from smdl.validate.pipeline import validate_text
+    from smdl.validate import Session, Source
 
-    diagnostics = validate_text(text, "converted.toml").diagnostics
+    diagnostics = Session().validate(Source("converted.toml", text=text)).result.diagnostics
     if not diagnostics:
         return None
     errors = sum(1 for d in diagnostics if d.severity == "error")
