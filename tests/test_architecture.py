@@ -234,3 +234,22 @@ def test_layers_name_real_packages():
         for prefix in prefixes:
             assert prefix in MODULES, prefix
     assert all(Path(p).exists() for p, _ in MODULES.values())
+
+
+def test_only_the_validation_service_calls_the_pipeline_stages():
+    """One door into validation: outside ``smdl.validate`` no module imports the stages behind
+    :class:`smdl.validate.Session` (the flat pipeline and the ``--parent`` merge)."""
+    stages = {"smdl.validate.pipeline": {"validate_text", "validate_path", "validate_file", "composed", "analyse"},
+              "smdl.validate.parent": {"validate_file"}}
+    doors = []
+    for path in sorted((ROOT / "smdl").rglob("*.py")):
+        if path.parent == ROOT / "smdl" / "validate":
+            continue
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom) and node.module in stages:
+                used = {alias.name for alias in node.names} & stages[node.module]
+                doors.extend(f"{path.relative_to(ROOT)} imports {node.module}.{name}" for name in sorted(used))
+            elif isinstance(node, ast.ImportFrom) and node.module == "smdl.validate":
+                if {alias.name for alias in node.names} & {"pipeline", "parent"}:
+                    doors.append(f"{path.relative_to(ROOT)} imports a stage module of smdl.validate")
+    assert doors == []

@@ -275,7 +275,7 @@ def test_toml_and_yaml_read_a_suppression_the_same_way(comment):
     toml = for_path("a.toml")
     yaml_dialect = for_path("a.yaml")
     from_toml = toml.locator(toml_text, toml.parse(toml_text)[0]).suppressions(1)
-    document, _ = yaml_dialect.parse_child(yaml_text)
+    document, _ = yaml_dialect.parse(yaml_text)
     from_yaml = yaml_dialect.locator(yaml_text, document).suppressions(1)
     assert from_toml == from_yaml
 

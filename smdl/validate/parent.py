@@ -44,8 +44,8 @@ def load_source(path: str, text: str | None = None):
             return None, FileResult(path, diagnostics, io_error=io_error)
         text = decoded.text
     dialect = dialect_for(path)
-    # A child keeps its `remove` entries for the merge (YAML's own parse reports them).
-    document, diagnostics = getattr(dialect, "parse_child", dialect.parse)(text)
+    # A dialect's parse keeps `remove` entries: they are merged over the parent below.
+    document, diagnostics = dialect.parse(text)
     source = Source(path, text, dialect, document, diagnostics)
     if document is None:
         return None, FileResult(path, locate(diagnostics, source.locator), text=text)

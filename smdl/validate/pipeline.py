@@ -60,10 +60,23 @@ def validate_text(text: str, path: str = "<string>", dialect=None, only_specs: b
         spec = None
         if document is not None and not diagnostics and dialect.composes and _composed(document):
             return composed(path, text, session)
+        if document is not None and not dialect.composes:
+            document, diagnostics = _standalone(document, diagnostics)
         if document is not None:
             spec, diagnostics = analyse(document, dialect, diagnostics)
     located = locate(diagnostics, text, dialect, document)
     return FileResult(path, located, spec, text=text, dialect=dialect, document=document)
+
+
+def _standalone(document, diagnostics):
+    """A spec of a dialect that does not compose, read on its own: its `remove` and `replace`
+    marks resolved with no parent (SM115; composing dialects do this in :mod:`smdl.compose`)."""
+    if not isinstance(document, dict):
+        return document, diagnostics
+    from smdl.language.inherit import standalone
+
+    resolution = standalone(document)
+    return resolution.document, diagnostics + resolution.diagnostics
 
 
 def _composed(document) -> bool:

@@ -36,22 +36,12 @@ class YamlDialect:
         return claims_yaml(path)
 
     def parse(self, text: str):
-        """``(neutral document | None, diagnostics)`` of a spec read on its own.
+        """``(neutral document | None, diagnostics)``: the document as written, `remove` entries kept.
 
-        A YAML spec names no parent (it was given from outside), so here a state marked
-        `remove` is SM115 and is dropped; :mod:`smdl.validate.parent` reads children with
-        :meth:`parse_child` and merges them over their parent instead.
+        Inheritance is not the parser's business: :mod:`smdl.validate.pipeline` resolves a spec
+        read on its own (a `remove` without a parent is SM115) and :mod:`smdl.validate.parent`
+        merges a child over its parent, each with :mod:`smdl.language.inherit`.
         """
-        document, diagnostics = self.parse_child(text)
-        if document is None:
-            return None, diagnostics
-        from smdl.language.inherit import standalone
-
-        resolution = standalone(document)
-        return resolution.document, diagnostics + resolution.diagnostics
-
-    def parse_child(self, text: str):
-        """``(neutral document | None, diagnostics)`` with `remove` entries kept, for a merge."""
         root, diagnostics = compose(text)
         if diagnostics:
             return None, diagnostics
