@@ -30,6 +30,7 @@ LAYERS = [
     ("validate", ("smdl.validate",)),
     ("report", ("smdl.report",)),
     ("runtime", ("smdl.runtime",)),
+    ("store", ("smdl.store",)),
     ("generate", ("smdl.generate",)),
     ("cli", ("smdl.cli", "smdl.lint", "smdl.entry", "smdl.__main__")),
 ]

@@ -30,6 +30,7 @@ HEAVY = (
     "yaml", "jinja2", "networkx", "difflib", "click", "hashlib",
     "smdl.runtime", "smdl.generate.diagram", "smdl.generate.codegen", "smdl.generate.testgen", "smdl.generate.export", "smdl.generate.convert",
     "smdl.language.dialects.yaml", "smdl.compose.resolve", "smdl.compose.references", "smdl.source",
+    "smdl.store", "sqlite3",
 )
 
 

@@ -1,0 +1,116 @@
+"""The :class:`Store` interface and the records it answers with."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from typing import Any
+
+
+class StoreError(Exception):
+    """A store that cannot be opened, read or written: the message says which and why."""
+
+
+@dataclass
+class IngestReport:
+    """What an ingest did: events newly stored, seen again (same body), seen again with
+    another body (the first kept), and the lines refused as ``(line number, reason)``."""
+
+    stored: int = 0
+    duplicates: int = 0
+    conflicts: int = 0
+    rejected: list[tuple[int, str]] = field(default_factory=list)
+
+    def add(self, other: IngestReport) -> None:
+        self.stored += other.stored
+        self.duplicates += other.duplicates
+        self.conflicts += other.conflicts
+        self.rejected.extend(other.rejected)
+
+    def as_json(self) -> dict[str, Any]:
+        return {"stored": self.stored, "duplicates": self.duplicates, "conflicts": self.conflicts,
+                "rejected": [{"line": line, "reason": reason} for line, reason in self.rejected]}
+
+
+@dataclass
+class RunRow:
+    """One row of ``runs``."""
+
+    run_id: str
+    robot: str
+    sm_id: str
+    spec_sha256: str | None
+    spec_path: str | None
+    started: float
+    finished: float | None
+    result: str | None
+    outcome: str | None
+    state: str | None
+    resumed_from: str | None
+    last_seq: int
+    started_event: str
+
+    def as_json(self) -> dict[str, Any]:
+        return {name: getattr(self, name) for name in self.__dataclass_fields__ if name != "started_event"}
+
+
+@dataclass
+class Checkpoint:
+    """The newest checkpoint of a run: the active paths about to run, the userdata they are
+    entered with, and the userdata keys JSON could not hold (a partial checkpoint)."""
+
+    run_id: str
+    seq: int
+    paths: list[list[str]]
+    userdata: dict[str, Any]
+    unsaved: list[str]
+
+
+class Store(ABC):
+    """Runs, events and checkpoints; every backend has this interface (no ORM)."""
+
+    kind = "store"
+
+    @abstractmethod
+    def ingest(self, lines: Iterable[str | bytes], robot: str) -> IngestReport:
+        """Store events given as JSON lines (a file, a POST body); never raises for a bad line.
+
+        An event without ``run_id`` belongs to the run of the last ``started`` before it.
+        """
+
+    @abstractmethod
+    def runs(self, robot: str | None = None, sm_id: str | None = None, result: str | None = None,
+             since: float | None = None, limit: int | None = None) -> list[RunRow]:
+        """The runs, newest first."""
+
+    @abstractmethod
+    def run(self, run_id: str) -> RunRow | None:
+        """One run, or None."""
+
+    @abstractmethod
+    def events(self, run_id: str, after: int = -1) -> list[tuple[int, str]]:
+        """``(seq, body)`` of a run's stored events after ``after``, in ``seq`` order."""
+
+    @abstractmethod
+    def gaps(self, run_id: str) -> list[tuple[int, int]]:
+        """The missing ``seq`` ranges ``(first, last)`` between a run's stored events."""
+
+    @abstractmethod
+    def checkpoint(self, run_id: str) -> Checkpoint | None:
+        """The newest checkpoint of a run, or None."""
+
+    @abstractmethod
+    def prune(self, older_than_days: float | None, keep_runs: int | None, now: float | None = None) -> int:
+        """Delete finished runs older than the given days, keeping the newest ``keep_runs`` of
+        each robot and machine; the number of runs deleted."""
+
+    @abstractmethod
+    def close(self) -> None:
+        """Release the store."""
+
+    def __enter__(self) -> Store:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

@@ -1,0 +1,74 @@
+"""Reading event lines as a store takes them: each line checked on its own, never an exception."""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Any
+
+MAX_NAME = 256  # run ids, machine and state names, event kinds: longer ones are refused
+MAX_SEQ = 2**62
+
+
+def _name(value: Any) -> bool:
+    return isinstance(value, str) and 0 < len(value) <= MAX_NAME
+
+
+def parse(raw: str | bytes) -> tuple[dict[str, Any], str] | str:
+    """``(event, body)`` of one JSON line, or the reason it cannot be stored."""
+    if isinstance(raw, bytes):
+        try:
+            raw = raw.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            return f"not UTF-8 (byte {exc.start})"
+    body = raw.strip()
+    try:
+        event = json.loads(body)
+    except RecursionError:
+        return "JSON nested too deeply"
+    except ValueError as exc:
+        return f"not JSON ({exc})"[:200]
+    if not isinstance(event, dict):
+        return "not a JSON object"
+    kind = event.get("event")
+    if not _name(kind):
+        return "no `event` name (a text of 1-256 characters)"
+    seq = event.get("seq")
+    if type(seq) is not int or not 0 <= seq < MAX_SEQ:
+        return "no `seq` (a whole number from 0)"
+    stamp = event.get("stamp")
+    if not isinstance(stamp, (int, float)) or isinstance(stamp, bool) or not math.isfinite(stamp):
+        return "no `stamp` (a finite number)"
+    run_id = event.get("run_id")
+    if run_id is not None and not _name(run_id):
+        return "`run_id` is not a text of 1-256 characters"
+    if kind in ("started", "finished") and not _name(event.get("sm_id")):
+        return f"a `{kind}` event needs `sm_id` (a text of 1-256 characters)"
+    state = event.get("state")
+    if state is not None and not _name(state):
+        return "`state` is not a text of 1-256 characters"
+    try:
+        body.encode("utf-8")
+    except UnicodeEncodeError:  # a lone surrogate the JSON escaped: store the escaped form
+        body = json.dumps(event, ensure_ascii=True)
+    return event, body
+
+
+def state_of(event: dict[str, Any]) -> str | None:
+    """The state an event names, as a path (``PICK/GRASP``) when it carries one."""
+    path = event.get("path")
+    if isinstance(path, list) and path and all(isinstance(part, str) for part in path):
+        return "/".join(path)
+    state = event.get("state")
+    return state if isinstance(state, str) else None
+
+
+def target_of(event: dict[str, Any]) -> str | None:
+    """Where a ``transition`` event goes, as a path beside its source; None when it stops."""
+    target = event.get("target")
+    if not isinstance(target, str):
+        return None
+    path = event.get("path")
+    if isinstance(path, list) and len(path) > 1 and all(isinstance(part, str) for part in path):
+        return "/".join([*path[:-1], target])
+    return target

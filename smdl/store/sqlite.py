@@ -1,0 +1,379 @@
+"""The SQLite backend (stdlib ``sqlite3``, WAL mode): the default store, one file."""
+
+from __future__ import annotations
+
+import json
+import os
+import sqlite3
+import time
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+from smdl.store.base import Checkpoint, IngestReport, RunRow, Store, StoreError
+from smdl.store.ingest import parse, state_of, target_of
+
+SCHEMA_VERSION = 2
+
+# Version 1: the contract's tables (docs/commands/runs.md). Version 2 adds `checkpoints.unsaved`
+# (the userdata keys a partial checkpoint could not hold, a JSON list).
+SCHEMA_V1 = """
+CREATE TABLE runs(
+  run_id TEXT PRIMARY KEY, robot TEXT NOT NULL, sm_id TEXT NOT NULL, spec_sha256 TEXT,
+  spec_path TEXT, started DOUBLE PRECISION NOT NULL, finished DOUBLE PRECISION,
+  result TEXT, outcome TEXT, state TEXT,
+  resumed_from TEXT REFERENCES runs(run_id), last_seq INTEGER NOT NULL DEFAULT 0,
+  started_event TEXT NOT NULL);
+CREATE TABLE events(
+  run_id TEXT NOT NULL REFERENCES runs(run_id) ON DELETE CASCADE, seq INTEGER NOT NULL,
+  stamp DOUBLE PRECISION NOT NULL, event TEXT NOT NULL, state TEXT, body TEXT NOT NULL,
+  PRIMARY KEY (run_id, seq));
+CREATE TABLE checkpoints(
+  run_id TEXT NOT NULL REFERENCES runs(run_id) ON DELETE CASCADE, seq INTEGER NOT NULL,
+  path TEXT NOT NULL, userdata TEXT NOT NULL,
+  PRIMARY KEY (run_id, seq));
+CREATE INDEX runs_by_robot ON runs(robot, started DESC);
+CREATE INDEX runs_by_machine ON runs(sm_id, started DESC);
+CREATE TABLE smdl_schema(version INTEGER NOT NULL);
+"""
+
+MIGRATIONS = {  # version -> the statements that take a store from the version before to it
+    2: ["ALTER TABLE checkpoints ADD COLUMN unsaved TEXT"],
+}
+
+RUN_COLUMNS = ("run_id, robot, sm_id, spec_sha256, spec_path, started, finished, result, outcome, state, "
+               "resumed_from, last_seq, started_event")
+
+
+def _problem(path: str, exc: BaseException) -> StoreError:
+    text = str(exc) or type(exc).__name__
+    if isinstance(exc, sqlite3.DatabaseError) and "not a database" in text:
+        return StoreError(f"store {path!r} is not a SQLite database (a damaged or foreign file)")
+    if isinstance(exc, sqlite3.OperationalError) and "locked" in text:
+        return StoreError(f"store {path!r} is locked by another process ({text})")
+    return StoreError(f"store {path!r}: {text}")
+
+
+class SQLiteStore(Store):
+    """A store in one SQLite file, created (with its folder) on first use."""
+
+    kind = "sqlite"
+
+    def __init__(self, path: str, timeout_s: float = 5.0) -> None:
+        self.path = path
+        try:
+            folder = os.path.dirname(os.path.abspath(path))
+            os.makedirs(folder, exist_ok=True)
+            self.db = sqlite3.connect(path, timeout=timeout_s, isolation_level=None)
+        except (OSError, sqlite3.Error) as exc:
+            raise StoreError(f"cannot open store {path!r}: {getattr(exc, 'strerror', None) or exc}") from None
+        try:
+            self._prepare()
+        except sqlite3.Error as exc:
+            self.db.close()
+            raise _problem(path, exc) from None
+        except StoreError:
+            self.db.close()
+            raise
+
+    # -- schema -----------------------------------------------------------------------------
+
+    def _prepare(self) -> None:
+        db = self.db
+        db.execute("PRAGMA foreign_keys=ON")
+        db.execute("PRAGMA journal_mode=WAL")
+        db.execute("PRAGMA synchronous=NORMAL")
+        tables = {row[0] for row in db.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+        if not tables:
+            try:
+                db.executescript("BEGIN IMMEDIATE;" + SCHEMA_V1 + "INSERT INTO smdl_schema VALUES (1);")
+                self._migrate(1)
+            except sqlite3.OperationalError as exc:
+                self._rollback()
+                if "already exists" not in str(exc):
+                    raise
+                self._prepare()  # another process created it first: use theirs
+            return
+        if "smdl_schema" not in tables or "runs" not in tables:
+            raise StoreError(f"store {self.path!r} is a SQLite database but not a smdl run store "
+                             f"(its tables: {', '.join(sorted(tables))})")
+        rows = db.execute("SELECT version FROM smdl_schema").fetchall()
+        if len(rows) != 1 or type(rows[0][0]) is not int:
+            raise StoreError(f"store {self.path!r} has a damaged schema version table")
+        version = rows[0][0]
+        if version > SCHEMA_VERSION:
+            raise StoreError(f"store {self.path!r} has schema version {version}, written by a newer smdl; this "
+                             f"smdl knows versions up to {SCHEMA_VERSION}: upgrade smdl to use it")
+        if version < SCHEMA_VERSION:
+            db.execute("BEGIN IMMEDIATE")
+            try:
+                self._migrate(version)
+            except BaseException:
+                if db.in_transaction:
+                    db.execute("ROLLBACK")
+                raise
+
+    def _migrate(self, version: int) -> None:
+        """Bring a store at ``version`` to :data:`SCHEMA_VERSION` (inside an open transaction)."""
+        db = self.db
+        if not db.in_transaction:
+            db.execute("BEGIN IMMEDIATE")
+        for step in range(version + 1, SCHEMA_VERSION + 1):
+            for statement in MIGRATIONS[step]:
+                db.execute(statement)
+        db.execute("UPDATE smdl_schema SET version = ?", (SCHEMA_VERSION,))
+        db.execute("COMMIT")
+
+    def version(self) -> int:
+        return int(self.db.execute("SELECT version FROM smdl_schema").fetchone()[0])
+
+    # -- writing ----------------------------------------------------------------------------
+
+    def ingest(self, lines: Iterable[str | bytes], robot: str) -> IngestReport:
+        report = IngestReport()
+        current: str | None = None  # the run of the last `started` line
+        db = self.db
+        try:
+            db.execute("BEGIN IMMEDIATE")
+            for number, raw in enumerate(lines, 1):
+                if not (raw.strip() if isinstance(raw, (str, bytes)) else True):
+                    continue
+                parsed = parse(raw) if isinstance(raw, (str, bytes)) else "not a line of text"
+                if isinstance(parsed, str):
+                    report.rejected.append((number, parsed))
+                    continue
+                event, body = parsed
+                run_id = event.get("run_id") or current
+                if event["event"] == "started":
+                    current = run_id
+                if run_id is None:
+                    report.rejected.append((number, "no `run_id` and no `started` event before it"))
+                    continue
+                why = self._one(run_id, event, body, robot, report)
+                if why is not None:
+                    report.rejected.append((number, why))
+            db.execute("COMMIT")
+        except sqlite3.Error as exc:
+            if db.in_transaction:
+                db.execute("ROLLBACK")
+            raise _problem(self.path, exc) from None
+        return report
+
+    def _one(self, run_id: str, event: dict[str, Any], body: str, robot: str, report: IngestReport) -> str | None:
+        db = self.db
+        row = db.execute("SELECT robot FROM runs WHERE run_id = ?", (run_id,)).fetchone()
+        if row is None:
+            self._new_run(run_id, event, body, robot)
+        elif row[0] != robot:
+            return f"run {run_id} belongs to robot {row[0]!r}, not {robot!r}"
+        seq = event["seq"]
+        cursor = db.execute("INSERT OR IGNORE INTO events(run_id, seq, stamp, event, state, body) "
+                            "VALUES (?, ?, ?, ?, ?, ?)",
+                            (run_id, seq, event["stamp"], event["event"], state_of(event), body))
+        if cursor.rowcount == 0:
+            stored = db.execute("SELECT body FROM events WHERE run_id = ? AND seq = ?", (run_id, seq)).fetchone()
+            if stored is not None and _same(stored[0], body):
+                report.duplicates += 1
+            else:
+                report.conflicts += 1
+            return None
+        report.stored += 1
+        self._update_run(run_id, event, body)
+        return None
+
+    def _new_run(self, run_id: str, event: dict[str, Any], body: str, robot: str, spec_sha256: str | None = None,
+                 spec_path: str | None = None, resumed_from: str | None = None) -> None:
+        started = event["event"] == "started"
+        sm_id = event.get("sm_id") if isinstance(event.get("sm_id"), str) else ""
+        self.db.execute(
+            f"INSERT INTO runs({RUN_COLUMNS}) VALUES (?, ?, ?, ?, ?, ?, NULL, NULL, NULL, ?, ?, ?, ?)",
+            (run_id, robot, sm_id, spec_sha256, spec_path, event["stamp"],
+             event.get("initial") if started and isinstance(event.get("initial"), str) else None,
+             resumed_from, event["seq"], body if started else "{}"))
+
+    def _update_run(self, run_id: str, event: dict[str, Any], body: str, ordered: bool = False) -> None:
+        db = self.db
+        kind, seq = event["event"], event["seq"]
+        db.execute("UPDATE runs SET last_seq = MAX(last_seq, ?) WHERE run_id = ?", (seq, run_id))
+        if kind == "started":
+            initial = event.get("initial") if isinstance(event.get("initial"), str) else None
+            db.execute("UPDATE runs SET sm_id = ?, started = ?, started_event = ?, "
+                       "state = COALESCE(state, ?) WHERE run_id = ?",
+                       (event["sm_id"], event["stamp"], body, initial, run_id))
+        elif kind == "transition":
+            target = target_of(event) or state_of(event)
+            newer = 0 if ordered else db.execute("SELECT COUNT(*) FROM events WHERE run_id = ? AND seq > ? AND event = 'transition'",
+                               (run_id, seq)).fetchone()[0]
+            if not newer and target is not None:
+                db.execute("UPDATE runs SET state = ? WHERE run_id = ? AND finished IS NULL", (target, run_id))
+        elif kind == "finished":
+            outcome = event.get("outcome") if isinstance(event.get("outcome"), str) else None
+            result = event.get("result") if isinstance(event.get("result"), str) else None
+            db.execute("UPDATE runs SET finished = ?, result = ?, outcome = ?, state = COALESCE(?, state), "
+                       "sm_id = CASE WHEN sm_id = '' THEN ? ELSE sm_id END WHERE run_id = ?",
+                       (event["stamp"], result, outcome, state_of(event), event["sm_id"], run_id))
+
+    def begin_run(self, event: dict[str, Any], body: str, robot: str, spec_sha256: str | None,
+                  spec_path: str | None, resumed_from: str | None) -> None:
+        """Store a run's ``started`` event with what only the run knows (its spec, where it resumes)."""
+        try:
+            self.db.execute("BEGIN IMMEDIATE")
+            self._new_run(event["run_id"], event, body, robot, spec_sha256, spec_path, resumed_from)
+            self.db.execute("INSERT INTO events(run_id, seq, stamp, event, state, body) VALUES (?, ?, ?, ?, ?, ?)",
+                            (event["run_id"], event["seq"], event["stamp"], "started", None, body))
+            self.db.execute("COMMIT")
+        except sqlite3.Error as exc:
+            self._rollback()
+            raise _problem(self.path, exc) from None
+
+    def record(self, run_id: str, events: Sequence[tuple[dict[str, Any], str]],
+               checkpoint: tuple[int, list[list[str]], str, list[str]] | None) -> None:
+        """A step of a live run: its events and its checkpoint ``(seq, paths, userdata JSON,
+        unsaved keys)`` in one transaction, so a checkpoint never points past the events."""
+        db = self.db
+        try:
+            db.execute("BEGIN")
+            db.executemany("INSERT OR IGNORE INTO events(run_id, seq, stamp, event, state, body) "
+                           "VALUES (?, ?, ?, ?, ?, ?)",
+                           [(run_id, e["seq"], e["stamp"], e["event"], state_of(e), body) for e, body in events])
+            for event, body in events:
+                if event["event"] in ("transition", "finished"):
+                    self._update_run(run_id, event, body, ordered=True)
+            if checkpoint is not None:
+                seq, paths, userdata, unsaved = checkpoint
+                db.execute("INSERT OR REPLACE INTO checkpoints(run_id, seq, path, userdata, unsaved) "
+                           "VALUES (?, ?, ?, ?, ?)",
+                           (run_id, seq, json.dumps(paths), userdata, json.dumps(unsaved) if unsaved else None))
+            db.execute("COMMIT")
+        except sqlite3.Error as exc:
+            self._rollback()
+            raise _problem(self.path, exc) from None
+
+    def _rollback(self) -> None:
+        try:
+            if self.db.in_transaction:
+                self.db.execute("ROLLBACK")
+        except sqlite3.Error:
+            pass
+
+    # -- reading ----------------------------------------------------------------------------
+
+    def _query(self, sql: str, args: Sequence[Any] = ()) -> list[Any]:
+        try:
+            return self.db.execute(sql, args).fetchall()
+        except sqlite3.Error as exc:
+            raise _problem(self.path, exc) from None
+
+    def runs(self, robot: str | None = None, sm_id: str | None = None, result: str | None = None,
+             since: float | None = None, limit: int | None = None) -> list[RunRow]:
+        where: list[str] = []
+        args: list[Any] = []
+        for column, value in (("robot", robot), ("sm_id", sm_id), ("result", result)):
+            if value is not None:
+                where.append(f"{column} = ?")
+                args.append(value)
+        if since is not None:
+            where.append("started >= ?")
+            args.append(since)
+        sql = f"SELECT {RUN_COLUMNS} FROM runs"
+        if where:
+            sql += " WHERE " + " AND ".join(where)
+        sql += " ORDER BY started DESC, run_id"
+        if limit is not None:
+            sql += " LIMIT ?"
+            args.append(limit)
+        return [_run_row(self.path, row) for row in self._query(sql, args)]
+
+    def run(self, run_id: str) -> RunRow | None:
+        rows = self._query(f"SELECT {RUN_COLUMNS} FROM runs WHERE run_id = ?", (run_id,))
+        return _run_row(self.path, rows[0]) if rows else None
+
+    def events(self, run_id: str, after: int = -1) -> list[tuple[int, str]]:
+        return [(int(seq), str(body)) for seq, body in
+                self._query("SELECT seq, body FROM events WHERE run_id = ? AND seq > ? ORDER BY seq", (run_id, after))]
+
+    def gaps(self, run_id: str) -> list[tuple[int, int]]:
+        rows = self._query("SELECT seq FROM events WHERE run_id = ? ORDER BY seq", (run_id,))
+        gaps, expected = [], 0
+        for (seq,) in rows:
+            if type(seq) is int:
+                if seq > expected:
+                    gaps.append((expected, seq - 1))
+                expected = max(expected, seq + 1)
+        return gaps
+
+    def checkpoint(self, run_id: str) -> Checkpoint | None:
+        rows = self._query("SELECT seq, path, userdata, unsaved FROM checkpoints WHERE run_id = ? "
+                           "ORDER BY seq DESC LIMIT 1", (run_id,))
+        if not rows:
+            return None
+        seq, path, userdata, unsaved = rows[0]
+        try:
+            paths = json.loads(path)
+            data = json.loads(userdata)
+            missing = json.loads(unsaved) if unsaved is not None else []
+            if not (isinstance(paths, list) and all(isinstance(p, list) and all(isinstance(n, str) for n in p)
+                                                    for p in paths) and isinstance(data, dict)
+                    and isinstance(missing, list) and type(seq) is int):
+                raise ValueError("unexpected types")
+        except (TypeError, ValueError, RecursionError) as exc:
+            raise StoreError(f"store {self.path!r}: the checkpoint of run {run_id} at seq {seq} is damaged "
+                             f"({exc})") from None
+        return Checkpoint(run_id, seq, paths, data, [str(key) for key in missing])
+
+    def prune(self, older_than_days: float | None, keep_runs: int | None, now: float | None = None) -> int:
+        now = time.time() if now is None else now
+        rows = self._query("SELECT run_id, robot, sm_id, started, finished FROM runs ORDER BY started DESC, run_id")
+        kept: dict[tuple[str, str], int] = {}
+        doomed = []
+        for run_id, robot, sm_id, started, finished in rows:
+            rank = kept.get((robot, sm_id), 0)
+            kept[(robot, sm_id)] = rank + 1
+            if finished is None or (keep_runs is not None and rank < keep_runs):
+                continue
+            if older_than_days is not None and not (isinstance(started, (int, float))
+                                                    and started < now - older_than_days * 86400):
+                continue
+            doomed.append(run_id)
+        try:
+            self.db.execute("BEGIN IMMEDIATE")
+            self.db.executemany("UPDATE runs SET resumed_from = NULL WHERE resumed_from = ?",
+                                [(r,) for r in doomed])
+            self.db.executemany("DELETE FROM runs WHERE run_id = ?", [(r,) for r in doomed])
+            self.db.execute("COMMIT")
+        except sqlite3.Error as exc:
+            self._rollback()
+            raise _problem(self.path, exc) from None
+        return len(doomed)
+
+    def close(self) -> None:
+        try:
+            self.db.close()
+        except sqlite3.Error:
+            pass
+
+
+def _same(first: Any, second: str) -> bool:
+    if first == second:
+        return True
+    try:
+        return bool(json.loads(first) == json.loads(second))
+    except (TypeError, ValueError, RecursionError):
+        return False
+
+
+def _run_row(path: str, row: Sequence[Any]) -> RunRow:
+    try:
+        (run_id, robot, sm_id, sha, spec_path, started, finished, result, outcome, state, resumed, last_seq,
+         started_event) = row
+        texts = (run_id, robot, sm_id)
+        if not all(isinstance(t, str) for t in texts) or not isinstance(started, (int, float)) \
+                or type(last_seq) is not int:
+            raise TypeError("unexpected types")
+        optional = (sha, spec_path, result, outcome, state, resumed, started_event)
+        if not all(v is None or isinstance(v, str) for v in optional) \
+                or not (finished is None or isinstance(finished, (int, float))):
+            raise TypeError("unexpected types")
+    except (TypeError, ValueError) as exc:
+        raise StoreError(f"store {path!r}: a damaged row in `runs` ({exc}: {str(row[0])[:80]!r})") from None
+    return RunRow(run_id, robot, sm_id, sha, spec_path, float(started), None if finished is None else float(finished),
+                  result, outcome, state, resumed, last_seq, started_event or "{}")
