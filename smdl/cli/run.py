@@ -41,8 +41,17 @@ from smdl.cli import CONTEXT
                    "listed but undescribed states are forgiven, each with a warning.")
 @click.option("-q", "--quiet", is_flag=True, help="No live progress and no summary line.")
 @click.option("--parent", metavar="FILE", help="Run SPEC merged over this parent spec (legacy YAML children).")
+@click.option("--store", metavar="URL",
+              help="Also write the run into a run store, with a checkpoint per step: sqlite: (the default file "
+                   "in the user's data folder), sqlite:///path/runs.db or a file name.")
+@click.option("--robot", metavar="NAME", help="The robot the run is stored under (default: the host name).")
+@click.option("--resume", metavar="RUN_ID|last",
+              help="Start a new run where that stored run stopped: its state runs again with the userdata it was "
+                   "entered with (needs --store; `last`: the newest unfinished or failed run of this machine).")
+@click.option("--force", is_flag=True, help="With --resume: resume even though the spec changed or the checkpoint "
+                                            "is partial (a warning says what).")
 def run(spec, paths, params, userdata, assignments, events, success, context, construct, preempt, ignore_userdata_keys,
-        legacy, quiet, parent):
+        legacy, quiet, parent, store=None, robot=None, resume=None, force=False):
     """Run the machine in SPEC.
 
     A spec with errors is not run: its diagnostics are printed (exit 2). On a terminal
@@ -55,14 +64,14 @@ def run(spec, paths, params, userdata, assignments, events, success, context, co
     """
     try:
         _run(spec, paths, params, userdata, assignments, events, success, context, construct, preempt,
-             ignore_userdata_keys, legacy, quiet, parent)
+             ignore_userdata_keys, legacy, quiet, parent, store, robot, resume, force)
     except KeyboardInterrupt:  # Ctrl-C before the run started (while loading the spec): not click's "Aborted!"
         click.echo("\nsmdl: interrupted before the run started", err=True)
         sys.exit(exit_codes.INTERRUPTED)
 
 
 def _run(spec, paths, params, userdata, assignments, events, success, context, construct, preempt,
-         ignore_userdata_keys, legacy, quiet, parent):
+         ignore_userdata_keys, legacy, quiet, parent, store=None, robot=None, resume=None, force=False):
     from smdl.cli.common import load_valid
     from smdl.runtime.driver import RunOptions, drive, exit_process
     from smdl.runtime.machine import Machine
@@ -71,33 +80,63 @@ def _run(spec, paths, params, userdata, assignments, events, success, context, c
         click.echo("smdl: --param binds parameters of a spec's root machine; it cannot be combined with "
                    f"{'--legacy' if legacy else '--parent'}", err=True)
         sys.exit(exit_codes.USAGE)
+    if resume is not None and store is None:
+        click.echo("smdl: --resume needs --store URL: the store that holds the run to resume", err=True)
+        sys.exit(exit_codes.USAGE)
+    if force and resume is None:
+        click.echo("smdl: --force only applies to --resume", err=True)
+        sys.exit(exit_codes.USAGE)
     files = [spec]  # every input of the machine: --events must never overwrite any of them
+    found: list = []  # the validation service's answer (its digest is the run store's spec_sha256)
     if legacy:
-        tree = load_legacy_spec(spec, quiet, parent, files)
+        tree = load_legacy_spec(spec, quiet, parent, files, found)
     elif params and parent is None:
-        tree = load_with_parameters(spec, params, files)
+        tree = load_with_parameters(spec, params, files, found)
     else:
         checked = load_valid(spec, parent)
         tree, files = checked.spec, checked.inputs
+        found.append(checked)
     machine = Machine(tree)
     folder = os.path.dirname(os.path.abspath(spec))
+    table, runner, recorders = machine.table, machine.runner(), []
+    if store is not None:
+        from smdl.cli import run_store
+
+        robot = robot or run_store.default_robot()
+        digest = found[0].digest if found else None
+        opened = run_store.open_for_run(store, resume)
+        resumed_from = None
+        if resume is not None:
+            if tree.is_composite:
+                click.echo("smdl: --resume of a composed machine (nested machines, concurrences) is not built yet; "
+                           "only flat machines resume", err=True)
+                sys.exit(exit_codes.USAGE)
+            old, state, stored = run_store.resume_point(opened, resume, table.sm_id, robot, digest, force, table)
+            table, resumed_from = run_store.resumed_table(table, state), old.run_id
+            userdata = run_store.merged_userdata(stored, userdata)
+        if opened is not None:
+            runner, recorders = run_store.recording(runner, opened, robot, table.outcomes, digest,
+                                                    os.path.abspath(spec), resumed_from)
     options = RunOptions(
         userdata=userdata, assignments=assignments, events=events, success=success, quiet=quiet,
         paths=[*paths, folder], protect=files, context=context, construct=construct, preempt=preempt,
         check_keys=not ignore_userdata_keys,
     )
     code = drive(
-        machine.table,
-        machine.runner(),
+        table,
+        runner,
         machine.preemption,
         options,
         stdout=sys.stdout,
         stderr=sys.stderr,
     )
+    for recorder in recorders:
+        recorder.close()
     exit_process(code, sys.stderr)
 
 
-def load_legacy_spec(path: str, quiet: bool, parent: str | None = None, files: list | None = None):
+def load_legacy_spec(path: str, quiet: bool, parent: str | None = None, files: list | None = None,
+                     found: list | None = None):
     """The spec of ``path`` under the original loaders' rules (``--legacy``), or print why not and exit 2.
 
     ``files``, when given, becomes every input of the machine (the spec, its parent, ...).
@@ -107,6 +146,8 @@ def load_legacy_spec(path: str, quiet: bool, parent: str | None = None, files: l
     from smdl.validate.legacy import forgiven, legacy_spec
 
     checked = check(path, parent)
+    if found is not None:
+        found.append(checked)
     result = checked.result
     if files is not None:
         files[:] = checked.inputs
@@ -124,7 +165,7 @@ def load_legacy_spec(path: str, quiet: bool, parent: str | None = None, files: l
     return spec
 
 
-def load_with_parameters(path: str, items, files: list | None = None):
+def load_with_parameters(path: str, items, files: list | None = None, found: list | None = None):
     """The tree of ``path`` with the root's parameters bound by ``--param NAME=VALUE``, or exit 2.
 
     ``files``, when given, is extended with the files the spec references (to protect them).
@@ -142,6 +183,8 @@ def load_with_parameters(path: str, items, files: list | None = None):
 
     session = Session()
     checked = usable(session.validate(Source(path)), path)
+    if found is not None:
+        found.append(checked)
     spec = checked.spec
     if files is not None:
         files[:] = checked.inputs

@@ -1,0 +1,124 @@
+"""``smdl run --store URL`` and ``--resume RUN_ID|last``: the run store's side of a run."""
+
+from __future__ import annotations
+
+import json
+import socket
+import sys
+from typing import Any
+
+import click
+
+from smdl import exit_codes
+
+
+def default_robot() -> str:
+    return socket.gethostname() or "robot"
+
+
+def usage(message: str) -> None:
+    click.echo(f"smdl: {message}", err=True)
+    sys.exit(exit_codes.USAGE)
+
+
+def open_for_run(url: str, resume: str | None):
+    """The store of ``--store URL``, or None (said once) when it cannot be opened: a run goes on
+    without its store. A URL no backend takes is a usage error; so is any problem when resuming."""
+    from smdl.store import StoreError, sqlite_path
+    from smdl.store.sqlite import SQLiteStore
+
+    try:
+        path = sqlite_path(url)
+    except StoreError as exc:
+        usage(str(exc))
+    try:
+        return SQLiteStore(path)
+    except StoreError as exc:
+        if resume is not None:
+            usage(f"--resume: {exc}")
+        click.echo(f"smdl: warning: {exc}; the run goes on without its store", err=True)
+        return None
+
+
+def resume_point(store, wanted: str, sm_id: str, robot: str, digest: str | None, force: bool, table) -> tuple:
+    """``(old run, state to enter, userdata)`` for ``--resume``, or exit 2 saying why not."""
+    from smdl.store import StoreError
+
+    try:
+        if wanted == "last":
+            every = store.runs(robot=robot, sm_id=sm_id)
+            taken = {run.resumed_from for run in every}  # a run resumed once is not resumed by `last` again
+            runs = [run for run in every if run.result != "FINISHED" and run.run_id not in taken]
+            if not runs:
+                usage(f"--resume last: the store has no unfinished or failed run of machine `{sm_id}` "
+                      f"on robot {robot!r}")
+            old = runs[0]
+        else:
+            old = store.run(wanted)
+            if old is None:
+                usage(f"--resume {wanted}: no such run in the store")
+        checkpoint = store.checkpoint(old.run_id)
+    except StoreError as exc:
+        usage(f"--resume: {exc}")
+    if old.result == "FINISHED":
+        usage(f"--resume {old.run_id}: that run finished with the success outcome `{old.outcome}`; "
+              "there is nothing to resume")
+    if old.sm_id != sm_id:
+        usage(f"--resume {old.run_id}: that run is of machine `{old.sm_id}`, not `{sm_id}`")
+    if old.spec_sha256 != digest:
+        what = (f"the spec has changed since run {old.run_id} (its machine's sha256 was {old.spec_sha256 or 'not stored'}, "
+                f"now {digest})")
+        if not force:
+            usage(f"--resume: {what}; --force resumes anyway when the state still exists")
+        click.echo(f"smdl: warning: {what}; resuming anyway (--force)", err=True)
+    if checkpoint is None:
+        usage(f"--resume {old.run_id}: the store holds no checkpoint of that run")
+    if checkpoint.unsaved:
+        keys = ", ".join(f"`{key}`" for key in checkpoint.unsaved)
+        if not force:
+            usage(f"--resume {old.run_id}: its checkpoint is partial: userdata {keys} could not be stored as JSON; "
+                  "--force resumes without them")
+        click.echo(f"smdl: warning: resuming without userdata {keys}, which could not be stored (--force)", err=True)
+    if len(checkpoint.paths) != 1 or len(checkpoint.paths[0]) != 1:
+        shown = ", ".join("/".join(path) for path in checkpoint.paths)
+        usage(f"--resume {old.run_id}: it stopped inside a nested machine or a concurrence ({shown}); resuming "
+              "those is not built yet, only flat machines")
+    state = checkpoint.paths[0][0]
+    if state not in table.transitions:
+        usage(f"--resume {old.run_id}: it stopped in state `{state}`, which the spec no longer has")
+    return old, state, checkpoint.userdata
+
+
+def resumed_table(table, state: str):
+    """``table`` entered at ``state`` instead of its initial state."""
+    from smdl.runtime.table import Table
+
+    return Table(table.sm_id, state, table.outcomes, table.transitions, table.plan, table.success)
+
+
+def merged_userdata(stored: dict[str, Any], given: str | None) -> str:
+    """The stored userdata with ``--userdata`` entries over it, as the JSON ``RunOptions`` takes."""
+    from smdl.runtime.driver import parse_userdata
+
+    try:
+        extra = parse_userdata(given)
+    except Exception as exc:  # noqa: BLE001 -- UsageProblem and its kin: say it
+        usage(str(exc))
+    return json.dumps({**stored, **extra})
+
+
+def recording(runner, store, robot: str, ends, digest: str | None, spec_path: str, resumed_from: str | None):
+    """``runner`` writing its run into ``store`` (and the recorder, to close after the run)."""
+    from smdl.runtime.events import fan_out
+    from smdl.runtime.table import Userdata
+    from smdl.store.recorder import Recorder
+
+    holder: list[Recorder] = []
+
+    def run(table, board, on_event, chosen, settings):
+        shared = board if isinstance(board, Userdata) else Userdata(board)
+        recorder = Recorder(store, shared, robot, frozenset(ends), digest, spec_path, resumed_from, sys.stderr)
+        holder.append(recorder)
+        return runner(table, shared, fan_out(on_event, recorder), chosen, settings)
+
+    return run, holder

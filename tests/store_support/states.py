@@ -1,0 +1,49 @@
+"""Deterministic fake states for the run store's tests: no sleeps, no clocks."""
+
+import os
+
+
+class Count:
+    """Adds one to userdata ``n``; ``again`` until ``n`` is a multiple of ``every``, then ``next``."""
+
+    def __init__(self, every=3, **kwargs):
+        self.every = every
+
+    def execute(self, userdata):
+        userdata["n"] = userdata["n"] + 1 if "n" in userdata else 1
+        userdata["seen"] = [*userdata["seen"], userdata["n"]] if "seen" in userdata else [userdata["n"]]
+        return "again" if userdata["n"] % self.every else "next"
+
+
+class Gate:
+    """Says it is running on the ``signal`` FIFO, then blocks reading the ``wait`` FIFO (none: goes on)."""
+
+    def __init__(self, signal="", wait="", **kwargs):
+        self.signal = signal
+        self.wait = wait
+
+    def execute(self, userdata):
+        if self.signal:
+            with open(self.signal, "w") as pipe:
+                pipe.write(f"in {userdata['n']}\n")
+        if self.wait:
+            with open(self.wait) as pipe:
+                pipe.read()
+        return "next"
+
+
+class Unstorable:
+    """Leaves a value JSON cannot hold in userdata."""
+
+    def __init__(self, **kwargs):
+        pass
+
+    def execute(self, userdata):
+        userdata["handle"] = object()
+        userdata["ok"] = 1
+        return "next"
+
+
+def fifo(path):
+    os.mkfifo(path)
+    return str(path)

@@ -1,0 +1,213 @@
+"""``smdl run --store`` and ``--resume`` (issue 14): real runs of deterministic fake states."""
+
+from __future__ import annotations
+
+import json
+import os
+import select
+import signal
+import sqlite3
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from store_support import SPEC
+
+from smdl.store import open_store
+
+TESTS = Path(__file__).parent
+
+
+@pytest.fixture
+def spec(tmp_path):
+    path = tmp_path / "counter.toml"
+    path.write_text(SPEC)
+    return path
+
+
+def smdl(*args, timeout=120):
+    return subprocess.run([sys.executable, "-m", "smdl", *map(str, args)], capture_output=True, text=True,
+                          timeout=timeout)
+
+
+def run(spec, db, *more):
+    return smdl("run", spec, "--path", TESTS, "--store", db, "--robot", "bot", "-q", *more)
+
+
+def steps(db, run_id):
+    with open_store(str(db)) as store:
+        return [json.loads(body) for _, body in store.events(run_id)]
+
+
+def states(events):
+    """The states entered, in order: each transition's source."""
+    return [event["state"] for event in events if event["event"] == "transition"]
+
+
+def test_a_run_is_stored_with_its_events_and_a_checkpoint_per_step(spec, tmp_path):
+    db, events = tmp_path / "runs.db", tmp_path / "run.jsonl"
+    done = run(spec, db, "--events", events)
+    assert done.returncode == 0, done.stderr
+    with open_store(str(db)) as store:
+        (row,) = store.runs()
+        assert (row.robot, row.sm_id, row.result, row.outcome, row.state) == ("bot", "counter", "FINISHED", "DONE", "C")
+        assert row.spec_path == str(spec) and row.resumed_from is None
+        stored = [body for _, body in store.events(row.run_id)]
+        assert stored == events.read_text().splitlines()  # exactly the events file's lines
+        assert row.last_seq == len(stored) - 1
+        checkpoints = store.db.execute("SELECT seq, path, userdata FROM checkpoints ORDER BY seq").fetchall()
+    assert [json.loads(path) for _, path, _ in checkpoints] == [
+        [["A"]], [["A"]], [["A"]], [["GATE"]], [["C"]], [["C"]], [["C"]]]
+    assert json.loads(checkpoints[3][2]) == {"n": 3, "seen": [1, 2, 3]}  # what GATE is entered with
+
+
+def test_spec_sha256_is_the_validation_service_digest(spec, tmp_path):
+    from smdl.validate import Session, Source
+
+    db = tmp_path / "runs.db"
+    assert run(spec, db).returncode == 0
+    with open_store(str(db)) as store:
+        assert store.runs()[0].spec_sha256 == Session().validate(Source(str(spec))).digest
+
+
+def test_a_checkpoint_names_the_userdata_keys_json_cannot_hold(tmp_path):
+    spec = tmp_path / "odd.toml"
+    spec.write_text('sm_id = "odd"\nstates = ["U", "A"]\noutcomes = ["DONE"]\n'
+                    '[state_descriptions.U]\nstate_module_name = "store_support.states"\nstate_class_name = '
+                    '"Unstorable"\ninitial_state = true\n[state_descriptions.U.transitions]\nnext = "A"\n'
+                    '[state_descriptions.A]\nstate_module_name = "store_support.states"\nstate_class_name = "Count"\n'
+                    '[state_descriptions.A.arguments]\nevery = 1\n[state_descriptions.A.transitions]\nnext = "DONE"\n')
+    db = tmp_path / "runs.db"
+    assert run(spec, db).returncode == 0
+    with open_store(str(db)) as store:
+        seq, path, userdata, unsaved = store.db.execute(
+            "SELECT seq, path, userdata, unsaved FROM checkpoints ORDER BY seq DESC LIMIT 1").fetchone()
+    assert (json.loads(path), json.loads(userdata), json.loads(unsaved)) == ([["A"]], {"ok": 1}, ["handle"])
+
+
+def test_a_store_that_cannot_be_opened_does_not_stop_the_run(spec, tmp_path):
+    db, events = tmp_path / "junk.db", tmp_path / "run.jsonl"
+    db.write_bytes(b"not a database" * 100)
+    done = run(spec, db, "--events", events)
+    assert done.returncode == 0
+    assert done.stderr.count("not a SQLite database") == 1 and "goes on without its store" in done.stderr
+    assert events.read_text().count("\n") == 9
+
+
+def test_a_store_that_fails_mid_run_is_said_once_and_changes_nothing(spec, tmp_path):
+    db, events = tmp_path / "runs.db", tmp_path / "run.jsonl"
+    open_store(str(db)).close()
+    lock = sqlite3.connect(db, timeout=0)
+    lock.execute("BEGIN EXCLUSIVE")  # another process holds the store: every write of the run fails
+    try:
+        done = smdl("run", spec, "--path", TESTS, "--store", db, "--events", events, "-q")
+    finally:
+        lock.rollback()
+        lock.close()
+    assert done.returncode == 0
+    assert done.stderr.count("the run store stopped recording") == 1, done.stderr
+    assert events.read_text().count("\n") == 9
+
+
+def test_a_postgresql_url_is_a_usage_error(spec, tmp_path):
+    done = run(spec, "postgresql://me@localhost/runs")
+    assert done.returncode == 2 and "smdl-robot[postgres]" in done.stderr
+
+
+def test_resume_needs_a_store(spec):
+    done = smdl("run", spec, "--resume", "last")
+    assert done.returncode == 2 and "--resume needs --store" in done.stderr
+
+
+def gated(tmp_path):
+    signal_fifo, wait_fifo = tmp_path / "signal", tmp_path / "wait"
+    os.mkfifo(signal_fifo)
+    os.mkfifo(wait_fifo)
+    return signal_fifo, wait_fifo
+
+
+def kill_in_gate(spec, db, tmp_path, events):
+    """Start a run, wait until GATE runs (it says so on a FIFO), kill -9 it there."""
+    signal_fifo, wait_fifo = gated(tmp_path)
+    reader = os.open(signal_fifo, os.O_RDONLY | os.O_NONBLOCK)
+    process = subprocess.Popen(
+        [sys.executable, "-m", "smdl", "run", str(spec), "--path", str(TESTS), "--store", str(db), "--robot", "bot",
+         "-q", "--events", str(events), "--set", f"GATE.signal={signal_fifo}", "--set", f"GATE.wait={wait_fifo}"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    try:
+        ready, _, _ = select.select([reader], [], [], 120)
+        assert ready, "GATE never ran"
+        assert os.read(reader, 100) == b"in 3\n"
+    finally:
+        process.send_signal(signal.SIGKILL)
+        process.wait(60)
+        os.close(reader)
+    assert process.returncode == -signal.SIGKILL
+
+
+def test_kill_9_mid_state_then_resume_completes_the_run(spec, tmp_path):
+    db = tmp_path / "runs.db"
+    reference = tmp_path / "whole.db"
+    assert run(spec, reference).returncode == 0
+    with open_store(str(reference)) as store:
+        whole = steps(reference, store.runs()[0].run_id)
+
+    kill_in_gate(spec, db, tmp_path, tmp_path / "first.jsonl")
+    with open_store(str(db)) as store:
+        (first,) = store.runs()
+        assert (first.finished, first.state) == (None, "GATE")
+    resumed = run(spec, db, "--resume", "last")
+    assert resumed.returncode == 0, resumed.stderr
+    with open_store(str(db)) as store:
+        second = store.runs()[0]
+        assert second.resumed_from == first.run_id and second.run_id != first.run_id
+        assert (second.result, second.outcome) == ("FINISHED", "DONE")
+    before, after = states(steps(db, first.run_id)), states(steps(db, second.run_id))
+    assert before == ["A", "A", "A"] and after[0] == "GATE"  # GATE was interrupted and runs again
+    assert before + after == states(whole)
+    final = steps(db, second.run_id)[-1]
+    assert final["userdata"] == whole[-1]["userdata"] == {"n": 6, "seen": [1, 2, 3, 4, 5, 6]}
+
+
+def test_resume_by_run_id_and_a_success_is_not_resumed(spec, tmp_path):
+    db = tmp_path / "runs.db"
+    kill_in_gate(spec, db, tmp_path, tmp_path / "first.jsonl")
+    with open_store(str(db)) as store:
+        first = store.runs()[0].run_id
+    assert run(spec, db, "--resume", first).returncode == 0
+    with open_store(str(db)) as store:
+        second = store.runs()[0].run_id
+    again = run(spec, db, "--resume", second)
+    assert again.returncode == 2 and "finished with the success outcome `DONE`" in again.stderr
+    nothing = run(spec, db, "--resume", "last")
+    assert nothing.returncode == 2 and "no unfinished or failed run" in nothing.stderr
+    unknown = run(spec, db, "--resume", "nope")
+    assert unknown.returncode == 2 and "no such run" in unknown.stderr
+
+
+def test_resume_refuses_a_changed_spec_unless_forced(spec, tmp_path):
+    db = tmp_path / "runs.db"
+    kill_in_gate(spec, db, tmp_path, tmp_path / "first.jsonl")
+    spec.write_text(SPEC.replace("every = 6", "every = 5"))
+    refused = run(spec, db, "--resume", "last")
+    assert refused.returncode == 2 and "the spec has changed since run" in refused.stderr
+    forced = run(spec, db, "--resume", "last", "--force")
+    assert forced.returncode == 0 and "resuming anyway" in forced.stderr
+
+
+def test_resume_refuses_a_partial_checkpoint_unless_forced(spec, tmp_path):
+    db = tmp_path / "runs.db"
+    kill_in_gate(spec, db, tmp_path, tmp_path / "first.jsonl")
+    with open_store(str(db)) as store:
+        store.db.execute("UPDATE checkpoints SET unsaved = '[\"handle\"]'")
+    refused = run(spec, db, "--resume", "last")
+    assert refused.returncode == 2 and "checkpoint is partial: userdata `handle`" in refused.stderr
+    assert run(spec, db, "--resume", "last", "--force").returncode == 0
+
+
+def test_resume_of_a_damaged_store_is_a_clear_usage_error(spec, tmp_path):
+    db = tmp_path / "runs.db"
+    db.write_bytes(b"garbage" * 200)
+    done = run(spec, db, "--resume", "last")
+    assert done.returncode == 2 and "not a SQLite database" in done.stderr and "Traceback" not in done.stderr
