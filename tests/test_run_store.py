@@ -9,6 +9,7 @@ import signal
 import sqlite3
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -57,9 +58,16 @@ def test_a_run_is_stored_with_its_events_and_a_checkpoint_per_step(spec, tmp_pat
         assert stored == events.read_text().splitlines()  # exactly the events file's lines
         assert row.last_seq == len(stored) - 1
         checkpoints = store.db.execute("SELECT seq, path, userdata FROM checkpoints ORDER BY seq").fetchall()
-    assert [json.loads(path) for _, path, _ in checkpoints] == [
-        [["A"]], [["A"]], [["A"]], [["GATE"]], [["C"]], [["C"]], [["C"]]]
-    assert json.loads(checkpoints[3][2]) == {"n": 3, "seen": [1, 2, 3]}  # what GATE is entered with
+        newest = store.checkpoint(row.run_id)
+    # one checkpoint per step the recorder committed (the steps of a batch share one transaction, whose
+    # newest checkpoint is the only one a reader could ever see); each is the step's own
+    expected = {0: ([["A"]], {}), 1: ([["A"]], {"n": 1, "seen": [1]}), 2: ([["A"]], {"n": 2, "seen": [1, 2]}),
+                3: ([["GATE"]], {"n": 3, "seen": [1, 2, 3]}), 4: ([["C"]], {"n": 3, "seen": [1, 2, 3]}),
+                5: ([["C"]], {"n": 4, "seen": [1, 2, 3, 4]}), 6: ([["C"]], {"n": 5, "seen": [1, 2, 3, 4, 5]})}
+    assert checkpoints
+    for seq, path, userdata in checkpoints:
+        assert (json.loads(path), json.loads(userdata)) == expected[seq]
+    assert (newest.seq, newest.paths, newest.userdata) == (6, [["C"]], expected[6][1])  # C's last entry
 
 
 def test_spec_sha256_is_the_validation_service_digest(spec, tmp_path):
@@ -127,6 +135,22 @@ def gated(tmp_path):
     return signal_fifo, wait_fifo
 
 
+def stored_up_to_gate(db, within_s=120.0):
+    """Wait until the store holds GATE's checkpoint: the recorder writes from its own thread, so
+    the state may start before its step is committed (a condition with a deadline, not a delay)."""
+    deadline = time.monotonic() + within_s
+    while time.monotonic() < deadline:
+        with sqlite3.connect(db) as reader:
+            try:
+                rows = reader.execute("SELECT path FROM checkpoints ORDER BY seq DESC LIMIT 1").fetchall()
+            except sqlite3.OperationalError:  # not created yet
+                rows = []
+        if rows and json.loads(rows[0][0]) == [["GATE"]]:
+            return
+        time.sleep(0.01)
+    raise AssertionError("the store never held GATE's checkpoint")
+
+
 def kill_in_gate(spec, db, tmp_path, events):
     """Start a run, wait until GATE runs (it says so on a FIFO), kill -9 it there."""
     signal_fifo, wait_fifo = gated(tmp_path)
@@ -139,6 +163,7 @@ def kill_in_gate(spec, db, tmp_path, events):
         ready, _, _ = select.select([reader], [], [], 120)
         assert ready, "GATE never ran"
         assert os.read(reader, 100) == b"in 3\n"
+        stored_up_to_gate(db)
     finally:
         process.send_signal(signal.SIGKILL)
         process.wait(60)
@@ -157,6 +182,8 @@ def test_kill_9_mid_state_then_resume_completes_the_run(spec, tmp_path):
     with open_store(str(db)) as store:
         (first,) = store.runs()
         assert (first.finished, first.state) == (None, "GATE")
+        point = store.checkpoint(first.run_id)
+        assert (point.paths, point.userdata, point.unsaved) == ([["GATE"]], {"n": 3, "seen": [1, 2, 3]}, [])
     resumed = run(spec, db, "--resume", "last")
     assert resumed.returncode == 0, resumed.stderr
     with open_store(str(db)) as store:

@@ -1,16 +1,23 @@
 """Writing a live run into a store: its events as they come, and a checkpoint per step.
 
-:class:`Recorder` is an event sink beside the events file. Each step's events and its
-checkpoint (the state about to run, and the userdata it is entered with) go into the store
-in one transaction, so a checkpoint never points past the events the store holds. A store
-that fails (locked, full, unwritable) stops the recording, is reported once on stderr, and
-changes nothing else: the run goes on, its exit code and its events file are its own.
+:class:`Recorder` is an event sink beside the events file. The run's thread only takes a
+copy of the userdata at each step (the checkpoint: the state about to run, and the userdata
+it is entered with) and queues it with the step's events; a writer thread stores what is
+queued, whole steps at a time, each batch in one transaction, so a checkpoint never points
+past the events the store holds, and a run never waits for its store. When the run waits in
+a state, the queue is empty and everything so far is committed. A store that fails (locked,
+full, unwritable) or falls behind by more than the queue holds stops the recording, is said
+once on stderr, and changes nothing else: the run goes on, its exit code and its events file
+are its own.
 """
 
 from __future__ import annotations
 
 import json
 import sqlite3
+import threading
+import time
+from collections import deque
 from typing import Any
 
 from smdl.runtime.events import event_json
@@ -18,6 +25,10 @@ from smdl.store.base import StoreError
 from smdl.store.sqlite import SQLiteStore
 
 _STRICT = json.JSONEncoder(ensure_ascii=False, allow_nan=False).encode
+QUEUE_STEPS = 100_000  # steps the writer may fall behind before the recording stops
+BATCH = 5_000  # at most this many queued items per transaction
+IDLE_S = 0.005  # how long the writer waits before looking at an empty queue again
+CLOSE_WAIT_S = 60.0  # how long the end of a run waits for the writer to store what is queued
 
 
 def snapshot(data: dict[str, Any]) -> tuple[str, list[str]]:
@@ -39,65 +50,59 @@ def snapshot(data: dict[str, Any]) -> tuple[str, list[str]]:
 
 
 class Recorder:
-    """The event sink of ``smdl run --store``; never raises."""
+    """The event sink of ``smdl run --store``; never raises, never waits for the store."""
 
     def __init__(self, store: SQLiteStore, board: Any, robot: str, ends: frozenset[str] = frozenset(),
                  spec_sha256: str | None = None, spec_path: str | None = None, resumed_from: str | None = None,
                  err: Any = None) -> None:
-        self.store: SQLiteStore | None = store
+        self.store = store
         self.board = board
         self.robot = robot
         self.ends = ends
-        self.spec_sha256 = spec_sha256
-        self.spec_path = spec_path
-        self.resumed_from = resumed_from
+        self.meta = (spec_sha256, spec_path, resumed_from)
         self.err = err
         self.run_id: str | None = None
-        self.pending: list[tuple[dict[str, Any], str]] = []
         self.problem: str | None = None
+        self.queue: deque = deque()  # appending is atomic: the run's thread takes no lock
+        self.ended = threading.Event()
+        self.stopped = False
+        self.thread = threading.Thread(target=self._write, name="smdl-store-writer", daemon=True)
+        self.thread.start()
+
+    # -- the run's thread ---------------------------------------------------------------------
 
     def __call__(self, event: dict[str, Any]) -> None:
-        if self.store is None:
+        if self.stopped:
             return
         try:
-            self._take(event)
-        except (StoreError, sqlite3.Error, OSError, ValueError, TypeError, KeyError) as exc:
+            self.queue.append((event, self._checkpoint(event)))
+            if len(self.queue) > QUEUE_STEPS:
+                self.fail(f"it fell more than {QUEUE_STEPS:,} events behind the run")
+                self.queue.clear()
+        except Exception as exc:  # noqa: BLE001 -- never let the store stop a run
             self.fail(str(exc) or type(exc).__name__)
 
-    def _take(self, event: dict[str, Any]) -> None:
-        store = self.store
-        assert store is not None
+    def _checkpoint(self, event: dict[str, Any]) -> tuple[int, list[list[str]], str, list[str]] | None:
         kind = event.get("event")
-        body = event_json(event)
         if kind == "started" and self.run_id is None:
             self.run_id = event["run_id"]
-            store.begin_run(event, body, self.robot, self.spec_sha256, self.spec_path, self.resumed_from)
             initial = event.get("initial")
-            if isinstance(initial, str):
-                store.record(self.run_id, [], (event["seq"], [[initial]], *snapshot(self.board.as_dict())))
-            return
-        if self.run_id is None:
-            return
-        self.pending.append((event, body))
-        if kind == "transition":
-            checkpoint = None
-            target = event.get("target")
-            if isinstance(target, str) and target not in self.ends:
-                path = event.get("path")
-                where = [*path[:-1], target] if isinstance(path, list) and path else [target]
-                checkpoint = (event["seq"], [where], *snapshot(self.board.as_dict()))
-            store.record(self.run_id, self.pending, checkpoint)
-            self.pending = []
-        elif kind in ("finished", "error"):
-            store.record(self.run_id, self.pending, None)
-            self.pending = []
+            return (event["seq"], [[initial]], *snapshot(vars(self.board))) if isinstance(initial, str) else None
+        if kind != "transition":
+            return None
+        target = event.get("target")
+        if not isinstance(target, str) or target in self.ends:
+            return None
+        path = event.get("path")
+        where = [*path[:-1], target] if isinstance(path, list) and path else [target]
+        return (event["seq"], [where], *snapshot(vars(self.board)))
 
     def fail(self, why: str) -> None:
         """Stop recording and say so, once."""
+        if self.stopped:
+            return
+        self.stopped = True
         self.problem = why
-        store, self.store = self.store, None
-        if store is not None:
-            store.close()
         if self.err is not None:
             try:
                 self.err.write(f"smdl: warning: the run store stopped recording this run ({why}); the run goes on "
@@ -108,12 +113,46 @@ class Recorder:
                 pass
 
     def close(self) -> None:
-        if self.store is not None:
-            if self.pending and self.run_id is not None:
+        """Store what is queued (waiting at most CLOSE_WAIT_S), then release the store."""
+        self.ended.set()
+        self.thread.join(CLOSE_WAIT_S)
+        if self.thread.is_alive():
+            self.fail(f"it had not stored the run {CLOSE_WAIT_S:g} s after it ended")
+            return
+        self.store.close()
+
+    # -- the writer thread ----------------------------------------------------------------------
+
+    def _write(self) -> None:
+        started = False
+        pending = self.queue
+        while True:
+            done = self.ended.is_set()  # read before draining: nothing is queued after the run ended
+            items: list = []
+            while pending and len(items) < BATCH:
+                items.append(pending.popleft())
+            if not items and not done:
+                time.sleep(IDLE_S)
+                continue
+            if not self.stopped and items:
                 try:
-                    self.store.record(self.run_id, self.pending, None)
-                except (StoreError, sqlite3.Error) as exc:
-                    self.fail(str(exc))
-                    return
-            self.store.close()
-            self.store = None
+                    started = self._store(items, started)
+                except (StoreError, sqlite3.Error, OSError, ValueError, TypeError, KeyError) as exc:
+                    self.fail(str(exc) or type(exc).__name__)
+            if done and not pending:
+                return
+
+    def _store(self, items: list, started: bool) -> bool:
+        store = self.store
+        if not started:
+            first, checkpoint = items[0]
+            if first.get("event") != "started":
+                return False
+            store.begin_run(first, event_json(first), self.robot, *self.meta)
+            items = items[1:]
+            if checkpoint is not None:
+                store.record(first["run_id"], [], [checkpoint])
+        if items and self.run_id is not None:
+            store.record(self.run_id, [(event, event_json(event)) for event, _ in items],
+                         [checkpoint for _, checkpoint in items if checkpoint is not None])
+        return True

@@ -63,7 +63,8 @@ class SQLiteStore(Store):
         try:
             folder = os.path.dirname(os.path.abspath(path))
             os.makedirs(folder, exist_ok=True)
-            self.db = sqlite3.connect(path, timeout=timeout_s, isolation_level=None)
+            # one thread at a time: a recorder opens it in the run's thread and writes from its own
+            self.db = sqlite3.connect(path, timeout=timeout_s, isolation_level=None, check_same_thread=False)
         except (OSError, sqlite3.Error) as exc:
             raise StoreError(f"cannot open store {path!r}: {getattr(exc, 'strerror', None) or exc}") from None
         try:
@@ -226,23 +227,27 @@ class SQLiteStore(Store):
             raise _problem(self.path, exc) from None
 
     def record(self, run_id: str, events: Sequence[tuple[dict[str, Any], str]],
-               checkpoint: tuple[int, list[list[str]], str, list[str]] | None) -> None:
-        """A step of a live run: its events and its checkpoint ``(seq, paths, userdata JSON,
-        unsaved keys)`` in one transaction, so a checkpoint never points past the events."""
+               checkpoints: Sequence[tuple[int, list[list[str]], str, list[str]]] = ()) -> None:
+        """Steps of a live run, in order: their events and checkpoints ``(seq, paths, userdata
+        JSON, unsaved keys)`` in one transaction, so a checkpoint never points past the events."""
         db = self.db
         try:
             db.execute("BEGIN")
             db.executemany("INSERT OR IGNORE INTO events(run_id, seq, stamp, event, state, body) "
                            "VALUES (?, ?, ?, ?, ?, ?)",
                            [(run_id, e["seq"], e["stamp"], e["event"], state_of(e), body) for e, body in events])
-            for event, body in events:
-                if event["event"] in ("transition", "finished"):
-                    self._update_run(run_id, event, body, ordered=True)
-            if checkpoint is not None:
-                seq, paths, userdata, unsaved = checkpoint
-                db.execute("INSERT OR REPLACE INTO checkpoints(run_id, seq, path, userdata, unsaved) "
+            last = [pair for pair in events if pair[0]["event"] == "transition"][-1:]
+            last += [pair for pair in events if pair[0]["event"] == "finished"]
+            if events:
+                db.execute("UPDATE runs SET last_seq = MAX(last_seq, ?) WHERE run_id = ?",
+                           (max(e["seq"] for e, _ in events), run_id))
+            for event, body in last:  # the runs row follows the newest step only: events come in order
+                self._update_run(run_id, event, body, ordered=True)
+            # only the newest step's checkpoint: the ones before it in this transaction are never seen by a reader
+            db.executemany("INSERT OR REPLACE INTO checkpoints(run_id, seq, path, userdata, unsaved) "
                            "VALUES (?, ?, ?, ?, ?)",
-                           (run_id, seq, json.dumps(paths), userdata, json.dumps(unsaved) if unsaved else None))
+                           [(run_id, seq, json.dumps(paths), userdata, json.dumps(unsaved) if unsaved else None)
+                            for seq, paths, userdata, unsaved in checkpoints[-1:]])
             db.execute("COMMIT")
         except sqlite3.Error as exc:
             self._rollback()
