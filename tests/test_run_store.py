@@ -238,3 +238,21 @@ def test_resume_of_a_damaged_store_is_a_clear_usage_error(spec, tmp_path):
     db.write_bytes(b"garbage" * 200)
     done = run(spec, db, "--resume", "last")
     assert done.returncode == 2 and "not a SQLite database" in done.stderr and "Traceback" not in done.stderr
+
+
+def test_a_composed_run_is_stored_with_paths_and_refused_by_resume(tmp_path):
+    from store_support import NESTED
+
+    spec, db, events = tmp_path / "nested.toml", tmp_path / "runs.db", tmp_path / "run.jsonl"
+    spec.write_text(NESTED)
+    done = run(spec, db, "--events", events)
+    assert done.returncode == 0, done.stderr
+    with open_store(str(db)) as store:
+        (row,) = store.runs()
+        assert (row.result, row.outcome, row.state) == ("FINISHED", "DONE", "LAST")
+        assert [body for _, body in store.events(row.run_id)] == events.read_text().splitlines()
+        named = [state for (state,) in store.db.execute("SELECT state FROM events WHERE event = 'transition' "
+                                                        "ORDER BY seq")]
+        assert "OUTER/A" in named
+    refused = run(spec, db, "--resume", row.run_id)
+    assert refused.returncode == 2 and "not built yet" in refused.stderr

@@ -28,3 +28,28 @@ every = 6
 again = "C"
 next = "DONE"
 '''
+
+NESTED = '''sm_id = "nested_counter"
+states = ["OUTER", "LAST"]
+outcomes = ["DONE"]
+
+[state_descriptions.OUTER]
+initial_state = true
+transitions = { FINISHED = "LAST" }
+
+[state_descriptions.OUTER.machine]
+states = ["A"]
+outcomes = ["FINISHED"]
+
+[state_descriptions.OUTER.machine.state_descriptions.A]
+state_module_name = "store_support.states"
+state_class_name = "Count"
+initial_state = true
+transitions = { again = "A", next = "FINISHED" }
+
+[state_descriptions.LAST]
+state_module_name = "store_support.states"
+state_class_name = "Count"
+arguments = { every = 1 }
+transitions = { next = "DONE" }
+'''
