@@ -251,7 +251,10 @@ def test_hostile_lines_never_raise_and_every_good_line_is_kept(tmp_path, lines):
     with open_store(str(tmp_path / "h.db")) as store:
         store.db.execute("DELETE FROM runs")
         report = store.ingest(mixed, "bot")
-        assert report.stored + report.duplicates + report.conflicts + len(report.rejected) <= len(mixed)
-        stored = {seq for seq, _ in store.events("h")}
-        assert 0 in stored
-        assert report.stored >= 1
+        # every line that is not blank lands in exactly one count, and the good lines are never rejected
+        lines = [text for text in mixed if text.strip()]
+        assert report.stored + report.duplicates + report.conflicts + len(report.rejected) == len(lines)
+        rejected = {number for number, _ in report.rejected}
+        assert 1 not in rejected and len(mixed) not in rejected
+        assert 0 in {seq for seq, _ in store.events("h")}
+        assert all(isinstance(reason, str) and reason for _, reason in report.rejected)
