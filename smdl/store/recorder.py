@@ -27,7 +27,7 @@ from smdl.store.sqlite import SQLiteStore
 _STRICT = json.JSONEncoder(ensure_ascii=False, allow_nan=False).encode
 QUEUE_STEPS = 100_000  # steps the writer may fall behind before the recording stops
 BATCH = 5_000  # at most this many queued items per transaction
-IDLE_S = 0.005  # how long the writer waits before looking at an empty queue again
+IDLE_S = 0.02  # how long the writer waits between batches: larger batches, fewer turns taken from the run
 CLOSE_WAIT_S = 60.0  # how long the end of a run waits for the writer to store what is queued
 
 
@@ -57,6 +57,7 @@ class Recorder:
                  err: Any = None) -> None:
         self.store = store
         self.board = board
+        self.entries = vars(board)  # the userdata's own dict: read at each step, never copied
         self.robot = robot
         self.ends = ends
         self.meta = (spec_sha256, spec_path, resumed_from)
@@ -83,19 +84,24 @@ class Recorder:
             self.fail(str(exc) or type(exc).__name__)
 
     def _checkpoint(self, event: dict[str, Any]) -> tuple[int, list[list[str]], str, list[str]] | None:
-        kind = event.get("event")
+        kind = event["event"]
+        if kind == "transition":
+            target = event["target"]
+            if target is None or target in self.ends:
+                return None
+            try:
+                where = [*event["path"][:-1], target]
+            except KeyError:
+                where = [target]
+            try:
+                return event["seq"], [where], _STRICT(self.entries), []
+            except Exception:  # noqa: BLE001 -- a value JSON cannot hold: the slow way names it
+                return (event["seq"], [where], *snapshot(self.entries))
         if kind == "started" and self.run_id is None:
             self.run_id = event["run_id"]
             initial = event.get("initial")
-            return (event["seq"], [[initial]], *snapshot(vars(self.board))) if isinstance(initial, str) else None
-        if kind != "transition":
-            return None
-        target = event.get("target")
-        if not isinstance(target, str) or target in self.ends:
-            return None
-        path = event.get("path")
-        where = [*path[:-1], target] if isinstance(path, list) and path else [target]
-        return (event["seq"], [where], *snapshot(vars(self.board)))
+            return (event["seq"], [[initial]], *snapshot(self.entries)) if isinstance(initial, str) else None
+        return None
 
     def fail(self, why: str) -> None:
         """Stop recording and say so, once."""
@@ -141,6 +147,8 @@ class Recorder:
                     self.fail(str(exc) or type(exc).__name__)
             if done and not pending:
                 return
+            if len(items) < BATCH and not done:
+                time.sleep(IDLE_S)  # a batch that did not fill: let the run go on a while
 
     def _store(self, items: list, started: bool) -> bool:
         store = self.store
