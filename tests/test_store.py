@@ -258,3 +258,32 @@ def test_hostile_lines_never_raise_and_every_good_line_is_kept(tmp_path, lines):
         assert 1 not in rejected and len(mixed) not in rejected
         assert 0 in {seq for seq, _ in store.events("h")}
         assert all(isinstance(reason, str) and reason for _, reason in report.rejected)
+
+
+def test_a_damaged_events_row_is_a_clear_error(store):
+    store.ingest([started()], "bot")
+    store.db.execute("PRAGMA foreign_keys=OFF")
+    store.db.execute("INSERT INTO events(run_id, seq, stamp, event, body) VALUES ('r1', 'one', 1, 'x', '{}')")
+    with pytest.raises(StoreError, match="damaged row in `events` of run r1"):
+        store.events("r1")
+
+
+def test_events_before_their_started_event_make_a_row_the_started_event_completes(store):
+    report = store.ingest([line(event="transition", seq=3, stamp=5.0, run_id="late", state="A", target="B",
+                                outcome="ok")], "bot")
+    assert report.stored == 1
+    assert (store.run("late").sm_id, store.run("late").state) == ("", "B")
+    store.ingest([started("late", stamp=1.0)], "bot")
+    run = store.run("late")
+    assert (run.sm_id, run.started, run.state, run.last_seq) == ("M", 1.0, "B", 3)
+    assert json.loads(run.started_event)["event"] == "started"
+    assert store.gaps("late") == [(1, 2)]
+
+
+def test_a_very_long_path_is_cut_in_the_state_column_and_kept_whole_in_the_body(store):
+    long = ["X" * 200] * 50
+    store.ingest([started(), line(event="transition", seq=1, stamp=1.0, state="X" * 200, path=long, target="Y",
+                                  outcome="ok")], "bot")
+    (state,) = store.db.execute("SELECT state FROM events WHERE seq = 1").fetchone()
+    assert len(state) == 4096
+    assert json.loads(store.events("r1")[1][1])["path"] == long

@@ -8,6 +8,7 @@ from typing import Any
 
 MAX_NAME = 256  # run ids, machine and state names, event kinds: longer ones are refused
 MAX_SEQ = 2**62
+MAX_PATH = 4096  # a state's path as the `events.state` column keeps it (the body keeps it whole)
 
 
 def _name(value: Any) -> bool:
@@ -58,7 +59,7 @@ def state_of(event: dict[str, Any]) -> str | None:
     """The state an event names, as a path (``PICK/GRASP``) when it carries one."""
     path = event.get("path")
     if isinstance(path, list) and path and all(isinstance(part, str) for part in path):
-        return "/".join(path)
+        return "/".join(path)[:MAX_PATH]
     state = event.get("state")
     return state if isinstance(state, str) else None
 
@@ -70,5 +71,5 @@ def target_of(event: dict[str, Any]) -> str | None:
         return None
     path = event.get("path")
     if isinstance(path, list) and len(path) > 1 and all(isinstance(part, str) for part in path):
-        return "/".join([*path[:-1], target])
+        return "/".join([*path[:-1], target])[:MAX_PATH]
     return target

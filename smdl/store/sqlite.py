@@ -293,8 +293,12 @@ class SQLiteStore(Store):
         return _run_row(self.path, rows[0]) if rows else None
 
     def events(self, run_id: str, after: int = -1) -> list[tuple[int, str]]:
-        return [(int(seq), str(body)) for seq, body in
-                self._query("SELECT seq, body FROM events WHERE run_id = ? AND seq > ? ORDER BY seq", (run_id, after))]
+        rows = self._query("SELECT seq, body FROM events WHERE run_id = ? AND seq > ? ORDER BY seq", (run_id, after))
+        for seq, body in rows:
+            if type(seq) is not int or not isinstance(body, str):
+                raise StoreError(f"store {self.path!r}: a damaged row in `events` of run {run_id} "
+                                 f"(seq {str(seq)[:40]!r})")
+        return rows
 
     def gaps(self, run_id: str) -> list[tuple[int, int]]:
         rows = self._query("SELECT seq FROM events WHERE run_id = ? ORDER BY seq", (run_id,))
