@@ -256,3 +256,34 @@ def test_a_composed_run_is_stored_with_paths_and_refused_by_resume(tmp_path):
         assert "OUTER/A" in named
     refused = run(spec, db, "--resume", row.run_id)
     assert refused.returncode == 2 and "not built yet" in refused.stderr
+
+
+def test_kill_9_mid_batch_leaves_no_checkpoint_past_the_stored_events(tmp_path):
+    spec, db = tmp_path / "forever.toml", tmp_path / "runs.db"
+    spec.write_text(SPEC.replace('every = 6', 'every = 1000000000').replace(
+        'state_class_name = "Count"\ninitial_state = true', 'state_class_name = "Count"\ninitial_state = true\n'
+        '[state_descriptions.A.arguments]\nevery = 1000000000'))
+    process = subprocess.Popen([sys.executable, "-m", "smdl", "run", str(spec), "--path", str(TESTS), "--store",
+                                str(db), "-q"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline:  # a condition with a deadline: the store holds some steps
+            with sqlite3.connect(db) as reader:
+                try:
+                    count = reader.execute("SELECT COUNT(*) FROM checkpoints").fetchone()[0]
+                except sqlite3.OperationalError:
+                    count = 0
+            if count >= 3:
+                break
+            time.sleep(0.01)
+    finally:
+        process.send_signal(signal.SIGKILL)
+        process.wait(60)
+    with open_store(str(db)) as store:
+        (row,) = store.runs()
+        point = store.checkpoint(row.run_id)
+        seqs = [seq for seq, _ in store.events(row.run_id)]
+    assert row.finished is None and point is not None
+    assert seqs == list(range(len(seqs)))  # no gap: each batch was one transaction
+    assert point.seq <= seqs[-1] == row.last_seq
+    assert point.paths == [["A"]] and point.userdata["n"] == point.seq  # A entered with n = its step number
