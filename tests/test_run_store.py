@@ -287,3 +287,12 @@ def test_kill_9_mid_batch_leaves_no_checkpoint_past_the_stored_events(tmp_path):
     assert seqs == list(range(len(seqs)))  # no gap: each batch was one transaction
     assert point.seq <= seqs[-1] == row.last_seq
     assert point.paths == [["A"]] and point.userdata["n"] == point.seq  # A entered with n = its step number
+
+
+def test_events_over_the_store_file_is_refused(spec, tmp_path):
+    db = tmp_path / "runs.db"
+    assert run(spec, db).returncode == 0
+    done = run(spec, db, "--events", db)
+    assert done.returncode == 2 and "the run store's own file" in done.stderr
+    with open_store(str(db)) as store:
+        assert len(store.runs()) == 1  # the store is whole

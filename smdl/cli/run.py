@@ -105,6 +105,8 @@ def _run(spec, paths, params, userdata, assignments, events, success, context, c
         robot = robot or run_store.default_robot()
         digest = found[0].digest if found else None
         opened = run_store.open_for_run(store, resume)
+        if opened is not None and events:
+            run_store.refuse_events_over(events, opened)
         resumed_from = None
         if resume is not None:
             if tree.is_composite:

@@ -40,6 +40,15 @@ def open_for_run(url: str, resume: str | None):
         return None
 
 
+def refuse_events_over(events: str, store) -> None:
+    """Exit 2 when ``--events`` names the store's own file (or its WAL): writing it would destroy the store."""
+    from smdl.fileio import same_file
+
+    if same_file(events, [store.path, store.path + "-wal", store.path + "-shm"]) is not None:
+        store.close()
+        usage(f"--events {events!r} is the run store's own file: refusing to overwrite it")
+
+
 def resume_point(store, wanted: str, sm_id: str, robot: str, digest: str | None, force: bool, table) -> tuple:
     """``(old run, state to enter, userdata)`` for ``--resume``, or exit 2 saying why not."""
     from smdl.store import StoreError
