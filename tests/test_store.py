@@ -6,6 +6,7 @@ import json
 import sqlite3
 
 import pytest
+from conftest import examples
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -243,7 +244,7 @@ line_text = st.one_of(
 )
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=examples(150), deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(st.lists(line_text, max_size=12))
 def test_hostile_lines_never_raise_and_every_good_line_is_kept(tmp_path, lines):
     good = [started("h"), step(1, "A", "B")]
