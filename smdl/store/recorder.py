@@ -1,0 +1,166 @@
+"""Writing a live run into a store: its events as they come, and a checkpoint per step.
+
+:class:`Recorder` is an event sink beside the events file. The run's thread only takes a
+copy of the userdata at each step (the checkpoint: the state about to run, and the userdata
+it is entered with) and queues it with the step's events; a writer thread stores what is
+queued, whole steps at a time, each batch in one transaction, so a checkpoint never points
+past the events the store holds, and a run never waits for its store. When the run waits in
+a state, the queue is empty and everything so far is committed. A store that fails (locked,
+full, unwritable) or falls behind by more than the queue holds stops the recording, is said
+once on stderr, and changes nothing else: the run goes on, its exit code and its events file
+are its own.
+"""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+import threading
+import time
+from collections import deque
+from typing import Any
+
+from smdl.runtime.events import event_json
+from smdl.store.base import StoreError
+from smdl.store.sqlite import SQLiteStore
+
+_STRICT = json.JSONEncoder(ensure_ascii=False, allow_nan=False).encode
+QUEUE_STEPS = 100_000  # steps the writer may fall behind before the recording stops
+BATCH = 5_000  # at most this many queued items per transaction
+IDLE_S = 0.02  # how long the writer waits between batches: larger batches, fewer turns taken from the run
+CLOSE_WAIT_S = 60.0  # how long the end of a run waits for the writer to store what is queued
+
+
+def snapshot(data: dict[str, Any]) -> tuple[str, list[str]]:
+    """The userdata as a JSON object, and the keys JSON cannot hold (left out: a partial checkpoint)."""
+    try:
+        return _STRICT(data), []
+    except Exception:  # noqa: BLE001 -- any value can fail to encode; find which keys
+        kept, unsaved = {}, []
+        for key, value in data.items():
+            try:
+                if not isinstance(key, str):
+                    raise TypeError(key)
+                _STRICT(value)
+            except Exception:  # noqa: BLE001
+                unsaved.append(str(key))
+            else:
+                kept[key] = value
+        return _STRICT(kept), unsaved
+
+
+class Recorder:
+    """The event sink of ``smdl run --store``; never raises, never waits for the store."""
+
+    def __init__(self, store: SQLiteStore, board: Any, robot: str, ends: frozenset[str] = frozenset(),
+                 spec_sha256: str | None = None, spec_path: str | None = None, resumed_from: str | None = None,
+                 err: Any = None) -> None:
+        self.store = store
+        self.board = board
+        self.entries = vars(board)  # the userdata's own dict: read at each step, never copied
+        self.robot = robot
+        self.ends = ends
+        self.meta = (spec_sha256, spec_path, resumed_from)
+        self.err = err
+        self.run_id: str | None = None
+        self.problem: str | None = None
+        self.queue: deque = deque()  # appending is atomic: the run's thread takes no lock
+        self.ended = threading.Event()
+        self.stopped = False
+        self.thread = threading.Thread(target=self._write, name="smdl-store-writer", daemon=True)
+        self.thread.start()
+
+    # -- the run's thread ---------------------------------------------------------------------
+
+    def __call__(self, event: dict[str, Any]) -> None:
+        if self.stopped:
+            return
+        try:
+            self.queue.append((event, self._checkpoint(event)))
+            if len(self.queue) > QUEUE_STEPS:
+                self.fail(f"it fell more than {QUEUE_STEPS:,} events behind the run")
+                self.queue.clear()
+        except Exception as exc:  # noqa: BLE001 -- never let the store stop a run
+            self.fail(str(exc) or type(exc).__name__)
+
+    def _checkpoint(self, event: dict[str, Any]) -> tuple[int, list[list[str]], str, list[str]] | None:
+        kind = event["event"]
+        if kind == "transition":
+            target = event["target"]
+            if target is None or target in self.ends:
+                return None
+            try:
+                where = [*event["path"][:-1], target]
+            except KeyError:
+                where = [target]
+            try:
+                return event["seq"], [where], _STRICT(self.entries), []
+            except Exception:  # noqa: BLE001 -- a value JSON cannot hold: the slow way names it
+                return (event["seq"], [where], *snapshot(self.entries))
+        if kind == "started" and self.run_id is None:
+            self.run_id = event["run_id"]
+            initial = event.get("initial")
+            return (event["seq"], [[initial]], *snapshot(self.entries)) if isinstance(initial, str) else None
+        return None
+
+    def fail(self, why: str) -> None:
+        """Stop recording and say so, once."""
+        if self.stopped:
+            return
+        self.stopped = True
+        self.problem = why
+        if self.err is not None:
+            try:
+                self.err.write(f"smdl: warning: the run store stopped recording this run ({why}); the run goes on "
+                               "and its --events file, if any, is complete (`smdl runs import FILE` uploads it "
+                               "later)\n")
+                self.err.flush()
+            except (OSError, ValueError):
+                pass
+
+    def close(self) -> None:
+        """Store what is queued (waiting at most CLOSE_WAIT_S), then release the store."""
+        self.ended.set()
+        self.thread.join(CLOSE_WAIT_S)
+        if self.thread.is_alive():
+            self.fail(f"it had not stored the run {CLOSE_WAIT_S:g} s after it ended")
+            return
+        self.store.close()
+
+    # -- the writer thread ----------------------------------------------------------------------
+
+    def _write(self) -> None:
+        started = False
+        pending = self.queue
+        while True:
+            done = self.ended.is_set()  # read before draining: nothing is queued after the run ended
+            items: list = []
+            while pending and len(items) < BATCH:
+                items.append(pending.popleft())
+            if not items and not done:
+                time.sleep(IDLE_S)
+                continue
+            if not self.stopped and items:
+                try:
+                    started = self._store(items, started)
+                except (StoreError, sqlite3.Error, OSError, ValueError, TypeError, KeyError) as exc:
+                    self.fail(str(exc) or type(exc).__name__)
+            if done and not pending:
+                return
+            if len(items) < BATCH and not done:
+                time.sleep(IDLE_S)  # a batch that did not fill: let the run go on a while
+
+    def _store(self, items: list, started: bool) -> bool:
+        store = self.store
+        if not started:
+            first, checkpoint = items[0]
+            if first.get("event") != "started":
+                return False
+            store.begin_run(first, event_json(first), self.robot, *self.meta)
+            items = items[1:]
+            if checkpoint is not None:
+                store.record(first["run_id"], [], [checkpoint])
+        if items and self.run_id is not None:
+            store.record(self.run_id, [(event, event_json(event)) for event, _ in items],
+                         [checkpoint for _, checkpoint in items if checkpoint is not None])
+        return True
