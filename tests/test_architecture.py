@@ -31,6 +31,7 @@ LAYERS = [
     ("report", ("smdl.report",)),
     ("runtime", ("smdl.runtime",)),
     ("generate", ("smdl.generate",)),
+    ("lsp", ("smdl.lsp",)),
     ("cli", ("smdl.cli", "smdl.lint", "smdl.entry", "smdl.__main__")),
 ]
 

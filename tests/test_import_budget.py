@@ -30,6 +30,7 @@ HEAVY = (
     "yaml", "jinja2", "networkx", "difflib", "click", "hashlib",
     "smdl.runtime", "smdl.generate.diagram", "smdl.generate.codegen", "smdl.generate.testgen", "smdl.generate.export", "smdl.generate.convert",
     "smdl.language.dialects.yaml", "smdl.compose.resolve", "smdl.compose.references", "smdl.source",
+    "pygls", "lsprotocol", "smdl.lsp",
 )
 
 
@@ -64,3 +65,32 @@ def test_yaml_and_composed_specs_load_what_they_need():
     assert "yaml" in loaded("validate", str(EXAMPLES / "yaml" / "pick_bottle.yaml"))
     composed = loaded("validate", str(EXAMPLES / "composition" / "pick_and_place.toml"))
     assert "smdl.compose.resolve" in composed and "yaml" not in composed
+
+
+LSP = ("pygls", "lsprotocol", "smdl.lsp")
+
+
+def lsp_modules(modules) -> list:
+    return sorted(m for m in modules if any(m == h or m.startswith(h + ".") for h in LSP))
+
+
+@pytest.mark.parametrize("args", [
+    ["--help"], ["rules"], ["rules", "SM101"], ["schema"],
+    ["validate", "--format", "json", str(EXAMPLES / "pick_and_place.toml")],
+    ["validate", str(EXAMPLES / "composition" / "pick_and_place.toml")],
+    ["render", "diagram", "--format", "mermaid", str(EXAMPLES / "pick_and_place.toml")],
+])
+def test_only_smdl_lsp_imports_pygls(args):
+    assert lsp_modules(loaded(*args)) == []
+
+
+def test_smdl_lsp_help_answers_without_starting_the_server():
+    done = subprocess.run([sys.executable, "-m", "smdl", "lsp", "--help"], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0 and "language server" in done.stdout
+
+
+def test_smdl_lsp_without_pygls_says_which_extra_to_install():
+    probe = "import sys; sys.modules['pygls'] = None\nfrom smdl.entry import main\nmain(['lsp'])"
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120, stdin=subprocess.DEVNULL)
+    assert done.returncode == 2
+    assert "smdl-robot[lsp]" in done.stderr and "Traceback" not in done.stderr

@@ -41,6 +41,7 @@ CONTEXT = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
         "generate": "smdl.cli.generate:generate",
         "convert": "smdl.cli.convert:convert",
         "export": "smdl.cli.export:export",
+        "lsp": "smdl.cli.lsp:lsp",
     },
 )
 @click.version_option(__version__, "-V", "--version", prog_name="smdl")

@@ -1,0 +1,313 @@
+"""The pygls server of ``smdl lsp``: protocol plumbing around :mod:`smdl.lsp.features`.
+
+Only ``smdl lsp`` imports this module (and so pygls). Each open document is validated on
+open, on save and on change; changes that come faster than :data:`DEBOUNCE` apart are
+validated once, after the last of them. Findings are published on the URI of the file they
+land in, so a composed spec's findings in a referenced file appear on that file; every URI
+gets the union of what the open documents publish there. A failure inside a request is
+logged to the client and answered with nothing: the server keeps serving.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import os
+
+from lsprotocol import types
+from pygls.lsp.server import LanguageServer
+from pygls.uris import from_fs_path, to_fs_path
+
+from smdl import __version__
+from smdl.lsp import features
+from smdl.lsp.positions import UTF16, from_client, to_client
+
+DEBOUNCE = 0.15  # seconds between two validations of one document while it is typed in
+log = logging.getLogger("smdl.lsp")
+
+_SEVERITY = {"error": types.DiagnosticSeverity.Error, "warning": types.DiagnosticSeverity.Warning}
+_SYMBOL_KIND = {
+    features.LEAF: types.SymbolKind.Class,
+    features.MACHINE: types.SymbolKind.Module,
+    features.CONCURRENCE: types.SymbolKind.Struct,
+    "named-machine": types.SymbolKind.Namespace,
+    "parameter": types.SymbolKind.Variable,
+}
+
+
+def rules_href() -> str | None:
+    """Where the rules are explained: the rule table of this checkout's docs, when present."""
+    page = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
+                        "docs", "commands", "validate.md")
+    return from_fs_path(page) + "#rules" if os.path.isfile(page) else None
+
+
+class SmdlServer(LanguageServer):
+    def __init__(self) -> None:
+        super().__init__("smdl", __version__, text_document_sync_kind=types.TextDocumentSyncKind.Incremental)
+        self.published: dict = {}  # target uri -> {origin uri -> [lsp Diagnostic]}
+        self.findings: dict = {}  # uri -> [smdl Diagnostic] of the document itself, as last published
+        self.good: dict = {}  # uri -> (text, document, dialect) of the last text that parsed
+        self.last: dict = {}  # uri -> loop time of its last validation
+        self.pending: dict = {}  # uri -> asyncio.TimerHandle of a validation to come
+        self.href = rules_href()
+
+    @property
+    def encoding(self) -> str:
+        chosen = getattr(self.workspace, "position_encoding", None) if self._workspace_ready() else None
+        return str(getattr(chosen, "value", chosen) or UTF16)
+
+    def _workspace_ready(self) -> bool:
+        try:
+            return self.workspace is not None
+        except Exception:
+            return False
+
+    # --- positions -------------------------------------------------------------------
+
+    def position(self, lines, line: int, column: int) -> types.Position:
+        """An LSP position of smdl's 1-based ``line`` and 1-based code-point ``column``."""
+        index = max(line - 1, 0)
+        text = lines[index] if index < len(lines) else ""
+        return types.Position(line=index, character=to_client(text, max(column - 1, 0), self.encoding))
+
+    def span_range(self, lines, span) -> types.Range:
+        line, column, end_line, end_column = span
+        return types.Range(start=self.position(lines, line, column), end=self.position(lines, end_line, end_column))
+
+    def cursor(self, text: str, position: types.Position):
+        """``(line, column)`` of an LSP position, 0-based, the column in code points."""
+        lines = text.split("\n")
+        line_text = lines[position.line] if position.line < len(lines) else ""
+        return position.line, from_client(line_text, position.character, self.encoding)
+
+    # --- diagnostics -----------------------------------------------------------------
+
+    def schedule(self, uri: str, immediate: bool) -> None:
+        loop = asyncio.get_running_loop()
+        waiting = self.pending.pop(uri, None)
+        if waiting is not None:
+            waiting.cancel()
+        delay = 0.0 if immediate else self.last.get(uri, -DEBOUNCE) + DEBOUNCE - loop.time()
+        if delay <= 0:
+            self.validate(uri)
+        else:
+            self.pending[uri] = loop.call_later(delay, self.validate, uri)
+
+    def validate(self, uri: str) -> None:
+        self.pending.pop(uri, None)
+        try:
+            self.last[uri] = asyncio.get_running_loop().time()
+        except RuntimeError:
+            pass
+        try:
+            document = self.workspace.get_text_document(uri)
+            path = to_fs_path(uri) or uri
+            found = features.findings(path, document.source)
+        except Exception as exc:  # a bug in smdl: say so, keep serving
+            log.exception("validation failed")
+            self.window_log_message(types.LogMessageParams(
+                type=types.MessageType.Error,
+                message=f"smdl: internal error while checking {uri}: {exc.__class__.__name__}: {exc} (please report it)",
+            ))
+            return
+        if found.document is not None:
+            self.good[uri] = (document.source, found.document, found.dialect)
+        elif not found.is_spec:
+            self.good.pop(uri, None)
+        by_uri: dict = {}
+        for where, (text, diagnostics) in found.files.items():
+            target = uri if where == path else from_fs_path(os.path.abspath(where))
+            lines = text.split("\n")
+            by_uri.setdefault(target, []).extend(self.diagnostic(lines, d) for d in diagnostics)
+            if target == uri:
+                self.findings[uri] = list(diagnostics)
+        if uri not in by_uri:
+            self.findings[uri] = []
+        self.publish_from(uri, by_uri, document.version)
+
+    def publish_from(self, origin: str, by_uri: dict, version: int | None = None) -> None:
+        """Replace what ``origin`` publishes; send every URI whose union changed (its own always)."""
+        touched = {origin, *by_uri}
+        for target, origins in self.published.items():
+            if origin in origins:
+                touched.add(target)
+        for target in touched:
+            origins = self.published.setdefault(target, {})
+            if target in by_uri:
+                origins[origin] = by_uri[target]
+            else:
+                origins.pop(origin, None)
+            merged: list = []
+            seen: set = set()
+            for diagnostics in origins.values():
+                for diagnostic in diagnostics:
+                    key = (diagnostic.range.start.line, diagnostic.range.start.character, diagnostic.code, diagnostic.message)
+                    if key not in seen:
+                        seen.add(key)
+                        merged.append(diagnostic)
+            self.text_document_publish_diagnostics(types.PublishDiagnosticsParams(
+                uri=target, diagnostics=merged, version=version if target == origin else None))
+
+    def diagnostic(self, lines, d) -> types.Diagnostic:
+        related = []
+        for path, line, column, message in d.related:
+            related.append(types.DiagnosticRelatedInformation(
+                location=types.Location(uri=from_fs_path(os.path.abspath(path)),
+                                        range=self.span_range(_lines_of_file(path), (line, column, line, column))),
+                message=message,
+            ))
+        return types.Diagnostic(
+            range=self.span_range(lines, (d.line, d.column, d.end_line, d.end_column)),
+            message=d.message,
+            severity=_SEVERITY.get(d.severity, types.DiagnosticSeverity.Error),
+            code=d.code,
+            code_description=types.CodeDescription(href=self.href) if self.href else None,
+            source="smdl",
+            related_information=related or None,
+        )
+
+    def close(self, uri: str) -> None:
+        waiting = self.pending.pop(uri, None)
+        if waiting is not None:
+            waiting.cancel()
+        for table in (self.findings, self.good, self.last):
+            table.pop(uri, None)
+        self.publish_from(uri, {})
+
+    # --- requests --------------------------------------------------------------------
+
+    def parsed(self, uri: str):
+        """``(text, document, dialect)`` of the document as it is now, when it parses, else None."""
+        text = self.workspace.get_text_document(uri).source
+        good = self.good.get(uri)
+        return good if good is not None and good[0] == text else None
+
+    def symbol(self, lines, symbol) -> types.DocumentSymbol:
+        where = self.span_range(lines, symbol.span)
+        return types.DocumentSymbol(
+            name=symbol.name,
+            kind=_SYMBOL_KIND[symbol.kind],
+            range=where,
+            selection_range=where,
+            detail=symbol.detail,
+            children=[self.symbol(lines, child) for child in symbol.children] or None,
+        )
+
+
+def _lines_of_file(path: str) -> list:
+    try:
+        with open(path, encoding="utf-8", errors="replace") as handle:
+            return handle.read().split("\n")
+    except OSError:
+        return []
+
+
+server = SmdlServer()
+
+
+@server.feature(types.TEXT_DOCUMENT_DID_OPEN)
+async def did_open(ls: SmdlServer, params: types.DidOpenTextDocumentParams):
+    ls.schedule(params.text_document.uri, immediate=True)
+
+
+@server.feature(types.TEXT_DOCUMENT_DID_CHANGE)
+async def did_change(ls: SmdlServer, params: types.DidChangeTextDocumentParams):
+    ls.schedule(params.text_document.uri, immediate=False)
+
+
+@server.feature(types.TEXT_DOCUMENT_DID_SAVE)
+async def did_save(ls: SmdlServer, params: types.DidSaveTextDocumentParams):
+    ls.schedule(params.text_document.uri, immediate=True)
+
+
+@server.feature(types.TEXT_DOCUMENT_DID_CLOSE)
+async def did_close(ls: SmdlServer, params: types.DidCloseTextDocumentParams):
+    ls.close(params.text_document.uri)
+
+
+@server.feature(types.TEXT_DOCUMENT_DOCUMENT_SYMBOL)
+def document_symbol(ls: SmdlServer, params: types.DocumentSymbolParams):
+    uri = params.text_document.uri
+    try:
+        good = ls.good.get(uri)
+        if good is None:
+            return []
+        text, document, dialect = good
+        lines = text.split("\n")
+        return [ls.symbol(lines, s) for s in features.symbols(to_fs_path(uri) or uri, text, document, dialect)]
+    except Exception:
+        log.exception("documentSymbol failed")
+        return []
+
+
+@server.feature(types.TEXT_DOCUMENT_COMPLETION, types.CompletionOptions(trigger_characters=['"']))
+def completion(ls: SmdlServer, params: types.CompletionParams):
+    uri = params.text_document.uri
+    try:
+        text = ls.workspace.get_text_document(uri).source
+        line, column = ls.cursor(text, params.position)
+        context = features.completion_context(text, line, column)
+        good = ls.good.get(uri)
+        if context is None or good is None:
+            return None
+        lines = text.split("\n")
+        start = types.Position(line=line, character=to_client(lines[line], context.start, ls.encoding))
+        items = []
+        for rank, (name, kind) in enumerate(features.ranked(features.targets(good[1], context.machine), context.typed)):
+            new_text = name if context.quoted else f'"{name}"'
+            items.append(types.CompletionItem(
+                label=name,
+                kind=types.CompletionItemKind.Class if kind == "state" else types.CompletionItemKind.EnumMember,
+                detail=kind,
+                sort_text=f"{rank:05d}",
+                filter_text=name if context.quoted else new_text,
+                text_edit=types.TextEdit(range=types.Range(start=start, end=params.position), new_text=new_text),
+            ))
+        return types.CompletionList(is_incomplete=False, items=items)
+    except Exception:
+        log.exception("completion failed")
+        return None
+
+
+@server.feature(types.TEXT_DOCUMENT_HOVER)
+def hover(ls: SmdlServer, params: types.HoverParams):
+    uri = params.text_document.uri
+    try:
+        text = ls.workspace.get_text_document(uri).source
+        line, column = ls.cursor(text, params.position)
+        here = (line + 1, column + 1)
+        codes = []
+        for d in ls.findings.get(uri, ()):
+            if (d.line, d.column) <= here <= (d.end_line, max(d.end_column, d.column + 1)) and d.code not in codes:
+                codes.append(d.code)
+        texts = [t for t in (features.rule_text(code) for code in codes) if t]
+        if not texts:
+            return None
+        return types.Hover(contents=types.MarkupContent(kind=types.MarkupKind.Markdown, value="\n\n---\n\n".join(texts)))
+    except Exception:
+        log.exception("hover failed")
+        return None
+
+
+@server.feature(types.TEXT_DOCUMENT_DEFINITION)
+def definition(ls: SmdlServer, params: types.DefinitionParams):
+    uri = params.text_document.uri
+    try:
+        good = ls.parsed(uri)
+        if good is None:
+            return None
+        text, document, dialect = good
+        line, column = ls.cursor(text, params.position)
+        span = features.definition(to_fs_path(uri) or uri, text, document, line, column, dialect)
+        if span is None:
+            return None
+        return types.Location(uri=uri, range=ls.span_range(text.split("\n"), span))
+    except Exception:
+        log.exception("definition failed")
+        return None
+
+
+def main() -> None:
+    """Serve on standard input and output until the client says exit."""
+    server.start_io()
