@@ -270,3 +270,39 @@ async def test_definition_of_a_target_and_a_states_entry_is_the_state_table():
             got = await client.text_document_definition_async(types.DefinitionParams(
                 text_document=types.TextDocumentIdentifier(uri=uri), position=types.Position(line=line, character=character)))
             assert got.uri == uri and got.range.start.line == header, (line, character)
+
+
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+POSITION = st.builds(types.Position, line=st.integers(0, 60), character=st.integers(0, 60))
+CHANGE = st.tuples(POSITION, POSITION, st.text(alphabet='abPLACE_ "=[]{}.,#\n\\\u00e9\U0001F600', max_size=10))
+
+
+async def edit_and_ask(path, changes, asks):
+    text = path.read_text(encoding="utf-8")
+    async with session() as client:
+        record_versions(client)
+        uri = open_doc(client, path, text)
+        doc = types.TextDocumentIdentifier(uri=uri)
+        for version, (start, end, insert) in enumerate(changes, 2):
+            start, end = sorted((start, end), key=lambda p: (p.line, p.character))
+            client.text_document_did_change(types.DidChangeTextDocumentParams(
+                text_document=types.VersionedTextDocumentIdentifier(uri=uri, version=version),
+                content_changes=[types.TextDocumentContentChangePartial(range=types.Range(start=start, end=end), text=insert)]))
+        for position in asks:
+            await client.text_document_completion_async(types.CompletionParams(text_document=doc, position=position))
+            await client.text_document_hover_async(types.HoverParams(text_document=doc, position=position))
+            await client.text_document_definition_async(types.DefinitionParams(text_document=doc, position=position))
+        await client.text_document_document_symbol_async(types.DocumentSymbolParams(text_document=doc))
+        await published(client, uri, len(changes) + 1)  # the last version was validated
+        assert client.error is None
+        assert [m.message for m in client.log_messages if m.type == types.MessageType.Error] == []
+
+
+@settings(max_examples=4, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(st.lists(CHANGE, min_size=1, max_size=12), st.lists(POSITION, min_size=1, max_size=4))
+def test_random_edits_never_stop_the_server_answering(tmp_path, changes, asks):
+    spec = tmp_path / "pick_and_place.toml"
+    spec.write_text(POSTER.read_text(encoding="utf-8"), encoding="utf-8")
+    asyncio.run(edit_and_ask(spec, changes, asks))

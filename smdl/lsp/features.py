@@ -262,21 +262,35 @@ def targets(document, machine) -> list:
     return out
 
 
-def ranked(candidates, typed: str) -> list:
-    """``candidates`` (``(name, kind)``) in did-you-mean order for ``typed``: names that start
-    with it first, then the closest by difflib's ratio; everything when nothing is typed."""
+def ranked(candidates, typed: str, limit: int | None = None) -> list:
+    """``candidates`` (``(name, kind)``) in did-you-mean order for ``typed``, the first ``limit``:
+    names that start with it (case aside) first, shortest first; then the others, closest
+    first by difflib's ratio (computed only when the first group leaves room); all of them,
+    in their order, when nothing is typed."""
+    candidates = list(candidates)
     if not typed:
-        return list(candidates)
-    import difflib
-
+        return candidates[:limit]
     lowered = typed.lower()
+    starts: list = []
+    rest: list = []
+    for item in candidates:
+        (starts if item[0].lower().startswith(lowered) else rest).append(item)
+    starts.sort(key=lambda item: (len(item[0]), item[0]))
+    if limit is not None and len(starts) >= limit:
+        return starts[:limit]
+    import difflib
+    import heapq
 
-    def order(item):
-        name = item[0]
-        starts = name.lower().startswith(lowered)
-        return (not starts, -difflib.SequenceMatcher(None, lowered, name.lower()).ratio(), name)
+    matcher = difflib.SequenceMatcher()
+    matcher.set_seq2(lowered)
 
-    return sorted(candidates, key=order)
+    def closeness(item):
+        matcher.set_seq1(item[0].lower())
+        return (-matcher.ratio(), item[0])
+
+    room = None if limit is None else limit - len(starts)
+    rest = sorted(rest, key=closeness) if room is None else heapq.nsmallest(room, rest, key=closeness)
+    return starts + rest
 
 
 # --- definition -------------------------------------------------------------------------

@@ -23,6 +23,7 @@ from smdl.lsp import features
 from smdl.lsp.positions import UTF16, from_client, to_client
 
 DEBOUNCE = 0.15  # seconds between two validations of one document while it is typed in
+COMPLETIONS = 200  # items in one completion answer at most (the list is marked incomplete beyond)
 log = logging.getLogger("smdl.lsp")
 
 _SEVERITY = {"error": types.DiagnosticSeverity.Error, "warning": types.DiagnosticSeverity.Warning}
@@ -105,11 +106,7 @@ class SmdlServer(LanguageServer):
             path = to_fs_path(uri) or uri
             found = features.findings(path, document.source)
         except Exception as exc:  # a bug in smdl: say so, keep serving
-            log.exception("validation failed")
-            self.window_log_message(types.LogMessageParams(
-                type=types.MessageType.Error,
-                message=f"smdl: internal error while checking {uri}: {exc.__class__.__name__}: {exc} (please report it)",
-            ))
+            self.failed(f"checking {uri}", exc)
             return
         if found.document is not None:
             self.good[uri] = (document.source, found.document, found.dialect)
@@ -125,6 +122,14 @@ class SmdlServer(LanguageServer):
         if uri not in by_uri:
             self.findings[uri] = []
         self.publish_from(uri, by_uri, document.version)
+
+    def failed(self, what: str, exc: Exception) -> None:
+        """Tell the client (its log) about a bug in smdl; the request is answered with nothing."""
+        log.exception("%s failed", what)
+        self.window_log_message(types.LogMessageParams(
+            type=types.MessageType.Error,
+            message=f"smdl: internal error while {what}: {exc.__class__.__name__}: {exc} (please report it)",
+        ))
 
     def publish_from(self, origin: str, by_uri: dict, version: int | None = None) -> None:
         """Replace what ``origin`` publishes; send every URI whose union changed (its own always)."""
@@ -236,8 +241,8 @@ def document_symbol(ls: SmdlServer, params: types.DocumentSymbolParams):
         text, document, dialect = good
         lines = text.split("\n")
         return [ls.symbol(lines, s) for s in features.symbols(to_fs_path(uri) or uri, text, document, dialect)]
-    except Exception:
-        log.exception("documentSymbol failed")
+    except Exception as exc:
+        ls.failed("answering documentSymbol", exc)
         return []
 
 
@@ -254,7 +259,8 @@ def completion(ls: SmdlServer, params: types.CompletionParams):
         lines = text.split("\n")
         start = types.Position(line=line, character=to_client(lines[line], context.start, ls.encoding))
         items = []
-        for rank, (name, kind) in enumerate(features.ranked(features.targets(good[1], context.machine), context.typed)):
+        candidates = features.targets(good[1], context.machine)
+        for rank, (name, kind) in enumerate(features.ranked(candidates, context.typed, COMPLETIONS)):
             new_text = name if context.quoted else f'"{name}"'
             items.append(types.CompletionItem(
                 label=name,
@@ -264,9 +270,9 @@ def completion(ls: SmdlServer, params: types.CompletionParams):
                 filter_text=name if context.quoted else new_text,
                 text_edit=types.TextEdit(range=types.Range(start=start, end=params.position), new_text=new_text),
             ))
-        return types.CompletionList(is_incomplete=False, items=items)
-    except Exception:
-        log.exception("completion failed")
+        return types.CompletionList(is_incomplete=len(candidates) > len(items), items=items)
+    except Exception as exc:
+        ls.failed("answering completion", exc)
         return None
 
 
@@ -285,8 +291,8 @@ def hover(ls: SmdlServer, params: types.HoverParams):
         if not texts:
             return None
         return types.Hover(contents=types.MarkupContent(kind=types.MarkupKind.Markdown, value="\n\n---\n\n".join(texts)))
-    except Exception:
-        log.exception("hover failed")
+    except Exception as exc:
+        ls.failed("answering hover", exc)
         return None
 
 
@@ -303,8 +309,8 @@ def definition(ls: SmdlServer, params: types.DefinitionParams):
         if span is None:
             return None
         return types.Location(uri=uri, range=ls.span_range(text.split("\n"), span))
-    except Exception:
-        log.exception("definition failed")
+    except Exception as exc:
+        ls.failed("answering definition", exc)
         return None
 
 
