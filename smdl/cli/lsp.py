@@ -19,7 +19,7 @@ def lsp(stdio):
     except ImportError as exc:
         from smdl.exit_codes import USAGE
 
-        click.echo(f"smdl lsp: error: the language server needs pygls ({exc}); "
-                   "install the extra: pip install 'smdl-robot[lsp]'", err=True)
+        click.echo(f"smdl lsp: error: the language server needs pygls ({exc}); install smdl's extra "
+                   "`lsp` (smdl-robot[lsp]), or pip install 'pygls>=2.1,<4'", err=True)
         raise SystemExit(USAGE) from None
     main()
