@@ -32,12 +32,9 @@ LAYERS = [
     ("runtime", ("smdl.runtime",)),
     ("store", ("smdl.store",)),
     ("generate", ("smdl.generate",)),
+    ("lsp", ("smdl.lsp",)),
     ("cli", ("smdl.cli", "smdl.lint", "smdl.entry", "smdl.__main__")),
 ]
-
-# Import circles inside the generators that the removal of their flat/composed twins takes
-# apart (each is a dispatcher and the helpers it shares with the module it dispatches to).
-# Nothing may join them; the list only shrinks.
 MAX_TOP_LEVEL = 8
 
 

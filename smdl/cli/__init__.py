@@ -42,6 +42,7 @@ CONTEXT = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
         "convert": "smdl.cli.convert:convert",
         "export": "smdl.cli.export:export",
         "runs": "smdl.cli.runs:runs",
+        "lsp": "smdl.cli.lsp:lsp",
     },
 )
 @click.version_option(__version__, "-V", "--version", prog_name="smdl")
