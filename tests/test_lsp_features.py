@@ -12,7 +12,7 @@ import subprocess
 import sys
 
 import pytest
-from conftest import EXAMPLES
+from conftest import EXAMPLES, examples
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -42,7 +42,7 @@ def test_a_client_column_inside_a_character_is_that_character_and_past_the_end_i
     assert to_client("ab", 5, UTF16) == 5  # a column past the end (an end-of-line span) stays as far past
 
 
-@settings(max_examples=200)
+@settings(max_examples=examples(200))
 @given(st.text(), st.sampled_from([UTF8, UTF16, UTF32]), st.data())
 def test_the_two_conversions_are_inverse(line, encoding, data):
     line = line.replace("\n", "")
@@ -189,7 +189,7 @@ def test_targets_are_the_states_then_the_outcomes_ranked_by_what_is_typed():
     assert [n for n, _ in features.ranked(names, "xx", 3)] == [n for n, _ in features.ranked(names, "xx")][:3]
 
 
-@settings(max_examples=100)
+@settings(max_examples=examples(100))
 @given(st.lists(st.text("ABCab_", min_size=1, max_size=6), unique=True), st.text("ABCab_", max_size=3), st.integers(1, 8))
 def test_a_limited_ranking_is_the_head_of_the_whole_one(names, typed, limit):
     candidates = [(name, "state") for name in names]
@@ -228,7 +228,7 @@ def edit(text, edits):
     return text
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples(60), deadline=None)
 @given(EDITS, st.data())
 def test_random_edits_never_make_a_feature_raise(edits, data):
     good = features.findings(str(POSTER), TEXT).document

@@ -17,7 +17,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from conftest import EXAMPLES
+from conftest import EXAMPLES, examples
 
 pytest.importorskip("pygls")
 pytest_lsp = pytest.importorskip("pytest_lsp")
@@ -300,7 +300,7 @@ async def edit_and_ask(path, changes, asks):
         assert [m.message for m in client.log_messages if m.type == types.MessageType.Error] == []
 
 
-@settings(max_examples=4, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=examples(4), deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(st.lists(CHANGE, min_size=1, max_size=12), st.lists(POSITION, min_size=1, max_size=4))
 def test_random_edits_never_stop_the_server_answering(tmp_path, changes, asks):
     spec = tmp_path / "pick_and_place.toml"

@@ -15,9 +15,14 @@ def pytest_in(folder, *args, timeout=300):
     return done.returncode, done.stdout + done.stderr
 
 
+_SUMMARY = re.compile(r"(\d+) (passed|failed|skipped|errors?|xfailed)")
+
+
 def counts(output: str) -> dict:
-    """``{"passed": n, "failed": n, ...}`` from pytest's summary line."""
-    return {word: int(n) for n, word in re.findall(r"(\d+) (passed|failed|skipped|errors?|xfailed)", output.splitlines()[-1])}
+    """``{"passed": n, "failed": n, ...}`` from pytest's summary line (the last line that has
+    counts: a plugin's warning on stderr may follow it)."""
+    line = next((line for line in reversed(output.splitlines()) if _SUMMARY.search(line)), "")
+    return {word: int(n) for n, word in _SUMMARY.findall(line)}
 
 
 def import_module(path):
