@@ -27,7 +27,7 @@ sys.__stderr__.write("\\n" + json.dumps(sorted(sys.modules)) + "\\n")
 """
 
 HEAVY = (
-    "yaml", "jinja2", "networkx", "difflib", "click", "hashlib",
+    "yaml", "jinja2", "networkx", "difflib", "click", "hashlib", "urllib", "pathlib", "jsonschema",
     "smdl.runtime", "smdl.generate.diagram", "smdl.generate.codegen", "smdl.generate.testgen", "smdl.generate.export", "smdl.generate.convert",
     "smdl.language.dialects.yaml", "smdl.compose.resolve", "smdl.compose.references", "smdl.source",
     "smdl.store", "sqlite3",

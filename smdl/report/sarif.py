@@ -8,7 +8,6 @@ spaces, ``#``, ``%``, non-ASCII and non-UTF-8 names all give valid URIs.
 from __future__ import annotations
 
 import os
-from urllib.parse import quote
 
 from smdl import __version__
 from smdl.report import ordered, path_bytes
@@ -64,6 +63,8 @@ def artifact_uri(path: str) -> str:
     path = path.replace(os.sep, "/")
     while path.startswith("./"):
         path = path[2:]
+    from urllib.parse import quote  # only when SARIF is written
+
     return quote(path_bytes(path), safe="/")
 
 
@@ -71,6 +72,8 @@ def _file_uri(path: str) -> str:
     path = path.replace(os.sep, "/")
     if not path.startswith("/"):
         path = "/" + path  # C:/x -> /C:/x
+    from urllib.parse import quote
+
     return "file://" + quote(path_bytes(path), safe="/:")
 
 
