@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -159,3 +160,26 @@ def test_threads_running_before_the_run_are_not_its_own(tmp_path):
     finally:
         release.set()
         other.join()
+
+
+@pytest.mark.parametrize("argv", [["render", "diagram", "-f", "dot"], ["export", "scxml"], ["validate", "-f", "json"]])
+def test_ctrl_c_in_any_other_command_exits_130_with_one_line(tmp_path, argv):
+    """A real SIGINT while another command loads its spec: one line and 130, not "Aborted!" and exit 1."""
+    spec = tmp_path / "m.toml"
+    spec.write_text(single_state("Returns"), encoding="utf-8")
+    script = (
+        "import os, signal, sys\n"
+        "import smdl.validate as service\n"
+        "validate = service.Session.validate\n"
+        "def interrupted(*args, **kwargs):\n"
+        "    os.kill(os.getpid(), signal.SIGINT)\n"
+        "    return validate(*args, **kwargs)\n"
+        "service.Session.validate = interrupted\n"
+        "from smdl.entry import main\n"
+        "main(sys.argv[1:])\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", script, *argv, str(spec)],
+                          capture_output=True, text=True, env=ENV, timeout=60)
+    assert proc.returncode == 130, proc.stderr
+    assert "Aborted!" not in proc.stderr and "Traceback" not in proc.stderr
+    assert re.fullmatch(r"smdl( [a-z]+)?: interrupted", proc.stderr.strip().splitlines()[-1]), proc.stderr

@@ -25,6 +25,16 @@ class LazyGroup(click.Group):
             return getattr(importlib.import_module(module), attr)
         return super().get_command(ctx, cmd_name)
 
+    def invoke(self, ctx):
+        """Ctrl-C in any command ends with one line and exit 130, not click's "Aborted!" and exit 1."""
+        try:
+            return super().invoke(ctx)
+        except KeyboardInterrupt:
+            from smdl.exit_codes import INTERRUPTED
+
+            click.echo("smdl: interrupted", err=True)
+            ctx.exit(INTERRUPTED)
+
 
 CONTEXT = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
 
