@@ -135,35 +135,40 @@ def gated(tmp_path):
     return signal_fifo, wait_fifo
 
 
-def stored_up_to_gate(db, within_s=120.0):
-    """Wait until the store holds GATE's checkpoint: the recorder writes from its own thread, so
-    the state may start before its step is committed (a condition with a deadline, not a delay)."""
+def stored_up_to_gate(db, within_s=120.0, where=("GATE",), runs=1):
+    """Wait until the store holds GATE's checkpoint (``where``: its path): the recorder writes from its
+    own thread, so the state may start before its step is committed (a condition with a deadline, not
+    a delay)."""
     deadline = time.monotonic() + within_s
     while time.monotonic() < deadline:
         with sqlite3.connect(db) as reader:
             try:
-                rows = reader.execute("SELECT path FROM checkpoints ORDER BY seq DESC LIMIT 1").fetchall()
+                rows = reader.execute("SELECT c.path FROM checkpoints c JOIN runs r USING (run_id) "
+                                      "ORDER BY r.started DESC, c.seq DESC LIMIT 1").fetchall()  # the newest run's
+                if reader.execute("SELECT COUNT(*) FROM runs").fetchone()[0] < runs:
+                    rows = []
             except sqlite3.OperationalError:  # not created yet
                 rows = []
-        if rows and json.loads(rows[0][0]) == [["GATE"]]:
+        if rows and json.loads(rows[0][0]) == [list(where)]:
             return
         time.sleep(0.01)
     raise AssertionError("the store never held GATE's checkpoint")
 
 
-def kill_in_gate(spec, db, tmp_path, events):
-    """Start a run, wait until GATE runs (it says so on a FIFO), kill -9 it there."""
+def kill_in_gate(spec, db, tmp_path, events, gate="GATE", where=("GATE",), said=b"in 3\n", more=()):
+    """Start a run, wait until the state at path ``gate`` runs (it says so on a FIFO) and the store
+    holds the checkpoint at ``where``, kill -9 it there."""
     signal_fifo, wait_fifo = gated(tmp_path)
     reader = os.open(signal_fifo, os.O_RDONLY | os.O_NONBLOCK)
     process = subprocess.Popen(
         [sys.executable, "-m", "smdl", "run", str(spec), "--path", str(TESTS), "--store", str(db), "--robot", "bot",
-         "-q", "--events", str(events), "--set", f"GATE.signal={signal_fifo}", "--set", f"GATE.wait={wait_fifo}"],
+         "-q", "--events", str(events), "--set", f"{gate}.signal={signal_fifo}", "--set", f"{gate}.wait={wait_fifo}", *more],
         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     try:
         ready, _, _ = select.select([reader], [], [], 120)
-        assert ready, "GATE never ran"
-        assert os.read(reader, 100) == b"in 3\n"
-        stored_up_to_gate(db)
+        assert ready, f"{gate} never ran"
+        assert os.read(reader, 100) == said
+        stored_up_to_gate(db, where=where, runs=2 if "--resume" in more else 1)
     finally:
         process.send_signal(signal.SIGKILL)
         process.wait(60)
@@ -240,7 +245,7 @@ def test_resume_of_a_damaged_store_is_a_clear_usage_error(spec, tmp_path):
     assert done.returncode == 2 and "not a SQLite database" in done.stderr and "Traceback" not in done.stderr
 
 
-def test_a_composed_run_is_stored_with_paths_and_refused_by_resume(tmp_path):
+def test_a_composed_run_is_stored_with_paths(tmp_path):
     from store_support import NESTED
 
     spec, db, events = tmp_path / "nested.toml", tmp_path / "runs.db", tmp_path / "run.jsonl"
@@ -254,8 +259,6 @@ def test_a_composed_run_is_stored_with_paths_and_refused_by_resume(tmp_path):
         named = [state for (state,) in store.db.execute("SELECT state FROM events WHERE event = 'transition' "
                                                         "ORDER BY seq")]
         assert "OUTER/A" in named
-    refused = run(spec, db, "--resume", row.run_id)
-    assert refused.returncode == 2 and "not built yet" in refused.stderr
 
 
 def test_kill_9_mid_batch_leaves_no_checkpoint_past_the_stored_events(tmp_path):

@@ -111,16 +111,12 @@ def _run(spec, paths, params, userdata, assignments, events, success, context, c
             run_store.refuse_events_over(events, opened)
         resumed_from = None
         if resume is not None:
-            if tree.is_composite:
-                click.echo("smdl: --resume of a composed machine (nested machines, concurrences) is not built yet; "
-                           "only flat machines resume", err=True)
-                sys.exit(exit_codes.USAGE)
-            old, state, stored = run_store.resume_point(opened, resume, table.sm_id, robot, digest, force, table)
-            table, resumed_from = run_store.resumed_table(table, state), old.run_id
+            old, where, stored = run_store.resume_point(opened, resume, table.sm_id, robot, digest, force, table)
+            table, resumed_from = run_store.resumed_table(table, where), old.run_id
             userdata = run_store.merged_userdata(stored, userdata)
         if opened is not None:
             runner, recorders = run_store.recording(runner, opened, robot, table.outcomes, digest,
-                                                    os.path.abspath(spec), resumed_from)
+                                                    os.path.abspath(spec), resumed_from, run_store.places(table))
     options = RunOptions(
         userdata=userdata, assignments=assignments, events=events, success=success, quiet=quiet,
         paths=[*paths, folder], protect=files, context=context, construct=construct, preempt=preempt,

@@ -88,21 +88,44 @@ def resume_point(store, wanted: str, sm_id: str, robot: str, digest: str | None,
             usage(f"--resume {old.run_id}: its checkpoint is partial: userdata {keys} could not be stored as JSON; "
                   "--force resumes without them")
         click.echo(f"smdl: warning: resuming without userdata {keys}, which could not be stored (--force)", err=True)
-    if len(checkpoint.paths) != 1 or len(checkpoint.paths[0]) != 1:
-        shown = ", ".join("/".join(path) for path in checkpoint.paths)
-        usage(f"--resume {old.run_id}: it stopped inside a nested machine or a concurrence ({shown}); resuming "
-              "those is not built yet, only flat machines")
-    state = checkpoint.paths[0][0]
-    if state not in table.transitions:
-        usage(f"--resume {old.run_id}: it stopped in state `{state}`, which the spec no longer has")
-    return old, state, checkpoint.userdata
+    if len(checkpoint.paths) != 1 or not checkpoint.paths[0]:
+        shown = ", ".join("/".join(path) for path in checkpoint.paths) or "none"
+        usage(f"--resume {old.run_id}: its checkpoint names {len(checkpoint.paths)} running states ({shown}); "
+              "smdl writes one path per checkpoint (a concurrence resumes whole)")
+    path = tuple(checkpoint.paths[0])
+    shown = "/".join(path)
+    if hasattr(table, "resume_problem"):  # a composed machine: the path down to the leaf
+        problem = table.resume_problem(path)
+        if problem is not None:
+            usage(f"--resume {old.run_id}: it stopped in state `{shown}`, but {problem}")
+    elif path[0] not in table.transitions:
+        usage(f"--resume {old.run_id}: it stopped in state `{shown}`, but the spec no longer has state `{path[0]}`")
+    elif len(path) != 1:
+        usage(f"--resume {old.run_id}: it stopped in state `{shown}`, but state `{path[0]}` is not a nested "
+              f"machine now, so `{shown}` is not in it")
+    return old, path, checkpoint.userdata
 
 
-def resumed_table(table, state: str):
-    """``table`` entered at ``state`` instead of its initial state."""
+def resumed_table(table, path: tuple[str, ...]):
+    """``table`` entered at ``path`` instead of its initial state (a flat machine's path is one name)."""
     from smdl.runtime.table import Table
 
-    return Table(table.sm_id, state, table.outcomes, table.transitions, table.plan, table.success)
+    if hasattr(table, "resumed"):
+        return table.resumed(path)
+    return Table(table.sm_id, path[0], table.outcomes, table.transitions, table.plan, table.success)
+
+
+def places(table):
+    """Where the transitions of a composed machine lead, for the recorder's checkpoints (None: flat)."""
+    from smdl.store.recorder import Places
+
+    root = getattr(table, "root", None)
+    if root is None:
+        return None
+    machines = {node.path: frozenset(node.table.transitions) for node in root.walk()}
+    concurrences = frozenset(inner.path for node in root.walk() for outer in node.concurrences.values()
+                             for inner in outer.walk())
+    return Places(machines, concurrences, table.start)
 
 
 def merged_userdata(stored: dict[str, Any], given: str | None) -> str:
@@ -116,8 +139,10 @@ def merged_userdata(stored: dict[str, Any], given: str | None) -> str:
     return json.dumps({**stored, **extra})
 
 
-def recording(runner, store, robot: str, ends, digest: str | None, spec_path: str, resumed_from: str | None):
-    """``runner`` writing its run into ``store`` (and the recorder, to close after the run)."""
+def recording(runner, store, robot: str, ends, digest: str | None, spec_path: str, resumed_from: str | None,
+              where=None):
+    """``runner`` writing its run into ``store`` (and the recorder, to close after the run);
+    ``where``: a composed machine's :func:`places`."""
     from smdl.runtime.events import fan_out
     from smdl.runtime.table import Userdata
     from smdl.store.recorder import Recorder
@@ -126,7 +151,8 @@ def recording(runner, store, robot: str, ends, digest: str | None, spec_path: st
 
     def run(table, board, on_event, chosen, settings):
         shared = board if isinstance(board, Userdata) else Userdata(board)
-        recorder = Recorder(store, shared, robot, frozenset(ends), digest, spec_path, resumed_from, sys.stderr)
+        recorder = Recorder(store, shared, robot, frozenset(ends), digest, spec_path, resumed_from, sys.stderr,
+                            where)
         holder.append(recorder)
         return runner(table, shared, fan_out(on_event, recorder), chosen, settings)
 

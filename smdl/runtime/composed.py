@@ -100,6 +100,7 @@ def run_tree(
 
     shared = Shared(on_event, plan, ready, paths, control, settings)
     shared.concurrence = ConcurrentState
+    shared.start = table.start_points()
 
     def end(ending: Ending, trace: list[str]) -> PathResult:
         outcome, failure, message, state = ending
@@ -116,8 +117,8 @@ def run_tree(
     if on_event is not None:
         shared.emit({
             "event": "started", "seq": 0, "stamp": time.time(), "run_id": run_id,
-            "sm_id": table.sm_id, "initial": table.initial, "transitions": table.structure(),
-            "machines": table.machines(),
+            "sm_id": table.sm_id, "initial": table.start[0] if table.start else table.initial,
+            "transitions": table.structure(), "machines": table.machines(),
         })
     try:
         classes, problems = load_classes(plan, {}, run_context(table.sm_id, "", None, settings.context))

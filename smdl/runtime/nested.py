@@ -20,7 +20,7 @@ from smdl.runtime.experiment import ExperimentServer
 from smdl.runtime.loading import Builder
 from smdl.runtime.loop import Ending, Run, run_steps
 from smdl.runtime.prepare import build_all
-from smdl.runtime.table import PREEMPTED, Preemption, Settings, Userdata, ask_to_stop
+from smdl.runtime.table import PREEMPTED, Preemption, Settings, Table, Userdata, ask_to_stop
 from smdl.runtime.tree import CONCURRENCE, MACHINE, Node, Path, path_key
 
 TAGGED = frozenset({"transition", "error", "warning", "feedback", "state_entered", "state_exited",
@@ -52,6 +52,9 @@ class Shared:
         # the class that runs a concurrence (smdl.runtime.concurrent, which imports this module),
         # given by run_tree: a plain attribute, so the executor that embeds both needs no import here
         self.concurrence: Any = None
+        # a resumed run: the state each machine on the resumed path starts at (by the machine's path),
+        # taken on that machine's first entry only
+        self.start: dict[Path, str] = {}
 
     def emit(self, event: dict) -> None:
         """Write one event; ``seq`` is given here, under the lock, so it follows the written order."""
@@ -155,7 +158,12 @@ class Level:
         return build_all(self.node.table, self.instances, self.build)
 
     def steps(self) -> Ending:
-        return run_steps(self.node.table, self.run, self.instances, self.build, self.trace)
+        table = self.node.table
+        if self.shared.start:
+            start = self.shared.start.pop(self.node.path, None)
+            if start is not None:  # a resumed run enters this machine at the state it stopped in, once
+                table = Table(table.sm_id, start, table.outcomes, table.transitions, table.plan, table.success)
+        return run_steps(table, self.run, self.instances, self.build, self.trace)
 
     def running(self) -> Any:
         """The object of the state running now (None between runs)."""

@@ -103,10 +103,15 @@ class Node:
 
 
 class TreeTable:
-    """A composed machine as the engine sees it; duck-types :class:`Table` for the driver."""
+    """A composed machine as the engine sees it; duck-types :class:`Table` for the driver.
+
+    ``start`` is empty for a run from the initial state; a resumed run (:meth:`resumed`) enters
+    the machines on that path down to its last state, each at the state the path names.
+    """
 
     def __init__(self, spec: Any, overrides: Mapping[str, Mapping[str, Any]] | None = None) -> None:
         self.spec = spec
+        self.start: Path = ()
         self.overrides = {key: dict(value) for key, value in path_keys(overrides).items()}
         self.plan: dict[str, tuple[str, str, Mapping[str, Any]]] = {}
         self.root = self._node(spec, ())
@@ -119,7 +124,37 @@ class TreeTable:
         merged = {key: dict(value) for key, value in self.overrides.items()}
         for key, value in path_keys(overrides).items():
             merged.setdefault(key, {}).update(value)
-        return TreeTable(self.spec, merged)
+        copy = TreeTable(self.spec, merged)
+        copy.start = self.start
+        return copy
+
+    def resumed(self, path: Path) -> "TreeTable":
+        """A copy whose run starts at ``path`` (checked by :meth:`resume_problem`)."""
+        copy = TreeTable(self.spec, self.overrides)
+        copy.start = tuple(path)
+        return copy
+
+    def resume_problem(self, path: Path) -> str | None:
+        """Why a run cannot start at ``path`` (None when it can): each name a state of the machine
+        before it, only the last a leaf or a concurrence (a concurrence is entered whole)."""
+        node: Node | None = self.root
+        for depth, name in enumerate(path):
+            if node is None or name not in node.kinds:
+                return f"the spec no longer has state `{path_key(path[:depth + 1])}`"
+            kind = node.kinds[name]
+            last = depth == len(path) - 1
+            if kind == MACHINE:
+                node = node.machines[name]
+                if last:
+                    return None
+            elif not last:
+                what = "a concurrence" if kind == CONCURRENCE else "not a nested machine"
+                return f"state `{path_key(path[:depth + 1])}` is {what} now, so `{path_key(path)}` is not in it"
+        return None if path else "the checkpoint names no state"
+
+    def start_points(self) -> dict[Path, str]:
+        """For a resumed run: the state each machine on the start path is entered at, by the machine's path."""
+        return {self.start[:depth]: name for depth, name in enumerate(self.start)}
 
     def active_states(self) -> ActiveStates:
         """What the progress line of a composed run follows (flat runs need none of it)."""

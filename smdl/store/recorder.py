@@ -49,12 +49,37 @@ def snapshot(data: dict[str, Any]) -> tuple[str, list[str]]:
         return _STRICT(kept), unsaved
 
 
+class Places:
+    """Where a composed machine's transitions lead, for its checkpoints: the states of each machine
+    by the machine's path, and the paths of its concurrences. A transition to an outcome of a nested
+    machine leads nowhere yet (its parent's transition follows), and inside a concurrence the
+    concurrence's own checkpoint stays: a concurrence resumes whole. ``start``: where a resumed
+    run starts (its first checkpoint)."""
+
+    def __init__(self, machines: dict[tuple[str, ...], frozenset[str]], concurrences: frozenset[tuple[str, ...]],
+                 start: tuple[str, ...] = ()) -> None:
+        self.machines = machines
+        self.concurrences = concurrences
+        self.start = start
+
+    def after(self, path: Any, target: str) -> list[str] | None:
+        """The path of the state a transition of state ``path`` to ``target`` enters (None: no checkpoint)."""
+        machine = tuple(path[:-1]) if isinstance(path, list) and path else ()
+        states = self.machines.get(machine)
+        if states is None or target not in states:
+            return None
+        where = (*machine, target)
+        if any(where[:depth] in self.concurrences for depth in range(1, len(where))):
+            return None
+        return list(where)
+
+
 class Recorder:
     """The event sink of ``smdl run --store``; never raises, never waits for the store."""
 
     def __init__(self, store: SQLiteStore, board: Any, robot: str, ends: frozenset[str] = frozenset(),
                  spec_sha256: str | None = None, spec_path: str | None = None, resumed_from: str | None = None,
-                 err: Any = None) -> None:
+                 err: Any = None, places: Places | None = None) -> None:
         self.store = store
         self.board = board
         self.entries = vars(board)  # the userdata's own dict: read at each step, never copied
@@ -62,7 +87,10 @@ class Recorder:
         self.ends = ends
         self.meta = (spec_sha256, spec_path, resumed_from)
         self.err = err
+        self.places = places  # a composed machine's: where each transition leads
         self.run_id: str | None = None
+        self.seq = 0  # the last event's
+        self.where: list[list[str]] | None = None  # the newest checkpoint's path(s)
         self.problem: str | None = None
         self.queue: deque = deque()  # appending is atomic: the run's thread takes no lock
         self.ended = threading.Event()
@@ -85,23 +113,47 @@ class Recorder:
 
     def _checkpoint(self, event: dict[str, Any]) -> tuple[int, list[list[str]], str, list[str]] | None:
         kind = event["event"]
+        self.seq = event["seq"]
         if kind == "transition":
             target = event["target"]
             if target is None or target in self.ends:
                 return None
-            try:
-                where = [*event["path"][:-1], target]
-            except KeyError:
+            if self.places is None:
                 where = [target]
+            else:
+                where = self.places.after(event.get("path"), target)  # type: ignore[assignment]
+                if where is None:
+                    return None
+            self.where = [where]
             try:
-                return event["seq"], [where], _STRICT(self.entries), []
+                return event["seq"], self.where, _STRICT(self.entries), []
             except Exception:  # noqa: BLE001 -- a value JSON cannot hold: the slow way names it
-                return (event["seq"], [where], *snapshot(self.entries))
+                return (event["seq"], self.where, *snapshot(self.entries))
         if kind == "started" and self.run_id is None:
             self.run_id = event["run_id"]
             initial = event.get("initial")
-            return (event["seq"], [[initial]], *snapshot(self.entries)) if isinstance(initial, str) else None
+            if self.places is not None and self.places.start:
+                self.where = [list(self.places.start)]
+            elif isinstance(initial, str):
+                self.where = [[initial]]
+            else:
+                return None
+            return (event["seq"], self.where, *snapshot(self.entries))
         return None
+
+    def save_now(self) -> None:
+        """The mas bridge (a state's ``save_current_state()``): a checkpoint now, of the state running
+        and the userdata as it is at this moment. Inside a concurrence it does nothing: a concurrence
+        resumes whole, with the userdata it was entered with."""
+        where = self.where
+        if self.stopped or where is None or self.run_id is None:
+            return
+        if self.places is not None and tuple(where[0]) in self.places.concurrences:
+            return
+        try:
+            self.queue.append((None, (self.seq, where, *snapshot(self.entries))))
+        except Exception as exc:  # noqa: BLE001 -- never let the store stop a run
+            self.fail(str(exc) or type(exc).__name__)
 
     def fail(self, why: str) -> None:
         """Stop recording and say so, once."""
@@ -161,6 +213,6 @@ class Recorder:
             if checkpoint is not None:
                 store.record(first["run_id"], [], [checkpoint])
         if items and self.run_id is not None:
-            store.record(self.run_id, [(event, event_json(event)) for event, _ in items],
+            store.record(self.run_id, [(event, event_json(event)) for event, _ in items if event is not None],
                          [checkpoint for _, checkpoint in items if checkpoint is not None])
         return True

@@ -47,3 +47,44 @@ class Unstorable:
 def fifo(path):
     os.mkfifo(path)
     return str(path)
+
+
+class Tick:
+    """A concurrence's other branch: adds one to userdata ``ticks``."""
+
+    def __init__(self, **kwargs):
+        pass
+
+    def execute(self, userdata):
+        userdata["ticks"] = userdata["ticks"] + 1 if "ticks" in userdata else 1
+        return "next"
+
+
+class SaverBase:
+    """Stands in for mas_execution_manager's ScenarioStateBase: ``save_current_state()`` writes
+    into the knowledge base (here a list), ``save_sm_state`` comes from the constructor."""
+
+    saved: list = []
+
+    def __init__(self, save_sm_state=False, **kwargs):
+        self.save_sm_state = save_sm_state
+        self.state_name = kwargs.get("state_name", "")
+
+    def save_current_state(self):
+        SaverBase.saved.append(self.state_name)
+
+
+class Saver(SaverBase):
+    """Marks userdata, saves the state when asked to (as mas' behaviours do), then says so on the
+    ``signal`` FIFO and blocks on the ``wait`` FIFO like :class:`Gate`."""
+
+    def __init__(self, signal="", wait="", **kwargs):
+        super().__init__(**kwargs)
+        self.gate = Gate(signal, wait)
+
+    def execute(self, userdata):
+        userdata["marked"] = userdata["marked"] + 1 if "marked" in userdata else 1
+        if self.save_sm_state:
+            self.save_current_state()
+        userdata["after_save"] = True
+        return self.gate.execute(userdata)
