@@ -213,3 +213,28 @@ def test_mas_pick_and_place_cycles_until_preempted():
         assert (world.robot.model.surfaces["table"], world.robot.model.gripper) == (["mug"], "cup")
         assert [message.name for message in world.robot.dispatched] == [
             "move_base", "perceive_plane", "pickup", "place", "perceive_plane", "pickup"]
+
+
+def test_mas_behaviours_save_their_state_into_the_run_store(tmp_path):
+    """The mas bridge: with --store the real behaviours get save_sm_state=True, and each
+    save_current_state() writes a checkpoint and still writes the knowledge base's current_state."""
+    pytest.importorskip("numpy", reason="the mas picking behaviour imports numpy")
+    from smdl.store import open_store
+
+    db = tmp_path / "runs.db"
+    result, events, world = run_in_process(PICK_AND_PLACE, tmp_path, "--store", str(db), "--robot", "bot",
+                                           fail=["place"])
+    assert entered(events) == ["GO_TO_TABLE", "PERCEIVE_TABLE", "PICK_OBJECT"] + ["PLACE_OBJECT"] * 4
+    saved = world.robot.model.instances["current_state"]
+    assert (saved.state_machine, saved.state) == ("mdr_demo_simple_pick_and_place", "PLACE_OBJECT")
+    with open_store(str(db)) as store:
+        (row,) = store.runs()
+        assert row.outcome == "FAILED" and store.checkpoint(row.run_id).paths == [["PLACE_OBJECT"]]
+    assert result.exit_code == 0
+
+
+def test_mas_behaviours_without_a_store_do_not_save_their_state(tmp_path):
+    pytest.importorskip("numpy", reason="the mas picking behaviour imports numpy")
+    result, events, world = run_in_process(PICK_AND_PLACE, tmp_path, fail=["place"])
+    assert "current_state" not in world.robot.model.instances
+    assert result.exit_code == 0

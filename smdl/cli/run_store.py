@@ -154,6 +154,7 @@ def recording(runner, store, robot: str, ends, digest: str | None, spec_path: st
         recorder = Recorder(store, shared, robot, frozenset(ends), digest, spec_path, resumed_from, sys.stderr,
                             where)
         holder.append(recorder)
+        settings.save_state = recorder.save_now  # the mas bridge: save_current_state() writes a checkpoint
         return runner(table, shared, fan_out(on_event, recorder), chosen, settings)
 
     return run, holder

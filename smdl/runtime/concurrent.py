@@ -96,7 +96,7 @@ class BranchRunner:
         shared = owner.level.shared
         server = owner.level.server
         builder = Builder({self.branch.name: shared.plan[key]}, {self.branch.name: shared.classes[key]},
-                          owner.level.node.sm_id, server, shared.settings.context)
+                          owner.level.node.sm_id, server, shared.settings.context, shared.settings.save_state)
         return builder(self.branch.name)
 
     def preempt(self) -> None:

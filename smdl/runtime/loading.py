@@ -11,7 +11,7 @@ exception. Standard library only: generated executors embed this module.
 import importlib
 import inspect
 import traceback
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 from smdl.runtime.experiment import ExperimentServer
@@ -183,17 +183,19 @@ class Builder:
     and ``experiment_server``, the state's own ``name``, then the user's ``extra`` entries.
     """
 
-    __slots__ = ("classes", "extra", "plan", "server", "sm_id")
+    __slots__ = ("bridge", "classes", "extra", "plan", "server", "sm_id")
 
     def __init__(
         self, plan: Plan, classes: Mapping[str, Any], sm_id: str, server: Any = None,
-        extra: Mapping[str, Any] | None = None,
+        extra: Mapping[str, Any] | None = None, bridge: Callable[[], Any] | None = None,
     ) -> None:
         self.plan = plan
         self.classes = classes
         self.sm_id = sm_id
         self.server = server if server is not None else ExperimentServer()
-        self.extra = dict(extra or {})
+        # a run that keeps checkpoints (``smdl run --store``): mas' states are asked to save theirs
+        self.extra = {"save_sm_state": True, **(extra or {})} if bridge is not None else dict(extra or {})
+        self.bridge = bridge
 
     def context(self, name: str) -> dict[str, Any]:
         return run_context(self.sm_id, name, self.server, self.extra)
@@ -203,9 +205,32 @@ class Builder:
         cls = self.classes[name]
         try:
             positional, kwargs = constructor_call(cls, arguments, self.context(name))
-            return cls(*positional, **kwargs)
+            state = cls(*positional, **kwargs)
         except KeyboardInterrupt:
             raise
         except BaseException as exc:  # noqa: BLE001 -- a state's fault ends the run as data
             message = f"state `{name}`: constructing `{module_name}.{class_name}` raised {describe(exc)}"
             raise StateFault(message, traceback.format_exc()) from None
+        if self.bridge is not None:
+            bridge_saving(state, self.bridge)
+        return state
+
+
+def bridge_saving(state: Any, bridge: Callable[[], Any]) -> None:
+    """mas_execution_manager's ``save_current_state()`` of ``state`` also calls ``bridge`` (which
+    writes a checkpoint), then does what it did; a state without one, or whose attribute cannot
+    be set, is left as it is."""
+    try:
+        own = getattr(state, "save_current_state", None)
+        if not callable(own):
+            return
+
+        def save_current_state(*args: Any, **kwargs: Any) -> Any:
+            bridge()
+            return own(*args, **kwargs)
+
+        state.save_current_state = save_current_state
+    except KeyboardInterrupt:
+        raise
+    except BaseException:  # noqa: BLE001, S110 -- a slotted or odd object keeps its own method
+        pass

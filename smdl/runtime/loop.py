@@ -256,7 +256,7 @@ def run_machine(
         return end(run.fault(None, "; ".join(problems), None))
     for described in table.transitions:
         instances.setdefault(described, None)  # None until built on first entry
-    build = Builder(table.plan, classes, table.sm_id, server, settings.context)
+    build = Builder(table.plan, classes, table.sm_id, server, settings.context, settings.save_state)
     control.running = (trace, instances)
     try:
         fault = build_all(table, instances, build) if settings.construct == "eager" else None

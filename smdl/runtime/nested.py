@@ -135,7 +135,8 @@ class Level:
         table = node.table
         classes = {name: shared.classes[path_key((*node.path, name))] for name in table.plan
                    if path_key((*node.path, name)) in shared.classes}
-        self.builder = Builder(table.plan, classes, node.sm_id, self.server, shared.settings.context)
+        self.builder = Builder(table.plan, classes, node.sm_id, self.server, shared.settings.context,
+                               shared.settings.save_state)
         self.instances: dict[str, Any] = {}
         for name in table.transitions:
             self.instances[name] = shared.ready.get(path_key((*node.path, name)))

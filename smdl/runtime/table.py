@@ -256,10 +256,12 @@ class Settings:
     ``construct``: ``lazy`` (each state on first entry) or ``eager`` (all before the
     first runs). ``preempt``: ``end`` (a preempted run ends PREEMPTED) or ``follow`` (the
     preempted state's outcome is followed through the transitions, as SMACH does).
-    ``check_keys``: hold states that declare userdata keys to them.
+    ``check_keys``: hold states that declare userdata keys to them. ``save_state``: set by a run
+    that keeps checkpoints (``smdl run --store``), called when a state saves its state the
+    mas way (``save_current_state()``); None otherwise.
     """
 
-    __slots__ = ("check_keys", "construct", "context", "preempt")
+    __slots__ = ("check_keys", "construct", "context", "preempt", "save_state")
 
     CONSTRUCT = ("lazy", "eager")
     PREEMPT = ("end", "follow")
@@ -279,6 +281,7 @@ class Settings:
         self.construct = construct
         self.preempt = preempt
         self.check_keys = bool(check_keys)
+        self.save_state: Callable[[], Any] | None = None
 
 
 def check_success(success: Iterable[str], outcomes: Sequence[str]) -> tuple[str, ...]:

@@ -78,8 +78,8 @@ class Saver(SaverBase):
     """Marks userdata, saves the state when asked to (as mas' behaviours do), then says so on the
     ``signal`` FIFO and blocks on the ``wait`` FIFO like :class:`Gate`."""
 
-    def __init__(self, signal="", wait="", **kwargs):
-        super().__init__(**kwargs)
+    def __init__(self, signal="", wait="", save_sm_state=False, **kwargs):  # as mas' behaviours take it
+        super().__init__(save_sm_state=save_sm_state, **kwargs)
         self.gate = Gate(signal, wait)
 
     def execute(self, userdata):
