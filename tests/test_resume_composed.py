@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 
+import pytest
 from store_support import CONCURRENT_GATE, NESTED_GATE
 from test_run_store import kill_in_gate, run, steps
 
@@ -53,6 +54,7 @@ def test_a_run_killed_inside_a_nested_machine_resumes_at_the_leaf(tmp_path):
     assert started["event"] == "started" and started["initial"] == "OUTER"
 
 
+@pytest.mark.slow  # kill -9 and resume: real processes (the smoke test is the nested one)
 def test_the_first_checkpoint_of_a_resumed_run_is_its_whole_path(tmp_path):
     """A resumed run killed again before its first step resumes at the same leaf, not at the top."""
     spec, db = write(tmp_path, NESTED_GATE), tmp_path / "runs.db"
@@ -71,6 +73,7 @@ def test_the_first_checkpoint_of_a_resumed_run_is_its_whole_path(tmp_path):
     assert point.userdata == {"n": 6, "seen": [1, 2, 3, 4, 5, 6]}
 
 
+@pytest.mark.slow  # kill -9 and resume: real processes (the smoke test is the nested one)
 def test_a_run_killed_inside_a_concurrence_enters_it_again_whole(tmp_path):
     spec, db = write(tmp_path, CONCURRENT_GATE), tmp_path / "runs.db"
     whole = whole_run(spec, tmp_path)
@@ -102,6 +105,7 @@ def killed_in_nested_gate(tmp_path):
     return spec, db
 
 
+@pytest.mark.slow  # kill -9 and resume: real processes (the smoke test is the nested one)
 def test_resume_refuses_a_composed_spec_whose_leaf_is_gone_even_forced(tmp_path):
     spec, db = killed_in_nested_gate(tmp_path)
     spec.write_text(NESTED_GATE.replace("GATE", "GONE"))
@@ -112,6 +116,7 @@ def test_resume_refuses_a_composed_spec_whose_leaf_is_gone_even_forced(tmp_path)
     assert "stopped in state `OUTER/GATE`, but the spec no longer has state `OUTER/GATE`" in forced.stderr
 
 
+@pytest.mark.slow  # kill -9 and resume: real processes (the smoke test is the nested one)
 def test_resume_refuses_a_path_through_a_state_that_is_no_machine_now(tmp_path):
     spec, db = killed_in_nested_gate(tmp_path)
     flat = NESTED_GATE.split("[state_descriptions.OUTER]")[0] + (
@@ -123,6 +128,7 @@ def test_resume_refuses_a_path_through_a_state_that_is_no_machine_now(tmp_path):
     assert forced.returncode == 2 and "state `OUTER` is not a nested machine now" in forced.stderr, forced.stderr
 
 
+@pytest.mark.slow  # kill -9 and resume: real processes (the smoke test is the nested one)
 def test_a_forced_resume_of_a_changed_composed_spec_warns_and_runs(tmp_path):
     spec, db = killed_in_nested_gate(tmp_path)
     spec.write_text(NESTED_GATE.replace("arguments = { every = 1 }\ntransitions = { next = \"FINISHED\" }",
@@ -136,6 +142,7 @@ def test_a_forced_resume_of_a_changed_composed_spec_warns_and_runs(tmp_path):
     assert entered(steps(db, second.run_id)) == ["OUTER/GATE", "OUTER/C", "OUTER/C", "OUTER", "LAST"]  # C: 7 odd, 8 next
 
 
+@pytest.mark.slow  # kill -9 and resume: real processes (the smoke test is the nested one)
 def test_a_success_of_a_composed_run_is_not_resumed(tmp_path):
     spec, db = write(tmp_path, NESTED_GATE), tmp_path / "runs.db"
     assert run(spec, db).returncode == 0
@@ -145,6 +152,7 @@ def test_a_success_of_a_composed_run_is_not_resumed(tmp_path):
     assert again.returncode == 2 and "finished with the success outcome `DONE`" in again.stderr
 
 
+@pytest.mark.slow  # kill -9 and resume: real processes (the smoke test is the nested one)
 def test_a_partial_checkpoint_inside_a_nested_machine_is_refused_unless_forced(tmp_path):
     spec, db = write(tmp_path, NESTED_GATE), tmp_path / "runs.db"
     kill_in_gate(spec, db, tmp_path, tmp_path / "first.jsonl", gate="OUTER/GATE", where=("OUTER", "GATE"),

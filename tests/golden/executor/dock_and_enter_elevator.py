@@ -6,7 +6,7 @@ Run it with ``python THIS_FILE.py`` (``--help`` for the options), or import it a
 ``run()``. It runs the same loop and emits the same monitoring events as ``smdl run``.
 """
 
-# [embedded runtime: 1770 lines, sha256 519756b97a2345d12932871f8ad903349e455f0385bfa2c08e5aed5e874a95da]
+# [embedded runtime: 1798 lines, sha256 78f618de454514ccc56707bc263dd555ebce9ba72a076eb0a0089abc9ea5094e]
 
 
 SMDL_VERSION = '0.1.0'
