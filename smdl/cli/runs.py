@@ -239,29 +239,42 @@ def prune(url, older_than, keep_runs):
 @store_option
 @click.option("--since", metavar="T", help="Only runs started at or after T (ISO 8601, or seconds since the epoch).")
 @format_option
-def coverage(spec, url, since, fmt):
+@click.option("--diagram", metavar="OUT.svg",
+              help="Also draw SPEC (nested machines too) with each transition's count and the ones never taken dashed "
+                   "(SVG, PNG or PDF by the extension; needs Graphviz' dot).")
+def coverage(spec, url, since, fmt, diagram=None):
     """Which transitions of SPEC's root machine the stored runs of its `sm_id` took, how often, and which never."""
     from smdl.cli.common import load_valid
     from smdl.runtime.machine import table_of
     from smdl.store import StoreError
 
     moment = parse_since(since)
-    table = table_of(load_valid(spec).spec)
+    checked = load_valid(spec)
+    if diagram is not None:
+        shape = diagram_format(diagram, checked)
+    table = table_of(checked.spec)
     counts = {(edge["source"], edge["name"]): 0 for edge in table.structure()}
+    everywhere: dict[tuple[tuple[str, ...], str], int] = {}  # (state path, outcome) at every depth, for --diagram
     with opened(url) as store:
         try:
             rows = store.runs(sm_id=table.sm_id, since=moment)
             for row in rows:
                 for _, body in store.events(row.run_id):
                     event = _load(body)
-                    if event.get("event") != "transition" or isinstance(event.get("path"), list) \
-                            and len(event["path"]) > 1:
+                    if event.get("event") != "transition":
                         continue
-                    key = (event.get("state"), event.get("outcome"))
-                    if key in counts:
-                        counts[key] += 1  # type: ignore[index]
+                    path, state, outcome = event.get("path"), event.get("state"), event.get("outcome")
+                    where = tuple(path) if isinstance(path, list) and all(isinstance(p, str) for p in path) \
+                        else (state,) if isinstance(state, str) else None
+                    if where is None or not isinstance(outcome, str):
+                        continue
+                    everywhere[(where, outcome)] = everywhere.get((where, outcome), 0) + 1
+                    if len(where) == 1 and (where[0], outcome) in counts:
+                        counts[(where[0], outcome)] += 1
         except StoreError as exc:
             fail(str(exc))
+    if diagram is not None:
+        draw_coverage(checked, everywhere, len(rows), diagram, shape)
     edges = [{**edge, "taken": counts[(edge["source"], edge["name"])]} for edge in table.structure()]
     taken = sum(1 for edge in edges if edge["taken"])
     if fmt == "json":
@@ -272,3 +285,38 @@ def coverage(spec, url, since, fmt):
     for edge in edges:
         mark = f"{edge['taken']:>6}" if edge["taken"] else " never"
         click.echo(f"{mark}  {edge['source']} --{edge['name']}--> {edge['target']}")
+
+
+def diagram_format(output: str, checked) -> str:
+    """The format of ``--diagram OUT`` by its extension (svg, png or pdf), or exit 2."""
+    import os
+
+    from smdl.generate.diagram import EXTENSIONS, GRAPHVIZ_FORMATS
+
+    shape = EXTENSIONS.get(os.path.splitext(output)[1].lower())
+    if shape not in GRAPHVIZ_FORMATS:
+        fail(f"--diagram {output}: name an .svg, .png or .pdf file")
+    clash = checked.clash(output)
+    if clash:
+        fail(f"--diagram: refusing to write over `{clash}`, a file of the spec: choose another file")
+    return shape  # type: ignore[return-value]
+
+
+def draw_coverage(checked, counts, runs: int, output: str, shape: str) -> None:
+    """Write the coverage diagram (atomically), or exit 2 saying why not."""
+    from smdl.fileio import write_atomic
+    from smdl.generate.diagram import render
+    from smdl.generate.diagram.compose import build
+    from smdl.generate.diagram.coverage import with_coverage
+    from smdl.generate.diagram.graphviz import GraphvizError
+
+    graph = with_coverage(build(checked.spec, checked.results, lint=False), counts, runs)
+    try:
+        data = render(graph, shape)
+    except GraphvizError as error:
+        fail(str(error))
+    try:
+        write_atomic(output, data)
+    except OSError as error:
+        fail(f"cannot write {output}: {error.strerror or error}")
+    click.echo(f"smdl: wrote {output}", err=True)

@@ -44,6 +44,7 @@ _LEGEND_STYLE = {
     g.UNDESCRIBED: ("red", "dashed red"),
     g.SEVERAL_INITIAL: ("red", "red start arrows"),
     g.NO_INITIAL: ("red", "no start arrow"),
+    g.UNTAKEN: ("grey_text", "dashed grey"),
 }
 
 
@@ -114,7 +115,7 @@ def _cluster_attrs(cluster) -> str:
         pairs["penwidth"] = "2.4"
     if g.TRAP in marks:
         pairs.update(color=_q(k["red"]), fontcolor=_q(k["dark_red"]), fillcolor=_q(k["red_fill"]), penwidth="2")
-    elif marks & g.GREYED:
+    elif marks & g.GREYED or g.UNTAKEN in marks:
         pairs.update(color=_q(k["grey"]), fontcolor=_q(k["grey"]), fillcolor=_q(k["grey_fill"]), style=_q("dashed,rounded,filled"))
     return _attrs(pairs.items())
 
@@ -174,7 +175,7 @@ def _node_pairs(node) -> list:
         pairs.append(("penwidth", "2.4"))
     if g.TRAP in marks:
         pairs += [("fillcolor", _q(c["red_fill"])), ("color", _q(c["red"])), ("fontcolor", _q(c["dark_red"])), ("penwidth", "2")]
-    elif marks & g.GREYED:
+    elif marks & g.GREYED or g.UNTAKEN in marks:
         style = "dashed,filled" if node.kind == g.OUTCOME else "rounded,dashed,filled"
         pairs += [("style", _q(style)), ("fillcolor", _q(c["grey_fill"])), ("color", _q(c["grey"])), ("fontcolor", _q(c["grey"]))]
     if marks & {g.UNDEFINED, g.UNDESCRIBED}:
@@ -211,7 +212,7 @@ def _edge_attrs(start: bool, labels: tuple, marks: frozenset) -> str:
         pairs += [("color", _q(c["state_line"])), ("penwidth", "1.4")]
     if marks & {g.UNDEFINED, g.SEVERAL_INITIAL}:
         pairs += [("color", _q(c["red"])), ("fontcolor", _q(c["red"])), ("penwidth", "1.6")]
-    elif marks & g.GREYED:
+    elif marks & g.GREYED or g.UNTAKEN in marks:
         pairs += [("color", _q(c["grey"])), ("fontcolor", _q(c["grey"])), ("style", "dashed")]
     return _attrs(_last_wins(pairs))
 

@@ -31,6 +31,7 @@ UNDEFINED = "undefined"  # SM101: the edge and its dangling target
 UNDESCRIBED = "undescribed"  # SM104: listed in `states`, no description
 SEVERAL_INITIAL = "several_initial"  # SM103: every arrow from the start marker
 NO_INITIAL = "no_initial"  # SM102: a mark of the whole graph (nothing to draw it on)
+UNTAKEN = "untaken"  # field coverage (`smdl runs coverage --diagram`): no stored run took the edge's transitions
 
 LEGEND = {
     UNREACHABLE: "unreachable (SM106, SM107)",
