@@ -7,6 +7,9 @@ turns with the others so drift of the machine's load hits every variant alike; t
 with events off is printed as the floor both are measured over. Usage:
 
     python benchmarks/bench_store.py [--steps N] [--repeat R]
+
+A run whose store stops recording (it fell behind the run) fails the benchmark: its time would
+be that of a run without a store.
 """
 
 from __future__ import annotations
@@ -64,12 +67,14 @@ def timed_run(folder: Path, steps: int, *options: str) -> float:
     took = time.perf_counter() - start
     if done.returncode != 0:
         raise SystemExit(f"{' '.join(options) or 'events off'}: exit {done.returncode}\n{done.stderr}")
+    if "stopped recording" in done.stderr:  # a store that gave up is cheap: its time would be no figure
+        raise SystemExit(f"{' '.join(options)}: the store did not keep up with the run\n{done.stderr}")
     return took
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=50_000)
+    parser.add_argument("--steps", type=int, default=200_000)
     parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:

@@ -299,3 +299,33 @@ def test_events_over_the_store_file_is_refused(spec, tmp_path):
     assert done.returncode == 2 and "the run store's own file" in done.stderr
     with open_store(str(db)) as store:
         assert len(store.runs()) == 1  # the store is whole
+
+
+def test_the_store_keeps_the_events_files_lines_as_bodies(tmp_path):
+    """With --events the recorder stores the very lines the events file got (values JSON cannot hold
+    rewritten the same way), without encoding them again."""
+    import io
+
+    from smdl.runtime.events import EventWriter
+    from smdl.runtime.table import Userdata
+    from smdl.store.recorder import Recorder
+    from smdl.store.sqlite import SQLiteStore
+
+    file = io.BytesIO()
+    writer = EventWriter(io.BufferedWriter(file))  # a binary stream: lines as an events file gets them
+    recorder = Recorder(SQLiteStore(str(tmp_path / "runs.db")), Userdata({}), "bot", frozenset({"DONE"}),
+                        lines=writer)
+    events = [{"event": "started", "seq": 0, "stamp": 1.0, "run_id": "r1", "sm_id": "sm", "initial": "A",
+               "transitions": []},
+              {"event": "feedback", "seq": 1, "stamp": 2.0, "state": "A", "message": float("nan")},
+              {"event": "transition", "seq": 2, "stamp": 3.0, "state": "A", "outcome": "next", "target": "DONE",
+               "duration_s": 2.0}]
+    for event in events:
+        writer(event)
+        recorder(event)
+    recorder.close()
+    writer.stream.flush()
+    with open_store(str(tmp_path / "runs.db")) as store:
+        bodies = [body for _, body in store.events("r1")]
+    assert bodies == file.getvalue().decode().splitlines()
+    assert json.loads(bodies[1])["message"] == "NaN"

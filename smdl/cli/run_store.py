@@ -143,7 +143,7 @@ def recording(runner, store, robot: str, ends, digest: str | None, spec_path: st
               where=None):
     """``runner`` writing its run into ``store`` (and the recorder, to close after the run);
     ``where``: a composed machine's :func:`places`."""
-    from smdl.runtime.events import fan_out
+    from smdl.runtime.events import EventWriter, fan_out
     from smdl.runtime.table import Userdata
     from smdl.store.recorder import Recorder
 
@@ -151,8 +151,10 @@ def recording(runner, store, robot: str, ends, digest: str | None, spec_path: st
 
     def run(table, board, on_event, chosen, settings):
         shared = board if isinstance(board, Userdata) else Userdata(board)
+        # with --events (and no progress line) the run's sink is the events file's writer: its lines are the bodies
+        lines = on_event if isinstance(on_event, EventWriter) else None
         recorder = Recorder(store, shared, robot, frozenset(ends), digest, spec_path, resumed_from, sys.stderr,
-                            where)
+                            where, lines)
         holder.append(recorder)
         settings.save_state = recorder.save_now  # the mas bridge: save_current_state() writes a checkpoint
         return runner(table, shared, fan_out(on_event, recorder), chosen, settings)

@@ -115,7 +115,8 @@ class EventWriter:
     raw binary file (``open(path, "wb", buffering=0)``, whose ``write`` may write less than
     it was given): each line is then one ``write``, finished if it came out short, and
     undone (the file truncated back to its last whole line) when a write fails part-way.
-    ``rewritten`` counts the events whose values had to be rewritten to be strict JSON.
+    ``rewritten`` counts the events whose values had to be rewritten to be strict JSON;
+    ``last`` is the newest event with its line.
     """
 
     def __init__(self, stream: Any) -> None:
@@ -123,6 +124,7 @@ class EventWriter:
         self.rewritten = 0
         self.size = 0  # bytes of whole lines written (binary files)
         self._text = not isinstance(stream, (io.RawIOBase, io.BufferedIOBase))
+        self.last: tuple[Event, str] | None = None  # the newest event and its line (a run store reuses the line)
 
     def __call__(self, event: Event) -> None:
         try:
@@ -130,6 +132,7 @@ class EventWriter:
         except Exception:  # noqa: BLE001 -- see encode_event
             line = _ENCODE_PLAIN(plain_json(event))
             self.rewritten += 1
+        self.last = (event, line)
         if self._text:
             self._write_text(line)
             return

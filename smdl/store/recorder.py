@@ -79,7 +79,7 @@ class Recorder:
 
     def __init__(self, store: SQLiteStore, board: Any, robot: str, ends: frozenset[str] = frozenset(),
                  spec_sha256: str | None = None, spec_path: str | None = None, resumed_from: str | None = None,
-                 err: Any = None, places: Places | None = None) -> None:
+                 err: Any = None, places: Places | None = None, lines: Any = None) -> None:
         self.store = store
         self.board = board
         self.entries = vars(board)  # the userdata's own dict: read at each step, never copied
@@ -88,6 +88,7 @@ class Recorder:
         self.meta = (spec_sha256, spec_path, resumed_from)
         self.err = err
         self.places = places  # a composed machine's: where each transition leads
+        self.lines = lines  # the run's events file writer (its `last` line is each event's body), or None
         self.run_id: str | None = None
         self.seq = 0  # the last event's
         self.where: list[list[str]] | None = None  # the newest checkpoint's path(s)
@@ -104,10 +105,15 @@ class Recorder:
         if self.stopped:
             return
         try:
-            self.queue.append((event, self._checkpoint(event)))
-            if len(self.queue) > QUEUE_STEPS:
+            # each event's line: the events file's, else made here, so the writer thread (which gets
+            # about half of the interpreter when the run never waits) has only the inserts left to do
+            written = self.lines.last if self.lines is not None else None
+            line = written[1] if written is not None and written[0] is event else event_json(event)
+            queue = self.queue
+            queue.append((event, self._checkpoint(event), line))
+            if len(queue) > QUEUE_STEPS:
                 self.fail(f"it fell more than {QUEUE_STEPS:,} events behind the run")
-                self.queue.clear()
+                queue.clear()
         except Exception as exc:  # noqa: BLE001 -- never let the store stop a run
             self.fail(str(exc) or type(exc).__name__)
 
@@ -151,7 +157,7 @@ class Recorder:
         if self.places is not None and tuple(where[0]) in self.places.concurrences:
             return
         try:
-            self.queue.append((None, (self.seq, where, *snapshot(self.entries))))
+            self.queue.append((None, (self.seq, where, *snapshot(self.entries)), None))
         except Exception as exc:  # noqa: BLE001 -- never let the store stop a run
             self.fail(str(exc) or type(exc).__name__)
 
@@ -205,14 +211,15 @@ class Recorder:
     def _store(self, items: list, started: bool) -> bool:
         store = self.store
         if not started:
-            first, checkpoint = items[0]
+            first, checkpoint, line = items[0]
             if first.get("event") != "started":
                 return False
-            store.begin_run(first, event_json(first), self.robot, *self.meta)
+            store.begin_run(first, line or event_json(first), self.robot, *self.meta)
             items = items[1:]
             if checkpoint is not None:
                 store.record(first["run_id"], [], [checkpoint])
         if items and self.run_id is not None:
-            store.record(self.run_id, [(event, event_json(event)) for event, _ in items if event is not None],
-                         [checkpoint for _, checkpoint in items if checkpoint is not None])
+            store.record(self.run_id, [(event, line or event_json(event)) for event, _, line in items
+                                       if event is not None],
+                         [checkpoint for _, checkpoint, _ in items if checkpoint is not None])
         return True

@@ -6,7 +6,7 @@ Run it with ``python THIS_FILE.py`` (``--help`` for the options), or import it a
 ``run()``. It runs the same loop and emits the same monitoring events as ``smdl run``.
 """
 
-# [embedded runtime: 1798 lines, sha256 78f618de454514ccc56707bc263dd555ebce9ba72a076eb0a0089abc9ea5094e]
+# [embedded runtime: 1801 lines, sha256 4396cf1d2efe5c2facd1c16e138a7e7ee31fb8129a10d70ba229b82a942d6637]
 
 
 SMDL_VERSION = '0.1.0'
