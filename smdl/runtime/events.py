@@ -45,10 +45,37 @@ def _fallback(value: Any) -> Any:
 
 def event_json(event: Event) -> str:
     """One event as one line of strict JSON; never raises for what the event holds."""
-    return encode_event(event)[0]
+    try:
+        return _ENCODE(event)
+    except Exception:  # noqa: BLE001 -- see encode_event
+        return _ENCODE_PLAIN(plain_json(event))
 
 
-_ENCODE = json.JSONEncoder(default=_fallback, ensure_ascii=False, allow_nan=False).encode
+def one_shot(encoder: json.JSONEncoder) -> Callable[[Any], str]:
+    """``encoder.encode`` for dicts, without the set-up it repeats on every call: the standard
+    library's C encoder, built once with the encoder's settings (no circular check: a value
+    containing itself raises RecursionError, which the callers' fallbacks handle like any other
+    failure). Where that encoder is missing, takes other arguments, or writes anything else than
+    ``encoder.encode`` for a probe, ``encoder.encode`` itself."""
+    probe = {"text": "é\"\n\u2028", "n": [1, -2.5, 1e-07, 12345678901234567890, True, None], "d": {"k": (1,)}}
+    try:
+        from json.encoder import c_make_encoder, encode_basestring  # type: ignore[attr-defined]
+
+        made = c_make_encoder(None, encoder.default, encode_basestring, None, encoder.key_separator,
+                              encoder.item_separator, False, False, encoder.allow_nan)
+        join = "".join
+
+        def encode(value: Any) -> str:
+            return join(made(value, 0))
+
+        if encoder.ensure_ascii or encoder.check_circular is not True or encode(probe) != encoder.encode(probe):
+            return encoder.encode
+    except Exception:  # noqa: BLE001 -- any mismatch with this Python's json: the plain way
+        return encoder.encode
+    return encode
+
+
+_ENCODE = one_shot(json.JSONEncoder(default=_fallback, ensure_ascii=False, allow_nan=False))
 _ENCODE_PLAIN = json.JSONEncoder(ensure_ascii=False, allow_nan=False).encode
 
 

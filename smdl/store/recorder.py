@@ -20,11 +20,11 @@ import time
 from collections import deque
 from typing import Any
 
-from smdl.runtime.events import event_json
+from smdl.runtime.events import event_json, one_shot
 from smdl.store.base import StoreError
 from smdl.store.sqlite import SQLiteStore
 
-_STRICT = json.JSONEncoder(ensure_ascii=False, allow_nan=False).encode
+_STRICT = one_shot(json.JSONEncoder(ensure_ascii=False, allow_nan=False))
 QUEUE_STEPS = 100_000  # steps the writer may fall behind before the recording stops
 BATCH = 5_000  # at most this many queued items per transaction
 IDLE_S = 0.02  # how long the writer waits between batches: larger batches, fewer turns taken from the run

@@ -6,7 +6,7 @@ Run it with ``python THIS_FILE.py`` (``--help`` for the options), or import it a
 ``run()``. It runs the same loop and emits the same monitoring events as ``smdl run``.
 """
 
-# [embedded runtime: 1801 lines, sha256 4396cf1d2efe5c2facd1c16e138a7e7ee31fb8129a10d70ba229b82a942d6637]
+# [embedded runtime: 1828 lines, sha256 44060a2dd71f0e3c5e18255c624bd8e537da2e61e08950e05584c1614d0548dd]
 
 
 SMDL_VERSION = '0.1.0'
