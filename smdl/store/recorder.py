@@ -1,9 +1,10 @@
 """Writing a live run into a store: its events as they come, and a checkpoint per step.
 
-:class:`Recorder` is an event sink beside the events file. The run's thread only takes a
-copy of the userdata at each step (the checkpoint: the state about to run, and the userdata
-it is entered with) and queues it with the step's events; a writer thread stores what is
-queued, whole steps at a time, each batch in one transaction, so a checkpoint never points
+:class:`Recorder` is an event sink beside the events file. The run's thread takes a copy
+of the userdata at each step as JSON (the checkpoint: the state about to run, and the
+userdata it is entered with) and queues it with the step's events and their lines (the
+events file's own lines when there is one); a writer thread, which gets only part of the
+interpreter, just inserts what is queued, whole steps at a time, each batch in one transaction, so a checkpoint never points
 past the events the store holds, and a run never waits for its store. When the run waits in
 a state, the queue is empty and everything so far is committed. A store that fails (locked,
 full, unwritable) or falls behind by more than the queue holds stops the recording, is said
