@@ -1,9 +1,10 @@
 """Writing a live run into a store: its events as they come, and a checkpoint per step.
 
-:class:`Recorder` is an event sink beside the events file. The run's thread only takes a
-copy of the userdata at each step (the checkpoint: the state about to run, and the userdata
-it is entered with) and queues it with the step's events; a writer thread stores what is
-queued, whole steps at a time, each batch in one transaction, so a checkpoint never points
+:class:`Recorder` is an event sink beside the events file. The run's thread takes a copy
+of the userdata at each step as JSON (the checkpoint: the state about to run, and the
+userdata it is entered with) and queues it with the step's events and their lines (the
+events file's own lines when there is one); a writer thread, which gets only part of the
+interpreter, just inserts what is queued, whole steps at a time, each batch in one transaction, so a checkpoint never points
 past the events the store holds, and a run never waits for its store. When the run waits in
 a state, the queue is empty and everything so far is committed. A store that fails (locked,
 full, unwritable) or falls behind by more than the queue holds stops the recording, is said
@@ -20,11 +21,11 @@ import time
 from collections import deque
 from typing import Any
 
-from smdl.runtime.events import event_json
+from smdl.runtime.events import event_json, one_shot
 from smdl.store.base import StoreError
 from smdl.store.sqlite import SQLiteStore
 
-_STRICT = json.JSONEncoder(ensure_ascii=False, allow_nan=False).encode
+_STRICT = one_shot(json.JSONEncoder(ensure_ascii=False, allow_nan=False))
 QUEUE_STEPS = 100_000  # steps the writer may fall behind before the recording stops
 BATCH = 5_000  # at most this many queued items per transaction
 IDLE_S = 0.02  # how long the writer waits between batches: larger batches, fewer turns taken from the run
@@ -49,12 +50,37 @@ def snapshot(data: dict[str, Any]) -> tuple[str, list[str]]:
         return _STRICT(kept), unsaved
 
 
+class Places:
+    """Where a composed machine's transitions lead, for its checkpoints: the states of each machine
+    by the machine's path, and the paths of its concurrences. A transition to an outcome of a nested
+    machine leads nowhere yet (its parent's transition follows), and inside a concurrence the
+    concurrence's own checkpoint stays: a concurrence resumes whole. ``start``: where a resumed
+    run starts (its first checkpoint)."""
+
+    def __init__(self, machines: dict[tuple[str, ...], frozenset[str]], concurrences: frozenset[tuple[str, ...]],
+                 start: tuple[str, ...] = ()) -> None:
+        self.machines = machines
+        self.concurrences = concurrences
+        self.start = start
+
+    def after(self, path: Any, target: str) -> list[str] | None:
+        """The path of the state a transition of state ``path`` to ``target`` enters (None: no checkpoint)."""
+        machine = tuple(path[:-1]) if isinstance(path, list) and path else ()
+        states = self.machines.get(machine)
+        if states is None or target not in states:
+            return None
+        where = (*machine, target)
+        if any(where[:depth] in self.concurrences for depth in range(1, len(where))):
+            return None
+        return list(where)
+
+
 class Recorder:
     """The event sink of ``smdl run --store``; never raises, never waits for the store."""
 
     def __init__(self, store: SQLiteStore, board: Any, robot: str, ends: frozenset[str] = frozenset(),
                  spec_sha256: str | None = None, spec_path: str | None = None, resumed_from: str | None = None,
-                 err: Any = None) -> None:
+                 err: Any = None, places: Places | None = None, lines: Any = None) -> None:
         self.store = store
         self.board = board
         self.entries = vars(board)  # the userdata's own dict: read at each step, never copied
@@ -62,7 +88,11 @@ class Recorder:
         self.ends = ends
         self.meta = (spec_sha256, spec_path, resumed_from)
         self.err = err
+        self.places = places  # a composed machine's: where each transition leads
+        self.lines = lines  # the run's events file writer (its `last` line is each event's body), or None
         self.run_id: str | None = None
+        self.seq = 0  # the last event's
+        self.where: list[list[str]] | None = None  # the newest checkpoint's path(s)
         self.problem: str | None = None
         self.queue: deque = deque()  # appending is atomic: the run's thread takes no lock
         self.ended = threading.Event()
@@ -76,32 +106,61 @@ class Recorder:
         if self.stopped:
             return
         try:
-            self.queue.append((event, self._checkpoint(event)))
-            if len(self.queue) > QUEUE_STEPS:
+            # each event's line: the events file's, else made here, so the writer thread (which gets
+            # about half of the interpreter when the run never waits) has only the inserts left to do
+            written = self.lines.last if self.lines is not None else None
+            line = written[1] if written is not None and written[0] is event else event_json(event)
+            queue = self.queue
+            queue.append((event, self._checkpoint(event), line))
+            if len(queue) > QUEUE_STEPS:
                 self.fail(f"it fell more than {QUEUE_STEPS:,} events behind the run")
-                self.queue.clear()
+                queue.clear()
         except Exception as exc:  # noqa: BLE001 -- never let the store stop a run
             self.fail(str(exc) or type(exc).__name__)
 
     def _checkpoint(self, event: dict[str, Any]) -> tuple[int, list[list[str]], str, list[str]] | None:
         kind = event["event"]
+        self.seq = event["seq"]
         if kind == "transition":
             target = event["target"]
             if target is None or target in self.ends:
                 return None
-            try:
-                where = [*event["path"][:-1], target]
-            except KeyError:
+            if self.places is None:
                 where = [target]
+            else:
+                where = self.places.after(event.get("path"), target)  # type: ignore[assignment]
+                if where is None:
+                    return None
+            self.where = [where]
             try:
-                return event["seq"], [where], _STRICT(self.entries), []
+                return event["seq"], self.where, _STRICT(self.entries), []
             except Exception:  # noqa: BLE001 -- a value JSON cannot hold: the slow way names it
-                return (event["seq"], [where], *snapshot(self.entries))
+                return (event["seq"], self.where, *snapshot(self.entries))
         if kind == "started" and self.run_id is None:
             self.run_id = event["run_id"]
             initial = event.get("initial")
-            return (event["seq"], [[initial]], *snapshot(self.entries)) if isinstance(initial, str) else None
+            if self.places is not None and self.places.start:
+                self.where = [list(self.places.start)]
+            elif isinstance(initial, str):
+                self.where = [[initial]]
+            else:
+                return None
+            return (event["seq"], self.where, *snapshot(self.entries))
         return None
+
+    def save_now(self) -> None:
+        """The mas bridge (a state's ``save_current_state()``): a checkpoint now, of the state running
+        and the userdata as it is at this moment. Inside a concurrence it does nothing: a concurrence
+        resumes whole, with the userdata it was entered with."""
+        where = self.where
+        if self.stopped or where is None or self.run_id is None:
+            return
+        if self.places is not None and tuple(where[0]) in self.places.concurrences:
+            return
+        try:
+            self.queue.append((None, (self.seq, where, *snapshot(self.entries)), None))
+        except Exception as exc:  # noqa: BLE001 -- never let the store stop a run
+            self.fail(str(exc) or type(exc).__name__)
 
     def fail(self, why: str) -> None:
         """Stop recording and say so, once."""
@@ -153,14 +212,15 @@ class Recorder:
     def _store(self, items: list, started: bool) -> bool:
         store = self.store
         if not started:
-            first, checkpoint = items[0]
+            first, checkpoint, line = items[0]
             if first.get("event") != "started":
                 return False
-            store.begin_run(first, event_json(first), self.robot, *self.meta)
+            store.begin_run(first, line or event_json(first), self.robot, *self.meta)
             items = items[1:]
             if checkpoint is not None:
                 store.record(first["run_id"], [], [checkpoint])
         if items and self.run_id is not None:
-            store.record(self.run_id, [(event, event_json(event)) for event, _ in items],
-                         [checkpoint for _, checkpoint in items if checkpoint is not None])
+            store.record(self.run_id, [(event, line or event_json(event)) for event, _, line in items
+                                       if event is not None],
+                         [checkpoint for _, checkpoint, _ in items if checkpoint is not None])
         return True

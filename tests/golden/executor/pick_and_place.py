@@ -6,7 +6,7 @@ Run it with ``python THIS_FILE.py`` (``--help`` for the options), or import it a
 ``run()``. It runs the same loop and emits the same monitoring events as ``smdl run``.
 """
 
-# [embedded runtime: 1770 lines, sha256 519756b97a2345d12932871f8ad903349e455f0385bfa2c08e5aed5e874a95da]
+# [embedded runtime: 1828 lines, sha256 44060a2dd71f0e3c5e18255c624bd8e537da2e61e08950e05584c1614d0548dd]
 
 
 SMDL_VERSION = '0.1.0'
