@@ -120,8 +120,15 @@ def test_json_document_shape():
     by_path = {f["path"]: f["diagnostics"] for f in document["files"]}
     assert by_path[POSTER] == []
     diagnostic = by_path[UNDEFINED][0]
-    assert set(diagnostic) == {"code", "severity", "message", "line", "column", "end_line", "end_column", "key", "related"}
+    assert set(diagnostic) == {"code", "severity", "message", "line", "column", "end_line", "end_column", "key", "related", "fix"}
     assert diagnostic["related"] == []
+    # the optional `fix` (only on a finding that has one): what `smdl validate --fix` would change
+    assert diagnostic["fix"] == {
+        "message": "GO_HOME -> GO_TO_HOME",
+        "safety": "safe",
+        "edits": [{"line": 16, "column": 24, "end_line": 16, "end_column": 33, "new_text": '"GO_TO_HOME"'}],
+    }
+    assert "fix" not in by_path[POSTER] and all("fix" not in d for d in by_path[POSTER])
     assert diagnostic["key"] == "state_descriptions.UNDOCK.transitions.done"
     assert (diagnostic["line"], diagnostic["column"], diagnostic["end_line"], diagnostic["end_column"]) == (16, 24, 16, 33)
     assert document["summary"]["errors"] == 1

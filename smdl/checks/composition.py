@@ -13,7 +13,8 @@ from smdl.language.schema import WRONG_TYPE
 from smdl.language.values import kind_of, reference
 from smdl.rules import check
 from smdl.rules.diagnostics import KEY, STATE, TABLE, TRANSITION, VALUE, WARNING, format_key, name
-from smdl.rules.suggest import did_you_mean
+from smdl.rules.fixes import rename
+from smdl.rules.suggest import closest, did_you_mean
 
 
 def composites(spec):
@@ -175,9 +176,11 @@ def not_a_parameter(spec, facts):
             if argument not in declared:
                 what = "Branch" if is_branch else "State"
                 has = f"its parameters are {', '.join(name(p) for p in declared)}" if declared else "it declares no `[parameters]`"
-                hint = did_you_mean(argument, list(declared), "parameter")
+                meant = closest(argument, list(declared))
+                hint = f"; did you mean the parameter {name(meant)}?" if meant is not None else ""
                 message = f"Argument {name(argument)} of {what.lower()} {name(state.name)} is not a parameter of machine {name(state.machine.sm_id)}{hint or '; ' + has}"
-                yield not_a_parameter.rule(message, key_of + (argument,), KEY, subject=(STATE, key[1]))
+                fix = rename(argument, meant) if meant is not None and meant not in arguments else ()
+                yield not_a_parameter.rule(message, key_of + (argument,), KEY, subject=(STATE, key[1]), fix=fix)
 
 
 def parameter_references(spec):
@@ -282,9 +285,10 @@ def undeclared_parameter(spec, facts):
             yield WRONG_TYPE(message, ("parameters", parameter), VALUE)
     for key, parameter in parameter_references(spec):
         if parameter not in spec.parameters:
-            hint = did_you_mean(parameter, list(spec.parameters), "parameter")
+            meant = closest(parameter, list(spec.parameters)) if isinstance(parameter, str) else None
+            hint = f"; did you mean the parameter {name(meant)}?" if meant is not None else ""
             message = f"Parameter {name(parameter)} is not declared in this machine's `[parameters]`{hint}"
-            yield undeclared_parameter.rule(message, key, VALUE)
+            yield undeclared_parameter.rule(message, key, VALUE, fix=rename(parameter, meant) if meant is not None else ())
 
 
 @check("SM123", "unused-parameter", WARNING, "A declared parameter is never referenced in its machine", needs=(DESCRIPTIONS,))

@@ -73,8 +73,16 @@ class GraphFacts:
         if not self.undefined:
             return {}
         spec = self.spec
-        suggester = Suggester([*spec.states, *spec.descriptions, *spec.outcomes])
+        suggester = self.memo("target names", lambda: Suggester([*spec.states, *spec.descriptions, *spec.outcomes]))
         return {(state, outcome): suggester.best(target, state) for state, outcome, target in self.undefined}
+
+    def target_fix_is_safe(self, target, meant) -> bool:
+        """Whether ``meant`` is the only name close to the undefined ``target`` (SM101's fix is then safe)."""
+        from smdl.rules.suggest import Suggester
+
+        spec = self.spec
+        suggester = self.memo("target names", lambda: Suggester([*spec.states, *spec.descriptions, *spec.outcomes]))
+        return suggester.alone(target, meant)
 
     @property
     def cut(self):

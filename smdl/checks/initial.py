@@ -5,6 +5,7 @@ from __future__ import annotations
 from smdl.language.model import DESCRIPTIONS, INITIAL
 from smdl.rules import check
 from smdl.rules.diagnostics import HEADER, INITIALS, KEY, name
+from smdl.rules.fixes import UNSAFE, Fix, Insert
 
 
 @check(
@@ -37,7 +38,18 @@ def no_initial_state(spec, facts):
         message = f"No state has `initial_state = true`; mark the state the machine starts in (the first described is {first})"
     else:
         message = "The machine describes no states, so it has no initial state"
-    yield no_initial_state.rule(message, ("state_descriptions",), HEADER, subject=(INITIALS,))
+    yield no_initial_state.rule(message, ("state_descriptions",), HEADER, subject=(INITIALS,), fix=_mark_first(spec))
+
+
+def _mark_first(spec):
+    """``initial_state = true`` on the first entry of `states` when no transition enters it (unsafe:
+    the machine may have been meant to start elsewhere)."""
+    if not spec.states or spec.states[0] not in spec.descriptions:
+        return ()
+    first = spec.states[0]
+    if any(first in state.transitions.values() for state in spec.descriptions.values()):
+        return ()
+    return Fix(f"initial_state = true on {first}", UNSAFE, (Insert("initial_state = true", 0, (first,)),))
 
 
 @check("SM103", "several-initial-states", summary="More than one initial state", needs=(DESCRIPTIONS, INITIAL))

@@ -5,6 +5,7 @@ from __future__ import annotations
 from smdl.language.model import DESCRIPTIONS, NAMES, SUCCESS
 from smdl.rules import check
 from smdl.rules.diagnostics import OUTCOME, STATE, TABLE, VALUE, format_key, name
+from smdl.rules.fixes import rename
 from smdl.rules.suggest import Suggester
 
 
@@ -48,7 +49,8 @@ def listed_without_description(spec, facts):
                 )
             else:
                 message = f"State {name(state)} is listed in `states` but has no `[{table}]` table"
-            yield listed_without_description.rule(message, ("states", index), VALUE, subject=(STATE, state))
+            fix = rename(state, pairs[state]) if state in pairs else ()
+            yield listed_without_description.rule(message, ("states", index), VALUE, subject=(STATE, state), fix=fix)
 
 
 def _pairs(spec, facts) -> dict:

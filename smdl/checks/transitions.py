@@ -6,6 +6,7 @@ from smdl.checks.cutoff import listing
 from smdl.language.model import NAMES
 from smdl.rules import check
 from smdl.rules.diagnostics import TRANSITION, VALUE, name
+from smdl.rules.fixes import Rename, rename
 
 
 @check(
@@ -68,12 +69,17 @@ def undefined_target(spec, facts):
             if meant is not None:
                 message += f"; did you mean {name(meant)}?"
         others = tuple(part for pair in transitions[1:] for part in pair)
+        fix = ()
+        if meant is not None and key[0] == "state_descriptions":
+            more = tuple(Rename(target, meant, 3, (s, "transitions", o), VALUE) for s, o in transitions[1:])
+            fix = rename(target, meant, facts.target_fix_is_safe(target, meant), more=more)
         yield undefined_target.rule(
             message + consequence,
             key,
             VALUE,
             subject=(TRANSITION, state, outcome, *others, target),
             silenced=("SM106", "SM107") if consequence else (),
+            fix=fix,
         )
 
 

@@ -37,6 +37,7 @@ def explain(found, body, spec, facts) -> list:
                 message=f"No state has `initial_state = true`: the parent's initial state {name(removed_initial)} is removed here; mark another one",
                 key=body.resolution.removed[removed_initial],
                 anchor="key",
+                fix=(),
             )
         out.append(diagnostic)
     return out

@@ -39,7 +39,8 @@ def place(body, found, run) -> None:
             remove = resolution.removed.get(target)
             if remove is not None:
                 new_key, anchor = body.prefix + tuple(remove), KEY
-        out.append(diagnostic._replace(key=new_key, anchor=anchor, related=diagnostic.related + related))
+        # moved to where the body inherits it: the fix's spans are in another file
+        out.append(diagnostic._replace(key=new_key, anchor=anchor, related=diagnostic.related + related, fix=()))
 
 
 def _name_at(document, key):

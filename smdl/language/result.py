@@ -90,11 +90,19 @@ def locate(diagnostics, text: str, dialect=None, document=None) -> list:
         return []
     locator = None
     located = []
+    lines = None
     for diagnostic in diagnostics:
         if not diagnostic.located:
             if locator is None:
                 locator = choose("", dialect).locator(text, document)
             diagnostic = diagnostic.at(locator.span(diagnostic.key, diagnostic.anchor))
+        if diagnostic.fix and not diagnostic.fix.edits:
+            from smdl.language import fixes  # only for a finding that has a fix
+
+            if locator is None:
+                locator = choose("", dialect).locator(text, document)
+            lines = lines or fixes.Lines(text)
+            diagnostic = fixes.resolve(diagnostic, locator, text, choose("", dialect).name, lines)
         located.append(diagnostic)
     if document is not None:
         if locator is None:

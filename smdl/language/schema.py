@@ -16,8 +16,9 @@ from __future__ import annotations
 from contextvars import ContextVar
 
 from smdl.rules.diagnostics import KEY, TABLE, VALUE, name
+from smdl.rules.fixes import rename
 from smdl.rules.gates import MISSING_KEY, UNKNOWN_KEY, WRONG_TYPE  # noqa: F401  (SM003-SM005, also for the schema's users)
-from smdl.rules.suggest import did_you_mean
+from smdl.rules.suggest import closest
 
 _WORDS: ContextVar = ContextVar("smdl_schema_words", default=None)
 
@@ -152,7 +153,7 @@ def _translate(error):
     elif kind == "additionalProperties":
         allowed = sorted(error.schema.get("properties", {}))
         for key in sorted(set(error.instance) - set(allowed)):
-            yield _unknown_key(path, key, allowed)
+            yield _unknown_key(path, key, allowed, error.instance)
     elif kind == "required":
         # A conditional branch (`if`/`else`) names no properties: judge against every key of the language.
         unknown = set(error.instance) - set(error.schema.get("properties") or _every_key())
@@ -219,13 +220,15 @@ def _bad_key(path, error):
     return WRONG_TYPE(message, path + (key,), KEY)
 
 
-def _unknown_key(path, key, allowed):
+def _unknown_key(path, key, allowed, present=()):
     where = f"in {current_words().table} `{current_words().format_key(path)}`" if path else "at the top level"
-    hint = did_you_mean(key, allowed)
+    meant = closest(key, allowed)
+    hint = f"; did you mean {name(meant)}?" if meant is not None else ""
     message = f"Unknown key {name(key)} {where}{hint}"
     if not hint and path and path[0] == "state_descriptions" and len(path) == 2:
         message += _arguments_hint(path)
-    return UNKNOWN_KEY(message, path + (key,))
+    fix = rename(key, meant) if meant is not None and meant not in present else ()
+    return UNKNOWN_KEY(message, path + (key,), fix=fix)
 
 
 def _arguments_hint(path) -> str:

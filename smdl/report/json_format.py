@@ -9,7 +9,7 @@ from smdl.rules.diagnostics import format_key
 
 
 def diagnostic_dict(d) -> dict:
-    return {
+    found = {
         "code": d.code,
         "severity": d.severity,
         "message": d.message,
@@ -23,6 +23,16 @@ def diagnostic_dict(d) -> dict:
             for path, line, column, message in d.related
         ],
     }
+    if d.fix and d.fix.edits:  # only on a finding that has a fix: documents without one are as before
+        found["fix"] = {
+            "message": d.fix.message,
+            "safety": d.fix.safety,
+            "edits": [
+                {"line": e.line, "column": e.column, "end_line": e.end_line, "end_column": e.end_column, "new_text": e.new}
+                for e in d.fix.edits
+            ],
+        }
+    return found
 
 
 def format_json(results, summary, color=False) -> str:

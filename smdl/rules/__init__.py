@@ -71,10 +71,11 @@ class Rule:
     def __repr__(self) -> str:
         return f"Rule({self.code} {self.name})"
 
-    def __call__(self, message, key=(), anchor=KEY, position=None, subject=(), related=(), silenced=None) -> Diagnostic:
-        """Make a diagnostic of this rule; ``silenced`` defaults to the rule's ``silences``."""
+    def __call__(self, message, key=(), anchor=KEY, position=None, subject=(), related=(), silenced=None, fix=()) -> Diagnostic:
+        """Make a diagnostic of this rule; ``silenced`` defaults to the rule's ``silences``; ``fix``
+        is the :class:`smdl.rules.fixes.Fix` that ends it."""
         silenced = self.silences if silenced is None else silenced
-        return Diagnostic.make(self.code, self.severity, message, key, anchor, position, subject, related, silenced)
+        return Diagnostic.make(self.code, self.severity, message, key, anchor, position, subject, related, silenced, fix)
 
 
 def define(code, name, severity, summary, explanation="", check=None, needs=(), silences=()) -> Rule:

@@ -22,8 +22,8 @@ FILE = "file"  # the start of the file
 
 _Diagnostic = namedtuple(
     "_Diagnostic",
-    "line column end_line end_column code severity message key anchor subject related silenced",
-    defaults=((), (), ()),
+    "line column end_line end_column code severity message key anchor subject related silenced fix",
+    defaults=((), (), (), ()),
 )
 
 # What a finding is about, for consumers that must not decode key paths or codes
@@ -46,12 +46,13 @@ class Diagnostic(_Diagnostic):
     class a spec names; SARIF ``relatedLocations``, a second text line). ``silenced``
     names the codes this finding kept quiet in this file (an SM101 that cuts states off
     stands for their SM106/SM107), so a selection of those codes still shows it.
+    ``fix`` is the :class:`smdl.rules.fixes.Fix` that ends it, ``()`` when there is none.
     """
 
     __slots__ = ()
 
     @classmethod
-    def make(cls, code, severity, message, key=(), anchor=KEY, position=None, subject=(), related=(), silenced=()):
+    def make(cls, code, severity, message, key=(), anchor=KEY, position=None, subject=(), related=(), silenced=(), fix=()):
         line, column, end_line, end_column = position or (0, 0, 0, 0)
         return cls(
             line,
@@ -66,6 +67,7 @@ class Diagnostic(_Diagnostic):
             tuple(subject),
             tuple(related),
             tuple(silenced),
+            fix or (),
         )
 
     @property

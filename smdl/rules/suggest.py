@@ -130,6 +130,32 @@ class Suggester:
         found += [item[::-1] for item in _starting(self._index.backward, tail.group()[::-1])]
         return found
 
+    def alone(self, word, match) -> bool:
+        """Whether ``match`` is the only name within the did-you-mean bound of ``word``: the one
+        name, among those :meth:`best` compares ``word`` with, whose similarity ratio reaches
+        the cutoff (a fix that picks it is then safe)."""
+        if not isinstance(word, str) or not isinstance(match, str) or len(word) > _LONGEST:
+            return False
+        window = self._window(len(word))
+        if sum(len(bucket) for bucket in window) <= _EXACT:
+            pool = [item for bucket in window for item in bucket]
+        else:
+            if self._index is None:
+                self._index = _Index(self.names, self._lengths)
+            pool = self._index.likely(word)
+        import difflib  # only when a name is misspelt
+
+        matcher = difflib.SequenceMatcher()
+        matcher.set_seq2(word)
+        close = []
+        for item in dict.fromkeys([*pool, match]):
+            matcher.set_seq1(item)
+            if matcher.real_quick_ratio() >= _CUTOFF and matcher.quick_ratio() >= _CUTOFF and matcher.ratio() >= _CUTOFF:
+                close.append(item)
+                if len(close) > 1:
+                    return False
+        return close == [match]
+
     def hint(self, word, what: str = "", context=None) -> str:
         """``"; did you mean `X`?"`` for the closest name, or ``""`` when none is close."""
         match = self.best(word, context)
@@ -295,6 +321,11 @@ def _bound(size, item, word) -> float:
         matches = min(size, other)
     total = size + other
     return 2.0 * matches / total if total else 1.0
+
+
+def closest(word, candidates):
+    """The candidate ``word`` most probably meant, or None (what :func:`did_you_mean` names)."""
+    return Suggester(candidates).best(word)
 
 
 def did_you_mean(word, candidates, what: str = "") -> str:

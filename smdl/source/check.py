@@ -14,7 +14,8 @@ from __future__ import annotations
 from smdl.language.model import DESCRIPTIONS, GRAPH
 from smdl.rules import define
 from smdl.rules.diagnostics import STATE, TABLE, TRANSITION, VALUE, WARNING, name
-from smdl.rules.suggest import did_you_mean
+from smdl.rules.fixes import rename
+from smdl.rules.suggest import closest, did_you_mean
 from smdl.source import Lookup
 
 # Constructor parameters the run context fills by name (ROPOD's `Cls(name, experiment_server, **kwargs)`,
@@ -162,13 +163,15 @@ def undeclared_transition(scope):
         cls = leaf.found.facts.ref.name
         for outcome, target in leaf.state.transitions.items():
             if outcome not in outcomes:
+                meant = closest(outcome, sorted(outcomes))
                 message = (
                     f"State {name(leaf.name)} has a transition for {name(outcome)}, which class {name(cls)} never declares "
-                    f"(its outcomes: {listing(outcomes)}){did_you_mean(outcome, sorted(outcomes))}"
+                    f"(its outcomes: {listing(outcomes)}){f'; did you mean {name(meant)}?' if meant is not None else ''}"
                 )
+                taken = meant is None or meant in leaf.state.transitions
                 yield undeclared_transition.rule(
                     message, (*leaf.key, "transitions", outcome), subject=(TRANSITION, leaf.name, outcome, target),
-                    related=related(leaf.found),
+                    related=related(leaf.found), fix=() if taken else rename(outcome, meant, safe=False),
                 )
 
 

@@ -10,6 +10,8 @@ from __future__ import annotations
 import functools
 
 from smdl.rules.diagnostics import TABLE, WARNING, name
+from smdl.rules.fixes import rename
+from smdl.rules.suggest import closest
 from smdl.source import Lookup
 from smdl.source.check import CONTEXT, listing, related, rule, subject, what
 
@@ -49,7 +51,7 @@ def unread_argument(scope):
                 message = f"Argument {name(key)} of {what(leaf)} is never read by class {name(cls)}"
                 yield unread_argument.rule(
                     message + _reads_hint(key, accepted, leaf.found, leaf.state.arguments), (*leaf.key, "arguments", key),
-                    subject=subject(leaf), related=related(leaf.found),
+                    subject=subject(leaf), related=related(leaf.found), fix=_key_fix(key, accepted, leaf.state.arguments),
                 )
     # a class that is certainly not in its module (SM202) reads nothing: the state cannot even be built
     everything = [leaf.found.accepted() for leaf in scope.leaves if leaf.found.status != Lookup.NO_CLASS]
@@ -61,6 +63,18 @@ def unread_argument(scope):
             hint = _nearest(key, read - CONTEXT, "they read", scope.machine.arguments)
             message = f"Global argument {name(key)} is read by no state's class{hint}"
             yield unread_argument.rule(message, ("arguments", key))
+
+
+def _key_fix(key, accepted, given):
+    """The unsafe fix of an unread argument: the key becomes the first key the hint names, when
+    the table does not give it yet and it is close enough to ``key`` for a did-you-mean."""
+    reads = tuple(sorted(set(accepted) - CONTEXT))
+    if not reads:
+        return ()
+    first = _order(key, reads, tuple(sorted(set(given) & set(reads))))[0]
+    if first in given or closest(key, [first]) != first:
+        return ()
+    return rename(key, first, safe=False)
 
 
 def _reads_hint(key, accepted, found, given) -> str:
@@ -88,6 +102,14 @@ def _ranked(key, reads, what, given=()) -> str:
     """
     if not reads:
         return f" ({what} no arguments)"
+    ranked = _order(key, reads, given)
+    shown = ", ".join(name(r) for r in ranked[:_SHOWN]) + (", …" if len(ranked) > _SHOWN else "")
+    return f"; did you mean one of the keys {what}: {shown}?"
+
+
+@functools.lru_cache(maxsize=1024)
+def _order(key, reads, given=()) -> list:
+    """``reads`` in the order of :func:`_ranked`."""
     import difflib
 
     from smdl.rules.suggest import shared, words
@@ -98,9 +120,7 @@ def _ranked(key, reads, what, given=()) -> str:
     for read in reads:
         matcher.set_seq1(read)
         scores[read] = (read in given, -shared(typed, words(read)), -matcher.ratio(), read)
-    ranked = sorted(reads, key=scores.__getitem__)
-    shown = ", ".join(name(r) for r in ranked[:_SHOWN]) + (", …" if len(ranked) > _SHOWN else "")
-    return f"; did you mean one of the keys {what}: {shown}?"
+    return sorted(reads, key=scores.__getitem__)
 
 
 @rule("SM206", "missing-constructor-argument", "Required constructor parameter that nothing supplies")

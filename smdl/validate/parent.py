@@ -121,8 +121,8 @@ def _place(diagnostic, child, parent, resolution):
         target = diagnostic.subject[-1] if diagnostic.subject else ""
         remove = resolution.removed.get(target)
         if remove is not None:
-            return diagnostic._replace(key=remove, anchor=KEY, related=related)
-    return diagnostic._replace(related=diagnostic.related + related)
+            return diagnostic._replace(key=remove, anchor=KEY, related=related, fix=())
+    return diagnostic._replace(related=diagnostic.related + related, fix=())  # what to fix is in the parent
 
 
 def _written_by_child(key, resolution) -> bool:

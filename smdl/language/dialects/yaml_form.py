@@ -18,8 +18,9 @@ from yaml.nodes import MappingNode, ScalarNode, SequenceNode  # type: ignore[imp
 from smdl import rules
 from smdl.language.dialects.yaml_load import Builder, duplicate_key, node_span
 from smdl.rules.diagnostics import KEY, VALUE, name
+from smdl.rules.fixes import rename
 from smdl.rules.gates import MISSING_KEY, UNKNOWN_KEY, WRONG_TYPE
-from smdl.rules.suggest import did_you_mean
+from smdl.rules.suggest import closest, did_you_mean
 
 STATE_KEYS = ("name", "state_module_name", "state_class_name", "transitions", "arguments", "remove")
 TRANSITION_KEYS = ("name", "state")
@@ -56,8 +57,8 @@ class Form:
 
     # -- helpers ------------------------------------------------------------------
 
-    def problem(self, rule, message, key, node, end=None, anchor=VALUE):
-        self.diagnostics.append(rule(message, key, anchor, position=node_span(node, end)))
+    def problem(self, rule, message, key, node, end=None, anchor=VALUE, fix=()):
+        self.diagnostics.append(rule(message, key, anchor, position=node_span(node, end), fix=fix))
 
     def items(self, node: MappingNode):
         """``(key, key_node, value_node)`` of a mapping; a duplicate key stops the file (SM002)."""
@@ -328,8 +329,11 @@ class Form:
     def check_keys(self, items, allowed, word, key):
         for item_key, key_node, _ in items:
             if item_key not in allowed:
-                hint = did_you_mean(item_key, allowed)
-                self.problem(UNKNOWN_KEY, f"Unknown key {name(item_key)} in {_article(word)}{hint}", key + (item_key,), key_node, anchor=KEY)
+                meant = closest(item_key, allowed)
+                hint = f"; did you mean {name(meant)}?" if meant is not None else ""
+                fix = rename(item_key, meant) if meant is not None and all(meant != k for k, _, _ in items) else ()
+                message = f"Unknown key {name(item_key)} in {_article(word)}{hint}"
+                self.problem(UNKNOWN_KEY, message, key + (item_key,), key_node, anchor=KEY, fix=fix)
 
 
 def _merge_into(first: dict, later: dict) -> None:
