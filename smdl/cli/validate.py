@@ -39,12 +39,20 @@ def _codes(values):
 @click.option("--references-within", "within", metavar="DIR", type=click.Path(exists=True, file_okay=False),
               help="`machine` and `extends` references may only name files under DIR; one outside is SM113, never read. "
                    "Default: the repository root (the nearest folder upward with .git or pyproject.toml), else the spec's folder.")
-def validate(paths, format_, select, ignore, strict, exit_zero, specs_only, color, stdin_filename, sources, parent, within):
+@click.option("--fix", "fix", is_flag=True,
+              help="Apply the safe fixes of the findings to the files (- prints the fixed text), then report what remains.")
+@click.option("--diff", is_flag=True, help="Print the fixes as a unified diff instead of writing them; exit 1 if there are any.")
+@click.option("--unsafe-fixes", is_flag=True, help="With --fix or --diff, also apply the fixes marked unsafe.")
+def validate(paths, format_, select, ignore, strict, exit_zero, specs_only, color, stdin_filename, sources, parent, within,
+             fix, diff, unsafe_fixes):
     """Check state machine specs: schema, names and graph.
 
     PATHS are spec files, directories (searched recursively for TOML and legacy YAML files
     with any of `sm_id`, `states`, `outcomes`, `state_descriptions`) or - for standard input. Each
     file is checked once, however often it is named.
+
+    With --fix the findings that carry a safe fix are fixed in place first (the report then
+    shows what remains); --diff shows those fixes instead (exit 1 when there are any).
 
     Exit codes: 0 no errors, 1 errors (or warnings with --strict), 2 usage, IO or
     internal error, 130 interrupted.
@@ -69,4 +77,10 @@ def validate(paths, format_, select, ignore, strict, exit_zero, specs_only, colo
         )
     except ConfigError as exc:
         raise click.UsageError(str(exc)) from None
+    if unsafe_fixes and not (fix or diff):
+        raise click.UsageError("--unsafe-fixes applies with --fix or --diff")
+    if fix or diff:
+        from smdl.cli.fixing import execute as fix_and_report
+
+        sys.exit(fix_and_report(options, diff=diff, unsafe=unsafe_fixes))
     sys.exit(execute(options))
