@@ -70,6 +70,7 @@ def _files(options, diff, unsafe, stdout, stderr) -> int:
             return exit_codes.USAGE
         for item in applied:
             notes.write(f"{shown}: {item}\n")
+    stdout.flush()
     if diff:
         if changed:
             stderr.write(f"Would fix {_findings(fixed)} in {changed} {'file' if changed == 1 else 'files'}\n")
@@ -100,6 +101,7 @@ def _stdin(options, diff, unsafe, stdin, stdout, stderr) -> int:
     if diff:
         if text != source.text:
             stdout.write(unified(source.text, text, name))
+            stdout.flush()
             stderr.write(f"Would fix {_findings(len(applied))} in 1 file\n")
             return exit_codes.FINDINGS
         stderr.write("No fixes to apply\n")
