@@ -70,7 +70,7 @@ def _edit(diagnostic, want, locator, text, dialect, lines):
             return None
         return Edit(start, end, new, *span)
     if isinstance(want, Insert) and dialect == "toml":
-        return _insert_toml(key, want, locator, text, lines)
+        return insert_after_header(key, want, locator, text, lines)
     return None
 
 
@@ -90,7 +90,7 @@ def respell(token: str, old: str, new: str, dialect: str):
     return None
 
 
-def _insert_toml(key, want, locator, text, lines):
+def insert_after_header(key, want, locator, text, lines):
     """A line after the table's ``[header]`` line; None when the table has no header of its own."""
     span = locator.span(key, HEADER)
     start, end = lines.offset(span[0], span[1]), lines.offset(span[2], span[3])

@@ -19,7 +19,7 @@ from pygls.lsp.server import LanguageServer
 from pygls.uris import from_fs_path, to_fs_path
 
 from smdl import __version__
-from smdl.lsp import features
+from smdl.lsp import actions, features
 from smdl.lsp.positions import UTF16, from_client, to_client
 
 DEBOUNCE = 0.15  # seconds between two validations of one document while it is typed in
@@ -311,6 +311,15 @@ def definition(ls: SmdlServer, params: types.DefinitionParams):
         return types.Location(uri=uri, range=ls.span_range(text.split("\n"), span))
     except Exception as exc:
         ls.failed("answering definition", exc)
+        return None
+
+
+@server.feature(types.TEXT_DOCUMENT_CODE_ACTION, actions.OPTIONS)
+def code_action(ls: SmdlServer, params: types.CodeActionParams):
+    try:
+        return actions.answer(ls, params)
+    except Exception as exc:
+        ls.failed("answering codeAction", exc)
         return None
 
 
