@@ -160,3 +160,14 @@ def test_fix_in_a_subprocess_exits_with_what_remains(tmp_path):
                           cwd=ROOT, timeout=120)
     assert done.returncode == 0, done.stderr
     assert "Fixed SM104 at 5:26: PIKC -> PICK" in done.stdout
+
+
+def test_fix_of_a_clean_spec_imports_no_difflib_nor_what_validate_leaves_out():
+    probe = (
+        "import sys\nfrom smdl.entry import main\n"
+        "try:\n    main(['validate', '--fix', sys.argv[1]])\nexcept SystemExit:\n    pass\n"
+        "print(sorted(m for m in ('difflib', 'yaml', 'jinja2', 'networkx', 'pygls') if m in sys.modules))\n"
+    )
+    done = subprocess.run([sys.executable, "-c", probe, str(EXAMPLES / "pick_and_place.toml")], capture_output=True,
+                          text=True, cwd=ROOT, timeout=120)
+    assert done.stdout.strip().splitlines()[-1] == "[]", done.stdout + done.stderr
