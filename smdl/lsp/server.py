@@ -19,7 +19,8 @@ from pygls.lsp.server import LanguageServer
 from pygls.uris import from_fs_path, to_fs_path
 
 from smdl import __version__
-from smdl.lsp import features
+from smdl.lsp import features, navigate
+from smdl.lsp import rename as renaming
 from smdl.lsp.positions import UTF16, from_client, to_client
 
 DEBOUNCE = 0.15  # seconds between two validations of one document while it is typed in
@@ -52,6 +53,7 @@ class SmdlServer(LanguageServer):
         self.last: dict = {}  # uri -> loop time of its last validation
         self.pending: dict = {}  # uri -> asyncio.TimerHandle of a validation to come
         self.href = rules_href()
+        self.uris: dict = {}  # real path -> uri of each open document (navigation answers name them so)
 
     @property
     def encoding(self) -> str:
@@ -199,6 +201,28 @@ class SmdlServer(LanguageServer):
             children=[self.symbol(lines, child) for child in symbol.children] or None,
         )
 
+    # --- navigation across files (smdl.lsp.navigate, smdl.lsp.rename) ------------------
+
+    def navigation(self, uri: str):
+        """``(workspace, path)``: the specs reachable from the open documents, their buffers' text first."""
+        texts = {}
+        self.uris = {}
+        for doc_uri, document in self.workspace.text_documents.items():
+            doc_path = to_fs_path(doc_uri)
+            if doc_path:
+                texts[doc_path] = document.source
+                self.uris[os.path.realpath(doc_path)] = doc_uri
+        path = to_fs_path(uri) or uri
+        found = navigate.Workspace(texts)
+        found.gather([path, *texts])
+        return found, path
+
+    def location(self, found, path: str, span) -> types.Location:
+        file = found.file(path)
+        lines = file.text.split("\n") if file is not None else _lines_of_file(path)
+        uri = self.uris.get(os.path.realpath(path)) or from_fs_path(os.path.abspath(path))
+        return types.Location(uri=uri, range=self.span_range(lines, span))
+
 
 def _lines_of_file(path: str) -> list:
     try:
@@ -288,6 +312,10 @@ def hover(ls: SmdlServer, params: types.HoverParams):
             if (d.line, d.column) <= here <= (d.end_line, max(d.end_column, d.column + 1)) and d.code not in codes:
                 codes.append(d.code)
         texts = [t for t in (features.rule_text(code) for code in codes) if t]
+        found, path = ls.navigation(uri)
+        summary = found.hover(path, line, column)
+        if summary:
+            texts.append(summary)
         if not texts:
             return None
         return types.Hover(contents=types.MarkupContent(kind=types.MarkupKind.Markdown, value="\n\n---\n\n".join(texts)))
@@ -300,11 +328,17 @@ def hover(ls: SmdlServer, params: types.HoverParams):
 def definition(ls: SmdlServer, params: types.DefinitionParams):
     uri = params.text_document.uri
     try:
+        text = ls.workspace.get_text_document(uri).source
+        line, column = ls.cursor(text, params.position)
+        found, path = ls.navigation(uri)
+        places = found.definition(path, line, column)
+        if places:
+            answer = [ls.location(found, where, span) for where, span in places]
+            return answer[0] if len(answer) == 1 else answer
         good = ls.parsed(uri)
         if good is None:
             return None
         text, document, dialect = good
-        line, column = ls.cursor(text, params.position)
         span = features.definition(to_fs_path(uri) or uri, text, document, line, column, dialect)
         if span is None:
             return None
@@ -312,6 +346,56 @@ def definition(ls: SmdlServer, params: types.DefinitionParams):
     except Exception as exc:
         ls.failed("answering definition", exc)
         return None
+
+
+@server.feature(types.TEXT_DOCUMENT_REFERENCES)
+def references(ls: SmdlServer, params: types.ReferenceParams):
+    uri = params.text_document.uri
+    try:
+        line, column = ls.cursor(ls.workspace.get_text_document(uri).source, params.position)
+        found, path = ls.navigation(uri)
+        places = found.references(path, line, column, params.context.include_declaration)
+        return [ls.location(found, where, span) for where, span in places] or None
+    except Exception as exc:
+        ls.failed("answering references", exc)
+        return None
+
+
+@server.feature(types.TEXT_DOCUMENT_PREPARE_RENAME)
+def prepare_rename(ls: SmdlServer, params: types.PrepareRenameParams):
+    uri = params.text_document.uri
+    try:
+        line, column = ls.cursor(ls.workspace.get_text_document(uri).source, params.position)
+        found, path = ls.navigation(uri)
+        prepared = renaming.prepare(found, path, line, column)
+        if prepared is None:
+            return None
+        span, name = prepared
+        return types.PrepareRenamePlaceholder(range=ls.location(found, path, span).range, placeholder=name)
+    except Exception as exc:
+        ls.failed("answering prepareRename", exc)
+        return None
+
+
+@server.feature(types.TEXT_DOCUMENT_RENAME)
+def rename(ls: SmdlServer, params: types.RenameParams):
+    from pygls.exceptions import JsonRpcException
+
+    uri = params.text_document.uri
+    try:
+        line, column = ls.cursor(ls.workspace.get_text_document(uri).source, params.position)
+        found, path = ls.navigation(uri)
+        edits = renaming.rename(found, path, line, column, params.new_name)
+    except renaming.Refused as refused:
+        raise JsonRpcException(message=str(refused), code=types.LSPErrorCodes.RequestFailed) from None
+    except Exception as exc:
+        ls.failed("answering rename", exc)
+        return None
+    changes: dict = {}
+    for where, spans in edits.items():
+        target = ls.location(found, where, (1, 1, 1, 1)).uri
+        changes[target] = [types.TextEdit(range=ls.location(found, where, span).range, new_text=text) for span, text in spans]
+    return types.WorkspaceEdit(changes=changes)
 
 
 def main() -> None:
