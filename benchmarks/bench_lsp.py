@@ -8,8 +8,14 @@ diagnostics of that version arrive. Rounds are spaced beyond the server's deboun
 change is validated at once. The floor is the same validation in this process
 (``smdl.lsp.features.findings`` of the same text, timed as every floor is: `timing.py`),
 interleaved with the rounds, so a ratio is read under the same load.
+Rename across a 100-file composed spec (a root using 98 parts, each using one shared
+machine) renames the shared machine's outcome, which is written in 99 files: each round
+applies the edits of the last to the files on disk, so the server reads and parses all of
+them again, as after a real rename; its floor is the same rename computed in this process
+from nothing parsed.
 Figures (design contract docs/commands/lsp.md): poster <= 50 ms median; 10,000 states
-<= 1.5x in-process; completion on 10,000 states <= 100 ms; start to initialize <= 1 s.
+<= 1.5x in-process; completion on 10,000 states <= 100 ms; start to initialize <= 1 s;
+rename across 100 files <= 1 s.
 """
 
 from __future__ import annotations
@@ -28,10 +34,11 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from bench_validate import make_spec  # noqa: E402
 from lsprotocol import types  # noqa: E402
 from pygls.lsp.client import LanguageClient  # noqa: E402
-from pygls.uris import from_fs_path  # noqa: E402
+from pygls.uris import from_fs_path, to_fs_path  # noqa: E402
 from timing import timed  # noqa: E402
 
-from smdl.lsp import features  # noqa: E402
+from smdl.lsp import features, navigate  # noqa: E402
+from smdl.lsp import rename as renaming  # noqa: E402
 
 PAUSE = 0.2  # seconds between rounds: more than the server's debounce (smdl.lsp.server.DEBOUNCE)
 
@@ -89,6 +96,73 @@ async def completion_latency(client, uri, text, rounds):
     return statistics.median(times)
 
 
+PARTS = 98
+
+
+def write_composed(folder: Path) -> Path:
+    """A root machine using ``PARTS`` part files, each using the machine of ``grasp.toml``: 100 files."""
+    (folder / "grasp.toml").write_text(
+        'sm_id = "grasp"\nstates = ["CLOSE"]\noutcomes = ["GOT_IT", "MISSED"]\n\n[state_descriptions.CLOSE]\n'
+        'state_module_name = "arm.grasp"\nstate_class_name = "Grasp"\ninitial_state = true\n'
+        'transitions = { succeeded = "GOT_IT", failed = "MISSED" }\n', encoding="utf-8")
+    for number in range(PARTS):
+        (folder / f"part_{number:03d}.toml").write_text(
+            f'sm_id = "part_{number:03d}"\nstates = ["GRASP"]\noutcomes = ["DONE", "FAILED"]\n\n'
+            '[state_descriptions.GRASP]\nmachine = "grasp.toml"\ninitial_state = true\n'
+            'transitions = { GOT_IT = "DONE", MISSED = "FAILED" }\n', encoding="utf-8")
+    names = [f"PART_{number:03d}" for number in range(PARTS)]
+    root = ['sm_id = "root"', f"states = {names!r}".replace("'", '"'), 'outcomes = ["DONE", "FAILED"]', ""]
+    for number, name in enumerate(names):
+        after = names[number + 1] if number + 1 < PARTS else "DONE"
+        root += [f"[state_descriptions.{name}]", f'machine = "part_{number:03d}.toml"']
+        if number == 0:
+            root.append("initial_state = true")
+        root += [f'transitions = {{ DONE = "{after}", FAILED = "FAILED" }}', ""]
+    (folder / "root.toml").write_text("\n".join(root), encoding="utf-8")
+    return folder / "grasp.toml"
+
+
+def apply_edit(edit) -> int:
+    """Write a WorkspaceEdit (ASCII files: columns are characters) to the disk; the number of files."""
+    for uri, edits in edit.changes.items():
+        path = Path(to_fs_path(uri))
+        lines = path.read_text(encoding="utf-8").split("\n")
+        for e in sorted(edits, key=lambda e: (e.range.start.line, e.range.start.character), reverse=True):
+            row = lines[e.range.start.line]
+            lines[e.range.start.line] = row[:e.range.start.character] + e.new_text + row[e.range.end.character:]
+        path.write_text("\n".join(lines), encoding="utf-8")
+    return len(edit.changes)
+
+
+def rename_in_process(path: str, line: int, column: int, new: str):
+    navigate._parsed.clear()
+    navigate._last.clear()
+    found = navigate.Workspace()
+    found.gather([path])
+    return renaming.rename(found, path, line, column, new)
+
+
+async def rename_latency(client, folder: Path, rounds: int):
+    grasp = write_composed(folder)
+    from smdl.validate import Session, Source
+
+    checked = Session().validate(Source(str(folder / "root.toml")))
+    assert checked.usable and len(checked.inputs) == PARTS + 2, "the composed spec must be valid"
+    uri = from_fs_path(str(grasp))
+    position = types.Position(line=2, character=len('outcomes = ["G'))  # on GOT_IT / HOLDING
+    names = ["HOLDING", "GOT_IT"]
+    served, floor, files = [], [], 0
+    for index in range(rounds):
+        new = names[index % 2]
+        floor.append(timed(lambda new=new: rename_in_process(str(grasp), position.line, position.character, new)))
+        began = time.perf_counter()
+        edit = await client.text_document_rename_async(types.RenameParams(
+            text_document=types.TextDocumentIdentifier(uri=uri), position=position, new_name=new))
+        served.append(time.perf_counter() - began)
+        files = apply_edit(edit)
+    return statistics.median(served), statistics.median(floor), files
+
+
 async def run(quick: bool):
     rounds = 8 if quick else 30
     client, startup = await start()
@@ -114,6 +188,11 @@ async def run(quick: bool):
                 print(f"completion, {name:<13}           {completion * 1000:8.1f} ms   goal <= 100 ms")
             client.text_document_did_close(types.DidCloseTextDocumentParams(text_document=types.TextDocumentIdentifier(uri=uri)))
             client.arrived.clear()
+        folder_of_100 = Path(folder) / "composed"
+        folder_of_100.mkdir()
+        served, floor, files = await rename_latency(client, folder_of_100, max(3, rounds // 3))
+        print(f"rename across a {PARTS + 2}-file composed spec {served * 1000:8.1f} ms   in-process {floor * 1000:8.1f} ms   "
+              f"{served / floor:5.2f}x   ({files} files edited)   goal <= 1 s")
     await client.shutdown_async(None)
     client.exit(None)
     await client.stop()

@@ -393,3 +393,36 @@ def test_hover_and_definition_of_a_class_read_it_from_the_source_roots(tmp_path,
 def test_a_class_outside_any_source_root_has_no_hover(tmp_path):
     paths = write(tmp_path)
     assert workspace(paths).hover(paths["pick.toml"], *cursor(PICK, '"Grasp"')) is None
+
+
+# --- reuse between requests ---------------------------------------------------------------
+
+
+def test_a_reused_workspace_sees_a_changed_buffer_and_a_file_changed_on_disk(tmp_path):
+    paths = write(tmp_path)
+    first = Workspace.reuse({paths["main.toml"]: MAIN}, [paths["main.toml"]])
+    assert Workspace.reuse({paths["main.toml"]: MAIN}, [paths["main.toml"]]) is first  # nothing changed
+    edited = MAIN.replace('failed = "PICK_UP"', 'failed = "APPROACH"')
+    second = Workspace.reuse({paths["main.toml"]: edited}, [paths["main.toml"]])
+    assert second is not first
+    assert ("main.toml", 11, '"PICK_UP"') not in where_all(second.references(paths["base.toml"], *cursor(BASE, '"PICK_UP"')))
+    import os
+
+    (tmp_path / "base.toml").write_text(BASE.replace('failed = "PICK_UP"', 'failed = "STOW"'), encoding="utf-8")
+    os.utime(tmp_path / "base.toml", ns=(1, 1))  # a new stamp even within the file system's time resolution
+    third = Workspace.reuse({paths["main.toml"]: edited}, [paths["main.toml"]])
+    assert third is not second
+    assert len(third.references(paths["base.toml"], *cursor(BASE, '"PICK_UP"'))) == len(
+        second.references(paths["base.toml"], *cursor(BASE, '"PICK_UP"'))) - 1
+
+
+def test_a_reference_outside_the_repository_root_is_not_followed(tmp_path):
+    inside = tmp_path / "repo"
+    inside.mkdir()
+    (inside / ".git").mkdir()
+    (tmp_path / "pick.toml").write_text(PICK, encoding="utf-8")
+    (inside / "base.toml").write_text(BASE.replace('"pick.toml"', '"../pick.toml"'), encoding="utf-8")
+    found = Workspace()
+    found.gather([str(inside / "base.toml")])
+    assert found.file(str(tmp_path / "pick.toml")) is None
+    assert found.definition(str(inside / "base.toml"), *cursor(BASE, '"pick.toml"')) == []

@@ -3,7 +3,8 @@
 A :class:`Workspace` holds the TOML specs an editor request may reach: the files it is
 given (the open buffers, whose unsaved text wins over the disk), the TOML specs in their
 folders, and every file those reference (``machine = "p.toml#N"``, ``extends``),
-transitively. Each file is parsed once (the TOML dialect's parser and the full
+transitively (never outside the folder references must stay in, as validation reads them:
+:class:`smdl.compose.references.Within`). Each file is parsed once (the TOML dialect's parser and the full
 :mod:`smdl.language.index`), its machine bodies and references found by the composition
 layer (:func:`smdl.compose.bodies.discover`, :func:`smdl.compose.references.split`).
 
@@ -28,7 +29,7 @@ import re
 from bisect import bisect_right
 
 from smdl.compose.bodies import ROOT_BODY, discover
-from smdl.compose.references import split
+from smdl.compose.references import Within, split
 
 STATE = "state"
 OUTCOME = "outcome"
@@ -48,6 +49,19 @@ NAMED = "named"  # `state_class_name` / `state_module_name`
 MAX_SIBLINGS = 500  # TOML files read from the folder of an open file at most
 _SHAPED = ("state_descriptions", "machines", "extends")
 _HEADER_PART = re.compile(r'[ \t]*("(?:[^"\\\n]|\\.)*"|\'[^\'\n]*\'|[A-Za-z0-9_-]+)[ \t]*(\.|\]\]?)')
+
+
+_KEPT_FILES = 2000  # parsed files kept between requests (each is parsed again only when its text changes)
+_parsed: dict = {}  # real path -> SpecFile
+_last: list = []  # the last Workspace.reuse answer
+
+
+def _stamp(path: str):
+    try:
+        info = os.stat(path)
+    except OSError:
+        return None
+    return info.st_mtime_ns, info.st_size
 
 
 def _real(path: str) -> str:
@@ -191,6 +205,11 @@ class Workspace:
         self._by_key: dict = {}
         self._uses: dict = {}  # symbol -> [Occurrence]
         self._parents: dict = {}
+        self._chains: dict = {}
+        self._names: dict = {}
+        self.within = Within()
+        self._stamps: dict = {}  # real path of each file and folder read from the disk -> its stamp
+        self.started: set = set()  # real paths gathered from
         self._indexed = False
 
     # --- loading -----------------------------------------------------------------------
@@ -202,6 +221,7 @@ class Workspace:
         self.files[real] = None
         text = self.texts.get(real)
         if text is None:
+            self._stamps[real] = _stamp(real)
             if not path.endswith(".toml") or not os.path.isfile(real):
                 return None
             try:
@@ -209,6 +229,10 @@ class Workspace:
                     text = handle.read()
             except (OSError, UnicodeDecodeError):
                 return None
+        kept = _parsed.get(real)
+        if kept is not None and kept.text == text:
+            self.files[real] = kept
+            return kept
         from smdl.language.dialects.toml import TOML
         from smdl.language.index import build
 
@@ -221,6 +245,9 @@ class Workspace:
         found = SpecFile(path, text, document, build(text))
         found.bodies = discover(found)
         self.files[real] = found
+        _parsed[real] = found
+        while len(_parsed) > _KEPT_FILES:
+            _parsed.pop(next(iter(_parsed)))
         return found
 
     def gather(self, paths, siblings: bool = True) -> None:
@@ -232,6 +259,7 @@ class Workspace:
             folder = os.path.dirname(os.path.abspath(path))
             if siblings and folder not in folders:
                 folders.add(folder)
+                self._stamps[folder] = _stamp(folder)
                 try:
                     names = sorted(n for n in os.listdir(folder) if n.endswith(".toml"))[:MAX_SIBLINGS]
                 except OSError:
@@ -246,11 +274,31 @@ class Workspace:
                 continue
             for body in loaded.bodies.values():
                 for ref in body.refs:
-                    if ref.text:
-                        target, _name = split(ref.text)
-                        if target:
-                            queue.append(target if os.path.isabs(target) else os.path.join(os.path.dirname(loaded.path), target))
+                    target, _name = split(ref.text or "")
+                    if target:
+                        target = target if os.path.isabs(target) else os.path.join(os.path.dirname(loaded.path), target)
+                        if self.within.refuses(loaded.path, target) is None:  # as validation reads no further
+                            queue.append(target)
         self._indexed = False
+        self._parents, self._chains, self._names = {}, {}, {}
+        self.started.update(_real(path) for path in paths)
+
+    @classmethod
+    def reuse(cls, texts, paths) -> Workspace:
+        """The workspace of the last call, when it started from these paths with these buffers and
+        nothing it read from the disk (files, folder listings) has changed; else a new one."""
+        wanted = {_real(path): text for path, text in texts.items()}
+        if _last:
+            old = _last[0]
+            if old.texts == wanted and old.started >= {_real(p) for p in paths} and old.unchanged():
+                return old
+        found = cls(texts)
+        found.gather(paths)
+        _last[:] = [found]
+        return found
+
+    def unchanged(self) -> bool:
+        return all(_stamp(path) == stamp for path, stamp in self._stamps.items())
 
     def file(self, path: str):
         return self.files.get(_real(path))
@@ -280,6 +328,13 @@ class Workspace:
 
     def chain(self, body) -> list:
         """``body``, then its parent, and so on (a cycle stops the chain)."""
+        key = body_key(body)
+        found = self._chains.get(key)
+        if found is None:
+            found = self._chains[key] = self._chain(body)
+        return found
+
+    def _chain(self, body) -> list:
         out = [body]
         seen = {body_key(body)}
         while True:
@@ -289,16 +344,24 @@ class Workspace:
             seen.add(body_key(up))
             out.append(up)
 
+    def names(self, body, kind: str):
+        """The names of ``kind`` that ``body`` writes itself (computed once per body)."""
+        key = (body_key(body), kind)
+        found = self._names.get(key)
+        if found is None:
+            found = self._names[key] = declared(body.raw, kind)
+        return found
+
     def owner(self, body, kind: str, name: str):
         """The topmost body of ``body``'s chain that declares ``name`` as a ``kind``; ``body`` if none does."""
         found = body
         for link in self.chain(body):
-            if name in declared(link.raw, kind):
+            if name in self.names(link, kind):
                 found = link
         return found
 
     def declares(self, body, kind: str, name: str) -> bool:
-        return any(name in declared(link.raw, kind) for link in self.chain(body))
+        return any(name in self.names(link, kind) for link in self.chain(body))
 
     def family(self, body) -> list:
         """The bodies that share ``body``'s names: its chain and every body whose chain holds it."""
@@ -433,24 +496,24 @@ class Workspace:
         return state_summary(name, description)
 
 
-def declared(raw, kind: str):
+def declared(raw, kind: str) -> frozenset:
     """The names of ``kind`` a machine table writes itself."""
     if not isinstance(raw, dict):
-        return ()
+        return frozenset()
     if kind == STATE:
         table = raw.get("state_descriptions")
         listed = raw.get("states")
         names = set(table) if isinstance(table, dict) else set()
         if isinstance(listed, list):
             names.update(n for n in listed if isinstance(n, str))
-        return names
+        return frozenset(names)
     if kind == OUTCOME:
         outcomes = raw.get("outcomes")
-        return {n for n in outcomes if isinstance(n, str)} if isinstance(outcomes, list) else ()
+        return frozenset(n for n in outcomes if isinstance(n, str)) if isinstance(outcomes, list) else frozenset()
     if kind == PARAMETER:
         parameters = raw.get("parameters")
-        return set(parameters) if isinstance(parameters, dict) else ()
-    return ()
+        return frozenset(parameters) if isinstance(parameters, dict) else frozenset()
+    return frozenset()
 
 
 class _Scan:

@@ -213,9 +213,7 @@ class SmdlServer(LanguageServer):
                 texts[doc_path] = document.source
                 self.uris[os.path.realpath(doc_path)] = doc_uri
         path = to_fs_path(uri) or uri
-        found = navigate.Workspace(texts)
-        found.gather([path, *texts])
-        return found, path
+        return navigate.Workspace.reuse(texts, [path, *texts]), path
 
     def location(self, found, path: str, span) -> types.Location:
         file = found.file(path)
