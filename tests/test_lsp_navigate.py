@@ -426,3 +426,58 @@ def test_a_reference_outside_the_repository_root_is_not_followed(tmp_path):
     found.gather([str(inside / "base.toml")])
     assert found.file(str(tmp_path / "pick.toml")) is None
     assert found.definition(str(inside / "base.toml"), *cursor(BASE, '"pick.toml"')) == []
+
+
+def test_renaming_the_outcome_of_a_concurrence_branch_machine_renames_its_outcome_map_entry(tmp_path):
+    import shutil
+
+    for name in ("move_while_scanning.toml", "scan.toml", "pick.toml"):
+        shutil.copy(EXAMPLES / "composition" / name, tmp_path / name)
+    spec = str(tmp_path / "move_while_scanning.toml")
+    assert findings(spec) == []
+    text = (tmp_path / "move_while_scanning.toml").read_text(encoding="utf-8")
+    found = Workspace()
+    found.gather([spec])
+    uses = where_all(found.references(spec, *cursor(text, '"OBJECT_FOUND"')))
+    assert ("move_while_scanning.toml", 24, '"OBJECT_FOUND"') in uses  # the outcome map
+    assert ("move_while_scanning.toml", 35, "OBJECT_FOUND") in uses  # SEARCH_AT_GOAL's transition key
+    assert any(name == "scan.toml" for name, _, _ in uses)
+    apply_all(rename.rename(found, spec, *cursor(text, '"OBJECT_FOUND"'), "SEEN"))
+    assert findings(spec) == []
+    assert "OBJECT_FOUND" not in (tmp_path / "scan.toml").read_text(encoding="utf-8")
+
+
+def every_name(folder) -> list:
+    """``(file name, line, column)`` of the first declaration of every state, outcome and parameter."""
+    found = Workspace()
+    found.gather([str(p) for p in sorted(folder.glob("*.toml"))])
+    found.index()
+    out = {}
+    for file in found.files.values():
+        if file is None:
+            continue
+        for occurrence in file.occurrences:
+            if occurrence.symbol[0] in (navigate.STATE, navigate.OUTCOME, navigate.PARAMETER):
+                if occurrence.role in (navigate.DECLARATION, navigate.LISTED):
+                    line, column, _, _ = occurrence.span
+                    out.setdefault(occurrence.symbol, (file.path.rsplit("/", 1)[-1], line - 1, column))
+    return sorted(out.values())
+
+
+@pytest.mark.slow
+def test_every_name_of_every_composition_example_renames_to_a_spec_that_validates_alike(tmp_path):
+    import shutil
+
+    source = EXAMPLES / "composition"
+    names = every_name(source)
+    assert len(names) > 40
+    specs = sorted(p.name for p in source.glob("*.toml"))
+    expected = {name: findings(str(source / name)) for name in specs}
+    for number, (where, line, column) in enumerate(names):
+        folder = tmp_path / str(number)
+        shutil.copytree(source, folder)
+        found = Workspace()
+        found.gather([str(folder / where)])
+        apply_all(rename.rename(found, str(folder / where), line, column, f"RENAMED_{number}"))
+        for name in specs:
+            assert [code for code, _ in findings(str(folder / name))] == [code for code, _ in expected[name]], (where, line, name)

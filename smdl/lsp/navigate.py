@@ -614,12 +614,46 @@ class _Scan:
         concurrence = description.get("concurrence")
         branches = concurrence.get("branches") if isinstance(concurrence, dict) else None
         if isinstance(branches, dict):
-            for branch, value in branches.items():
-                branch_ref = self.body.sites.get((name, branch))
-                if branch_ref is not None:
-                    self.use(branch_ref)
-                if isinstance(value, dict):
-                    self.params(value.get("arguments"), (*key, "concurrence", "branches", branch, "arguments"), name)
+            self.branches((name,), key, concurrence, branches)
+
+    def branches(self, site, key, concurrence, branches) -> None:
+        """A concurrence's branches: their machine uses and arguments, and the branch outcomes
+        its ``outcome_map`` names (outcomes of a branch's machine); a branch that is a
+        concurrence in turn, the same."""
+        name = site[0]
+        machines = {}
+        for branch, value in branches.items():
+            branch_ref = self.body.sites.get((*site, branch))
+            machines[branch] = self.use(branch_ref) if branch_ref is not None else None
+            if isinstance(value, dict):
+                where = (*key, "concurrence", "branches", branch, "arguments")
+                arguments = value.get("arguments")
+                if machines[branch] is not None and isinstance(arguments, dict):
+                    for argument in arguments:
+                        if self.ws.declares(machines[branch], PARAMETER, argument):
+                            self.add(self.name_symbol(machines[branch], PARAMETER, argument), self.key((*where, argument)),
+                                     KEY, True, tuple(arguments), name)
+                self.params(arguments, where, name)
+                inner = value.get("concurrence")
+                inner_branches = inner.get("branches") if isinstance(inner, dict) else None
+                if isinstance(inner_branches, dict):
+                    self.branches((*site, branch), (*key, "concurrence", "branches", branch), inner, inner_branches)
+        outcome_map = concurrence.get("outcome_map")
+        if not isinstance(outcome_map, dict):
+            return
+        for outcome, entry in outcome_map.items():
+            if not isinstance(entry, dict):
+                continue
+            for branch, wanted in entry.items():
+                used = machines.get(branch)
+                if used is None:
+                    continue
+                where = (*key, "concurrence", "outcome_map", outcome, branch)
+                names = [(wanted, where)] if isinstance(wanted, str) else (
+                    [(w, (*where, i)) for i, w in enumerate(wanted)] if isinstance(wanted, list) else [])
+                for written, path in names:
+                    if isinstance(written, str):
+                        self.add(self.name_symbol(used, OUTCOME, written), self.value(path), TARGET, state=name)
 
     def inherited_machine(self, name, description):
         """The machine a state uses through the parent's description, when its own changes no body."""
