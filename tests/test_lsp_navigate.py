@@ -481,3 +481,35 @@ def test_every_name_of_every_composition_example_renames_to_a_spec_that_validate
         apply_all(rename.rename(found, str(folder / where), line, column, f"RENAMED_{number}"))
         for name in specs:
             assert [code for code, _ in findings(str(folder / name))] == [code for code, _ in expected[name]], (where, line, name)
+
+
+# --- any buffer ---------------------------------------------------------------------------
+
+EDIT = st.tuples(st.integers(0, len(BASE)), st.integers(0, 6),
+                 st.text(alphabet='abPICK_UP "=[]{}.,#\n\\\'/\u00e9\U0001F600', max_size=8))
+
+
+@settings(max_examples=examples(60), deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(edits=st.lists(EDIT, max_size=4), data=st.data(), new=st.text(max_size=6))
+def test_random_edits_never_make_navigation_raise(tmp_path_factory, edits, data, new):
+    paths = write(tmp_path_factory.mktemp("spec"))
+    text = BASE
+    for start, length, insert in edits:
+        text = text[:start] + insert + text[start + length:]
+    found = Workspace({paths["base.toml"]: text})
+    found.gather([paths["main.toml"], paths["base.toml"]])
+    lines = text.split("\n")
+    line = data.draw(st.integers(0, len(lines)))
+    column = data.draw(st.integers(0, len(lines[line]) + 2 if line < len(lines) else 3))
+    path = paths["base.toml"]
+    found.definition(path, line, column)
+    found.references(path, line, column)
+    found.hover(path, line, column)
+    rename.prepare(found, path, line, column)
+    try:
+        edits_made = rename.rename(found, path, line, column, new)
+    except rename.Refused:
+        return
+    for changes in edits_made.values():
+        for (start_line, start_column, end_line, end_column), _text in changes:
+            assert (start_line, start_column) <= (end_line, end_column)
