@@ -346,6 +346,9 @@ def test_hover_on_a_state_shows_its_body_arguments_and_transitions(tmp_path):
     leaf = found.hover(paths["main.toml"], *cursor(MAIN, "[state_descriptions.CHECK]", inside=22))
     assert leaf.startswith("**CHECK**: `perception.check.Check`") and "- `failed` → `PICK_UP`" in leaf
     assert found.hover(paths["base.toml"], *cursor(BASE, "sm_id")) is None
+    inherited = found.hover(paths["main.toml"], *cursor(MAIN, "PICK_UP]"))  # the child's override, merged
+    assert inherited.startswith('**PICK_UP**: machine state: `machine = "pick.toml"`')
+    assert "- `GOT_IT` → `CHECK`" in inherited and "- `MISSED` → `APPROACH`" in inherited
 
 
 CLASSES = '''\

@@ -485,13 +485,21 @@ class Workspace:
 
     def _state_hover(self, here) -> str | None:
         name = here.symbol[2]
-        description = None
-        for link in self.chain(here.body):
+        description: dict | None = None
+        for link in reversed(self.chain(here.body)):  # the parent's description, then each child's changes
             table = link.raw.get("state_descriptions")
-            if isinstance(table, dict) and isinstance(table.get(name), dict):
-                description = table[name]
-                break
-        if description is None:
+            own = table.get(name) if isinstance(table, dict) else None
+            if not isinstance(own, dict):
+                continue
+            if own.get("remove") is True or description is None:
+                description = {}
+            for key, value in own.items():
+                kept = description.get(key)
+                if key in ("transitions", "arguments") and isinstance(kept, dict) and isinstance(value, dict):
+                    description[key] = {**kept, **value}  # merged key by key, as inheritance does
+                else:
+                    description[key] = value
+        if not description or description.get("remove") is True:
             return None
         return state_summary(name, description)
 

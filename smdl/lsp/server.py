@@ -310,8 +310,12 @@ def hover(ls: SmdlServer, params: types.HoverParams):
             if (d.line, d.column) <= here <= (d.end_line, max(d.end_column, d.column + 1)) and d.code not in codes:
                 codes.append(d.code)
         texts = [t for t in (features.rule_text(code) for code in codes) if t]
-        found, path = ls.navigation(uri)
-        summary = found.hover(path, line, column)
+        try:  # a state's or class's summary; the rule text stays when it fails
+            found, path = ls.navigation(uri)
+            summary = found.hover(path, line, column)
+        except Exception as exc:
+            ls.failed("answering hover on a name", exc)
+            summary = None
         if summary:
             texts.append(summary)
         if not texts:
