@@ -32,6 +32,7 @@ LAYERS = [
     ("runtime", ("smdl.runtime",)),
     ("store", ("smdl.store",)),
     ("generate", ("smdl.generate",)),
+    ("monitor", ("smdl.monitor",)),
     ("lsp", ("smdl.lsp",)),
     ("cli", ("smdl.cli", "smdl.lint", "smdl.entry", "smdl.__main__")),
 ]

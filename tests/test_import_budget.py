@@ -32,6 +32,7 @@ HEAVY = (
     "smdl.language.dialects.yaml", "smdl.compose.resolve", "smdl.compose.references", "smdl.source",
     "smdl.store", "sqlite3",
     "pygls", "lsprotocol", "smdl.lsp",
+    "smdl.monitor", "starlette", "uvicorn", "httpx", "anyio",
 )
 
 

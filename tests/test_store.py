@@ -205,8 +205,18 @@ def test_events_before_any_started_without_run_id_are_rejected(store):
 def test_a_second_robot_cannot_write_into_a_run(store):
     store.ingest([started()], "bot")
     report = store.ingest([started(), step(1, "A", "B")], "intruder")
-    assert report.stored == 0 and len(report.rejected) == 2
-    assert "belongs to robot 'bot'" in report.rejected[0][1]
+    # the same started event again writes nothing (a duplicate whoever sends it); the new step is refused
+    assert report.stored == 0 and report.duplicates == 1 and len(report.rejected) == 1
+    assert report.rejected[0][0] == 2 and "belongs to robot 'bot'" in report.rejected[0][1]
+    assert [seq for seq, _ in store.events(store.runs()[0].run_id)] == [0]
+
+
+def test_a_second_robot_with_another_body_for_a_stored_seq_is_refused(store):
+    store.ingest([started()], "bot")
+    other = json.loads(started())
+    other["initial"] = "B"
+    report = store.ingest([json.dumps(other)], "intruder")
+    assert report.stored == 0 and report.duplicates == 0 and len(report.rejected) == 1
 
 
 def test_runs_are_listed_newest_first_with_filters(store):

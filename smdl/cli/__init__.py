@@ -43,6 +43,7 @@ CONTEXT = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
         "export": "smdl.cli.export:export",
         "runs": "smdl.cli.runs:runs",
         "lsp": "smdl.cli.lsp:lsp",
+        "monitor": "smdl.cli.monitor:monitor",
     },
 )
 @click.version_option(__version__, "-V", "--version", prog_name="smdl")

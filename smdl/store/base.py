@@ -73,10 +73,13 @@ class Store(ABC):
     kind = "store"
 
     @abstractmethod
-    def ingest(self, lines: Iterable[str | bytes], robot: str) -> IngestReport:
+    def ingest(self, lines: Iterable[str | bytes], robot: str, run_id: str | None = None) -> IngestReport:
         """Store events given as JSON lines (a file, a POST body); never raises for a bad line.
 
-        An event without ``run_id`` belongs to the run of the last ``started`` before it.
+        An event without ``run_id`` belongs to the run of the last ``started`` before it, or
+        to ``run_id`` when none came before it (a batch from the middle of a run). An event
+        already stored with the same body is a duplicate whoever sends it again; a new event
+        for a run another robot owns is refused.
         """
 
     @abstractmethod

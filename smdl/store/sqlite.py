@@ -129,9 +129,9 @@ class SQLiteStore(Store):
 
     # -- writing ----------------------------------------------------------------------------
 
-    def ingest(self, lines: Iterable[str | bytes], robot: str) -> IngestReport:
+    def ingest(self, lines: Iterable[str | bytes], robot: str, run_id: str | None = None) -> IngestReport:
         report = IngestReport()
-        current: str | None = None  # the run of the last `started` line
+        current: str | None = run_id  # the run of the last `started` line (before any: the given run)
         db = self.db
         try:
             db.execute("BEGIN IMMEDIATE")
@@ -165,6 +165,11 @@ class SQLiteStore(Store):
         if row is None:
             self._new_run(run_id, event, body, robot)
         elif row[0] != robot:
+            stored = db.execute("SELECT body FROM events WHERE run_id = ? AND seq = ?",
+                                (run_id, event["seq"])).fetchone()
+            if stored is not None and _same(stored[0], body):  # the same event again: nothing is written
+                report.duplicates += 1
+                return None
             return f"run {run_id} belongs to robot {row[0]!r}, not {robot!r}"
         seq = event["seq"]
         cursor = db.execute("INSERT OR IGNORE INTO events(run_id, seq, stamp, event, state, body) "
