@@ -44,14 +44,22 @@ from smdl.cli import CONTEXT
 @click.option("--store", metavar="URL",
               help="Also write the run into a run store, with a checkpoint per step: sqlite: (the default file "
                    "in the user's data folder), sqlite:///path/runs.db or a file name.")
-@click.option("--robot", metavar="NAME", help="The robot the run is stored under (default: the host name).")
+@click.option("--robot", metavar="NAME", help="The robot the run is stored and monitored under (default: the host "
+                                             "name).")
+@click.option("--monitor", metavar="URL", envvar="SMDL_MONITOR",
+              help="Also send the events to a `smdl monitor` at URL (http://HOST:8765), in the background: a monitor "
+                   "that is down, slow or refuses the token never slows the run nor changes its exit code. Also read "
+                   "from SMDL_MONITOR.")
+@click.option("--token-file", metavar="FILE", envvar="SMDL_TOKEN_FILE",
+              help="The file holding the monitor's token (sent as Authorization: Bearer). Also read from "
+                   "SMDL_TOKEN_FILE.")
 @click.option("--resume", metavar="RUN_ID|last",
               help="Start a new run where that stored run stopped: its state runs again with the userdata it was "
                    "entered with (needs --store; `last`: the newest unfinished or failed run of this machine).")
 @click.option("--force", is_flag=True, help="With --resume: resume even though the spec changed or the checkpoint "
                                             "is partial (a warning says what).")
 def run(spec, paths, params, userdata, assignments, events, success, context, construct, preempt, ignore_userdata_keys,
-        legacy, quiet, parent, store=None, robot=None, resume=None, force=False):
+        legacy, quiet, parent, store=None, robot=None, resume=None, force=False, monitor=None, token_file=None):
     """Run the machine in SPEC.
 
     A spec with errors is not run: its diagnostics are printed (exit 2). On a terminal
@@ -64,14 +72,15 @@ def run(spec, paths, params, userdata, assignments, events, success, context, co
     """
     try:
         _run(spec, paths, params, userdata, assignments, events, success, context, construct, preempt,
-             ignore_userdata_keys, legacy, quiet, parent, store, robot, resume, force)
+             ignore_userdata_keys, legacy, quiet, parent, store, robot, resume, force, monitor, token_file)
     except KeyboardInterrupt:  # Ctrl-C before the run started (while loading the spec): not click's "Aborted!"
         click.echo("\nsmdl: interrupted before the run started", err=True)
         sys.exit(exit_codes.INTERRUPTED)
 
 
 def _run(spec, paths, params, userdata, assignments, events, success, context, construct, preempt,
-         ignore_userdata_keys, legacy, quiet, parent, store=None, robot=None, resume=None, force=False):
+         ignore_userdata_keys, legacy, quiet, parent, store=None, robot=None, resume=None, force=False, monitor=None,
+         token_file=None):
     from smdl.cli.common import load_valid
     from smdl.runtime.driver import RunOptions, drive, exit_process, running_threads
     from smdl.runtime.machine import Machine
@@ -124,7 +133,7 @@ def _run(spec, paths, params, userdata, assignments, events, success, context, c
     options = RunOptions(
         userdata=userdata, assignments=assignments, events=events, success=success, quiet=quiet,
         paths=[*paths, folder], protect=files, context=context, construct=construct, preempt=preempt,
-        check_keys=not ignore_userdata_keys,
+        check_keys=not ignore_userdata_keys, monitor=monitor, robot=robot, token_file=token_file,
     )
     code = drive(
         table,

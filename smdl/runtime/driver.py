@@ -18,6 +18,7 @@ from typing import Any, NoReturn
 from smdl.exit_codes import FINDINGS, INTERRUPTED, OK, RUN_ERROR, USAGE
 from smdl.fileio import same_file
 from smdl.runtime.events import EventWriter, OnEvent, fan_out
+from smdl.runtime.send import MonitorProblem, MonitorSender, default_robot_name, monitor_token
 from smdl.runtime.table import FAILED, FINISHED, PREEMPTED, Preemption, Result, Settings, Table, check_success
 from smdl.runtime.terminal import CtrlC, Progress, is_terminal
 from smdl.runtime.text import describe
@@ -30,10 +31,12 @@ class RunOptions:
     """The options of one command-line run, however they were parsed.
 
     ``protect`` names files the events must never overwrite (the spec, the executor).
+    ``monitor`` is a ``smdl monitor`` URL to send the events to too, as ``robot``, with the
+    token in ``token_file``.
     """
 
-    __slots__ = ("assignments", "check_keys", "construct", "context", "events", "paths", "preempt", "protect",
-                 "quiet", "success", "userdata")
+    __slots__ = ("assignments", "check_keys", "construct", "context", "events", "monitor", "paths", "preempt",
+                 "protect", "quiet", "robot", "success", "token_file", "userdata")
 
     def __init__(
         self,
@@ -48,6 +51,9 @@ class RunOptions:
         construct: str = "lazy",
         preempt: str = "end",
         check_keys: bool = True,
+        monitor: str | None = None,
+        robot: str | None = None,
+        token_file: str | None = None,
     ) -> None:
         self.userdata = userdata
         self.assignments = tuple(assignments)
@@ -60,6 +66,9 @@ class RunOptions:
         self.construct = construct
         self.preempt = preempt
         self.check_keys = check_keys
+        self.monitor = monitor
+        self.robot = robot
+        self.token_file = token_file
 
 
 class UsageProblem(Exception):
@@ -173,6 +182,27 @@ def _open_events(target: str | None, protect: Sequence[str], stdout: Any) -> tup
     return handle, EventWriter(handle)
 
 
+def _open_monitor(options: RunOptions) -> MonitorSender | None:
+    """The sender of ``--monitor`` (or None); UsageProblem for a URL or token file it cannot use."""
+    if options.monitor is None or options.monitor == "":
+        return None
+    try:
+        token = monitor_token(options.token_file or None)
+        return MonitorSender(options.monitor, options.robot or default_robot_name(), token, options.events)
+    except MonitorProblem as exc:
+        raise UsageProblem(str(exc)) from None
+
+
+def _close_monitor(sender: MonitorSender, err: Any) -> None:
+    """Let the sender finish (within its bound) and say once what did not reach the monitor."""
+    try:
+        warning = sender.close()
+        if warning is not None:
+            err.write(warning + "\n")
+    except (OSError, ValueError):  # a closed or broken stderr: the monitor never changes how a run ends
+        pass
+
+
 def _close(handle: Any, target: str | None) -> str | None:
     """Close the events file; the problem as text when its last write fails (a full disk)."""
     if handle is None:
@@ -202,6 +232,13 @@ def drive(
     try:
         table, board, chosen, settings = _prepare(table, options)
         handle, writer = _open_events(options.events, options.protect, out)
+        try:
+            sender = _open_monitor(options)
+        except UsageProblem:
+            _close(handle, options.events)
+            raise
+        if sender is not None and isinstance(writer, EventWriter):
+            writer.tap = sender.offer  # the line the file got, not encoded twice
     except UsageProblem as exc:
         err.write(f"smdl: {exc}\n")
         return USAGE
@@ -217,7 +254,8 @@ def drive(
     signals = CtrlC(preemption, err)
     try:
         with signals:
-            result = runner(table, board, fan_out(writer, progress), chosen, settings)
+            result = runner(table, board, fan_out(writer, sender if writer is None else None, progress), chosen,
+                            settings)
     except KeyboardInterrupt:
         result = None
     except OSError as exc:  # the events file (or the terminal) became unwritable during the run
@@ -228,6 +266,8 @@ def drive(
         if progress is not None:
             progress.close()
         closing = _close(handle, options.events)
+        if sender is not None:
+            _close_monitor(sender, err)
     if isinstance(writer, EventWriter) and writer.rewritten and not options.quiet:
         err.write(f"smdl: {writer.rewritten} event(s) held values that JSON cannot represent (NaN, a value "
                   "containing itself, an object whose repr fails, ...); they were written as text\n")
@@ -276,6 +316,12 @@ def argument_parser(prog: str | None, description: str) -> argparse.ArgumentPars
     parser.add_argument("--ignore-userdata-keys", action="store_true",
                         help="give every state the whole userdata, even those that declare their keys")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress and no summary line")
+    parser.add_argument("--monitor", metavar="URL", default=os.environ.get("SMDL_MONITOR") or None,
+                        help="also send the events to a smdl monitor at URL (default: $SMDL_MONITOR)")
+    parser.add_argument("--robot", metavar="NAME", help="the robot the monitor shows the run under (default: the "
+                                                        "host name)")
+    parser.add_argument("--token-file", metavar="FILE", default=os.environ.get("SMDL_TOKEN_FILE") or None,
+                        help="the monitor's token, in FILE (default: $SMDL_TOKEN_FILE)")
     return parser
 
 
@@ -285,7 +331,8 @@ def run_options(namespace: argparse.Namespace, protect: Sequence[str] = ()) -> R
         userdata=namespace.userdata, assignments=namespace.assignments, events=namespace.events,
         success=namespace.success, quiet=namespace.quiet, paths=namespace.paths, protect=protect,
         context=namespace.context, construct=namespace.construct, preempt=namespace.preempt,
-        check_keys=not namespace.ignore_userdata_keys,
+        check_keys=not namespace.ignore_userdata_keys, monitor=getattr(namespace, "monitor", None),
+        robot=getattr(namespace, "robot", None), token_file=getattr(namespace, "token_file", None),
     )
 
 

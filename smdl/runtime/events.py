@@ -123,6 +123,7 @@ class EventWriter:
         self.rewritten = 0
         self.size = 0  # bytes of whole lines written (binary files)
         self._text = not isinstance(stream, (io.RawIOBase, io.BufferedIOBase))
+        self.tap: Callable[[Event, str], Any] | None = None  # given each event and its line once written
 
     def __call__(self, event: Event) -> None:
         try:
@@ -132,16 +133,18 @@ class EventWriter:
             self.rewritten += 1
         if self._text:
             self._write_text(line)
-            return
-        data = (line + "\n").encode("utf-8", "backslashreplace")  # a lone surrogate as its JSON escape
-        try:
-            written = self.stream.write(data)
-            if written != len(data):
-                self._finish(data, written)
-        except BaseException:
-            self.undo()
-            raise
-        self.size += len(data)
+        else:
+            data = (line + "\n").encode("utf-8", "backslashreplace")  # a lone surrogate as its JSON escape
+            try:
+                written = self.stream.write(data)
+                if written != len(data):
+                    self._finish(data, written)
+            except BaseException:
+                self.undo()
+                raise
+            self.size += len(data)
+        if self.tap is not None:
+            self.tap(event, line)
 
     def _write_text(self, line: str) -> None:
         text = line.encode("utf-8", "backslashreplace").decode("utf-8") + "\n"  # lone surrogates escaped

@@ -27,6 +27,7 @@ RUNTIME: tuple[tuple[str, tuple[str, ...] | None], ...] = (
     ("smdl.runtime.loading", None),
     ("smdl.runtime.prepare", None),
     ("smdl.runtime.events", None),
+    ("smdl.runtime.send", None),
     ("smdl.runtime.loop", None),
     ("smdl.runtime.terminal", None),
     ("smdl.runtime.driver", None),

@@ -6,7 +6,7 @@ Run it with ``python THIS_FILE.py`` (``--help`` for the options), or import it a
 ``run()``. It runs the same loop and emits the same monitoring events as ``smdl run``.
 """
 
-# [embedded runtime: 1770 lines, sha256 519756b97a2345d12932871f8ad903349e455f0385bfa2c08e5aed5e874a95da]
+# [embedded runtime: 2056 lines, sha256 89519933950b711277ae363b2a2c0146adf6ca599459923a7a614c5e3cb36067]
 
 
 SMDL_VERSION = '0.1.0'

@@ -1,0 +1,261 @@
+"""``--monitor URL``: send a run's events to ``smdl monitor``, never at the run's expense.
+
+The run's thread only appends each event to a bounded queue (the JSON line when the events
+file wrote one already, else the event, encoded later by the sending thread). A daemon thread
+POSTs what is queued to ``URL/api/events`` in batches (JSON lines, ``X-Smdl-Robot``,
+``X-Smdl-Run``, ``Authorization: Bearer`` with a token) over one kept-alive connection.
+
+- A monitor that is down or answers 5xx: the batch is kept and sent again after a backoff
+  (0.1 s doubling to 5 s); the queue goes on filling to :data:`SEND_QUEUE` events, beyond
+  which new events are dropped (counted).
+- A monitor that refuses the token (401, 403) or the request (another 4xx but 413): nothing
+  more is sent. A batch over the body cap (413) is halved; one event alone over it is dropped.
+- At the end of the run, what is queued gets :data:`SEND_CLOSE_S` seconds at most; a
+  monitor that is failing then gets none.
+
+What could not be sent is said once on stderr at the end, with how to upload it later
+(``smdl runs import`` of the ``--events`` file, which is always whole). The exit code is
+never changed. Standard library only (``http.client``, as ``urllib`` uses it): generated
+executors embed this module.
+"""
+
+import http.client
+import json
+import os
+import socket
+import threading
+import time
+from collections import deque
+from typing import Any
+from urllib.parse import urlsplit
+
+from smdl.runtime.events import event_json
+
+SEND_QUEUE = 200_000  # events waiting to be sent; beyond: dropped (the events file keeps them)
+SEND_BATCH = 2_000  # events per POST at most
+SEND_BATCH_BYTES = 1024 * 1024  # bytes per POST at most (the monitor takes 8 MiB by default)
+SEND_WAIT_S = 0.05  # how long a batch that did not fill waits for more events
+SEND_TIMEOUT_S = 5.0  # one POST's timeout
+SEND_CLOSE_S = 5.0  # at the end of a run, how long what is queued may take to go
+SEND_BACKOFF_S = (0.1, 5.0)  # first and longest wait before a failed batch is sent again
+
+
+class MonitorProblem(ValueError):
+    """A ``--monitor`` URL or ``--token-file`` that cannot be used (a usage error)."""
+
+
+def monitor_target(url: str) -> tuple[str, str, int, str]:
+    """``(scheme, host, port, path of /api/events)`` of a monitor URL; MonitorProblem when it is not one."""
+    parts = urlsplit(url.strip())
+    if parts.scheme not in ("http", "https") or not parts.hostname:
+        raise MonitorProblem(f"--monitor {url!r}: expected the monitor's address, as http://HOST:8765")
+    try:
+        port = parts.port or (443 if parts.scheme == "https" else 80)
+    except ValueError:
+        raise MonitorProblem(f"--monitor {url!r}: the port is not a number from 0 to 65535") from None
+    if parts.query or parts.fragment or parts.username or parts.password:
+        raise MonitorProblem(f"--monitor {url!r}: give the monitor's address only (a token goes in --token-file)")
+    return parts.scheme, parts.hostname, port, parts.path.rstrip("/") + "/api/events"
+
+
+def monitor_token(path: str | None) -> str | None:
+    """The token in ``--token-file`` (its first line), None without one; MonitorProblem when unreadable."""
+    if path is None:
+        return None
+    try:
+        with open(path, "rb") as handle:
+            data = handle.read(64 * 1024)
+    except OSError as exc:
+        raise MonitorProblem(f"--token-file {path!r}: cannot read it ({exc.strerror or exc})") from None
+    lines = data.decode("utf-8", "replace").splitlines()
+    token = lines[0].strip() if lines else ""
+    if not token:
+        raise MonitorProblem(f"--token-file {path!r} is empty")
+    return token
+
+
+class MonitorSender:
+    """The event sink of ``--monitor``: never raises into the run, never waits for the monitor."""
+
+    def __init__(self, url: str, robot: str, token: str | None = None, events_file: str | None = None,
+                 queue_max: int = SEND_QUEUE) -> None:
+        self.url = url
+        self.scheme, self.host, self.port, self.path = monitor_target(url)
+        self.robot = robot
+        self.token = token
+        self.events_file = events_file
+        self.queue_max = queue_max
+        self.queue: deque = deque()
+        self.run_id: str | None = None
+        self.offered = 0  # events given to the sender
+        self.sent = 0  # events the monitor answered for (stored, duplicates or rejected)
+        self.dropped = 0  # events left out: the queue was full, or one was too large
+        self.refused = 0  # lines the monitor rejected
+        self.problem: str | None = None  # the last reason a batch did not go
+        self.given_up: str | None = None  # why nothing more is sent
+        self.failing = False
+        self.done = threading.Event()
+        self.more = threading.Event()
+        self.connection: http.client.HTTPConnection | None = None
+        self.thread = threading.Thread(target=self._loop, name="smdl-monitor-sender", daemon=True)
+        self.thread.start()
+
+    # -- the run's thread ---------------------------------------------------------------------
+
+    def __call__(self, event: dict[str, Any]) -> None:
+        self.offer(event, None)
+
+    def offer(self, event: dict[str, Any], line: str | None) -> None:
+        """Queue one event (with its JSON line when it is written already)."""
+        self.offered += 1
+        if self.run_id is None and event.get("event") == "started":
+            self.run_id = event.get("run_id")
+        if self.given_up is not None or len(self.queue) >= self.queue_max:
+            self.dropped += 1
+            return
+        self.queue.append(line if line is not None else event)
+        if len(self.queue) >= SEND_BATCH:
+            self.more.set()
+
+    def close(self) -> str | None:
+        """Send what is queued (within SEND_CLOSE_S), stop, and return the one warning to print, if any."""
+        self.done.set()
+        self.more.set()
+        self.thread.join(SEND_CLOSE_S + SEND_TIMEOUT_S + 1.0)
+        unsent = self.offered - self.sent
+        if self.connection is not None and not self.thread.is_alive():
+            self.connection.close()
+        if unsent <= 0 and not self.refused:
+            return None
+        parts = []
+        if unsent > 0:
+            why = self.given_up or self.problem or "it fell behind"
+            parts.append(f"{unsent} of {self.offered} event(s) could not be sent to the monitor at {self.url} ({why})")
+        if self.refused:
+            parts.append(f"the monitor refused {self.refused} event(s)")
+        upload = (f"`smdl runs import {self.events_file}` uploads the run later (the events file is whole)"
+                  if self.events_file and self.events_file != "-"
+                  else "run with --events FILE to keep every event for `smdl runs import`")
+        return f"smdl: warning: {'; '.join(parts)}; {upload}"
+
+    # -- the sending thread ---------------------------------------------------------------------
+
+    def _loop(self) -> None:
+        backoff = SEND_BACKOFF_S[0]
+        batch: list[str] = []
+        deadline: float | None = None
+        while True:
+            if self.done.is_set() and deadline is None:
+                deadline = time.monotonic() + SEND_CLOSE_S
+                if self.failing:
+                    return
+            if not batch:
+                if not self.queue:
+                    if self.done.is_set():
+                        return
+                    self.more.wait(SEND_WAIT_S)
+                    self.more.clear()
+                    if not self.queue:
+                        continue
+                    if len(self.queue) < SEND_BATCH and not self.done.is_set():
+                        self.more.wait(SEND_WAIT_S)  # let a few more come
+                        self.more.clear()
+                batch = self._take()
+            if not batch:
+                continue
+            outcome = self._post(batch)
+            if outcome == "sent":
+                batch, backoff, self.failing = [], SEND_BACKOFF_S[0], False
+            elif outcome == "split":
+                if len(batch) == 1:
+                    self.dropped += 1
+                    self.problem = "an event larger than the monitor takes"
+                    batch = []
+                else:
+                    half = len(batch) // 2
+                    for line in reversed(batch[half:]):
+                        self.queue.appendleft(line)
+                    batch = batch[:half]
+            elif outcome == "stop":
+                self.dropped += len(batch) + len(self.queue)
+                self.queue.clear()
+                return
+            else:  # retry later
+                self.failing = True
+                if deadline is not None:
+                    return
+                self.done.wait(backoff)
+                backoff = min(backoff * 2, SEND_BACKOFF_S[1])
+            if deadline is not None and time.monotonic() > deadline:
+                return
+
+    def _take(self) -> list[str]:
+        batch: list[str] = []
+        size = 0
+        queue = self.queue
+        while queue and len(batch) < SEND_BATCH and size < SEND_BATCH_BYTES:
+            item = queue.popleft()
+            line = item if isinstance(item, str) else event_json(item)
+            batch.append(line)
+            size += len(line) + 1
+        return batch
+
+    def _connect(self) -> http.client.HTTPConnection:
+        if self.connection is None:
+            if self.scheme == "https":
+                self.connection = http.client.HTTPSConnection(self.host, self.port, timeout=SEND_TIMEOUT_S)
+            else:
+                self.connection = http.client.HTTPConnection(self.host, self.port, timeout=SEND_TIMEOUT_S)
+        return self.connection
+
+    def _post(self, batch: list[str]) -> str:
+        """Send one batch: ``sent``, ``retry``, ``split`` (too large) or ``stop`` (refused for good)."""
+        data = ("\n".join(batch) + "\n").encode("utf-8", "backslashreplace")
+        headers = {"Content-Type": "application/x-ndjson", "X-Smdl-Robot": self.robot}
+        if self.run_id:
+            headers["X-Smdl-Run"] = self.run_id
+        if self.token:
+            headers["Authorization"] = f"Bearer {self.token}"
+        try:
+            connection = self._connect()
+            connection.request("POST", self.path, body=data, headers=headers)
+            answer = connection.getresponse()
+            text = answer.read(1024 * 1024)
+            status = answer.status
+        except (TimeoutError, OSError, http.client.HTTPException) as exc:
+            if self.connection is not None:
+                self.connection.close()
+                self.connection = None
+            self.problem = f"cannot reach it: {getattr(exc, 'strerror', None) or exc or type(exc).__name__}"
+            return "retry"
+        if status == 200:
+            self.sent += len(batch)
+            try:
+                self.refused += len(json.loads(text).get("rejected") or ())
+            except (ValueError, AttributeError, TypeError):
+                pass
+            return "sent"
+        if status == 413:
+            return "split"
+        reason = _said(text) or answer.reason
+        if status in (401, 403):
+            self.given_up = f"it refused the token: {status} {reason}"
+            return "stop"
+        if 400 <= status < 500 and status not in (408, 429):
+            self.given_up = f"it refused the events: {status} {reason}"
+            return "stop"
+        self.problem = f"it answered {status} {reason}"
+        return "retry"
+
+
+def _said(text: bytes) -> str | None:
+    try:
+        value = json.loads(text).get("error")
+    except (ValueError, AttributeError, TypeError):
+        return None
+    return str(value)[:200] if value is not None else None
+
+
+def default_robot_name() -> str:
+    """``--robot``'s default: the host name."""
+    return socket.gethostname() or os.environ.get("HOSTNAME") or "robot"
