@@ -7,12 +7,18 @@ standard library only. No other command imports this package.
 
 from __future__ import annotations
 
-import importlib.util
+import importlib
 
 NEEDS = ("starlette", "uvicorn")
 INSTALL = "pip install 'smdl-robot[monitor]'"
 
 
 def missing() -> list[str]:
-    """The monitor's libraries that are not installed (empty when it can run)."""
-    return [name for name in NEEDS if importlib.util.find_spec(name) is None]
+    """The monitor's libraries that cannot be imported (empty when it can run)."""
+    absent = []
+    for name in NEEDS:
+        try:
+            importlib.import_module(name)
+        except ImportError:
+            absent.append(name)
+    return absent
