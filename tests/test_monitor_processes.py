@@ -239,3 +239,58 @@ def test_retention_prunes_at_start(tmp_path):
                                   "result": "FINISHED", "outcome": "DONE"})], "bot")
     with MonitorProcess("--store", str(db), "--retention-days", "1") as process:
         wait_for(lambda: get_json(f"{process.url}/api/runs") == [], what="the old run pruned")
+
+
+@pytest.mark.slow
+def test_kill_9_of_the_monitor_while_8_robots_send_then_import_stores_every_event_once(tmp_path, spec):
+    from store_support.states import fifo
+
+    db = tmp_path / "runs.db"
+    robots = 8
+    first = MonitorProcess("--store", str(db))
+    port = first.port
+    procs, files, gates = [], [], []
+    try:
+        for index in range(robots):
+            signal_path, wait_path = fifo(tmp_path / f"in{index}"), fifo(tmp_path / f"go{index}")
+            events = tmp_path / f"robot{index}.jsonl"
+            files.append(events)
+            gates.append((signal_path, wait_path))
+            procs.append(subprocess.Popen(
+                [sys.executable, "-m", "smdl", "run", str(spec), "--path", str(TESTS), "-q", "--robot", f"r{index}",
+                 "--monitor", first.url, "--events", str(events), "--set", "A.every=3000", "--set", "C.every=3000",
+                 "--set", f'GATE.signal="{signal_path}"', "--set", f'GATE.wait="{wait_path}"'],
+                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True))
+        for signal_path, _ in gates:  # every robot is in GATE: its first 3,000 steps are behind it
+            with open(signal_path) as pipe:
+                assert pipe.read().startswith("in ")
+        wait_for(lambda: get_json(f"{first.url}/healthz")["stored"] > 0, what="the first events stored")
+        for _, wait_path in gates:  # the robots go on sending their next 3,000 steps ...
+            with open(wait_path, "w"):
+                pass
+        first.kill()  # ... to a monitor killed with SIGKILL
+        with MonitorProcess("--store", str(db), "--port", str(port)) as second:  # restarted on the same port
+            assert second.port == port
+            for proc in procs:
+                proc.wait(300)
+                assert proc.returncode == 0, proc.stderr.read()
+            said = [proc.stderr.read() for proc in procs]
+            assert all(text.count("\n") <= 1 for text in said)  # at most one line each: what was not sent
+        for index, events in enumerate(files):  # what the queues could not deliver comes from the files
+            imported = smdl("runs", "import", events, "--store", db, "--robot", f"r{index}")
+            assert imported.returncode == 0, imported.stderr
+        with open_store(str(db)) as store:
+            runs = store.runs()
+            assert len(runs) == robots
+            for index, events in enumerate(files):
+                written = file_events(events)
+                (row,) = [r for r in runs if r.run_id == written[0]["run_id"]]
+                assert row.robot == f"r{index}" and row.result == "FINISHED"
+                assert [json.loads(b) for _, b in store.events(row.run_id)] == written  # every event, once
+                assert store.gaps(row.run_id) == []
+    finally:
+        for proc in procs:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait(30)
+        first.stop()
