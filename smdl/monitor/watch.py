@@ -135,19 +135,23 @@ class Watcher:
             self._say(f"{path}: cannot read it ({exc.strerror or exc})")
             return False
         tail.offset += len(data)
+        skipped = tail.skipping  # the start of this data ends a line that was too long
         whole, newline, rest = (tail.partial + data).rpartition(b"\n")
         if not newline:
             whole, rest = b"", tail.partial + data
+        lines = whole.split(b"\n") if newline else []
+        if skipped:
+            if newline:
+                lines, tail.skipping = lines[1:], False
+                tail.lines += 1
+            else:
+                rest = b""
+        if lines:
+            self._ingest(path, tail, lines)
         if len(rest) > MAX_LINE:
             self._say(f"{path}:{tail.lines + 1}: a line longer than {MAX_LINE} bytes is skipped", tail)
             rest, tail.skipping = b"", True
         tail.partial = rest
-        if newline:
-            lines = whole.split(b"\n")
-            if tail.skipping:  # the end of the line that was too long
-                lines, tail.skipping = lines[1:], False
-                tail.lines += 1
-            self._ingest(path, tail, lines)
         return tail.offset < status.st_size
 
     def _ingest(self, path: str, tail: Tail, lines: list[bytes]) -> None:
