@@ -66,7 +66,7 @@ def test_junk_lines_never_drop_the_good_ones(client, good, junk, data):
     lines = good_lines(run_id, good)
     places = sorted(data.draw(st.lists(st.integers(1, len(lines)), min_size=len(junk), max_size=len(junk))))
     mixed = list(lines)
-    for offset, (place, line) in enumerate(zip(places, junk)):
+    for offset, (place, line) in enumerate(zip(places, junk, strict=True)):
         mixed.insert(place + offset, line)  # never before the started line
     answer = client.post("/api/events", content=b"\n".join(mixed), headers={"X-Smdl-Robot": "fuzz"})
     assert answer.status_code == 200

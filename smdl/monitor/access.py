@@ -69,5 +69,6 @@ def ingest_and_tell(store: Any, lines: Sequence[bytes | str], robot: str, run_id
     """Ingest ``lines`` and tell ``tell`` what was stored (duplicates too: streams skip what they sent)."""
     report = store.ingest(lines, robot, run_id=run_id)
     if report.stored:
-        tell(keys(lines, (number for number, _ in report.rejected), run_id))
+        stored = getattr(report, "keys", None)  # a store that does not say: read them from the lines
+        tell(stored if stored else keys(lines, (number for number, _ in report.rejected), run_id))
     return report

@@ -185,7 +185,7 @@ class Watcher:
             for number, reason in report.rejected:
                 self._say(f"{path}:{first + number}: {reason}", tail)
             if report.stored and self.tell is not None:
-                self.tell(keys(part, (number for number, _ in report.rejected), run_id))
+                self.tell(report.keys or keys(part, (number for number, _ in report.rejected), run_id))
 
     def _say(self, message: str, tail: Tail | None = None) -> None:
         if self.err is None:

@@ -21,12 +21,15 @@ class IngestReport:
     duplicates: int = 0
     conflicts: int = 0
     rejected: list[tuple[int, str]] = field(default_factory=list)
+    keys: dict[str, list[int]] = field(default_factory=dict)  # the seqs newly stored, per run (for live streams)
 
     def add(self, other: IngestReport) -> None:
         self.stored += other.stored
         self.duplicates += other.duplicates
         self.conflicts += other.conflicts
         self.rejected.extend(other.rejected)
+        for run_id, seqs in other.keys.items():
+            self.keys.setdefault(run_id, []).extend(seqs)
 
     def as_json(self) -> dict[str, Any]:
         return {"stored": self.stored, "duplicates": self.duplicates, "conflicts": self.conflicts,

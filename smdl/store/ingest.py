@@ -17,6 +17,7 @@ def _name(value: Any) -> bool:
 
 def parse(raw: str | bytes) -> tuple[dict[str, Any], str] | str:
     """``(event, body)`` of one JSON line, or the reason it cannot be stored."""
+    utf8 = isinstance(raw, bytes)  # a text decoded from UTF-8 holds no lone surrogate: no need to check it
     if isinstance(raw, bytes):
         try:
             raw = raw.decode("utf-8")
@@ -48,10 +49,11 @@ def parse(raw: str | bytes) -> tuple[dict[str, Any], str] | str:
     state = event.get("state")
     if state is not None and not _name(state):
         return "`state` is not a text of 1-256 characters"
-    try:
-        body.encode("utf-8")
-    except UnicodeEncodeError:  # a lone surrogate the JSON escaped: store the escaped form
-        body = json.dumps(event, ensure_ascii=True)
+    if not utf8:
+        try:
+            body.encode("utf-8")
+        except UnicodeEncodeError:  # a lone surrogate in the text: store the escaped form
+            body = json.dumps(event, ensure_ascii=True)
     return event, body
 
 

@@ -132,59 +132,102 @@ class SQLiteStore(Store):
     def ingest(self, lines: Iterable[str | bytes], robot: str, run_id: str | None = None) -> IngestReport:
         report = IngestReport()
         current: str | None = run_id  # the run of the last `started` line (before any: the given run)
+        runs: dict[str, list[tuple[int, dict[str, Any], str]]] = {}  # each run's lines, in the order they came
+        for number, raw in enumerate(lines, 1):
+            if not (raw.strip() if isinstance(raw, (str, bytes)) else True):
+                continue
+            parsed = parse(raw) if isinstance(raw, (str, bytes)) else "not a line of text"
+            if isinstance(parsed, str):
+                report.rejected.append((number, parsed))
+                continue
+            event, body = parsed
+            owner = event.get("run_id") or current
+            if event["event"] == "started":
+                current = owner
+            if owner is None:
+                report.rejected.append((number, "no `run_id` and no `started` event before it"))
+                continue
+            runs.setdefault(owner, []).append((number, event, body))
         db = self.db
         try:
             db.execute("BEGIN IMMEDIATE")
-            for number, raw in enumerate(lines, 1):
-                if not (raw.strip() if isinstance(raw, (str, bytes)) else True):
-                    continue
-                parsed = parse(raw) if isinstance(raw, (str, bytes)) else "not a line of text"
-                if isinstance(parsed, str):
-                    report.rejected.append((number, parsed))
-                    continue
-                event, body = parsed
-                run_id = event.get("run_id") or current
-                if event["event"] == "started":
-                    current = run_id
-                if run_id is None:
-                    report.rejected.append((number, "no `run_id` and no `started` event before it"))
-                    continue
-                why = self._one(run_id, event, body, robot, report)
-                if why is not None:
-                    report.rejected.append((number, why))
+            for owner, items in runs.items():
+                self._run_lines(owner, items, robot, report)
             db.execute("COMMIT")
         except sqlite3.Error as exc:
             if db.in_transaction:
                 db.execute("ROLLBACK")
             raise _problem(self.path, exc) from None
+        report.rejected.sort()
         return report
 
-    def _one(self, run_id: str, event: dict[str, Any], body: str, robot: str, report: IngestReport) -> str | None:
+    def _stored_bodies(self, run_id: str, seqs: list[int]) -> dict[int, Any]:
+        found: dict[int, Any] = {}
+        for first in range(0, len(seqs), 500):
+            chunk = seqs[first:first + 500]
+            marks = ", ".join("?" * len(chunk))
+            found.update(self.db.execute(f"SELECT seq, body FROM events WHERE run_id = ? AND seq IN ({marks})",
+                                         (run_id, *chunk)).fetchall())
+        return found
+
+    def _run_lines(self, run_id: str, items: list[tuple[int, dict[str, Any], str]], robot: str,
+                   report: IngestReport) -> None:
+        """Store one run's lines of an ingest with a few statements per run, not per line. The outcome is
+        the same as one line at a time: the runs row follows the newest `started`, transition and
+        `finished` stored, and a seq seen again (stored before, or earlier in the same lines) keeps its
+        first body."""
         db = self.db
         row = db.execute("SELECT robot FROM runs WHERE run_id = ?", (run_id,)).fetchone()
+        stored = self._stored_bodies(run_id, sorted({event["seq"] for _, event, _ in items})) if row else {}
         if row is None:
-            self._new_run(run_id, event, body, robot)
-        elif row[0] != robot:
-            stored = db.execute("SELECT body FROM events WHERE run_id = ? AND seq = ?",
-                                (run_id, event["seq"])).fetchone()
-            if stored is not None and _same(stored[0], body):  # the same event again: nothing is written
-                report.duplicates += 1
-                return None
-            return f"run {run_id} belongs to robot {row[0]!r}, not {robot!r}"
-        seq = event["seq"]
-        cursor = db.execute("INSERT OR IGNORE INTO events(run_id, seq, stamp, event, state, body) "
-                            "VALUES (?, ?, ?, ?, ?, ?)",
-                            (run_id, seq, event["stamp"], event["event"], state_of(event), body))
-        if cursor.rowcount == 0:
-            stored = db.execute("SELECT body FROM events WHERE run_id = ? AND seq = ?", (run_id, seq)).fetchone()
-            if stored is not None and _same(stored[0], body):
-                report.duplicates += 1
-            else:
-                report.conflicts += 1
-            return None
-        report.stored += 1
-        self._update_run(run_id, event, body)
-        return None
+            _, first, first_body = items[0]
+            self._new_run(run_id, first, first_body, robot)
+        elif row[0] != robot:  # the same event again writes nothing; anything new is refused
+            for number, event, body in items:
+                if event["seq"] in stored and _same(stored[event["seq"]], body):
+                    report.duplicates += 1
+                else:
+                    report.rejected.append((number, f"run {run_id} belongs to robot {row[0]!r}, not {robot!r}"))
+            return
+        new: list[tuple[dict[str, Any], str]] = []
+        for _, event, body in items:
+            seq = event["seq"]
+            if seq in stored:
+                if _same(stored[seq], body):
+                    report.duplicates += 1
+                else:
+                    report.conflicts += 1
+                continue
+            stored[seq] = body
+            new.append((event, body))
+        if not new:
+            return
+        top = db.execute("SELECT MAX(seq) FROM events WHERE run_id = ? AND event = 'transition'", (run_id,)).fetchone()[0]
+        db.executemany("INSERT OR IGNORE INTO events(run_id, seq, stamp, event, state, body) VALUES (?, ?, ?, ?, ?, ?)",
+                       [(run_id, e["seq"], e["stamp"], e["event"], state_of(e), body) for e, body in new])
+        report.stored += len(new)
+        report.keys.setdefault(run_id, []).extend(e["seq"] for e, _ in new)
+        db.execute("UPDATE runs SET last_seq = MAX(last_seq, ?) WHERE run_id = ?",
+                   (max(e["seq"] for e, _ in new), run_id))
+        # The runs row as line after line would leave it: a transition newer than every one stored before it
+        # moves `state` (of the consecutive ones only the last counts), `started` and `finished` in turn.
+        state: str | None = None
+        for event, body in new:
+            kind = event["event"]
+            if kind == "transition":
+                if top is None or event["seq"] > top:
+                    top = event["seq"]
+                    state = target_of(event) or state_of(event) or state
+            elif kind in ("started", "finished"):
+                if state is not None:
+                    self._set_state(run_id, state)
+                    state = None
+                self._update_run(run_id, event, body, ordered=True)
+        if state is not None:
+            self._set_state(run_id, state)
+
+    def _set_state(self, run_id: str, state: str) -> None:
+        self.db.execute("UPDATE runs SET state = ? WHERE run_id = ? AND finished IS NULL", (state, run_id))
 
     def _new_run(self, run_id: str, event: dict[str, Any], body: str, robot: str, spec_sha256: str | None = None,
                  spec_path: str | None = None, resumed_from: str | None = None) -> None:
