@@ -68,6 +68,44 @@ class Countdown:
 
 SERVING = re.compile(r"serving (http://127\.0\.0\.1:\d+)/")
 
+SINK = """
+import http.server, json, sys
+
+
+class Sink(http.server.BaseHTTPRequestHandler):
+    protocol_version = "HTTP/1.1"
+
+    def do_POST(self):
+        data = self.rfile.read(int(self.headers["Content-Length"]))
+        answer = json.dumps({"stored": data.count(b"\\n"), "duplicates": 0, "conflicts": 0, "rejected": []}).encode()
+        self.send_response(200)
+        self.send_header("Content-Length", str(len(answer)))
+        self.end_headers()
+        self.wfile.write(answer)
+
+    def log_message(self, *args):
+        pass
+
+
+server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), Sink)
+print(server.server_address[1], flush=True)
+server.serve_forever()
+"""
+
+
+class NullSink:
+    """A process that answers every POST with 200 and stores nothing: what the sender costs the run
+    itself, without a monitor's store taking one of this machine's cores."""
+
+    def __init__(self) -> None:
+        self.proc = subprocess.Popen([sys.executable, "-c", SINK], stdout=subprocess.PIPE, text=True)
+        assert self.proc.stdout is not None
+        self.url = f"http://127.0.0.1:{int(self.proc.stdout.readline())}"
+
+    def stop(self) -> None:
+        self.proc.kill()
+        self.proc.wait()
+
 
 class Monitor:
     """A real ``smdl monitor`` process on a free port."""
@@ -126,13 +164,30 @@ def run_ratios(folder: Path, steps: int, repeat: int) -> None:
     (folder / "bench_monitor_states.py").write_text(STATES)
     events = folder / "run.jsonl"
     monitor = Monitor(folder / "runs.db")
+    sink = NullSink()
     try:
+        delivered: dict[str, list[int]] = {}
+
+        def stored() -> int:
+            return int(json.load(urllib.request.urlopen(monitor.url + "/healthz", timeout=30))["stored"])
+
+        def counting(name: str, *options: str):
+            def variant() -> float:
+                before = stored()
+                took = timed_run(folder, steps, *options)
+                time.sleep(1.0)  # a batch on its way when the run exited is still stored
+                delivered.setdefault(name, []).append(stored() - before)
+                return took
+            return variant
+
         variants = {
             "events off": lambda: timed_run(folder, steps),
             "--events FILE": lambda: timed_run(folder, steps, "--events", str(events)),
-            "--monitor URL": lambda: timed_run(folder, steps, "--monitor", monitor.url),
-            "--monitor URL --events FILE": lambda: timed_run(folder, steps, "--monitor", monitor.url,
-                                                             "--events", str(events)),
+            "--monitor URL": counting("--monitor URL", "--monitor", monitor.url),
+            "--monitor URL --events FILE": counting("--monitor URL --events FILE", "--monitor", monitor.url,
+                                                    "--events", str(events)),
+            "--monitor (null sink) --events FILE": lambda: timed_run(folder, steps, "--monitor", sink.url,
+                                                                     "--events", str(events)),
             "--monitor (down) --events FILE": lambda: timed_run(folder, steps, "--monitor", "http://127.0.0.1:9",
                                                                 "--events", str(events)),
         }
@@ -140,15 +195,19 @@ def run_ratios(folder: Path, steps: int, repeat: int) -> None:
         for _ in range(repeat):
             for name, variant in variants.items():
                 series[name].append(variant())
-        stored = json.load(urllib.request.urlopen(monitor.url + "/healthz", timeout=30))["stored"]
     finally:
         monitor.stop()
+        sink.stop()
     best = {name: min(times) for name, times in series.items()}
     base = best["--events FILE"]
-    print(f"smdl run, {steps:,} steps, whole processes, best of {repeat} (the monitor stored {stored:,} events):")
+    print(f"smdl run, {steps:,} steps ({steps + 2:,} events), whole processes, best of {repeat}:")
     for name, seconds in best.items():
-        print(f"  {name:32s} {seconds:8.3f} s  {seconds / base:5.2f}x --events FILE")
-    for name in ("--monitor URL", "--monitor URL --events FILE", "--monitor (down) --events FILE"):
+        live = ""
+        if name in delivered:
+            live = f"  live: {sum(delivered[name]) / len(delivered[name]) / (steps + 2):6.1%} of the events"
+        print(f"  {name:37s} {seconds:8.3f} s  {seconds / base:5.2f}x --events FILE{live}")
+    for name in ("--monitor URL", "--monitor URL --events FILE", "--monitor (null sink) --events FILE",
+                 "--monitor (down) --events FILE"):
         print(f"{name} / --events FILE: {best[name] / base:.2f}x (goal <= 1.2x)")
 
 

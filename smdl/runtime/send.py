@@ -1,7 +1,8 @@
 """``--monitor URL``: send a run's events to ``smdl monitor``, never at the run's expense.
 
-The run's thread only appends each event to a bounded queue (the JSON line when the events
-file wrote one already, else the event, encoded later by the sending thread). A daemon thread
+The run's thread only appends each event's JSON line to a bounded queue (the line the events
+file wrote, else encoded as the events file would: the sending thread, which shares the
+interpreter with the run, has only lines to join). A daemon thread
 POSTs what is queued to ``URL/api/events`` in batches (JSON lines, ``X-Smdl-Robot``,
 ``X-Smdl-Run``, ``Authorization: Bearer`` with a token) over one kept-alive connection.
 
@@ -10,8 +11,8 @@ POSTs what is queued to ``URL/api/events`` in batches (JSON lines, ``X-Smdl-Robo
   which new events are dropped (counted).
 - A monitor that refuses the token (401, 403) or the request (another 4xx but 413): nothing
   more is sent. A batch over the body cap (413) is halved; one event alone over it is dropped.
-- At the end of the run, what is queued gets :data:`SEND_CLOSE_S` seconds at most; a
-  monitor that is failing then gets none.
+- At the end of the run, what is queued gets a tenth of the run's time (at least 0.5 s, at
+  most :data:`SEND_CLOSE_S`); a monitor that is failing then gets none.
 
 What could not be sent is said once on stderr at the end, with how to upload it later
 (``smdl runs import`` of the ``--events`` file, which is always whole). The exit code is
@@ -32,11 +33,13 @@ from urllib.parse import urlsplit
 from smdl.runtime.events import event_json
 
 SEND_QUEUE = 200_000  # events waiting to be sent; beyond: dropped (the events file keeps them)
-SEND_BATCH = 2_000  # events per POST at most
-SEND_BATCH_BYTES = 1024 * 1024  # bytes per POST at most (the monitor takes 8 MiB by default)
+SEND_BATCH = 5_000  # events per POST at most
+SEND_BATCH_BYTES = 2 * 1024 * 1024  # bytes per POST at most (the monitor takes 8 MiB by default)
 SEND_WAIT_S = 0.05  # how long a batch that did not fill waits for more events
 SEND_TIMEOUT_S = 5.0  # one POST's timeout
-SEND_CLOSE_S = 5.0  # at the end of a run, how long what is queued may take to go
+SEND_CLOSE_S = 5.0  # at the end of a run, how long what is queued may take to go at most ...
+SEND_CLOSE_SHARE = 0.1  # ... and at most this share of the run's time (a run never waits long for its watchers)
+SEND_CLOSE_MIN_S = 0.5  # ... but at least this long
 SEND_BACKOFF_S = (0.1, 5.0)  # first and longest wait before a failed batch is sent again
 
 
@@ -97,6 +100,8 @@ class MonitorSender:
         self.done = threading.Event()
         self.more = threading.Event()
         self.connection: http.client.HTTPConnection | None = None
+        self.began = time.monotonic()
+        self.close_s = SEND_CLOSE_S
         self.thread = threading.Thread(target=self._loop, name="smdl-monitor-sender", daemon=True)
         self.thread.start()
 
@@ -113,15 +118,17 @@ class MonitorSender:
         if self.given_up is not None or len(self.queue) >= self.queue_max:
             self.dropped += 1
             return
-        self.queue.append(line if line is not None else event)
-        if len(self.queue) >= SEND_BATCH:
+        # encoded here, as the events file would: the sending thread takes no turn of the run to do it
+        self.queue.append(line if line is not None else event_json(event))
+        if len(self.queue) >= SEND_BATCH and not self.more.is_set():  # wake the sender once, not per event
             self.more.set()
 
     def close(self) -> str | None:
         """Send what is queued (within SEND_CLOSE_S), stop, and return the one warning to print, if any."""
+        self.close_s = min(SEND_CLOSE_S, max(SEND_CLOSE_MIN_S, SEND_CLOSE_SHARE * (time.monotonic() - self.began)))
         self.done.set()
         self.more.set()
-        self.thread.join(SEND_CLOSE_S + SEND_TIMEOUT_S + 1.0)
+        self.thread.join(self.close_s)  # a POST still on its way then is not waited for (a daemon thread)
         unsent = self.offered - self.sent
         if self.connection is not None and not self.thread.is_alive():
             self.connection.close()
@@ -146,7 +153,7 @@ class MonitorSender:
         deadline: float | None = None
         while True:
             if self.done.is_set() and deadline is None:
-                deadline = time.monotonic() + SEND_CLOSE_S
+                deadline = time.monotonic() + self.close_s
                 if self.failing:
                     return
             if not batch:
@@ -194,8 +201,7 @@ class MonitorSender:
         size = 0
         queue = self.queue
         while queue and len(batch) < SEND_BATCH and size < SEND_BATCH_BYTES:
-            item = queue.popleft()
-            line = item if isinstance(item, str) else event_json(item)
+            line = queue.popleft()
             batch.append(line)
             size += len(line) + 1
         return batch
