@@ -33,9 +33,10 @@ from urllib.parse import urlsplit
 from smdl.runtime.events import event_json
 
 SEND_QUEUE = 200_000  # events waiting to be sent; beyond: dropped (the events file keeps them)
-SEND_BATCH = 5_000  # events per POST at most
-SEND_BATCH_BYTES = 2 * 1024 * 1024  # bytes per POST at most (the monitor takes 8 MiB by default)
-SEND_WAIT_S = 0.05  # how long a batch that did not fill waits for more events
+SEND_BATCH = 20_000  # events per POST at most
+SEND_BATCH_BYTES = 4 * 1024 * 1024  # bytes per POST at most (the monitor takes 8 MiB by default)
+SEND_WAIT_S = 0.05  # how often an idle sender looks for new events
+SEND_PAUSE_S = 0.05  # the pause after each batch sent, while the run goes on (a batch fills meanwhile)
 SEND_TIMEOUT_S = 5.0  # one POST's timeout
 SEND_CLOSE_S = 5.0  # at the end of a run, how long what is queued may take to go at most ...
 SEND_CLOSE_SHARE = 0.1  # ... and at most this share of the run's time (a run never waits long for its watchers)
@@ -162,17 +163,17 @@ class MonitorSender:
                         return
                     self.more.wait(SEND_WAIT_S)
                     self.more.clear()
-                    if not self.queue:
-                        continue
-                    if len(self.queue) < SEND_BATCH and not self.done.is_set():
-                        self.more.wait(SEND_WAIT_S)  # let a few more come
-                        self.more.clear()
+                    continue
                 batch = self._take()
             if not batch:
                 continue
             outcome = self._post(batch)
             if outcome == "sent":
                 batch, backoff, self.failing = [], SEND_BACKOFF_S[0], False
+                if deadline is None:
+                    # The thread shares the interpreter with the run: between batches it leaves it to the
+                    # run, so that a backlog costs the run a few turns per batch, not every other turn.
+                    self.done.wait(SEND_PAUSE_S)
             elif outcome == "split":
                 if len(batch) == 1:
                     self.dropped += 1
@@ -197,13 +198,15 @@ class MonitorSender:
                 return
 
     def _take(self) -> list[str]:
-        batch: list[str] = []
-        size = 0
         queue = self.queue
-        while queue and len(batch) < SEND_BATCH and size < SEND_BATCH_BYTES:
-            line = queue.popleft()
-            batch.append(line)
+        take = queue.popleft
+        batch = [take() for _ in range(min(len(queue), SEND_BATCH))]
+        size = 0
+        for index, line in enumerate(batch):
             size += len(line) + 1
+            if size > SEND_BATCH_BYTES and index:  # over the byte cap: the rest goes back, in order
+                queue.extendleft(reversed(batch[index:]))
+                return batch[:index]
         return batch
 
     def _connect(self) -> http.client.HTTPConnection:
