@@ -208,3 +208,12 @@ def test_the_token_is_the_first_line_of_its_file(tmp_path):
         monitor_token(str(path))
     with pytest.raises(MonitorProblem, match="cannot read it"):
         monitor_token(str(tmp_path / "absent"))
+
+
+def test_a_run_without_monitor_loads_no_http_client():
+    import subprocess
+    import sys
+
+    probe = "import sys, smdl.runtime.driver; print(sorted(m for m in sys.modules if m.startswith(('http', 'ssl'))))"
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=60)
+    assert done.stdout.strip() == "[]", done.stderr

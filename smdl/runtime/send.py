@@ -16,11 +16,10 @@ POSTs what is queued to ``URL/api/events`` in batches (JSON lines, ``X-Smdl-Robo
 
 What could not be sent is said once on stderr at the end, with how to upload it later
 (``smdl runs import`` of the ``--events`` file, which is always whole). The exit code is
-never changed. Standard library only (``http.client``, as ``urllib`` uses it): generated
-executors embed this module.
+never changed. Standard library only (``http.client``, as ``urllib`` uses it, imported only
+when a run sends): generated executors embed this module.
 """
 
-import http.client
 import json
 import os
 import socket
@@ -28,7 +27,6 @@ import threading
 import time
 from collections import deque
 from typing import Any
-from urllib.parse import urlsplit
 
 from smdl.runtime.events import event_json
 
@@ -50,6 +48,9 @@ class MonitorProblem(ValueError):
 
 def monitor_target(url: str) -> tuple[str, str, int, str]:
     """``(scheme, host, port, path of /api/events)`` of a monitor URL; MonitorProblem when it is not one."""
+    # here, not at the top: `smdl run` without --monitor never loads it
+    from urllib.parse import urlsplit
+
     parts = urlsplit(url.strip())
     if parts.scheme not in ("http", "https") or not parts.hostname:
         raise MonitorProblem(f"--monitor {url!r}: expected the monitor's address, as http://HOST:8765")
@@ -100,7 +101,7 @@ class MonitorSender:
         self.failing = False
         self.done = threading.Event()
         self.more = threading.Event()
-        self.connection: http.client.HTTPConnection | None = None
+        self.connection: Any = None  # an http.client connection, kept alive between batches
         self.began = time.monotonic()
         self.close_s = SEND_CLOSE_S
         self.thread = threading.Thread(target=self._loop, name="smdl-monitor-sender", daemon=True)
@@ -209,7 +210,10 @@ class MonitorSender:
                 return batch[:index]
         return batch
 
-    def _connect(self) -> http.client.HTTPConnection:
+    def _connect(self) -> Any:
+        # here, not at the top: loading it costs `smdl run` a tenth of a second
+        import http.client
+
         if self.connection is None:
             if self.scheme == "https":
                 self.connection = http.client.HTTPSConnection(self.host, self.port, timeout=SEND_TIMEOUT_S)
@@ -225,6 +229,8 @@ class MonitorSender:
             headers["X-Smdl-Run"] = self.run_id
         if self.token:
             headers["Authorization"] = f"Bearer {self.token}"
+        import http.client
+
         try:
             connection = self._connect()
             connection.request("POST", self.path, body=data, headers=headers)

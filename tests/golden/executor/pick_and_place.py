@@ -6,7 +6,7 @@ Run it with ``python THIS_FILE.py`` (``--help`` for the options), or import it a
 ``run()``. It runs the same loop and emits the same monitoring events as ``smdl run``.
 """
 
-# [embedded runtime: 2061 lines, sha256 cfbcebf2de395ff40b014e9a9ff5d07d757a2deb6d6e82ce438e6b8223c09c24]
+# [embedded runtime: 2070 lines, sha256 f270373f89183da517c34bd631aaed14932ca787b9524f91fcefd59c6f01f092]
 
 
 SMDL_VERSION = '0.1.0'
