@@ -280,42 +280,35 @@ def ingest_ratio(folder: Path, count: int, batch: int, repeat: int) -> None:
 
 
 def load(folder: Path, robots: int, rate: float, seconds: float) -> None:
-    """R robot threads, each POSTing its events as they happen (one POST per 0.1 s of events)."""
+    """R robots, each the sender ``smdl run --monitor`` uses (smdl/runtime/send.py) fed E events a second."""
+    from smdl.runtime.send import MonitorSender
+
     monitor = Monitor(folder / "load.db")
-    sent = [0] * robots
-    problems: list[str] = []
-    stop_at = time.monotonic() + seconds
-
-    def robot(index: int) -> None:
-        run_id = f"load{index}"
-        seq = 0
-        post(monitor.url, event_lines(run_id, 1), f"robot{index}")
-        seq = 1
-        next_send = time.monotonic()
-        while time.monotonic() < stop_at:
-            due = max(1, round(rate * 0.1))
-            lines = [json.dumps({"event": "transition", "seq": s, "stamp": time.time(), "state": "A", "outcome": "go",
-                                 "target": "A", "duration_s": 0.1}).encode() for s in range(seq, seq + due)]
-            try:
-                answer = post(monitor.url, lines, f"robot{index}", run_id)
-                if answer["stored"] != len(lines):
-                    problems.append(f"robot{index}: {answer}")
-            except OSError as exc:
-                problems.append(f"robot{index}: {exc}")
-            seq += due
-            sent[index] = seq
-            next_send += 0.1
-            time.sleep(max(0.0, next_send - time.monotonic()))
-
-    threads = [threading.Thread(target=robot, args=(index,)) for index in range(robots)]
+    senders = [MonitorSender(monitor.url, f"robot{index}") for index in range(robots)]
+    offered = [0] * robots
+    for index, sender in enumerate(senders):
+        sender.offer({"event": "started", "seq": 0, "stamp": time.time(), "run_id": f"load{index}", "sm_id": "load",
+                      "initial": "A", "transitions": [{"source": "A", "target": "A", "name": "go"}]}, None)
+        offered[index] = 1
     start = time.perf_counter()
-    for thread in threads:
-        thread.start()
+    stop_at = time.monotonic() + seconds
     peak = 0
-    while any(thread.is_alive() for thread in threads):
+    tick = 1.0 / rate
+    next_tick = time.monotonic()
+    while time.monotonic() < stop_at:  # every robot emits one event per tick
+        for index, sender in enumerate(senders):
+            sender.offer({"event": "transition", "seq": offered[index], "stamp": time.time(), "state": "A",
+                          "outcome": "go", "target": "A", "duration_s": tick}, None)
+            offered[index] += 1
         peak = max(peak, monitor.rss_kib())
-        time.sleep(0.5)
+        next_tick += tick
+        time.sleep(max(0.0, next_tick - time.monotonic()))
+    for sender in senders:  # every robot's run ends at once
+        sender.done.set()
+        sender.more.set()
+    warnings = [warning for warning in (sender.close() for sender in senders) if warning]
     took = time.perf_counter() - start
+    time.sleep(1.0)
     try:
         stored = lost = duplicated = 0
         for index in range(robots):
@@ -323,12 +316,14 @@ def load(folder: Path, robots: int, rate: float, seconds: float) -> None:
             seqs = [e["seq"] for e in events]
             stored += len(seqs)
             duplicated += len(seqs) - len(set(seqs))
-            lost += sent[index] - len(set(seqs))
+            lost += offered[index] - len(set(seqs))
+        posts = json.load(urllib.request.urlopen(f"{monitor.url}/healthz", timeout=30))
     finally:
         monitor.stop()
-    print(f"load: {robots} robots x {rate:g} events/s for {seconds:g} s: {stored / took:,.0f} events stored/s, "
-          f"lost {lost}, duplicated {duplicated}, monitor RSS peak {peak / 1024:.0f} MiB"
-          + (f", {len(problems)} problem(s): {problems[:3]}" if problems else ""))
+    print(f"load: {robots} robots x {rate:g} events/s for {seconds:g} s, each with the sender of smdl run --monitor: "
+          f"{stored / took:,.0f} events stored/s of {sum(offered) / took:,.0f} offered, lost {lost}, duplicated "
+          f"{duplicated}, monitor RSS peak {peak / 1024:.0f} MiB (store: {posts['stored']:,} stored)"
+          + (f"; {len(warnings)} robot(s) said: {warnings[0]}" if warnings else ""))
 
 
 def main() -> None:

@@ -54,6 +54,7 @@ def server():
 @pytest.fixture(autouse=True)
 def quick(monkeypatch):
     monkeypatch.setattr(send, "SEND_BACKOFF_S", (0.01, 0.05))
+    monkeypatch.setattr(send, "SEND_PAUSE_S", 0.01)
     monkeypatch.setattr(send, "SEND_CLOSE_MIN_S", 20.0)  # the end of a run may take its time here
     monkeypatch.setattr(send, "SEND_CLOSE_S", 20.0)
 

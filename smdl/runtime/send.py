@@ -33,8 +33,9 @@ from smdl.runtime.events import event_json
 SEND_QUEUE = 200_000  # events waiting to be sent; beyond: dropped (the events file keeps them)
 SEND_BATCH = 20_000  # events per POST at most
 SEND_BATCH_BYTES = 4 * 1024 * 1024  # bytes per POST at most (the monitor takes 8 MiB by default)
-SEND_WAIT_S = 0.05  # how often an idle sender looks for new events
-SEND_PAUSE_S = 0.05  # the pause after each batch sent, while the run goes on (a batch fills meanwhile)
+SEND_WAIT_S = 0.1  # how often an idle sender looks for new events
+SEND_PAUSE_S = 0.2  # the pause after each batch sent, while the run goes on (a batch fills meanwhile):
+# a robot sends at most about 4 POSTs a second, however many events it has, and leaves the run the interpreter
 SEND_TIMEOUT_S = 5.0  # one POST's timeout
 SEND_CLOSE_S = 5.0  # at the end of a run, how long what is queued may take to go at most ...
 SEND_CLOSE_SHARE = 0.1  # ... and at most this share of the run's time (a run never waits long for its watchers)
