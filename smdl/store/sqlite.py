@@ -162,7 +162,12 @@ class SQLiteStore(Store):
         return report
 
     def _stored_bodies(self, run_id: str, seqs: list[int]) -> dict[int, Any]:
+        """The stored bodies of ``seqs`` (sorted) of a run; none looked up past its newest stored seq."""
         found: dict[int, Any] = {}
+        newest = self.db.execute("SELECT MAX(seq) FROM events WHERE run_id = ?", (run_id,)).fetchone()[0]
+        if newest is None:
+            return found
+        seqs = [seq for seq in seqs if seq <= newest]  # a batch that goes on from the stored events asks nothing
         for first in range(0, len(seqs), 500):
             chunk = seqs[first:first + 500]
             marks = ", ".join("?" * len(chunk))

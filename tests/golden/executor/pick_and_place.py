@@ -6,7 +6,7 @@ Run it with ``python THIS_FILE.py`` (``--help`` for the options), or import it a
 ``run()``. It runs the same loop and emits the same monitoring events as ``smdl run``.
 """
 
-# [embedded runtime: 2070 lines, sha256 f270373f89183da517c34bd631aaed14932ca787b9524f91fcefd59c6f01f092]
+# [embedded runtime: 2071 lines, sha256 1c26d94c2dff4a65deeb903cab2f520b23d14cfe4150f88b26bf0c68781d3859]
 
 
 SMDL_VERSION = '0.1.0'
