@@ -21,12 +21,15 @@ class IngestReport:
     duplicates: int = 0
     conflicts: int = 0
     rejected: list[tuple[int, str]] = field(default_factory=list)
+    keys: dict[str, list[int]] = field(default_factory=dict)  # the seqs newly stored, per run (for live streams)
 
     def add(self, other: IngestReport) -> None:
         self.stored += other.stored
         self.duplicates += other.duplicates
         self.conflicts += other.conflicts
         self.rejected.extend(other.rejected)
+        for run_id, seqs in other.keys.items():
+            self.keys.setdefault(run_id, []).extend(seqs)
 
     def as_json(self) -> dict[str, Any]:
         return {"stored": self.stored, "duplicates": self.duplicates, "conflicts": self.conflicts,
@@ -73,10 +76,13 @@ class Store(ABC):
     kind = "store"
 
     @abstractmethod
-    def ingest(self, lines: Iterable[str | bytes], robot: str) -> IngestReport:
+    def ingest(self, lines: Iterable[str | bytes], robot: str, run_id: str | None = None) -> IngestReport:
         """Store events given as JSON lines (a file, a POST body); never raises for a bad line.
 
-        An event without ``run_id`` belongs to the run of the last ``started`` before it.
+        An event without ``run_id`` belongs to the run of the last ``started`` before it, or
+        to ``run_id`` when none came before it (a batch from the middle of a run). An event
+        already stored with the same body is a duplicate whoever sends it again; a new event
+        for a run another robot owns is refused.
         """
 
     @abstractmethod

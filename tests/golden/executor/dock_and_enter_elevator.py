@@ -6,7 +6,7 @@ Run it with ``python THIS_FILE.py`` (``--help`` for the options), or import it a
 ``run()``. It runs the same loop and emits the same monitoring events as ``smdl run``.
 """
 
-# [embedded runtime: 1828 lines, sha256 44060a2dd71f0e3c5e18255c624bd8e537da2e61e08950e05584c1614d0548dd]
+# [embedded runtime: 2071 lines, sha256 1c26d94c2dff4a65deeb903cab2f520b23d14cfe4150f88b26bf0c68781d3859]
 
 
 SMDL_VERSION = '0.1.0'
