@@ -244,31 +244,22 @@ def coverage(spec, url, since, fmt):
     from smdl.cli.common import load_valid
     from smdl.runtime.machine import table_of
     from smdl.store import StoreError
+    from smdl.store.stats import machine_stats
 
     moment = parse_since(since)
     table = table_of(load_valid(spec).spec)
-    counts = {(edge["source"], edge["name"]): 0 for edge in table.structure()}
     with opened(url) as store:
         try:
-            rows = store.runs(sm_id=table.sm_id, since=moment)
-            for row in rows:
-                for _, body in store.events(row.run_id):
-                    event = _load(body)
-                    if event.get("event") != "transition" or isinstance(event.get("path"), list) \
-                            and len(event["path"]) > 1:
-                        continue
-                    key = (event.get("state"), event.get("outcome"))
-                    if key in counts:
-                        counts[key] += 1  # type: ignore[index]
+            stats = machine_stats(store, table.sm_id, since=moment)
         except StoreError as exc:
             fail(str(exc))
-    edges = [{**edge, "taken": counts[(edge["source"], edge["name"])]} for edge in table.structure()]
+    edges = [{**edge, "taken": stats.taken.get(((edge["source"],), edge["name"]), 0)} for edge in table.structure()]
     taken = sum(1 for edge in edges if edge["taken"])
     if fmt == "json":
-        click.echo(json.dumps({"sm_id": table.sm_id, "runs": len(rows), "transitions": len(edges), "taken": taken,
+        click.echo(json.dumps({"sm_id": table.sm_id, "runs": stats.runs, "transitions": len(edges), "taken": taken,
                                "edges": edges}, indent=2))
         return
-    click.echo(f"{table.sm_id}: {taken} of {len(edges)} transition(s) taken in {len(rows)} stored run(s)")
+    click.echo(f"{table.sm_id}: {taken} of {len(edges)} transition(s) taken in {stats.runs} stored run(s)")
     for edge in edges:
         mark = f"{edge['taken']:>6}" if edge["taken"] else " never"
         click.echo(f"{mark}  {edge['source']} --{edge['name']}--> {edge['target']}")
