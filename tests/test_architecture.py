@@ -33,6 +33,7 @@ LAYERS = [
     ("store", ("smdl.store",)),
     ("generate", ("smdl.generate",)),
     ("lsp", ("smdl.lsp",)),
+    ("monitor", ("smdl.monitor",)),
     ("cli", ("smdl.cli", "smdl.lint", "smdl.entry", "smdl.__main__")),
 ]
 MAX_TOP_LEVEL = 8

@@ -103,16 +103,19 @@ def cluster_name(path) -> str:
     return "cluster_" + ".".join(g.id_part(part) for part in path)
 
 
-def build(spec, results=(), lint: bool = True, rankdir: str = "LR", depth: int | None = None) -> DiagramGraph:
+def build(spec, results=(), lint: bool = True, rankdir: str = "LR", depth: int | None = None,
+          opened=None) -> DiagramGraph:
     """The graph of ``spec``; ``results`` are the validation results of its files, the root's first.
 
     With ``lint``, their findings mark states, outcomes and edges (see
-    :func:`smdl.generate.diagram.compose_lint.findings`).
+    :func:`smdl.generate.diagram.compose_lint.findings`). ``opened`` (a set of state paths, as
+    tuples) draws only those composites open and every other one as a single box: the
+    monitor's page opens a nested machine when it is clicked.
     """
     found = findings(spec, results) if lint else {}
     if lint:
         _mark_cut_off(spec, found)
-    builder = _Builder(found, lint, depth)
+    builder = _Builder(found, lint, depth, None if opened is None else frozenset(map(tuple, opened)))
     success = set(spec.default_success_outcomes())
     outcome_nodes = []
     names: dict = {}
@@ -165,10 +168,11 @@ def _mark_cut_off(spec, found) -> None:
 
 
 class _Builder:
-    def __init__(self, found, lint, depth):
+    def __init__(self, found, lint, depth, opened=None):
         self.found = found
         self.lint = lint
         self.depth = depth
+        self.opened = opened
         self.counts: dict = {}
         self.merged: dict = {}  # ((tail, port), head, lhead) -> [labels]
         self.edge_marks: dict = {}
@@ -263,7 +267,8 @@ class _Builder:
                 marks.add(g.UNDESCRIBED)
             node = g.Node(self.new_id("s"), name, g.STATE, frozenset(marks), path[:-1])
             return _Body(node.id, "", _NO_EXITS, (node.id, "")), [node]
-        if (self.depth is not None and len(path) > self.depth) or (state.kind == MACHINE and state.machine is None):
+        if (self.depth is not None and len(path) > self.depth) or (state.kind == MACHINE and state.machine is None) \
+                or (self.opened is not None and path not in self.opened):
             label = f"{name}\n{reference_label(state)}"
             node = g.Node(self.new_id("s"), name, COLLAPSED, frozenset(marks), path[:-1], label=label)
             return _Body(node.id, "", _NO_EXITS, (node.id, "")), [node]

@@ -1,0 +1,1 @@
+"""``smdl monitor``: the page and the HTTP API that watch robots run (docs/monitor.md)."""

@@ -1,0 +1,111 @@
+"""The monitor's pages (fleet, run, statistics), their static files, and the two routes that
+draw for them: a run's diagram and a machine's statistics.
+
+The pages are static HTML files of the package: every robot-supplied text reaches the page
+as JSON and is written with ``textContent`` by the page's script (``static/monitor.js``),
+never as markup, under a strict Content-Security-Policy. So nothing here formats a name
+into HTML.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+from starlette.concurrency import run_in_threadpool
+from starlette.requests import Request
+from starlette.responses import FileResponse, JSONResponse, Response
+from starlette.routing import Mount, Route
+from starlette.staticfiles import StaticFiles
+
+from smdl.store.base import StoreError
+
+STATIC = os.path.join(os.path.dirname(os.path.abspath(__file__)), "static")
+
+# No inline script or style, no other origin: the page works with no internet and runs no
+# text a robot sent. `img-src data:` is for nothing today; blob: neither: keep them out.
+CSP = ("default-src 'self'; script-src 'self'; style-src 'self'; img-src 'self'; connect-src 'self'; "
+       "object-src 'none'; base-uri 'none'; form-action 'self'; frame-ancestors 'none'")
+HEADERS = {"Content-Security-Policy": CSP, "X-Content-Type-Options": "nosniff", "Referrer-Policy": "no-referrer",
+           "Cache-Control": "no-cache"}
+
+
+def page_routes() -> list:
+    """The routes of the pages, their files and the diagram and statistics API."""
+    return [
+        Route("/", page("fleet.html"), methods=["GET"]),
+        Route("/runs/{run_id:path}", page("run.html"), methods=["GET"]),
+        Route("/machines/{sm_id:path}", page("machine.html"), methods=["GET"]),
+        Mount("/static", app=Static(directory=STATIC), name="static"),
+        Route("/api/runs/{run_id}/diagram.svg", diagram, methods=["GET"]),
+        Route("/api/machines/{sm_id}/stats", stats, methods=["GET"]),
+    ]
+
+
+class Static(StaticFiles):
+    """The package's static files, with the pages' security headers."""
+
+    def file_response(self, *args: Any, **kwargs: Any) -> Response:
+        response = super().file_response(*args, **kwargs)
+        response.headers.update(HEADERS)
+        return response
+
+
+def page(name: str):
+    path = os.path.join(STATIC, name)
+
+    async def endpoint(request: Request) -> Response:
+        return FileResponse(path, media_type="text/html; charset=utf-8", headers=HEADERS)
+
+    return endpoint
+
+
+def _error(status: int, message: str, **more: Any) -> JSONResponse:
+    return JSONResponse({"error": message, **more}, status_code=status, headers=HEADERS)
+
+
+def spec_index(app: Any):
+    """The app's index of ``--spec-dir`` files (made on first use; None without folders)."""
+    from smdl.monitor.diagram import SpecIndex
+
+    state = app.state
+    index = getattr(state, "spec_index", None)
+    if index is None:
+        folders = getattr(getattr(state, "options", None), "spec_dirs", ()) or ()
+        index = state.spec_index = SpecIndex(folders) if folders else False
+    return index or None
+
+
+async def diagram(request: Request) -> Response:
+    """``GET /api/runs/{run_id}/diagram.svg?open=PICK``: the run's machine as SVG, or why not (JSON)."""
+    from smdl.monitor.diagram import draw_run, parse_opened
+
+    store = request.app.state.store
+    try:
+        row = await run_in_threadpool(store.run, request.path_params["run_id"])
+    except StoreError as exc:
+        return _error(503, str(exc))
+    if row is None:
+        return _error(404, "no such run")
+    opened = parse_opened(request.query_params.get("open"))
+    drawing = await run_in_threadpool(draw_run, row, spec_index(request.app), opened)
+    if drawing.svg is None:
+        return _error(422, drawing.problem, diagnostics=list(drawing.diagnostics))
+    return Response(drawing.svg, media_type="image/svg+xml",
+                    headers={**HEADERS, "X-Smdl-Drawn-From": drawing.source})
+
+
+async def stats(request: Request) -> Response:
+    """``GET /api/machines/{sm_id}/stats``: per state entries, outcomes, durations; per transition times taken."""
+    from smdl.store.stats import machine_stats
+
+    store = request.app.state.store
+    sm_id = request.path_params["sm_id"]
+    try:
+        rows = await run_in_threadpool(store.runs, None, sm_id)
+        if not rows:
+            return _error(404, "no stored run of this machine")
+        figures = await run_in_threadpool(machine_stats, store, sm_id, None, rows)
+    except StoreError as exc:
+        return _error(503, str(exc))
+    return JSONResponse({**figures.as_json(), "run_id": rows[0].run_id}, headers=HEADERS)
