@@ -34,7 +34,6 @@ LAYERS = [
     ("generate", ("smdl.generate",)),
     ("monitor", ("smdl.monitor",)),
     ("lsp", ("smdl.lsp",)),
-    ("monitor", ("smdl.monitor",)),
     ("cli", ("smdl.cli", "smdl.lint", "smdl.entry", "smdl.__main__")),
 ]
 MAX_TOP_LEVEL = 8

@@ -66,6 +66,17 @@ def test_wheel_contains_schema_and_templates(installed):
     assert all("site-packages" in line for line in out)
 
 
+def test_wheel_contains_the_monitor_pages(installed):
+    """The monitor's pages are static files of the package (no CDN, no build step): they ship in the wheel."""
+    import zipfile
+
+    _, _, wheel = installed
+    names = set(zipfile.ZipFile(wheel).namelist())
+    shipped = {path.relative_to(ROOT).as_posix() for path in (ROOT / "smdl" / "monitor" / "static").iterdir()}
+    assert {"smdl/monitor/static/monitor.js", "smdl/monitor/static/run.html"} <= shipped
+    assert shipped <= names
+
+
 def test_installed_smdl_validates_from_outside_the_source_tree(installed):
     python, work, _ = installed
     smdl = python.parent / "smdl"

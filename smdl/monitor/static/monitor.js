@@ -280,22 +280,28 @@
         if (!edge.count) {
           edge.count = document.createElementNS("http://www.w3.org/2000/svg", "text");
           edge.count.setAttribute("class", "smdl-count");
-          edge.count.setAttribute("x", edge.label.getAttribute("x"));
-          edge.count.setAttribute("y", String(Number(edge.label.getAttribute("y")) + 11));
-          edge.count.setAttribute("text-anchor", "middle");
+          let right = Number(edge.label.getAttribute("x"));
+          try { const b = edge.label.getBBox(); right = b.x + b.width; } catch (e) { /* not laid out */ }
+          edge.count.setAttribute("x", String(right + 3));
+          edge.count.setAttribute("y", edge.label.getAttribute("y"));
           edge.group.appendChild(edge.count);
         }
         edge.count.textContent = "×" + count;
       } else if (edge.count) { edge.count.textContent = ""; }
     }
-    if (follow && first && first.getBBox) {
-      const b = first.getBBox();
-      const cx = b.x + b.width / 2, cy = b.y + b.height / 2;
-      const [x, y, w, h] = this.view;
-      if (cx < x + w * 0.15 || cx > x + w * 0.85 || cy < y + h * 0.15 || cy > y + h * 0.85) {
-        this.view = [cx - w / 2, cy - h / 2, w, h];
-        this.apply();
-      }
+    if (follow && first) this.follow(first);
+  };
+
+  // Centre the view on a node when it is near or past the edge of the view.
+  Diagram.prototype.follow = function (node) {
+    const screen = this.svg.getScreenCTM(), own = node.getScreenCTM();
+    if (!screen || !own || !node.getBBox) return;
+    const b = node.getBBox();
+    const centre = new DOMPoint(b.x + b.width / 2, b.y + b.height / 2).matrixTransform(screen.inverse().multiply(own));
+    const [x, y, w, h] = this.view;
+    if (centre.x < x + w * 0.1 || centre.x > x + w * 0.9 || centre.y < y + h * 0.1 || centre.y > y + h * 0.9) {
+      this.view = [centre.x - w / 2, centre.y - h / 2, w, h];
+      this.apply();
     }
   };
 
