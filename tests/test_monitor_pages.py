@@ -1,0 +1,148 @@
+"""The monitor's pages and their two drawing routes (issue 14): the diagram of a run and the
+statistics of a machine, through the application (starlette's test client), no browser.
+
+What a browser shows is tested in tests/test_monitor_browser.py.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+
+import pytest
+from conftest import EXAMPLES, ROOT
+from test_monitor_stats import STRUCTURE, run_lines
+
+pytest.importorskip("starlette")
+pytest.importorskip("httpx")
+
+from starlette.testclient import TestClient  # noqa: E402
+
+from smdl.monitor.app import create_app  # noqa: E402
+from smdl.monitor.options import MonitorOptions  # noqa: E402
+from smdl.store import open_store  # noqa: E402
+from smdl.store.stats import machine_stats  # noqa: E402
+from smdl.validate import Session, Source  # noqa: E402
+
+STATIC = ROOT / "smdl" / "monitor" / "static"
+needs_dot = pytest.mark.skipif(shutil.which("dot") is None, reason="the diagram needs Graphviz's `dot`")
+
+
+@pytest.fixture
+def specs(tmp_path):
+    folder = tmp_path / "specs"
+    folder.mkdir()
+    shutil.copy(EXAMPLES / "invalid" / "sm101_undefined_target.toml", folder / "broken.toml")
+    shutil.copy(EXAMPLES / "composition" / "inline_nested.toml", folder / "nested.toml")
+    return folder
+
+
+@pytest.fixture
+def client(tmp_path, specs):
+    store = open_store(str(tmp_path / "runs.db"))
+    with TestClient(create_app(store, MonitorOptions(spec_dirs=(str(specs),)))) as answer:
+        answer.store = store  # type: ignore[attr-defined]
+        yield answer
+    store.close()
+
+
+def post(client, lines, robot="bot"):
+    answer = client.post("/api/events", content="\n".join(lines), headers={"X-Smdl-Robot": robot})
+    assert answer.status_code == 200, answer.text
+    assert not answer.json()["rejected"], answer.json()
+    return answer.json()
+
+
+@pytest.mark.parametrize("path, page", [("/", "fleet"), ("/runs/some-run", "run"), ("/machines/m", "machine")])
+def test_pages_are_static_files_under_a_strict_policy(client, path, page):
+    answer = client.get(path)
+    assert answer.status_code == 200
+    assert answer.headers["content-type"].startswith("text/html")
+    policy = answer.headers["content-security-policy"]
+    assert "default-src 'self'" in policy and "script-src 'self'" in policy and "unsafe" not in policy
+    assert f'data-page="{page}"' in answer.text
+
+
+@pytest.mark.parametrize("name", sorted(p.name for p in STATIC.iterdir()))
+def test_static_files_load_nothing_from_elsewhere_and_run_no_inline_code(client, name):
+    text = (STATIC / name).read_text()
+    assert client.get(f"/static/{name}").status_code == 200
+    assert not re.search(r"(src|href)=\"(https?:)?//", text), "no CDN: every file is the package's"
+    assert "<style" not in text and " style=" not in text and " on" + "click=" not in text
+    for script in re.findall(r"<script[^>]*>", text):
+        assert 'src="/static/' in script  # no inline script: the policy would refuse it anyway
+
+
+def test_the_script_writes_text_only():
+    code = (STATIC / "monitor.js").read_text()
+    for sink in (".innerHTML", ".outerHTML", "insertAdjacentHTML", "document.write", "eval(", "new Function"):
+        assert sink not in code, sink
+
+
+@needs_dot
+def test_diagram_from_the_started_events_structure(client):
+    post(client, run_lines("r1", [("A", "again", "A", 1.0)]))
+    answer = client.get("/api/runs/r1/diagram.svg")
+    assert answer.status_code == 200, answer.text
+    assert answer.headers["content-type"].startswith("image/svg+xml")
+    assert answer.headers["x-smdl-drawn-from"] == "events"
+    svg = answer.text
+    assert svg.startswith("<svg")
+    for node in ("state&#45;A", "state&#45;B", "outcome&#45;DONE", "outcome&#45;FAILED"):
+        assert f'id="{node}"' in svg
+    keys = sorted(json.loads(k.replace("&quot;", '"')) for k in re.findall(r'data-keys="([^"]*)"', svg))
+    assert keys == sorted([[], [["A", "again"]], [["A", "next"]], [["B", "next"]], [["B", "lost"]]])
+
+
+@needs_dot
+def test_diagram_from_the_spec_with_the_runs_digest_opens_nested_machines(client, specs):
+    checked = Session().validate(Source(str(specs / "nested.toml")))
+    sm_id = checked.spec.sm_id
+    started = {"event": "started", "seq": 0, "stamp": 1.0, "run_id": "n1", "sm_id": sm_id, "initial": "X",
+               "transitions": []}
+    post(client, [json.dumps(started)])
+    closed = client.get("/api/runs/n1/diagram.svg")
+    assert closed.headers["x-smdl-drawn-from"] == "spec"  # same sm_id, no digest stored: the spec of that machine
+    composite = next(state for state in checked.spec.descriptions.values() if state.kind == "machine")
+    inner = next(iter(composite.machine.descriptions))
+    assert f'id="state&#45;{composite.name}"' in closed.text and 'class="cluster"' not in closed.text
+    opened = client.get(f"/api/runs/n1/diagram.svg?open={composite.name}")
+    assert f'id="state&#45;{composite.name}" class="cluster"' in opened.text
+    assert f'id="state&#45;{composite.name}.{inner}"' in opened.text
+
+
+def test_a_run_of_an_invalid_spec_answers_its_diagnostics(client):
+    started = {"event": "started", "seq": 0, "stamp": 1.0, "run_id": "bad", "sm_id": "undefined_target",
+               "initial": "UNDOCK", "transitions": [{"source": "UNDOCK", "target": "GO_HOME", "name": "done"}]}
+    post(client, [json.dumps(started)])
+    answer = client.get("/api/runs/bad/diagram.svg")
+    assert answer.status_code == 422
+    told = answer.json()
+    assert "has errors" in told["error"]
+    assert [(d["code"], d["file"], d["line"]) for d in told["diagnostics"]] == [("SM101", "broken.toml", 16)]
+
+
+def test_a_run_with_nothing_to_draw_says_so(client):
+    started = {"event": "started", "seq": 0, "stamp": 1.0, "run_id": "empty", "sm_id": "nothing",
+               "initial": "A", "transitions": []}
+    post(client, [json.dumps(started)])
+    answer = client.get("/api/runs/empty/diagram.svg")
+    assert answer.status_code == 422
+    assert "no transitions to draw" in answer.json()["error"]
+    assert client.get("/api/runs/unknown/diagram.svg").status_code == 404
+
+
+def test_stats_are_the_stores_figures(client):
+    post(client, run_lines("r1", [("A", "again", "A", 1.0), ("A", "next", "B", 2.0), ("B", "next", "DONE", 1.0)]))
+    post(client, run_lines("r2", [("A", "next", "B", 4.0), ("B", "lost", "FAILED", 1.0)], result="FAILED"))
+    answer = client.get("/api/machines/m/stats")
+    assert answer.status_code == 200
+    told = answer.json()
+    assert told["run_id"] in ("r1", "r2")
+    assert {key: told[key] for key in ("runs", "states", "transitions", "results")} == \
+        {key: value for key, value in machine_stats(client.store, "m").as_json().items() if key != "sm_id"}
+    assert {(t["source"], t["name"]): t["taken"] for t in told["transitions"]} == {
+        ("A", "again"): 1, ("A", "next"): 2, ("B", "next"): 1, ("B", "lost"): 1}
+    assert client.get("/api/machines/none/stats").status_code == 404
+    assert len(STRUCTURE) == len(told["transitions"])
