@@ -117,6 +117,11 @@
     model.active = model.active.filter((p) => !(p.length >= path.length && path.every((name, i) => p[i] === name)));
   }
 
+  // The running paths without their enclosing composites: PICK/GRASP, not also PICK.
+  function leaves(active) {
+    return active.filter((path) => !active.some((other) => other.length > path.length && path.every((name, i) => other[i] === name)));
+  }
+
   function apply(model, event) {
     if (typeof event.seq !== "number" || model.seqs.has(event.seq)) return false;
     model.seqs.add(event.seq);
@@ -342,14 +347,14 @@
     return false;
   }
 
-  function crumbs(opened, onOpen) {
+  function crumbs(opened, onOpen, rootName) {
     const nav = $("crumbs");
     nav.replaceChildren();
     const parts = [[]];
     for (let i = 1; i <= opened.length; i++) parts.push(opened.slice(0, i));
     parts.forEach((path, i) => {
       if (i) nav.append(el("span", "sep", "›"));
-      const button = el("button", i === parts.length - 1 ? "crumb here" : "crumb", i ? path[path.length - 1] : "machine");
+      const button = el("button", i === parts.length - 1 ? "crumb here" : "crumb", i ? path[path.length - 1] : rootName);
       button.type = "button";
       button.addEventListener("click", () => onOpen(path));
       nav.append(button);
@@ -387,13 +392,15 @@
       document.title = "smdl monitor: " + clean(row.robot) + " " + clean(row.sm_id);
     }
 
+    function rootName() { return row ? row.sm_id : "machine"; }
+
     function composites() {
       return Object.keys(model.machines).filter((k) => k).map((k) => k.split("/"));
     }
 
     async function open(path) {
       opened = path;
-      crumbs(opened, open);
+      crumbs(opened, open, rootName());
       const url = "/api/runs/" + encodeURIComponent(runId) + "/diagram.svg" + (path.length ? "?open=" + encodeURIComponent(pathText(path)) : "");
       try { await drawInto(diagram, url, composites()); } catch (e) { notice("The diagram could not be shown: " + e.message); }
       rendered = { steps: rendered.steps, messages: rendered.messages };
@@ -408,10 +415,11 @@
 
     function draw(full) {
       const shown = model;
-      body.dataset.state = shown.active.map(pathText).join(",");
+      const running = leaves(shown.active);
+      body.dataset.state = running.map(pathText).join(",");
       if (shown.finished) body.dataset.result = String(shown.finished.result);
       else delete body.dataset.result;
-      setText($("active"), shown.active.map(pathText).join(", ") || (shown.finished ? "(ended)" : shown.reached || "–"));
+      setText($("active"), running.map(pathText).join(", ") || (shown.finished ? "(ended)" : shown.reached || "–"));
       setText($("result"), shown.finished ? shown.finished.result : "running");
       $("result").className = "result " + (shown.finished ? String(shown.finished.result).toLowerCase() : "running");
       setText($("outcome"), shown.finished ? (shown.finished.outcome === null ? "none" : shown.finished.outcome) : "–");
@@ -465,7 +473,7 @@
         setText(since, typeof model.finished.duration_s === "number" ? "run took " + seconds(model.finished.duration_s) : "");
         return;
       }
-      const path = model.active[0];
+      const path = leaves(model.active)[0];
       const entered = path ? model.entered.get(key(path)) : null;
       setText(since, typeof entered === "number" && !replaying ? seconds(Math.max(0, Date.now() / 1000 - entered)) : "");
     }
@@ -480,6 +488,7 @@
       const slider = $("slider");
       sliderMax();
       slider.value = slider.max;
+      position = Number(slider.max);
       setText($("position"), "end");
       slider.addEventListener("input", () => seek(Number(slider.value)));
       $("step").addEventListener("click", () => { stop(); seek(Math.min(Number(slider.max), position + 1)); });
@@ -530,7 +539,7 @@
     }
 
     stream("/api/runs/" + encodeURIComponent(runId) + "/stream", take, liveBadge);
-    crumbs(opened, open);
+    crumbs(opened, open, rootName());
     if (row) open([]);
   }
 
@@ -628,7 +637,7 @@
     function paint(item) {
       const row = item.row, model = item.model, parts = item.parts;
       const finished = (model && model.finished) || (row.finished !== null && row.finished !== undefined ? { result: row.result, outcome: row.outcome } : null);
-      const active = model && model.started && !finished ? model.active.map(pathText) : [];
+      const active = model && model.started && !finished ? leaves(model.active).map(pathText) : [];
       const running = active.length ? active.join(", ") : finished ? (row.state ? "ended in " + row.state : "ended") : (row.state || "–");
       setText(parts.state, running);
       parts.state.title = running;
@@ -636,7 +645,7 @@
       parts.result.className = "result " + (finished ? String(finished.result).toLowerCase() : "running");
       item.node.dataset.state = active.join(",");
       item.node.classList.toggle("finished", !!finished);
-      const path = model && model.active[0];
+      const path = model && leaves(model.active)[0];
       const entered = path ? model.entered.get(key(path)) : null;
       const now = Date.now() / 1000;
       setText(parts.since, finished ? "outcome " + (finished.outcome === null || finished.outcome === undefined ? "none" : finished.outcome)
@@ -704,7 +713,9 @@
     tools(diagram);
     let stats;
     try { stats = await getJSON("/api/machines/" + encodeURIComponent(smId) + "/stats"); } catch (e) { notice("No statistics for " + clean(smId) + ": " + e.message); return; }
-    const results = Object.entries(stats.results || {}).map(([r, n]) => n + " " + r).join(", ");
+    const ended = Object.values(stats.results || {}).reduce((sum, n) => sum + n, 0);
+    const results = Object.entries(stats.results || {}).map(([r, n]) => n + " " + r)
+      .concat(stats.runs > ended ? [(stats.runs - ended) + " unfinished"] : []).join(", ");
     setText($("totals"), stats.runs + " stored run(s)" + (results ? ": " + results : ""));
     const taken = new Map();
     for (const t of stats.transitions) taken.set(pathText(t.path) + "\u0000" + t.name, t.taken);
