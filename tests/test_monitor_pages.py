@@ -146,3 +146,28 @@ def test_stats_are_the_stores_figures(client):
         ("A", "again"): 1, ("A", "next"): 2, ("B", "next"): 1, ("B", "lost"): 1}
     assert client.get("/api/machines/none/stats").status_code == 404
     assert len(STRUCTURE) == len(told["transitions"])
+
+
+@needs_dot
+def test_drawings_are_kept_per_machine_and_drawn_again_when_the_spec_changes(tmp_path):
+    from smdl.monitor.diagram import Drawings, SpecIndex, draw_run
+    from smdl.store.base import RunRow
+
+    folder = tmp_path / "specs"
+    folder.mkdir()
+    spec = folder / "pick.toml"
+    spec.write_text((EXAMPLES / "demo" / "pick_and_place.toml").read_text())
+    index, cache = SpecIndex([str(folder)]), Drawings(size=2)
+
+    def row(run_id):
+        return RunRow(run_id, "bot", "simple_pick_and_place", None, None, 1.0, None, None, None, None, None, 0, "{}")
+
+    first = draw_run(row("r1"), index, (), cache)
+    assert first.source == "spec" and draw_run(row("r2"), index, (), cache) is first  # another run, same machine
+    spec.write_text(spec.read_text().replace('failed_after_retrying = "FAILED"', 'gave_up = "FAILED"', 1))
+    again = draw_run(row("r3"), index, (), cache)
+    assert again is not first and again.svg != first.svg
+    events = RunRow("r4", "bot", "other", None, None, 1.0, None, None, None, None, None, 0,
+                    json.dumps({"initial": "A", "transitions": STRUCTURE}))
+    assert draw_run(events, index, (), cache).source == "events"
+    assert len(cache.kept) == 2  # the oldest dropped

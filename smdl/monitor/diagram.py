@@ -31,6 +31,7 @@ from smdl.store.stats import load, structure
 
 SPEC_SUFFIXES = (".toml",)
 MAX_SPEC_FILES = 2000  # files looked at per folder: a spec folder, not a disk
+CACHED_DRAWINGS = 16  # SVGs kept: Graphviz takes about a second for a 300-state machine, the page wants it at once
 
 
 class Drawing(NamedTuple):
@@ -122,11 +123,45 @@ def parse_opened(text: str | None) -> tuple[str, ...]:
     return tuple(part for part in text.split("/") if part)
 
 
-def draw_run(row: Any, index: SpecIndex | None, opened: tuple[str, ...] = ()) -> Drawing:
-    """The drawing of a stored run's machine (``row``: the store's :class:`RunRow`)."""
+class Drawings:
+    """The newest drawings, keyed by what they are drawn from (a spec file as it is now, or a
+    ``started`` structure) and the machine opened: runs of one machine share them."""
+
+    def __init__(self, size: int = CACHED_DRAWINGS) -> None:
+        self.size = size
+        self.kept: dict[tuple, Drawing] = {}
+        self.lock = threading.Lock()
+
+    def get(self, key: tuple) -> Drawing | None:
+        with self.lock:
+            found = self.kept.pop(key, None)
+            if found is not None:
+                self.kept[key] = found  # the newest last
+            return found
+
+    def put(self, key: tuple, drawing: Drawing) -> None:
+        with self.lock:
+            self.kept[key] = drawing
+            while len(self.kept) > self.size:
+                del self.kept[next(iter(self.kept))]
+
+
+def draw_run(row: Any, index: SpecIndex | None, opened: tuple[str, ...] = (), cache: Drawings | None = None) -> Drawing:
+    """The drawing of a stored run's machine (``row``: the store's :class:`RunRow`), from ``cache`` when it has it."""
+    known = index.find(row.spec_sha256, row.sm_id) if index is not None else None
+    key = ("spec", known.path, known.stamp, opened) if known is not None else ("events", row.sm_id, row.started_event,
+                                                                               opened)
+    drawing = cache.get(key) if cache is not None else None
+    if drawing is None:
+        drawing = _draw(row, known, opened)
+        if cache is not None and (drawing.svg is not None or drawing.diagnostics):
+            cache.put(key, drawing)
+    return drawing
+
+
+def _draw(row: Any, known: Known | None, opened: tuple[str, ...]) -> Drawing:
     from smdl.generate.diagram.graphviz import GraphvizError
 
-    known = index.find(row.spec_sha256, row.sm_id) if index is not None else None
     try:
         if known is not None:
             if not known.checked.usable:

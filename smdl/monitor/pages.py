@@ -76,6 +76,16 @@ def spec_index(app: Any):
     return index or None
 
 
+def drawings(app: Any):
+    """The app's cache of drawn diagrams."""
+    from smdl.monitor.diagram import Drawings
+
+    cache = getattr(app.state, "drawings", None)
+    if cache is None:
+        cache = app.state.drawings = Drawings()
+    return cache
+
+
 async def diagram(request: Request) -> Response:
     """``GET /api/runs/{run_id}/diagram.svg?open=PICK``: the run's machine as SVG, or why not (JSON)."""
     from smdl.monitor.diagram import draw_run, parse_opened
@@ -88,7 +98,7 @@ async def diagram(request: Request) -> Response:
     if row is None:
         return _error(404, "no such run")
     opened = parse_opened(request.query_params.get("open"))
-    drawing = await run_in_threadpool(draw_run, row, spec_index(request.app), opened)
+    drawing = await run_in_threadpool(draw_run, row, spec_index(request.app), opened, drawings(request.app))
     if drawing.svg is None:
         return _error(422, drawing.problem, diagnostics=list(drawing.diagnostics))
     return Response(drawing.svg, media_type="image/svg+xml",

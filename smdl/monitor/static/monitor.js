@@ -237,13 +237,19 @@
       const label = group.querySelector("text");
       this.edges.push({ group, keys: keys.map((k) => k[0] + "\u0000" + k[1]), label, count: null, shown: -1 });
     }
+    this.lit = [];
+    this.mark(paths);
+    this.apply();
+  };
+
+  // The boxes of closed nested machines, which open when clicked.
+  Diagram.prototype.mark = function (paths) {
     this.composites = new Map();
+    if (!this.svg) return;
     for (const path of paths) {
-      const found = svg.querySelector("#" + CSS.escape(nodeId(path)));
+      const found = this.svg.querySelector("#" + CSS.escape(nodeId(path)));
       if (found && found.classList.contains("node")) { this.composites.set(found.id, path); found.classList.add("smdl-composite"); }
     }
-    this.lit = [];
-    this.apply();
   };
 
   Diagram.prototype.apply = function () { if (this.svg) this.svg.setAttribute("viewBox", this.view.join(" ")); };
@@ -384,6 +390,8 @@
     setText($("run-title"), runId);
 
     let row = null;
+    const drawn = open([]); // the diagram, the run row and the events are asked for at once
+    stream("/api/runs/" + encodeURIComponent(runId) + "/stream", take, liveBadge);
     try { row = await getJSON("/api/runs/" + encodeURIComponent(runId)); } catch (e) { notice("Run " + clean(runId) + ": " + e.message); }
     if (row) {
       setText($("robot"), row.robot);
@@ -534,13 +542,12 @@
       if (replaying) { sliderMax(); return; }
       const before = model.started;
       apply(model, event);
-      if (event.event === "started" && !before) open(opened);
+      if (event.event === "started" && !before) diagram.mark(composites());
       schedule();
     }
 
-    stream("/api/runs/" + encodeURIComponent(runId) + "/stream", take, liveBadge);
     crumbs(opened, open, rootName());
-    if (row) open([]);
+    await drawn;
   }
 
   // -- the fleet page -----------------------------------------------------------------------

@@ -1,0 +1,200 @@
+"""The monitor's run page in a real browser (Chromium, Playwright) against a real ``smdl monitor``.
+
+1. **Load to first lit state** of a 300-state machine (goal: <= 2 s), the diagram drawn from its
+   spec in ``--spec-dir``: the time from ``page.goto`` until a node has ``smdl-active``, the
+   first load of the run (the diagram laid out) and the loads after it; the same for a 3-state
+   machine, measured in the same rounds, as the floor the ratio is taken over.
+2. **POST to DOM**: ``--robots`` robots each POST one step every ``1/--rate`` s for
+   ``--seconds`` s while a page follows one of them; the delay from the POST of each of its
+   steps to the page's ``body.dataset.state`` showing it (p50, p99; goal p99 <= 250 ms), and
+   how many of its steps the page never showed.
+
+Usage: python benchmarks/bench_monitor_page.py [--states 300] [--repeat 3] [--robots 20]
+[--rate 10] [--seconds 15]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+import urllib.request
+from pathlib import Path
+
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+
+
+def chain_spec(sm_id: str, count: int) -> str:
+    """A machine of ``count`` states in a chain, each with a retry and a failure (a ROPOD-shaped task)."""
+    names = [f"S{number:03d}" for number in range(count)]
+    lines = [f'sm_id = "{sm_id}"', "states = [" + ", ".join(f'"{n}"' for n in names) + "]",
+             'outcomes = ["DONE", "FAILED"]', ""]
+    for number, name in enumerate(names):
+        after = names[number + 1] if number + 1 < count else "DONE"
+        lines += [f"[state_descriptions.{name}]", 'state_module_name = "bench_states"', 'state_class_name = "Step"']
+        if number == 0:
+            lines.append("initial_state = true")
+        lines += [f"[state_descriptions.{name}.transitions]", f'next = "{after}"', f'retry = "{name}"',
+                  'failed = "FAILED"', ""]
+    return "\n".join(lines)
+
+
+def structure(count: int) -> list[dict]:
+    names = [f"S{number:03d}" for number in range(count)]
+    edges = []
+    for number, name in enumerate(names):
+        after = names[number + 1] if number + 1 < count else "DONE"
+        edges += [{"source": name, "target": after, "name": "next"}, {"source": name, "target": name, "name": "retry"},
+                  {"source": name, "target": "FAILED", "name": "failed"}]
+    return edges
+
+
+def post(url: str, events: list[dict], robot: str, run_id: str) -> None:
+    body = "\n".join(json.dumps(event) for event in events).encode()
+    request = urllib.request.Request(url + "api/events", data=body, headers={"X-Smdl-Robot": robot, "X-Smdl-Run": run_id})
+    with urllib.request.urlopen(request, timeout=60) as answer:
+        answer.read()
+
+
+def started(run_id: str, sm_id: str, count: int) -> dict:
+    return {"event": "started", "seq": 0, "stamp": time.time(), "run_id": run_id, "sm_id": sm_id, "initial": "S000",
+            "transitions": structure(count)}
+
+
+def step(seq: int, state: str, target: str) -> dict:
+    return {"event": "transition", "seq": seq, "stamp": time.time(), "state": state, "outcome": "next",
+            "target": target, "duration_s": 0.1}
+
+
+def start_monitor(folder: Path):
+    process = subprocess.Popen([sys.executable, "-m", "smdl", "monitor", "--store", str(folder / "runs.db"), "--port",
+                                "0", "--spec-dir", str(folder / "specs")], stderr=subprocess.PIPE, text=True)
+    assert process.stderr is not None
+    while True:
+        line = process.stderr.readline()
+        found = re.search(r"serving (http://\S+/)", line)
+        if found:
+            return process, found[1]
+        if not line:
+            raise SystemExit("smdl monitor did not start")
+
+
+def load_time(page, url: str) -> float:
+    began = time.perf_counter()
+    page.goto(url)
+    page.wait_for_selector(".smdl-active.node", timeout=120_000)
+    return time.perf_counter() - began
+
+
+def first_lit(browser, url: str, sizes: dict, repeat: int) -> None:
+    runs = {}
+    for sm_id, count in sizes.items():
+        for round_ in range(repeat):
+            run_id = f"{sm_id}-{round_}"
+            post(url, [started(run_id, sm_id, count), step(1, "S000", "S001")], "bench", run_id)
+            runs.setdefault(sm_id, []).append(run_id)
+    figures: dict = {sm_id: {"first": [], "again": []} for sm_id in sizes}
+    for round_ in range(repeat):
+        for sm_id in sizes:  # in turns, so the machine's load drifts on both alike
+            context = browser.new_context(viewport={"width": 1280, "height": 800})
+            page = context.new_page()
+            address = url + "runs/" + runs[sm_id][round_]
+            figures[sm_id]["first"].append(load_time(page, address))
+            figures[sm_id]["again"].append(load_time(page, address))
+            context.close()
+    small, big = list(sizes)
+    for kind in ("first", "again"):
+        floor, value = min(figures[small][kind]), min(figures[big][kind])
+        print(f"load to first lit state, {kind:5} load: {sizes[big]} states {value:.3f} s, {sizes[small]} states "
+              f"{floor:.3f} s (ratio {value / floor:.2f}x; goal <= 2 s)")
+
+
+def post_to_dom(browser, url: str, robots: int, rate: float, seconds: float) -> None:
+    count = int(rate * seconds) + 2
+    for number in range(robots):
+        run_id = f"load-{number}"
+        post(url, [started(run_id, "load", count)], f"robot-{number}", run_id)
+    context = browser.new_context(viewport={"width": 1280, "height": 800})
+    page = context.new_page()
+    # recorded by the harness (an init script, outside the page's policy): when dataset.state changed, to what
+    page.add_init_script("""
+      window.__seen = [];
+      new MutationObserver(() => window.__seen.push([Date.now(), document.body.dataset.state]))
+        .observe(document.documentElement, {subtree: true, attributes: true, attributeFilter: ["data-state"]});
+    """)
+    page.goto(url + "runs/load-0")
+    page.wait_for_selector(".smdl-active.node", timeout=120_000)
+    posted: dict = {}
+    stop = time.monotonic() + seconds
+
+    def robot(number: int) -> None:
+        seq = 1
+        while time.monotonic() < stop and seq < count - 1:
+            state, target = f"S{seq - 1:03d}", f"S{seq:03d}"
+            now = time.time()
+            post(url, [step(seq, state, target)], f"robot-{number}", f"load-{number}")
+            if number == 0:
+                posted[target] = now
+            seq += 1
+            time.sleep(max(0.0, 1 / rate - (time.time() - now)))
+
+    threads = [threading.Thread(target=robot, args=(number,)) for number in range(robots)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    time.sleep(2)
+    seen: dict = {}
+    for stamp, state in page.evaluate("() => window.__seen"):
+        seen.setdefault(state, stamp / 1000)
+    delays = sorted(seen[state] - at for state, at in posted.items() if state in seen)
+    lost = sum(1 for state in posted if state not in seen)
+    context.close()
+    if not delays:
+        print("POST to DOM: the page showed none of the steps")
+        return
+    p99 = delays[min(len(delays) - 1, int(0.99 * len(delays)))]
+    print(f"POST to DOM, {robots} robots x {rate:g} steps/s for {seconds:g} s: p50 {statistics.median(delays) * 1000:.0f} ms, "
+          f"p99 {p99 * 1000:.0f} ms over {len(delays)} steps (goal p99 <= 250 ms); not shown: {lost}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--states", type=int, default=300)
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--robots", type=int, default=20)
+    parser.add_argument("--rate", type=float, default=10.0)
+    parser.add_argument("--seconds", type=float, default=15.0)
+    args = parser.parse_args()
+    from playwright.sync_api import sync_playwright
+
+    with tempfile.TemporaryDirectory() as temporary:
+        folder = Path(temporary)
+        (folder / "specs").mkdir()
+        sizes = {"small_chain": 3, "big_chain": args.states}
+        for sm_id, count in sizes.items():
+            (folder / "specs" / f"{sm_id}.toml").write_text(chain_spec(sm_id, count))
+        process, url = start_monitor(folder)
+        try:
+            with sync_playwright() as playwright:
+                browser = playwright.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
+                try:
+                    first_lit(browser, url, sizes, args.repeat)
+                    if args.robots:
+                        post_to_dom(browser, url, args.robots, args.rate, args.seconds)
+                finally:
+                    browser.close()
+        finally:
+            process.terminate()
+            process.wait(timeout=30)
+
+
+if __name__ == "__main__":
+    main()
