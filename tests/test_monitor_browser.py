@@ -312,6 +312,69 @@ def test_statistics_page_dashes_transitions_never_taken(monitor, page):
     assert page.errors == []
 
 
+GATED = """sm_id = "gated"
+states = ["A", "B", "C"]
+outcomes = ["DONE"]
+success_outcomes = ["DONE"]
+[state_descriptions.A]
+state_module_name = "monitor_support.states"
+state_class_name = "Gate"
+initial_state = true
+transitions = { next = "B" }
+[state_descriptions.B]
+state_module_name = "monitor_support.states"
+state_class_name = "Gate"
+transitions = { next = "C" }
+[state_descriptions.C]
+state_module_name = "monitor_support.states"
+state_class_name = "Gate"
+transitions = { next = "DONE" }
+"""
+
+
+@pytest.mark.slow
+def test_real_runs_sending_to_the_monitor_are_followed_live(monitor, page, tmp_path):
+    """Real `smdl run --monitor` processes whose states end when the test opens their gates."""
+    spec = tmp_path / "gated.toml"
+    spec.write_text(GATED)
+    gates = {robot: tmp_path / f"gates-{robot}" for robot in ("arm-1", "arm-2")}
+    runs = {}
+    try:
+        for robot, folder in gates.items():
+            folder.mkdir()
+            runs[robot] = subprocess.Popen(
+                [sys.executable, "-m", "smdl", "run", str(spec), "--monitor", monitor.url, "--robot", robot,
+                 "--path", str(Path(__file__).parent), "-q"],
+                env={**os.environ, "SMDL_GATES": str(folder)}, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        (gates["arm-1"] / "A").touch()  # arm-1 goes on to B before the page opens; arm-2 stays in A
+        page.goto(monitor.url + "?sm_id=gated")
+        wait_for(page, "() => ['arm-1', 'arm-2'].every(r => (document.querySelector(`.card[data-robot='${r}']`) || {dataset: {}}).dataset.state)")
+        wait_for(page, "() => document.querySelector(\".card[data-robot='arm-1']\").dataset.state === 'B'")
+        assert page.locator(".card[data-robot='arm-2']").get_attribute("data-state") == "A"
+        run_id = page.locator(".card[data-robot='arm-1']").get_attribute("data-run-id")
+        page.goto(monitor.url + "runs/" + run_id)  # joined late: A is history, B runs
+        wait_for(page, "() => document.querySelector('#state-B.smdl-active') !== null")
+        assert page.locator("#steps tr").count() == 1
+        (gates["arm-1"] / "B").touch()
+        wait_for(page, "() => document.querySelector('#state-C.smdl-active') !== null")
+        assert page.evaluate("() => document.body.dataset.state") == "C"
+        (gates["arm-1"] / "C").touch()
+        wait_for(page, "() => document.body.dataset.result === 'FINISHED'")
+        assert runs["arm-1"].wait(timeout=60) == 0
+        for name in "ABC":
+            (gates["arm-2"] / name).touch()
+        assert runs["arm-2"].wait(timeout=60) == 0
+        page.goto(monitor.url + "?robot=arm-2")
+        wait_for(page, "() => document.querySelector(\".card[data-robot='arm-2'] .result\").textContent === 'FINISHED'")
+        assert page.locator(".card:visible").count() == 1  # the robot filter
+        assert page.errors == []
+    finally:
+        for process in runs.values():
+            if process.poll() is None:
+                process.kill()
+            process.communicate()
+
+
 def demo_events(tmp_path: Path, spec: Path) -> list[dict]:
     """A real run of the demo pick-and-place machine (its simulated states), as events."""
     out = tmp_path / "demo.jsonl"
