@@ -26,7 +26,7 @@ sync_api = pytest.importorskip("playwright.sync_api", reason="the browser tests 
 pytest.importorskip("starlette", reason="smdl monitor needs the monitor extra (starlette, uvicorn)")
 
 CHROMIUM = os.environ.get("SMDL_CHROMIUM") or shutil.which("chromium") or "/usr/bin/chromium"
-WAIT_MS = 20_000  # generous: the machine is small and shared; nothing here measures time
+WAIT_MS = 60_000  # generous: the machine is small and shared; nothing here measures time
 CHAIN = [{"source": "A", "target": "A", "name": "again"}, {"source": "A", "target": "B", "name": "next"},
          {"source": "B", "target": "C", "name": "next"}, {"source": "C", "target": "DONE", "name": "next"},
          {"source": "C", "target": "FAILED", "name": "lost"}]
@@ -46,6 +46,18 @@ class Monitor:
             told = json.load(answer)
         assert not told["rejected"], told
         return told
+
+
+    def wait_for_run(self, robot: str, timeout: float = 120) -> dict:
+        """The newest run of ``robot`` once the monitor has it (a real run takes its time to start)."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            with urllib.request.urlopen(self.url + "api/runs?robot=" + urllib.request.quote(robot), timeout=60) as answer:
+                rows = json.load(answer)
+            if rows:
+                return rows[0]
+            time.sleep(0.2)
+        pytest.fail(f"no run of {robot} reached the monitor in {timeout} s")
 
 
 class Run:
@@ -346,6 +358,8 @@ def test_real_runs_sending_to_the_monitor_are_followed_live(monitor, page, tmp_p
                 [sys.executable, "-m", "smdl", "run", str(spec), "--monitor", monitor.url, "--robot", robot,
                  "--path", str(Path(__file__).parent), "-q"],
                 env={**os.environ, "SMDL_GATES": str(folder)}, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        for robot in runs:
+            monitor.wait_for_run(robot)
         (gates["arm-1"] / "A").touch()  # arm-1 goes on to B before the page opens; arm-2 stays in A
         page.goto(monitor.url + "?sm_id=gated")
         wait_for(page, "() => ['arm-1', 'arm-2'].every(r => (document.querySelector(`.card[data-robot='${r}']`) || {dataset: {}}).dataset.state)")

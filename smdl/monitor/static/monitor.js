@@ -411,6 +411,7 @@
       crumbs(opened, open, rootName());
       const url = "/api/runs/" + encodeURIComponent(runId) + "/diagram.svg" + (path.length ? "?open=" + encodeURIComponent(pathText(path)) : "");
       try { await drawInto(diagram, url, composites()); } catch (e) { notice("The diagram could not be shown: " + e.message); }
+      diagram.mark(composites()); // the started event may have come while the diagram was on its way
       rendered = { steps: rendered.steps, messages: rendered.messages };
       draw(true);
     }
