@@ -127,7 +127,7 @@ def post_to_dom(browser, url: str, robots: int, rate: float, seconds: float) -> 
     page.add_init_script("""
       window.__seen = [];
       new MutationObserver(() => window.__seen.push([Date.now(), document.body.dataset.state]))
-        .observe(document.documentElement, {subtree: true, attributes: true, attributeFilter: ["data-state"]});
+        .observe(document, {subtree: true, attributes: true, attributeFilter: ["data-state"]});
     """)
     page.goto(url + "runs/load-0")
     page.wait_for_selector(".smdl-active.node", timeout=120_000)

@@ -324,6 +324,22 @@ def test_statistics_page_dashes_transitions_never_taken(monitor, page):
     assert page.errors == []
 
 
+@pytest.mark.slow
+def test_a_long_runs_card_reads_only_its_recent_events(monitor, page):
+    run = Run(monitor, "long-1", robot="long-robot", sm_id="long_chain")
+    for _ in range(2100):
+        run.step("A", "again", "A", 0.01)
+    run.step("A", "next", "B").send()
+    asked: list[str] = []
+    page.on("request", lambda request: asked.append(request.url))
+    page.goto(monitor.url + "?robot=long-robot")
+    wait_for(page, "() => (document.querySelector(\".card[data-robot='long-robot']\") || {dataset: {}}).dataset.state === 'B'")
+    reads = [url for url in asked if "/api/runs/long-1/events" in url]
+    assert reads and all("after=-1&limit=1" in url or "after=1901" in url for url in reads), reads
+    assert page.locator(".card[data-robot='long-robot'] .strip .block").count() == 24
+    assert page.errors == []
+
+
 GATED = """sm_id = "gated"
 states = ["A", "B", "C"]
 outcomes = ["DONE"]

@@ -627,16 +627,15 @@
             const after = row.last_seq > 2000 ? row.last_seq - 200 : -1; // a long run: its recent past only
             if (after >= 0) {
               const started = await getJSON("/api/runs/" + encodeURIComponent(row.run_id) + "/events?after=-1&limit=1").catch(() => []);
-              for (const e of (Array.isArray(started) ? started : []).slice(0, 1)) apply(item.model, typeof e === "string" ? JSON.parse(e) : e);
+              for (const e of (Array.isArray(started) ? started : []).slice(0, 1)) apply(item.model, e);
+              // the steps before `after` are not read: the run's row says where it is
+              if (typeof row.state === "string" && row.state) item.model.active = [row.state.split("/")];
             }
             item.after = after;
           }
-          const fresh = await getJSON("/api/runs/" + encodeURIComponent(row.run_id) + "/events?after=" + item.model.lastSeq);
-          for (const raw of Array.isArray(fresh) ? fresh : (fresh.events || [])) {
-            const e = typeof raw === "string" ? JSON.parse(raw) : (raw && raw.body && typeof raw.body === "string" ? JSON.parse(raw.body) : raw);
-            if (e && item.model.started && e.event === "started" && e.seq === 0 && item.model.seqs.has(0)) continue;
-            if (e) apply(item.model, e);
-          }
+          const from = Math.max(item.model.lastSeq, item.after);
+          const fresh = await getJSON("/api/runs/" + encodeURIComponent(row.run_id) + "/events?after=" + from);
+          for (const e of Array.isArray(fresh) ? fresh : []) if (e && typeof e === "object") apply(item.model, e);
           paint(item);
         } while (item.again);
       } catch (e) { /* the next change or tick tries again */ } finally { item.fetching = false; }
