@@ -16,11 +16,10 @@ POSTs what is queued to ``URL/api/events`` in batches (JSON lines, ``X-Smdl-Robo
 
 What could not be sent is said once on stderr at the end, with how to upload it later
 (``smdl runs import`` of the ``--events`` file, which is always whole). The exit code is
-never changed. Standard library only (``http.client``, as ``urllib`` uses it): generated
-executors embed this module.
+never changed. Standard library only (``http.client``, as ``urllib`` uses it, imported only
+when a run sends): generated executors embed this module.
 """
 
-import http.client
 import json
 import os
 import socket
@@ -28,14 +27,14 @@ import threading
 import time
 from collections import deque
 from typing import Any
-from urllib.parse import urlsplit
 
 from smdl.runtime.events import event_json
 
 SEND_QUEUE = 200_000  # events waiting to be sent; beyond: dropped (the events file keeps them)
-SEND_BATCH = 5_000  # events per POST at most
-SEND_BATCH_BYTES = 2 * 1024 * 1024  # bytes per POST at most (the monitor takes 8 MiB by default)
-SEND_WAIT_S = 0.05  # how long a batch that did not fill waits for more events
+SEND_BATCH = 20_000  # events per POST at most
+SEND_BATCH_BYTES = 4 * 1024 * 1024  # bytes per POST at most (the monitor takes 8 MiB by default)
+SEND_WAIT_S = 0.05  # how often an idle sender looks for new events
+SEND_PAUSE_S = 0.05  # the pause after each batch sent, while the run goes on (a batch fills meanwhile)
 SEND_TIMEOUT_S = 5.0  # one POST's timeout
 SEND_CLOSE_S = 5.0  # at the end of a run, how long what is queued may take to go at most ...
 SEND_CLOSE_SHARE = 0.1  # ... and at most this share of the run's time (a run never waits long for its watchers)
@@ -49,6 +48,9 @@ class MonitorProblem(ValueError):
 
 def monitor_target(url: str) -> tuple[str, str, int, str]:
     """``(scheme, host, port, path of /api/events)`` of a monitor URL; MonitorProblem when it is not one."""
+    # here, not at the top: `smdl run` without --monitor never loads it
+    from urllib.parse import urlsplit
+
     parts = urlsplit(url.strip())
     if parts.scheme not in ("http", "https") or not parts.hostname:
         raise MonitorProblem(f"--monitor {url!r}: expected the monitor's address, as http://HOST:8765")
@@ -99,7 +101,7 @@ class MonitorSender:
         self.failing = False
         self.done = threading.Event()
         self.more = threading.Event()
-        self.connection: http.client.HTTPConnection | None = None
+        self.connection: Any = None  # an http.client connection, kept alive between batches
         self.began = time.monotonic()
         self.close_s = SEND_CLOSE_S
         self.thread = threading.Thread(target=self._loop, name="smdl-monitor-sender", daemon=True)
@@ -162,17 +164,17 @@ class MonitorSender:
                         return
                     self.more.wait(SEND_WAIT_S)
                     self.more.clear()
-                    if not self.queue:
-                        continue
-                    if len(self.queue) < SEND_BATCH and not self.done.is_set():
-                        self.more.wait(SEND_WAIT_S)  # let a few more come
-                        self.more.clear()
+                    continue
                 batch = self._take()
             if not batch:
                 continue
             outcome = self._post(batch)
             if outcome == "sent":
                 batch, backoff, self.failing = [], SEND_BACKOFF_S[0], False
+                if deadline is None:
+                    # The thread shares the interpreter with the run: between batches it leaves it to the
+                    # run, so that a backlog costs the run a few turns per batch, not every other turn.
+                    self.done.wait(SEND_PAUSE_S)
             elif outcome == "split":
                 if len(batch) == 1:
                     self.dropped += 1
@@ -197,16 +199,21 @@ class MonitorSender:
                 return
 
     def _take(self) -> list[str]:
-        batch: list[str] = []
-        size = 0
         queue = self.queue
-        while queue and len(batch) < SEND_BATCH and size < SEND_BATCH_BYTES:
-            line = queue.popleft()
-            batch.append(line)
+        take = queue.popleft
+        batch = [take() for _ in range(min(len(queue), SEND_BATCH))]
+        size = 0
+        for index, line in enumerate(batch):
             size += len(line) + 1
+            if size > SEND_BATCH_BYTES and index:  # over the byte cap: the rest goes back, in order
+                queue.extendleft(reversed(batch[index:]))
+                return batch[:index]
         return batch
 
-    def _connect(self) -> http.client.HTTPConnection:
+    def _connect(self) -> Any:
+        # here, not at the top: loading it costs `smdl run` a tenth of a second
+        import http.client
+
         if self.connection is None:
             if self.scheme == "https":
                 self.connection = http.client.HTTPSConnection(self.host, self.port, timeout=SEND_TIMEOUT_S)
@@ -222,6 +229,8 @@ class MonitorSender:
             headers["X-Smdl-Run"] = self.run_id
         if self.token:
             headers["Authorization"] = f"Bearer {self.token}"
+        import http.client
+
         try:
             connection = self._connect()
             connection.request("POST", self.path, body=data, headers=headers)
