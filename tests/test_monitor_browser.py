@@ -345,16 +345,16 @@ states = ["A", "B", "C"]
 outcomes = ["DONE"]
 success_outcomes = ["DONE"]
 [state_descriptions.A]
-state_module_name = "monitor_support.states"
+state_module_name = "page_support.states"
 state_class_name = "Gate"
 initial_state = true
 transitions = { next = "B" }
 [state_descriptions.B]
-state_module_name = "monitor_support.states"
+state_module_name = "page_support.states"
 state_class_name = "Gate"
 transitions = { next = "C" }
 [state_descriptions.C]
-state_module_name = "monitor_support.states"
+state_module_name = "page_support.states"
 state_class_name = "Gate"
 transitions = { next = "DONE" }
 """

@@ -1,0 +1,1 @@
+"""Scripted fake states for the monitor's browser tests (tests/test_monitor_browser.py)."""
