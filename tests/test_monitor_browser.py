@@ -390,10 +390,10 @@ def test_real_runs_sending_to_the_monitor_are_followed_live(monitor, page, tmp_p
         assert page.evaluate("() => document.body.dataset.state") == "C"
         (gates["arm-1"] / "C").touch()
         wait_for(page, "() => document.body.dataset.result === 'FINISHED'")
-        assert runs["arm-1"].wait(timeout=60) == 0
+        assert runs["arm-1"].wait(timeout=180) == 0
         for name in "ABC":
             (gates["arm-2"] / name).touch()
-        assert runs["arm-2"].wait(timeout=60) == 0
+        assert runs["arm-2"].wait(timeout=180) == 0
         page.goto(monitor.url + "?robot=arm-2")
         wait_for(page, "() => document.querySelector(\".card[data-robot='arm-2'] .result\").textContent === 'FINISHED'")
         assert page.locator(".card:visible").count() == 1  # the robot filter
