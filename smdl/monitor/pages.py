@@ -22,8 +22,8 @@ from smdl.store.base import StoreError
 
 STATIC = os.path.join(os.path.dirname(os.path.abspath(__file__)), "static")
 
-# No inline script or style, no other origin: the page works with no internet and runs no
-# text a robot sent. `img-src data:` is for nothing today; blob: neither: keep them out.
+# No inline script or style and no other origin: the pages work without internet and never
+# run a text a robot sent. They need no data: or blob: URLs, so none are allowed.
 CSP = ("default-src 'self'; script-src 'self'; style-src 'self'; img-src 'self'; connect-src 'self'; "
        "object-src 'none'; base-uri 'none'; form-action 'self'; frame-ancestors 'none'")
 HEADERS = {"Content-Security-Policy": CSP, "X-Content-Type-Options": "nosniff", "Referrer-Policy": "no-referrer",
