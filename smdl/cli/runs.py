@@ -247,41 +247,28 @@ def coverage(spec, url, since, fmt, diagram=None):
     from smdl.cli.common import load_valid
     from smdl.runtime.machine import table_of
     from smdl.store import StoreError
+    from smdl.store.stats import machine_stats
 
     moment = parse_since(since)
     checked = load_valid(spec)
     if diagram is not None:
         shape = diagram_format(diagram, checked)
     table = table_of(checked.spec)
-    counts = {(edge["source"], edge["name"]): 0 for edge in table.structure()}
-    everywhere: dict[tuple[tuple[str, ...], str], int] = {}  # (state path, outcome) at every depth, for --diagram
     with opened(url) as store:
         try:
-            rows = store.runs(sm_id=table.sm_id, since=moment)
-            for row in rows:
-                for _, body in store.events(row.run_id):
-                    event = _load(body)
-                    if event.get("event") != "transition":
-                        continue
-                    path, state, outcome = event.get("path"), event.get("state"), event.get("outcome")
-                    where = tuple(path) if isinstance(path, list) and all(isinstance(p, str) for p in path) \
-                        else (state,) if isinstance(state, str) else None
-                    if where is None or not isinstance(outcome, str):
-                        continue
-                    everywhere[(where, outcome)] = everywhere.get((where, outcome), 0) + 1
-                    if len(where) == 1 and (where[0], outcome) in counts:
-                        counts[(where[0], outcome)] += 1
+            stats = machine_stats(store, table.sm_id, since=moment)
         except StoreError as exc:
             fail(str(exc))
     if diagram is not None:
-        draw_coverage(checked, everywhere, len(rows), diagram, shape)
-    edges = [{**edge, "taken": counts[(edge["source"], edge["name"])]} for edge in table.structure()]
+        everywhere = {key: count for key, count in stats.taken.items() if isinstance(key[1], str)}
+        draw_coverage(checked, everywhere, stats.runs, diagram, shape)
+    edges = [{**edge, "taken": stats.taken.get(((edge["source"],), edge["name"]), 0)} for edge in table.structure()]
     taken = sum(1 for edge in edges if edge["taken"])
     if fmt == "json":
-        click.echo(json.dumps({"sm_id": table.sm_id, "runs": len(rows), "transitions": len(edges), "taken": taken,
+        click.echo(json.dumps({"sm_id": table.sm_id, "runs": stats.runs, "transitions": len(edges), "taken": taken,
                                "edges": edges}, indent=2))
         return
-    click.echo(f"{table.sm_id}: {taken} of {len(edges)} transition(s) taken in {len(rows)} stored run(s)")
+    click.echo(f"{table.sm_id}: {taken} of {len(edges)} transition(s) taken in {stats.runs} stored run(s)")
     for edge in edges:
         mark = f"{edge['taken']:>6}" if edge["taken"] else " never"
         click.echo(f"{mark}  {edge['source']} --{edge['name']}--> {edge['target']}")
