@@ -6,7 +6,7 @@ Run it with ``python THIS_FILE.py`` (``--help`` for the options), or import it a
 ``run()``. It runs the same loop and emits the same monitoring events as ``smdl run``.
 """
 
-# [embedded runtime: 2071 lines, sha256 1c26d94c2dff4a65deeb903cab2f520b23d14cfe4150f88b26bf0c68781d3859]
+# [embedded runtime: 2129 lines, sha256 1daf725da136aebcea1a90acdb0c3ec54d9e012d916481712a80facef494fbcb]
 
 
 SMDL_VERSION = '0.1.0'
