@@ -54,3 +54,15 @@ def corpus_dir():
     if not CORPUS.is_dir():
         pytest.skip("the shared corpus (../shared/corpus beside the project) is not present in this checkout")
     return CORPUS
+
+
+# The run store on both backends: a throwaway PostgreSQL cluster per session (tests/store_support/postgres.py).
+from store_support.postgres import postgres_cluster, postgres_url  # noqa: E402,F401
+
+
+@pytest.fixture(params=["sqlite", pytest.param("postgresql", marks=pytest.mark.slow)])
+def store_url(request, tmp_path):
+    """A fresh, empty store's URL, once per backend (the PostgreSQL runs are marked slow)."""
+    if request.param == "sqlite":
+        return str(tmp_path / "runs.db")
+    return request.getfixturevalue("postgres_url")

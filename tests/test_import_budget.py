@@ -31,6 +31,7 @@ HEAVY = (
     "smdl.runtime", "smdl.generate.diagram", "smdl.generate.codegen", "smdl.generate.testgen", "smdl.generate.export", "smdl.generate.convert",
     "smdl.language.dialects.yaml", "smdl.compose.resolve", "smdl.compose.references", "smdl.source",
     "smdl.store", "sqlite3",
+    "psycopg",  # the PostgreSQL store (smdl-robot[postgres])
     "pygls", "lsprotocol", "smdl.lsp",
 )
 

@@ -118,9 +118,16 @@ def test_a_store_that_fails_mid_run_is_said_once_and_changes_nothing(spec, tmp_p
     assert events.read_text().count("\n") == 9
 
 
-def test_a_postgresql_url_is_a_usage_error(spec, tmp_path):
-    done = run(spec, "postgresql://me@localhost/runs")
-    assert done.returncode == 2 and "smdl-robot[postgres]" in done.stderr
+def test_a_postgresql_store_that_cannot_be_reached_leaves_the_run_alone_but_not_a_resume(spec):
+    from store_support.postgres import free_port
+
+    url = f"postgresql://me:s3cret@127.0.0.1:{free_port()}/runs"
+    done = run(spec, url)
+    assert done.returncode == 0, done.stderr
+    assert "cannot connect to the PostgreSQL store" in done.stderr and "the run goes on without its store" in done.stderr
+    assert "s3cret" not in done.stderr
+    resumed = run(spec, url, "--resume", "last")
+    assert resumed.returncode == 2 and "--resume: cannot connect to the PostgreSQL store" in resumed.stderr
 
 
 def test_resume_needs_a_store(spec):

@@ -38,6 +38,21 @@ def store(tmp_path):
         yield opened
 
 
+@pytest.fixture
+def any_store(store_url):
+    """A fresh store on each backend (tests/conftest.py: SQLite, and PostgreSQL marked slow)."""
+    with open_store(store_url) as opened:
+        yield opened
+
+
+def execute(store, sql, *args):
+    """Rows of a raw SQL statement (``?`` placeholders) on either backend."""
+    if store.kind == "sqlite":
+        return store.db.execute(sql, args).fetchall()
+    cursor = store.conn.execute(sql.replace("?", "%s"), args)
+    return cursor.fetchall() if cursor.description else []
+
+
 # -- URLs --------------------------------------------------------------------------------------
 
 def test_the_default_store_lives_in_the_xdg_data_folder(monkeypatch, tmp_path):
@@ -61,9 +76,9 @@ def test_sqlite_urls_and_bare_paths_name_a_file(url, path):
 
 
 @pytest.mark.parametrize("url", ["postgresql://me@host/db", "postgres://host/db"])
-def test_postgresql_is_refused_naming_the_extra(url):
-    with pytest.raises(StoreError, match=r"smdl-robot\[postgres\]"):
-        open_store(url)
+def test_postgresql_urls_name_a_database_not_a_file(url):
+    with pytest.raises(StoreError, match="names a database, not a file"):
+        sqlite_path(url)
 
 
 @pytest.mark.parametrize(("url", "message"), [("", "empty"), ("mysql://h/db", "no store backend"),
@@ -150,7 +165,8 @@ def test_a_damaged_checkpoint_is_a_clear_error(store):
 
 # -- ingest ------------------------------------------------------------------------------------
 
-def test_ingest_stores_a_run_and_updates_its_row(store):
+def test_ingest_stores_a_run_and_updates_its_row(any_store):
+    store = any_store
     report = store.ingest([started(), step(1, "A", "B"), finished(seq=2)], "bot")
     assert (report.stored, report.duplicates, report.conflicts, report.rejected) == (3, 0, 0, [])
     (run,) = store.runs()
@@ -159,13 +175,15 @@ def test_ingest_stores_a_run_and_updates_its_row(store):
     assert json.loads(run.started_event)["initial"] == "A"
 
 
-def test_a_running_run_shows_the_state_it_is_in(store):
+def test_a_running_run_shows_the_state_it_is_in(any_store):
+    store = any_store
     store.ingest([started(), step(1, "A", "B"), step(2, "B", "C")], "bot")
     run = store.run("r1")
     assert (run.state, run.finished, run.result) == ("C", None, None)
 
 
-def test_ingest_is_idempotent(store):
+def test_ingest_is_idempotent(any_store):
+    store = any_store
     lines = [started(), step(1, "A", "B"), finished(seq=2)]
     store.ingest(lines, "bot")
     again = store.ingest(lines, "bot")
@@ -173,14 +191,16 @@ def test_ingest_is_idempotent(store):
     assert len(store.events("r1")) == 3
 
 
-def test_a_different_body_for_a_stored_seq_keeps_the_first_and_counts_a_conflict(store):
+def test_a_different_body_for_a_stored_seq_keeps_the_first_and_counts_a_conflict(any_store):
+    store = any_store
     store.ingest([started(), step(1, "A", "B")], "bot")
     report = store.ingest([started(), step(1, "A", "Z")], "bot")
     assert (report.duplicates, report.conflicts) == (1, 1)
     assert json.loads(store.events("r1")[1][1])["target"] == "B"
 
 
-def test_gaps_are_kept_and_a_late_arrival_fills_them(store):
+def test_gaps_are_kept_and_a_late_arrival_fills_them(any_store):
+    store = any_store
     store.ingest([started(), step(1, "A", "B"), step(4, "B", "C")], "bot")
     assert store.gaps("r1") == [(2, 3)]
     store.ingest([started(), step(2, "B", "A"), step(3, "A", "B")], "bot")
@@ -188,7 +208,8 @@ def test_gaps_are_kept_and_a_late_arrival_fills_them(store):
     assert store.run("r1").state == "C"  # the late steps do not move the state back
 
 
-def test_bad_lines_never_drop_the_good_ones_beside_them(store):
+def test_bad_lines_never_drop_the_good_ones_beside_them(any_store):
+    store = any_store
     lines = [started(), "{", "[1]", line(event="transition", seq=-1, stamp=1.0), line(event="x", seq=True, stamp=1),
              line(event="x", seq=5, stamp="now"),
              step(1, "A", "B"), b"\xff\xfe", ""]
@@ -197,19 +218,22 @@ def test_bad_lines_never_drop_the_good_ones_beside_them(store):
     assert [number for number, _ in report.rejected] == [2, 3, 4, 5, 6, 8]
 
 
-def test_events_before_any_started_without_run_id_are_rejected(store):
+def test_events_before_any_started_without_run_id_are_rejected(any_store):
+    store = any_store
     report = store.ingest([step(1, "A", "B")], "bot")
     assert report.rejected == [(1, "no `run_id` and no `started` event before it")]
 
 
-def test_a_second_robot_cannot_write_into_a_run(store):
+def test_a_second_robot_cannot_write_into_a_run(any_store):
+    store = any_store
     store.ingest([started()], "bot")
     report = store.ingest([started(), step(1, "A", "B")], "intruder")
     assert report.stored == 0 and len(report.rejected) == 2
     assert "belongs to robot 'bot'" in report.rejected[0][1]
 
 
-def test_runs_are_listed_newest_first_with_filters(store):
+def test_runs_are_listed_newest_first_with_filters(any_store):
+    store = any_store
     store.ingest([started("a", stamp=10), finished("a", seq=1, result="FAILED", outcome="X")], "bot1")
     store.ingest([started("b", stamp=20, sm_id="N")], "bot2")
     store.ingest([started("c", stamp=30), finished("c", seq=1)], "bot1")
@@ -221,7 +245,8 @@ def test_runs_are_listed_newest_first_with_filters(store):
     assert [r.run_id for r in store.runs(limit=1)] == ["c"]
 
 
-def test_prune_deletes_old_finished_runs_but_keeps_the_newest_k_and_unfinished(store):
+def test_prune_deletes_old_finished_runs_but_keeps_the_newest_k_and_unfinished(any_store):
+    store = any_store
     day = 86400.0
     for index in range(5):
         store.ingest([started(f"r{index}", stamp=index * day), finished(f"r{index}", seq=1, stamp=index * day + 1)],
@@ -246,11 +271,11 @@ line_text = st.one_of(
 
 @settings(max_examples=examples(150), deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(st.lists(line_text, max_size=12))
-def test_hostile_lines_never_raise_and_every_good_line_is_kept(tmp_path, lines):
+def test_hostile_lines_never_raise_and_every_good_line_is_kept(store_url, lines):
     good = [started("h"), step(1, "A", "B")]
     mixed = [good[0], *lines, good[1]] if lines else good
-    with open_store(str(tmp_path / "h.db")) as store:
-        store.db.execute("DELETE FROM runs")
+    with open_store(store_url) as store:
+        execute(store, "DELETE FROM runs")
         report = store.ingest(mixed, "bot")
         # every line that is not blank lands in exactly one count, and the good lines are never rejected
         lines = [text for text in mixed if text.strip()]
@@ -269,7 +294,8 @@ def test_a_damaged_events_row_is_a_clear_error(store):
         store.events("r1")
 
 
-def test_events_before_their_started_event_make_a_row_the_started_event_completes(store):
+def test_events_before_their_started_event_make_a_row_the_started_event_completes(any_store):
+    store = any_store
     report = store.ingest([line(event="transition", seq=3, stamp=5.0, run_id="late", state="A", target="B",
                                 outcome="ok")], "bot")
     assert report.stored == 1
@@ -281,10 +307,11 @@ def test_events_before_their_started_event_make_a_row_the_started_event_complete
     assert store.gaps("late") == [(1, 2)]
 
 
-def test_a_very_long_path_is_cut_in_the_state_column_and_kept_whole_in_the_body(store):
+def test_a_very_long_path_is_cut_in_the_state_column_and_kept_whole_in_the_body(any_store):
+    store = any_store
     long = ["X" * 200] * 50
     store.ingest([started(), line(event="transition", seq=1, stamp=1.0, state="X" * 200, path=long, target="Y",
                                   outcome="ok")], "bot")
-    (state,) = store.db.execute("SELECT state FROM events WHERE seq = 1").fetchone()
+    ((state,),) = execute(store, "SELECT state FROM events WHERE seq = 1")
     assert len(state) == 4096
     assert json.loads(store.events("r1")[1][1])["path"] == long

@@ -24,15 +24,14 @@ def usage(message: str) -> None:
 def open_for_run(url: str, resume: str | None):
     """The store of ``--store URL``, or None (said once) when it cannot be opened: a run goes on
     without its store. A URL no backend takes is a usage error; so is any problem when resuming."""
-    from smdl.store import StoreError, sqlite_path
-    from smdl.store.sqlite import SQLiteStore
+    from smdl.store import StoreError, is_postgres, open_store, sqlite_path
 
     try:
-        path = sqlite_path(url)
+        path = url if is_postgres(url) else sqlite_path(url)
     except StoreError as exc:
         usage(str(exc))
     try:
-        return SQLiteStore(path)
+        return open_store(path)
     except StoreError as exc:
         if resume is not None:
             usage(f"--resume: {exc}")
@@ -44,7 +43,8 @@ def refuse_events_over(events: str, store) -> None:
     """Exit 2 when ``--events`` names the store's own file (or its WAL): writing it would destroy the store."""
     from smdl.fileio import same_file
 
-    if same_file(events, [store.path, store.path + "-wal", store.path + "-shm"]) is not None:
+    path = getattr(store, "path", None)  # a database on a server has no file to overwrite
+    if path is not None and same_file(events, [path, path + "-wal", path + "-shm"]) is not None:
         store.close()
         usage(f"--events {events!r} is the run store's own file: refusing to overwrite it")
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -67,6 +67,16 @@ class Checkpoint:
     unsaved: list[str]
 
 
+class Subscription:
+    """What :meth:`Store.subscribe` answers: ``close()`` ends the delivery. This one delivers
+    nothing (a backend that cannot hear other processes' writes)."""
+
+    problem: str | None = None  # why the delivery stopped on its own (a lost connection), if it did
+
+    def close(self) -> None:
+        """Stop delivering (waits for a delivery under way)."""
+
+
 class Store(ABC):
     """Runs, events and checkpoints; every backend has this interface (no ORM)."""
 
@@ -78,6 +88,17 @@ class Store(ABC):
 
         An event without ``run_id`` belongs to the run of the last ``started`` before it.
         """
+
+    @abstractmethod
+    def begin_run(self, event: dict[str, Any], body: str, robot: str, spec_sha256: str | None,
+                  spec_path: str | None, resumed_from: str | None) -> None:
+        """Store a live run's ``started`` event with what only the run knows (its spec, where it resumes)."""
+
+    @abstractmethod
+    def record(self, run_id: str, events: Sequence[tuple[dict[str, Any], str]],
+               checkpoints: Sequence[tuple[int, list[list[str]], str, list[str]]] = ()) -> None:
+        """Steps of a live run, in order: their events and checkpoints ``(seq, paths, userdata
+        JSON, unsaved keys)`` in one transaction, so a checkpoint never points past the events."""
 
     @abstractmethod
     def runs(self, robot: str | None = None, sm_id: str | None = None, result: str | None = None,
@@ -104,6 +125,14 @@ class Store(ABC):
     def prune(self, older_than_days: float | None, keep_runs: int | None, now: float | None = None) -> int:
         """Delete finished runs older than the given days, keeping the newest ``keep_runs`` of
         each robot and machine; the number of runs deleted."""
+
+    def subscribe(self, callback: Callable[[str, list[tuple[int, str]]], None]) -> Subscription:
+        """Deliver events that *other* processes store, as ``callback(run_id, [(seq, body), ...])``
+        from a thread of the store's own, until the answer is closed. PostgreSQL does it with
+        LISTEN/NOTIFY; this default (SQLite) delivers nothing: one monitor per SQLite file hears
+        every event it stores itself, and `--watch` or `smdl runs import` from another process
+        is seen by a page that reloads."""
+        return Subscription()
 
     @abstractmethod
     def close(self) -> None:

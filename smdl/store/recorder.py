@@ -14,15 +14,13 @@ are its own.
 from __future__ import annotations
 
 import json
-import sqlite3
 import threading
 import time
 from collections import deque
 from typing import Any
 
 from smdl.runtime.events import event_json
-from smdl.store.base import StoreError
-from smdl.store.sqlite import SQLiteStore
+from smdl.store.base import Store, StoreError
 
 _STRICT = json.JSONEncoder(ensure_ascii=False, allow_nan=False).encode
 QUEUE_STEPS = 100_000  # steps the writer may fall behind before the recording stops
@@ -52,7 +50,7 @@ def snapshot(data: dict[str, Any]) -> tuple[str, list[str]]:
 class Recorder:
     """The event sink of ``smdl run --store``; never raises, never waits for the store."""
 
-    def __init__(self, store: SQLiteStore, board: Any, robot: str, ends: frozenset[str] = frozenset(),
+    def __init__(self, store: Store, board: Any, robot: str, ends: frozenset[str] = frozenset(),
                  spec_sha256: str | None = None, spec_path: str | None = None, resumed_from: str | None = None,
                  err: Any = None) -> None:
         self.store = store
@@ -143,7 +141,7 @@ class Recorder:
             if not self.stopped and items:
                 try:
                     started = self._store(items, started)
-                except (StoreError, sqlite3.Error, OSError, ValueError, TypeError, KeyError) as exc:
+                except (StoreError, OSError, ValueError, TypeError, KeyError) as exc:  # a backend's own errors are StoreError
                     self.fail(str(exc) or type(exc).__name__)
             if done and not pending:
                 return
