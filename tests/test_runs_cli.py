@@ -21,6 +21,11 @@ def smdl(*args):
                           timeout=120)
 
 
+def as_stored(url, lines):
+    """Lines as a store gives them back: SQLite keeps the text, PostgreSQL's JSONB the JSON object."""
+    return [json.loads(text) for text in lines] if str(url).startswith("postgresql") else lines
+
+
 @pytest.fixture
 def spec(tmp_path):
     path = tmp_path / "counter.toml"
@@ -37,8 +42,8 @@ def events(spec, tmp_path):
     return path
 
 
-def test_import_is_idempotent(events, tmp_path):
-    db = tmp_path / "runs.db"
+def test_import_is_idempotent(events, tmp_path, store_url):
+    db = store_url
     first = smdl("runs", "import", events, "--store", db, "--robot", "bot")
     assert first.returncode == 0, first.stderr
     assert first.stdout == f"{events}: 9 stored, 0 already stored, 0 conflicting, 0 rejected\n"
@@ -48,14 +53,14 @@ def test_import_is_idempotent(events, tmp_path):
                                          "rejected": []}]
     with open_store(str(db)) as store:
         (row,) = store.runs()
-        assert [body for _, body in store.events(row.run_id)] == events.read_text().splitlines()
+        assert as_stored(db, [body for _, body in store.events(row.run_id)]) == as_stored(db, events.read_text().splitlines())
 
 
-def test_import_reports_bad_lines_and_keeps_the_good_ones(events, tmp_path):
+def test_import_reports_bad_lines_and_keeps_the_good_ones(events, tmp_path, store_url):
     lines = events.read_text().splitlines()
     damaged = tmp_path / "damaged.jsonl"
     damaged.write_text("\n".join([lines[0], "{not json", *lines[1:4], '{"event": "x"}']) + "\n")
-    done = smdl("runs", "import", damaged, "--store", tmp_path / "runs.db")
+    done = smdl("runs", "import", damaged, "--store", store_url)
     assert done.returncode == 1
     assert f"{damaged}:2: rejected: not JSON" in done.stdout
     assert f"{damaged}:6: rejected: no `seq`" in done.stdout
@@ -67,8 +72,8 @@ def test_import_of_a_missing_file_is_exit_2(tmp_path):
     assert done.returncode == 2 and "cannot read" in done.stderr and "Traceback" not in done.stderr
 
 
-def test_list_and_show(events, spec, tmp_path):
-    db = tmp_path / "runs.db"
+def test_list_and_show(events, spec, tmp_path, store_url):
+    db = store_url
     smdl("runs", "import", events, "--store", db, "--robot", "bot")
     listed = smdl("runs", "list", "--store", db, "--format", "json")
     (row,) = json.loads(listed.stdout)
@@ -80,22 +85,23 @@ def test_list_and_show(events, spec, tmp_path):
     shown = json.loads(smdl("runs", "show", row["run_id"], "--store", db, "--format", "json").stdout)
     assert shown["trace"] == ["A", "A", "A", "GATE", "C", "C", "C"]
     assert set(shown["seconds_per_state"]) == {"A", "GATE", "C"} and shown["missing"] == []
-    assert smdl("runs", "show", "last", "--store", db, "--events").stdout == events.read_text()
+    printed = smdl("runs", "show", "last", "--store", db, "--events").stdout
+    assert printed.endswith("\n") and as_stored(db, printed.splitlines()) == as_stored(db, events.read_text().splitlines())
     told = smdl("runs", "show", "last", "--store", db).stdout
     assert "result    FINISHED with outcome `DONE`" in told and "trace: A -> A -> A -> GATE -> C -> C -> C" in told
 
 
-def test_show_names_missing_events(events, tmp_path):
+def test_show_names_missing_events(events, tmp_path, store_url):
     lines = events.read_text().splitlines()
     holed = tmp_path / "holed.jsonl"
     holed.write_text("\n".join(lines[:3] + lines[5:]) + "\n")
-    db = tmp_path / "runs.db"
+    db = store_url
     smdl("runs", "import", holed, "--store", db)
     assert "events 3-4 missing" in smdl("runs", "show", "last", "--store", db).stdout
 
 
-def test_show_of_an_unknown_run_is_exit_2(tmp_path):
-    done = smdl("runs", "show", "nope", "--store", tmp_path / "runs.db")
+def test_show_of_an_unknown_run_is_exit_2(tmp_path, store_url):
+    done = smdl("runs", "show", "nope", "--store", store_url)
     assert done.returncode == 2 and "no run 'nope'" in done.stderr
 
 
@@ -107,8 +113,8 @@ def test_list_of_a_damaged_store_is_a_clear_error(tmp_path):
 
 
 @pytest.mark.parametrize(("since", "count"), [("2000-01-01", 1), ("2999-01-01", 0), ("0", 1)])
-def test_list_since(events, tmp_path, since, count):
-    db = tmp_path / "runs.db"
+def test_list_since(events, tmp_path, since, count, store_url):
+    db = store_url
     smdl("runs", "import", events, "--store", db)
     assert len(json.loads(smdl("runs", "list", "--store", db, "--since", since, "--format", "json").stdout)) == count
 
@@ -118,8 +124,8 @@ def test_a_bad_since_is_a_usage_error(tmp_path):
     assert done.returncode == 2 and "ISO 8601" in done.stderr
 
 
-def test_prune(events, tmp_path):
-    db = tmp_path / "runs.db"
+def test_prune(events, tmp_path, store_url):
+    db = store_url
     smdl("runs", "import", events, "--store", db)
     assert smdl("runs", "prune", "--store", db).returncode == 2
     assert smdl("runs", "prune", "--store", db, "--older-than", "1").stdout == "deleted 0 run(s)\n"
@@ -128,8 +134,8 @@ def test_prune(events, tmp_path):
     assert smdl("runs", "list", "--store", db).stdout == "no runs stored\n"
 
 
-def test_coverage(events, spec, tmp_path):
-    db = tmp_path / "runs.db"
+def test_coverage(events, spec, tmp_path, store_url):
+    db = store_url
     smdl("runs", "import", events, "--store", db)
     text = smdl("runs", "coverage", spec, "--store", db)
     assert text.returncode == 0, text.stderr
@@ -142,8 +148,8 @@ def test_coverage(events, spec, tmp_path):
         ("A", "again"): 2, ("A", "next"): 1, ("GATE", "next"): 1, ("C", "again"): 2, ("C", "next"): 1}
 
 
-def test_coverage_names_transitions_never_taken(spec, tmp_path):
-    db = tmp_path / "runs.db"
+def test_coverage_names_transitions_never_taken(spec, tmp_path, store_url):
+    db = store_url
     text = smdl("runs", "coverage", spec, "--store", db).stdout
     assert text.splitlines()[0] == "counter: 0 of 5 transition(s) taken in 0 stored run(s)"
     assert "never  GATE --next--> C" in text

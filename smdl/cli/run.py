@@ -43,7 +43,7 @@ from smdl.cli import CONTEXT
 @click.option("--parent", metavar="FILE", help="Run SPEC merged over this parent spec (legacy YAML children).")
 @click.option("--store", metavar="URL",
               help="Also write the run into a run store, with a checkpoint per step: sqlite: (the default file "
-                   "in the user's data folder), sqlite:///path/runs.db or a file name.")
+                   "in the user's data folder), sqlite:///path/runs.db, a file name, or postgresql://user@host/db.")
 @click.option("--robot", metavar="NAME", help="The robot the run is stored under (default: the host name).")
 @click.option("--resume", metavar="RUN_ID|last",
               help="Start a new run where that stored run stopped: its state runs again with the userdata it was "

@@ -13,7 +13,7 @@ from smdl.cli import CONTEXT
 from smdl.store import default_path
 
 STORE_HELP = (f"The run store: sqlite: (the default file in the user's data folder, here {default_path()}), "
-              "sqlite:///path/runs.db or a file name.")
+              "sqlite:///path/runs.db, a file name, or postgresql://user@host/db (the extra smdl-robot[postgres]).")
 
 
 def store_option(function):
