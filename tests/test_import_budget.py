@@ -33,6 +33,7 @@ HEAVY = (
     "smdl.store", "sqlite3",
     "psycopg",  # the PostgreSQL store (smdl-robot[postgres])
     "pygls", "lsprotocol", "smdl.lsp",
+    "smdl.monitor", "starlette", "uvicorn", "httpx", "anyio",
 )
 
 
