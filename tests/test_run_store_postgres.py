@@ -127,5 +127,8 @@ def test_a_run_and_an_import_of_its_file_store_each_event_once(spec, tmp_path, p
     assert (report["stored"], report["duplicates"], report["conflicts"]) == (0, 9, 0)
     other = subprocess.run([sys.executable, "-m", "smdl", "runs", "import", str(events), "--store", postgres_url,
                             "--robot", "intruder", "--format", "json"], capture_output=True, text=True, timeout=120)
-    assert other.returncode == 1
-    assert all("belongs to robot 'bot'" in item["reason"] for item in json.loads(other.stdout)[0]["rejected"])
+    # another robot's import of the same file: every event is there already, the same (nothing is written)
+    assert other.returncode == 0, other.stderr
+    assert json.loads(other.stdout)[0]["duplicates"] == 9
+    with open_store(postgres_url) as store:
+        assert [row.robot for row in store.runs()] == ["bot"]

@@ -234,7 +234,8 @@ def test_a_second_robot_cannot_write_into_a_run(any_store):
     assert [seq for seq, _ in store.events(store.runs()[0].run_id)] == [0]
 
 
-def test_a_second_robot_with_another_body_for_a_stored_seq_is_refused(store):
+def test_a_second_robot_with_another_body_for_a_stored_seq_is_refused(any_store):
+    store = any_store
     store.ingest([started()], "bot")
     other = json.loads(started())
     other["initial"] = "B"

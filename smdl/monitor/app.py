@@ -473,9 +473,16 @@ def create_app(store: Any, options: MonitorOptions | None = None) -> Starlette:
             watcher = Watcher(shared, options.watch, options.watch_robot, hub.notify, options.watch_interval_s,
                               err=sys.stderr)
             watcher.start()
+        # events other processes store (another monitor on the same PostgreSQL database): the store's
+        # LISTEN/NOTIFY thread tells the hub, as this process's ingest does; SQLite's subscribe hears nothing
+        subscribe = getattr(shared.inner, "subscribe", None)
+        listening = subscribe(lambda run_id, events: hub.notify({run_id: [seq for seq, _ in events]})) \
+            if subscribe is not None else None
         try:
             yield
         finally:
+            if listening is not None:
+                listening.close()
             for task in tasks:
                 task.cancel()
             if watcher is not None:

@@ -236,11 +236,11 @@ class PostgresStore(Store):
 
     # -- writing ----------------------------------------------------------------------------
 
-    def ingest(self, lines: Iterable[str | bytes], robot: str) -> IngestReport:
+    def ingest(self, lines: Iterable[str | bytes], robot: str, run_id: str | None = None) -> IngestReport:
         report = IngestReport()
         accepted: list[tuple[int, str, dict[str, Any], str]] = []  # (line number, run_id, event, body)
-        robot_problem = _bad_text(robot)
-        current: str | None = None  # the run of the last `started` line
+        robot_problem = _bad_text(robot) or (_bad_text(run_id) if run_id is not None else None)
+        current: str | None = run_id  # the run of the last `started` line (before any: the given run)
         for number, raw in enumerate(lines, 1):
             if not (raw.strip() if isinstance(raw, (str, bytes)) else True):
                 continue
@@ -249,17 +249,17 @@ class PostgresStore(Store):
                 report.rejected.append((number, parsed))
                 continue
             event, body = parsed
-            run_id = event.get("run_id") or current
+            owner = event.get("run_id") or current
             if event["event"] == "started":
-                current = run_id
-            if run_id is None:
+                current = owner
+            if owner is None:
                 report.rejected.append((number, "no `run_id` and no `started` event before it"))
                 continue
-            why = (f"the robot name has {robot_problem}" if robot_problem else None) or _refusal(event, body)
+            why = (f"the robot name or run id has {robot_problem}" if robot_problem else None) or _refusal(event, body)
             if why is not None:
                 report.rejected.append((number, why))
                 continue
-            accepted.append((number, run_id, event, body))
+            accepted.append((number, owner, event, body))
         if accepted:
             report.add(self._retrying(lambda: self._ingest(accepted, robot)))
         report.rejected.sort()
@@ -288,13 +288,15 @@ class PostgresStore(Store):
         cur.executemany(NEW_RUN, [_new_run_row(run_id, *firsts[run_id], robot) for run_id in run_ids])
         owners = dict(cur.execute("SELECT run_id, robot FROM runs WHERE run_id = ANY(%s) ORDER BY run_id FOR UPDATE",
                                   (run_ids,)).fetchall())
-        mine: list[tuple[int, str, dict[str, Any], str]] = []
-        for item in accepted:
-            owner = owners.get(item[1])
-            if owner != robot:
-                report.rejected.append((item[0], f"run {item[1]} belongs to robot {owner!r}, not {robot!r}"))
+        mine = [item for item in accepted if owners.get(item[1]) == robot]
+        foreign = [item for item in accepted if owners.get(item[1]) != robot]
+        # a run another robot owns: the same event again is a duplicate whoever sends it; anything else is refused
+        for (number, run_id, _, _), equal in zip(foreign, self._same(cur, [(r, e["seq"], b) for _, r, e, b in foreign]),
+                                                 strict=True):
+            if equal:
+                report.duplicates += 1
             else:
-                mine.append(item)
+                report.rejected.append((number, f"run {run_id} belongs to robot {owners.get(run_id)!r}, not {robot!r}"))
         if not mine:
             return report
         columns: list[list[Any]] = [[], [], [], [], [], []]
@@ -312,19 +314,25 @@ class PostgresStore(Store):
                 stored.append((run_id, event, body))
             else:
                 again.append((run_id, event["seq"], body))
-        if again:
-            same = cur.execute("SELECT COALESCE(e.body = u.b::jsonb, FALSE) FROM unnest(%s::text[], %s::bigint[], "
-                               "%s::text[]) WITH ORDINALITY AS u(r, s, b, i) LEFT JOIN events e "
-                               "ON e.run_id = u.r AND e.seq = u.s ORDER BY u.i",
-                               [[r for r, _, _ in again], [s for _, s, _ in again], [b for _, _, b in again]]).fetchall()
-            for (equal,) in same:
-                if equal:
-                    report.duplicates += 1
-                else:
-                    report.conflicts += 1
+        for equal in self._same(cur, again):
+            if equal:
+                report.duplicates += 1
+            else:
+                report.conflicts += 1
         report.stored += len(stored)
         self._update_runs(cur, stored)
         return report
+
+    @staticmethod
+    def _same(cur: Any, keyed: Sequence[tuple[str, int, str]]) -> list[bool]:
+        """For each ``(run_id, seq, body)``: whether the store holds that event with an equal JSON body."""
+        if not keyed:
+            return []
+        rows = cur.execute("SELECT COALESCE(e.body = u.b::jsonb, FALSE) FROM unnest(%s::text[], %s::bigint[], "
+                           "%s::text[]) WITH ORDINALITY AS u(r, s, b, i) LEFT JOIN events e "
+                           "ON e.run_id = u.r AND e.seq = u.s ORDER BY u.i",
+                           [[r for r, _, _ in keyed], [s for _, s, _ in keyed], [b for _, _, b in keyed]]).fetchall()
+        return [bool(equal) for (equal,) in rows]
 
     def _update_runs(self, cur: Any, stored: Sequence[tuple[str, dict[str, Any], str]]) -> None:
         """Bring the ``runs`` rows up to the events just stored, and announce them (NOTIFY)."""
