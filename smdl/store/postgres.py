@@ -66,8 +66,8 @@ RUN_COLUMNS = ("run_id, robot, sm_id, spec_sha256, spec_path, started, finished,
 NEW_RUN = (f"INSERT INTO runs({RUN_COLUMNS}) VALUES (%s, %s, %s, %s, %s, %s, NULL, NULL, NULL, %s, %s, %s, %s) "
            "ON CONFLICT (run_id) DO NOTHING")
 INSERT_EVENTS = ("INSERT INTO events(run_id, seq, stamp, event, state, body) "
-                 "SELECT r, s, t, e, st, b::jsonb FROM unnest(%s::text[], %s::bigint[], %s::float8[], %s::text[], "
-                 "%s::text[], %s::text[]) WITH ORDINALITY AS u(r, s, t, e, st, b, i) ORDER BY i "
+                 "SELECT r, s, t, e, st, b::jsonb FROM unnest(%b::text[], %b::bigint[], %b::float8[], %b::text[], "
+                 "%b::text[], %b::text[]) WITH ORDINALITY AS u(r, s, t, e, st, b, i) ORDER BY i "
                  "ON CONFLICT (run_id, seq) DO NOTHING RETURNING run_id, seq")
 STARTED = ("UPDATE runs SET sm_id = %s, started = %s, started_event = %s, state = COALESCE(state, %s) "
            "WHERE run_id = %s")
@@ -328,8 +328,8 @@ class PostgresStore(Store):
         """For each ``(run_id, seq, body)``: whether the store holds that event with an equal JSON body."""
         if not keyed:
             return []
-        rows = cur.execute("SELECT COALESCE(e.body = u.b::jsonb, FALSE) FROM unnest(%s::text[], %s::bigint[], "
-                           "%s::text[]) WITH ORDINALITY AS u(r, s, b, i) LEFT JOIN events e "
+        rows = cur.execute("SELECT COALESCE(e.body = u.b::jsonb, FALSE) FROM unnest(%b::text[], %b::bigint[], "
+                           "%b::text[]) WITH ORDINALITY AS u(r, s, b, i) LEFT JOIN events e "
                            "ON e.run_id = u.r AND e.seq = u.s ORDER BY u.i",
                            [[r for r, _, _ in keyed], [s for _, s, _ in keyed], [b for _, _, b in keyed]]).fetchall()
         return [bool(equal) for (equal,) in rows]
