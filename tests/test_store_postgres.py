@@ -330,3 +330,45 @@ def test_a_big_batch_is_announced_in_payloads_postgresql_takes(postgres_url):
 def test_payload_ranges_cover_exactly_the_seqs():
     payloads = backend.payloads("r", [5, 1, 2, 3, 9, 7, 8, 2])
     assert [json.loads(p) for p in payloads] == [{"run_id": "r", "ranges": [[1, 3], [5, 5], [7, 9]]}]
+
+
+# -- lost connections --------------------------------------------------------------------------
+
+def terminate(url, pids):
+    """Cut these server connections, as a restarted server or a dropped link does."""
+    sql(url, "SELECT pg_terminate_backend(pid) FROM pg_stat_activity WHERE pid = ANY(%s)", list(pids))
+
+
+@slow
+def test_a_store_whose_connection_was_lost_connects_again(postgres_url):
+    with open_store(postgres_url) as store:
+        store.ingest([started()], "bot")
+        before = store.pid
+        terminate(postgres_url, [before])
+        report = store.ingest([step(1, "A", "B")], "bot")  # the lost connection fails; the new one stores
+        assert (report.stored, report.rejected) == (1, [])
+        assert store.pid != before
+        terminate(postgres_url, [store.pid])
+        assert [seq for seq, _ in store.events("r1")] == [0, 1]  # a read, too
+        terminate(postgres_url, [store.pid])
+        assert store.prune(older_than_days=None, keep_runs=None) == 0
+
+
+@slow
+def test_a_listener_whose_connections_were_lost_connects_again_and_misses_nothing(postgres_url):
+    with open_store(postgres_url) as store, open_store(postgres_url) as other:
+        heard: list = []
+        subscription = store.subscribe(lambda run_id, events: heard.extend((run_id, seq) for seq, _ in events))
+        try:
+            other.ingest([started()], "bot")
+            assert until(lambda: ("r1", 0) in heard)
+            terminate(postgres_url, [subscription.listen.info.backend_pid, subscription.read.info.backend_pid])
+            # stored while the listener is down or coming back: heard by NOTIFY or caught up after it
+            other.ingest([step(1, "A", "B"), step(2, "B", "A")], "bot")
+            other.ingest([started("new", stamp=time.time())], "bot")  # a run that starts now, by its robot's clock
+            assert until(lambda: {("r1", 1), ("r1", 2), ("new", 0)} <= set(heard)), heard
+            assert until(lambda: subscription.reconnects == 1 and subscription.problem is None)
+            other.ingest([step(3, "A", "B")], "bot")
+            assert until(lambda: ("r1", 3) in heard)
+        finally:
+            subscription.close()

@@ -19,6 +19,7 @@ import re
 import select
 import threading
 import time
+from collections import OrderedDict
 from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
@@ -195,6 +196,13 @@ class PostgresStore(Store):
         except (psycopg.Error, ValueError) as exc:  # ValueError: psycopg's own check of the URL
             raise StoreError(f"cannot connect to the PostgreSQL store {self.where}: {_message(exc)}") from None
 
+    def _live(self) -> Any:
+        """The connection; a new one when the last was lost (a restarted server, a dropped link)."""
+        if self.conn.broken:
+            self.conn = self._connect()
+            self.pid = self.conn.info.backend_pid
+        return self.conn
+
     def _problem(self, exc: BaseException) -> StoreError:
         return StoreError(f"store {self.where}: {_message(exc)}")
 
@@ -261,22 +269,30 @@ class PostgresStore(Store):
                 continue
             accepted.append((number, owner, event, body))
         if accepted:
-            report.add(self._retrying(lambda: self._ingest(accepted, robot)))
+            report.add(self._transact(lambda: self._ingest(accepted, robot)))
         report.rejected.sort()
         return report
 
-    def _retrying(self, work: Callable[[], IngestReport]) -> IngestReport:
+    def _transact(self, work: Callable[[], Any], again: bool = True) -> Any:
+        """``work()`` in one transaction, tried again after a deadlock with another writer and (when
+        ``again``) once on a new connection when the connection was lost: a write keyed by
+        ``(run_id, seq)`` done twice is done once."""
+        reconnected = False
         for attempt in range(RETRIES):
             try:
-                with self.conn.transaction():
+                with self._live().transaction():
                     return work()
             except (pg_errors.DeadlockDetected, pg_errors.SerializationFailure, pg_errors.UniqueViolation) as exc:
                 if attempt == RETRIES - 1:
                     raise self._problem(exc) from None
                 time.sleep(0.01 * (attempt + 1))
+            except psycopg.OperationalError as exc:
+                if not (again and self.conn.broken and not reconnected):
+                    raise self._problem(exc) from None
+                reconnected = True
             except psycopg.Error as exc:
                 raise self._problem(exc) from None
-        raise AssertionError("unreachable")  # pragma: no cover
+        raise self._problem(RuntimeError("the store kept failing"))
 
     def _ingest(self, accepted: list[tuple[int, str, dict[str, Any], str]], robot: str) -> IngestReport:
         report = IngestReport()
@@ -369,47 +385,51 @@ class PostgresStore(Store):
         why = _refusal(event, body) or _bad_text(robot)
         if why:
             raise StoreError(f"store {self.where}: the run's `started` event has {why}")
-        try:
-            with self.conn.transaction():
-                cur = self.conn.cursor()
-                cur.execute(NEW_RUN, _new_run_row(event["run_id"], event, body, robot, spec_sha256, spec_path,
-                                                  resumed_from))
-                if cur.rowcount != 1:
-                    raise StoreError(f"store {self.where} holds a run {event['run_id']} already")
-                cur.execute(INSERT_EVENTS, [[event["run_id"]], [event["seq"]], [float(event["stamp"])], ["started"],
-                                            [None], [body]])
-                cur.execute("SELECT pg_notify(%s, %s)", (CHANNEL, payloads(event["run_id"], [event["seq"]])[0]))
-        except psycopg.Error as exc:
-            raise self._problem(exc) from None
+        def work() -> None:
+            cur = self.conn.cursor()
+            cur.execute(NEW_RUN, _new_run_row(event["run_id"], event, body, robot, spec_sha256, spec_path,
+                                              resumed_from))
+            if cur.rowcount != 1:
+                raise StoreError(f"store {self.where} holds a run {event['run_id']} already")
+            cur.execute(INSERT_EVENTS, [[event["run_id"]], [event["seq"]], [float(event["stamp"])], ["started"],
+                                        [None], [body]])
+            cur.execute("SELECT pg_notify(%s, %s)", (CHANNEL, payloads(event["run_id"], [event["seq"]])[0]))
+
+        self._transact(work, again=False)  # not twice: a lost commit would make the run's start look taken
 
     def record(self, run_id: str, events: Sequence[tuple[dict[str, Any], str]],
                checkpoints: Sequence[tuple[int, list[list[str]], str, list[str]]] = ()) -> None:
         """Steps of a live run, in order: their events and checkpoints ``(seq, paths, userdata
         JSON, unsaved keys)`` in one transaction, so a checkpoint never points past the events."""
         kept = [(event, body) for event, body in events if _refusal(event, body) is None]
-        try:
-            with self.conn.transaction():
-                cur = self.conn.cursor()
-                if kept:
-                    columns = [[run_id] * len(kept), [e["seq"] for e, _ in kept], [float(e["stamp"]) for e, _ in kept],
-                               [e["event"] for e, _ in kept], [state_of(e) for e, _ in kept], [b for _, b in kept]]
-                    inserted = {seq for _, seq in cur.execute(INSERT_EVENTS, columns).fetchall()}
-                    self._update_runs(cur, [(run_id, e, b) for e, b in kept if e["seq"] in inserted])
-                for seq, paths, userdata, unsaved in checkpoints[-1:]:  # only the newest step's: no reader sees others
-                    cur.execute("INSERT INTO checkpoints(run_id, seq, path, userdata, unsaved) "
-                                "VALUES (%s, %s, %s, %s, %s) ON CONFLICT (run_id, seq) DO UPDATE SET "
-                                "path = EXCLUDED.path, userdata = EXCLUDED.userdata, unsaved = EXCLUDED.unsaved",
-                                (run_id, seq, json.dumps(paths), userdata, json.dumps(unsaved) if unsaved else None))
-        except psycopg.Error as exc:
-            raise self._problem(exc) from None
+
+        def work() -> None:
+            cur = self.conn.cursor()
+            if kept:
+                columns = [[run_id] * len(kept), [e["seq"] for e, _ in kept], [float(e["stamp"]) for e, _ in kept],
+                           [e["event"] for e, _ in kept], [state_of(e) for e, _ in kept], [b for _, b in kept]]
+                inserted = {seq for _, seq in cur.execute(INSERT_EVENTS, columns).fetchall()}
+                self._update_runs(cur, [(run_id, e, b) for e, b in kept if e["seq"] in inserted])
+            for seq, paths, userdata, unsaved in checkpoints[-1:]:  # only the newest step's: no reader sees others
+                cur.execute("INSERT INTO checkpoints(run_id, seq, path, userdata, unsaved) "
+                            "VALUES (%s, %s, %s, %s, %s) ON CONFLICT (run_id, seq) DO UPDATE SET "
+                            "path = EXCLUDED.path, userdata = EXCLUDED.userdata, unsaved = EXCLUDED.unsaved",
+                            (run_id, seq, json.dumps(paths), userdata, json.dumps(unsaved) if unsaved else None))
+
+        self._transact(work)
 
     # -- reading ----------------------------------------------------------------------------
 
     def _query(self, sql: str, args: Sequence[Any] = ()) -> list[Any]:
-        try:
-            return self.conn.execute(sql, args).fetchall()
-        except psycopg.Error as exc:
-            raise self._problem(exc) from None
+        for attempt in (1, 2):
+            try:
+                return self._live().execute(sql, args).fetchall()
+            except psycopg.OperationalError as exc:
+                if attempt == 2 or not self.conn.broken:  # a lost connection: once more, on a new one
+                    raise self._problem(exc) from None
+            except psycopg.Error as exc:
+                raise self._problem(exc) from None
+        raise AssertionError("unreachable")  # pragma: no cover
 
     def runs(self, robot: str | None = None, sm_id: str | None = None, result: str | None = None,
              since: float | None = None, limit: int | None = None) -> list[RunRow]:
@@ -489,12 +509,11 @@ class PostgresStore(Store):
             if older_than_days is not None and not started < now - older_than_days * 86400:
                 continue
             doomed.append(run_id)
-        try:
-            with self.conn.transaction():
-                self.conn.execute("UPDATE runs SET resumed_from = NULL WHERE resumed_from = ANY(%s)", (doomed,))
-                self.conn.execute("DELETE FROM runs WHERE run_id = ANY(%s)", (doomed,))
-        except psycopg.Error as exc:
-            raise self._problem(exc) from None
+        def work() -> None:
+            self.conn.execute("UPDATE runs SET resumed_from = NULL WHERE resumed_from = ANY(%s)", (doomed,))
+            self.conn.execute("DELETE FROM runs WHERE run_id = ANY(%s)", (doomed,))
+
+        self._transact(work)
         return len(doomed)
 
     # -- other processes' events ------------------------------------------------------------
@@ -512,34 +531,88 @@ class PostgresStore(Store):
 
 
 class _Listener(Subscription):
-    """The thread behind :meth:`PostgresStore.subscribe`: one connection LISTENs, another reads."""
+    """The thread behind :meth:`PostgresStore.subscribe`: one connection LISTENs, another reads.
+
+    A lost connection (a restarted server, a dropped link) is opened again, waiting a little
+    longer after each failure; ``problem`` says why while it is down. NOTIFYs sent meanwhile
+    are gone, so once back it delivers what it missed: the events after the last one it
+    delivered of every run it has heard of, and every event of the runs that started since
+    shortly before the loss (by their `started` stamp).
+    """
 
     POLL_S = 0.25  # how often the thread looks whether it was closed
+    BACKOFF_S = (0.2, 5.0)  # the first and the longest wait between attempts to connect again
+    SINCE_S = 300.0  # after a loss, runs that started this long before it are looked at too
+    REMEMBERED = 10_000  # runs whose last delivered seq is kept (the most recently heard)
 
     def __init__(self, store: PostgresStore, callback: Callable[[str, list[tuple[int, str]]], None]) -> None:
         self.store = store
         self.callback = callback
         self.stopped = threading.Event()
         self.problem: str | None = None
-        self.listen = store._connect()
-        self.read = store._connect()
+        self.reconnects = 0
+        self.seen: OrderedDict[str, int] = OrderedDict()  # run_id -> the last seq delivered
         self.pending: list[Any] = []
-        self.listen.add_notify_handler(self.pending.append)
-        self.listen.execute(f"LISTEN {CHANNEL}")
+        self.listen: Any = None
+        self.read: Any = None
+        self._open()  # a store that cannot be reached now is the caller's StoreError
         self.thread = threading.Thread(target=self._loop, name="smdl-store-listener", daemon=True)
         self.thread.start()
 
+    def _open(self) -> None:
+        self._drop()
+        self.listen = self.store._connect()
+        self.read = self.store._connect()
+        self.listen.add_notify_handler(self.pending.append)
+        self.listen.execute(f"LISTEN {CHANNEL}")
+
+    def _drop(self) -> None:
+        for conn in (self.listen, self.read):
+            if conn is not None:
+                try:
+                    conn.close()
+                except Exception:  # noqa: BLE001 -- closing a broken connection must not raise
+                    pass
+        self.listen = self.read = None
+
     def _loop(self) -> None:
-        try:
-            while not self.stopped.is_set():
-                readable, _, _ = select.select([self.listen.fileno()], [], [], self.POLL_S)
-                if readable:
-                    self.listen.execute("SELECT 1")  # takes in the notifications waiting on the socket
-                while self.pending:
-                    self._deliver(self.pending.pop(0))
-        except Exception as exc:  # noqa: BLE001 -- a lost connection ends the subscription, said by .problem
-            if not self.stopped.is_set():
+        while not self.stopped.is_set():
+            try:
+                while not self.stopped.is_set():
+                    readable, _, _ = select.select([self.listen.fileno()], [], [], self.POLL_S)
+                    if readable:
+                        self.listen.execute("SELECT 1")  # takes in the notifications waiting on the socket
+                    while self.pending:
+                        self._deliver(self.pending.pop(0))
+                return
+            except Exception as exc:  # noqa: BLE001 -- a lost connection: open it again, below
+                if self.stopped.is_set():
+                    return
                 self.problem = _message(exc)
+            lost = time.time()
+            wait, longest = self.BACKOFF_S
+            while not self.stopped.is_set():
+                try:
+                    self._open()
+                    self.reconnects += 1
+                    self._catch_up(lost)
+                    self.problem = None
+                    break
+                except Exception as exc:  # noqa: BLE001 -- still down: try again a little later
+                    self.problem = _message(exc)
+                    self.stopped.wait(wait)
+                    wait = min(longest, wait * 2)
+
+    def _catch_up(self, lost: float) -> None:
+        """Deliver the events stored while the connection was down (their NOTIFYs are gone)."""
+        rows = self.read.execute("SELECT run_id, last_seq FROM runs WHERE run_id = ANY(%s) OR started >= %s",
+                                 (list(self.seen), lost - self.SINCE_S)).fetchall()
+        for run_id, last_seq in rows:
+            after = self.seen.get(run_id, -1)
+            if last_seq > after:
+                self._hand(run_id, [tuple(row) for row in self.read.execute(
+                    "SELECT seq, body::text FROM events WHERE run_id = %s AND seq > %s ORDER BY seq",
+                    (run_id, after)).fetchall()])
 
     def _deliver(self, note: Any) -> None:
         if note.pid == self.store.pid:
@@ -555,20 +628,24 @@ class _Listener(Subscription):
             events += [tuple(row) for row in self.read.execute(
                 "SELECT seq, body::text FROM events WHERE run_id = %s AND seq BETWEEN %s AND %s ORDER BY seq",
                 (run_id, first, last)).fetchall()]
-        if events:
-            try:
-                self.callback(run_id, events)
-            except Exception:  # noqa: BLE001 -- a failing callback must not end the subscription
-                pass
+        self._hand(run_id, events)
+
+    def _hand(self, run_id: str, events: list[tuple[int, str]]) -> None:
+        if not events:
+            return
+        self.seen[run_id] = max(self.seen.get(run_id, -1), events[-1][0])
+        self.seen.move_to_end(run_id)
+        while len(self.seen) > self.REMEMBERED:
+            self.seen.popitem(last=False)
+        try:
+            self.callback(run_id, events)
+        except Exception:  # noqa: BLE001 -- a failing callback must not end the subscription
+            pass
 
     def close(self) -> None:
         self.stopped.set()
         self.thread.join(5)
-        for conn in (self.listen, self.read):
-            try:
-                conn.close()
-            except Exception:  # noqa: BLE001
-                pass
+        self._drop()
 
 
 def _text(value: Any) -> str | None:
