@@ -70,13 +70,12 @@ INSERT_EVENTS = ("INSERT INTO events(run_id, seq, stamp, event, state, body) "
                  "SELECT r, s, t, e, st, b::jsonb FROM unnest(%b::text[], %b::bigint[], %b::float8[], %b::text[], "
                  "%b::text[], %b::text[]) WITH ORDINALITY AS u(r, s, t, e, st, b, i) ORDER BY i "
                  "ON CONFLICT (run_id, seq) DO NOTHING RETURNING run_id, seq")
-STARTED = ("UPDATE runs SET sm_id = %s, started = %s, started_event = %s, state = COALESCE(state, %s) "
-           "WHERE run_id = %s")
-TRANSITION = ("UPDATE runs SET state = %s WHERE run_id = %s AND finished IS NULL AND NOT EXISTS "
-              "(SELECT 1 FROM events WHERE run_id = %s AND seq > %s AND event = 'transition')")
-FINISHED = ("UPDATE runs SET finished = %s, result = %s, outcome = %s, state = COALESCE(%s, state), "
-            "sm_id = CASE WHEN sm_id = '' THEN %s ELSE sm_id END WHERE run_id = %s")
-LAST_SEQ = "UPDATE runs SET last_seq = GREATEST(last_seq, %s) WHERE run_id = %s"
+# what the runs row of each run is before a batch (locked: the batch's update is computed from it)
+BEFORE = ("SELECT run_id, robot, sm_id, started, started_event, state, finished, result, outcome, last_seq, "
+          "(SELECT max(seq) FROM events e WHERE e.run_id = runs.run_id AND e.event = 'transition') "
+          "FROM runs WHERE run_id = ANY(%s) ORDER BY run_id FOR UPDATE")
+UPDATE_RUN = ("UPDATE runs SET sm_id = %s, started = %s, started_event = %s, state = %s, finished = %s, result = %s, "
+              "outcome = %s, last_seq = %s WHERE run_id = %s")
 
 _NUL_ESCAPE = re.compile(r"(?<!\\)(?:\\\\)*\\u0000")
 _SURROGATE = re.compile("[\ud800-\udfff]")
@@ -302,8 +301,8 @@ class PostgresStore(Store):
             firsts.setdefault(run_id, (event, body))
         run_ids = sorted(firsts)  # one order for every writer: rows are locked in it, no deadlock
         cur.executemany(NEW_RUN, [_new_run_row(run_id, *firsts[run_id], robot) for run_id in run_ids])
-        owners = dict(cur.execute("SELECT run_id, robot FROM runs WHERE run_id = ANY(%s) ORDER BY run_id FOR UPDATE",
-                                  (run_ids,)).fetchall())
+        before = {row[0]: row for row in cur.execute(BEFORE, (run_ids,)).fetchall()}
+        owners = {run_id: row[1] for run_id, row in before.items()}
         mine = [item for item in accepted if owners.get(item[1]) == robot]
         foreign = [item for item in accepted if owners.get(item[1]) != robot]
         # a run another robot owns: the same event again is a duplicate whoever sends it; anything else is refused
@@ -336,7 +335,7 @@ class PostgresStore(Store):
             else:
                 report.conflicts += 1
         report.stored += len(stored)
-        self._update_runs(cur, stored)
+        self._update_runs(cur, stored, before)
         return report
 
     @staticmethod
@@ -350,34 +349,41 @@ class PostgresStore(Store):
                            [[r for r, _, _ in keyed], [s for _, s, _ in keyed], [b for _, _, b in keyed]]).fetchall()
         return [bool(equal) for (equal,) in rows]
 
-    def _update_runs(self, cur: Any, stored: Sequence[tuple[str, dict[str, Any], str]]) -> None:
-        """Bring the ``runs`` rows up to the events just stored, and announce them (NOTIFY)."""
+    def _update_runs(self, cur: Any, stored: Sequence[tuple[str, dict[str, Any], str]],
+                     before: dict[str, Sequence[Any]]) -> None:
+        """Bring the ``runs`` rows up to the events just stored (in line order), as the SQLite store
+        does event by event, in one update per run; and announce the events (NOTIFY)."""
         if not stored:
             return
         by_run: dict[str, list[tuple[dict[str, Any], str]]] = {}
         for run_id, event, body in stored:
             by_run.setdefault(run_id, []).append((event, body))
-        last_seq, started, transition, finished, notes = [], [], [], [], []
+        updates, notes = [], []
         for run_id, pairs in sorted(by_run.items()):
-            last_seq.append((max(event["seq"] for event, _ in pairs), run_id))
+            _, _, sm_id, started, started_event, state, finished, result, outcome, last_seq, newest = before[run_id]
+            newest = -1 if newest is None else newest  # the highest seq of a stored transition
             for event, body in pairs:
-                if event["event"] == "started":
+                kind, seq = event["event"], event["seq"]
+                last_seq = max(last_seq, seq)
+                if kind == "started":
                     initial = event.get("initial") if isinstance(event.get("initial"), str) else None
-                    started.append((event["sm_id"], float(event["stamp"]), body, initial, run_id))
-                elif event["event"] == "finished":
-                    finished.append((float(event["stamp"]), _text(event.get("result")), _text(event.get("outcome")),
-                                     state_of(event), event["sm_id"], run_id))
-            steps = [event for event, _ in pairs if event["event"] == "transition"]
-            if steps:
-                newest = max(steps, key=lambda event: event["seq"])
-                target = target_of(newest) or state_of(newest)
-                if target is not None:
-                    transition.append((target, run_id, run_id, newest["seq"]))
+                    sm_id, started, started_event = event["sm_id"], float(event["stamp"]), body
+                    state = state if state is not None else initial
+                elif kind == "transition":
+                    target = target_of(event) or state_of(event)
+                    if newest <= seq and target is not None and finished is None:  # not behind a later step
+                        state = target
+                    newest = max(newest, seq)
+                elif kind == "finished":
+                    finished, result, outcome = float(event["stamp"]), _text(event.get("result")), \
+                        _text(event.get("outcome"))
+                    named = state_of(event)
+                    state = named if named is not None else state
+                    sm_id = sm_id or event["sm_id"]
+            updates.append((sm_id, started, started_event, state, finished, result, outcome, last_seq, run_id))
             notes += [(CHANNEL, payload) for payload in payloads(run_id, (event["seq"] for event, _ in pairs))]
-        for sql, rows in ((LAST_SEQ, last_seq), (STARTED, started), (TRANSITION, transition), (FINISHED, finished),
-                          ("SELECT pg_notify(%s, %s)", notes)):
-            if rows:
-                cur.executemany(sql, rows)
+        cur.executemany(UPDATE_RUN, updates)
+        cur.executemany("SELECT pg_notify(%s, %s)", notes)
 
     def begin_run(self, event: dict[str, Any], body: str, robot: str, spec_sha256: str | None,
                   spec_path: str | None, resumed_from: str | None) -> None:
@@ -406,10 +412,11 @@ class PostgresStore(Store):
         def work() -> None:
             cur = self.conn.cursor()
             if kept:
+                before = {row[0]: row for row in cur.execute(BEFORE, ([run_id],)).fetchall()}
                 columns = [[run_id] * len(kept), [e["seq"] for e, _ in kept], [float(e["stamp"]) for e, _ in kept],
                            [e["event"] for e, _ in kept], [state_of(e) for e, _ in kept], [b for _, b in kept]]
                 inserted = {seq for _, seq in cur.execute(INSERT_EVENTS, columns).fetchall()}
-                self._update_runs(cur, [(run_id, e, b) for e, b in kept if e["seq"] in inserted])
+                self._update_runs(cur, [(run_id, e, b) for e, b in kept if e["seq"] in inserted], before)
             for seq, paths, userdata, unsaved in checkpoints[-1:]:  # only the newest step's: no reader sees others
                 cur.execute("INSERT INTO checkpoints(run_id, seq, path, userdata, unsaved) "
                             "VALUES (%s, %s, %s, %s, %s) ON CONFLICT (run_id, seq) DO UPDATE SET "
