@@ -13,7 +13,7 @@ import json
 
 import pytest
 from conftest import examples
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from smdl.store import open_store
@@ -29,11 +29,11 @@ def event_line(kind, seq, run_id, state, target, note, stamp):
     if run_id is not None:
         event["run_id"] = run_id
     if kind == "started":
-        event.update(sm_id="M", initial=state, transitions=[])
+        event.update(sm_id="M" if note else "N", initial=state, transitions=[])
     elif kind == "transition":
         event.update(state=state, outcome="ok", target=target, duration_s=0.1)
     elif kind == "finished":
-        event.update(sm_id="M", outcome="DONE" if note else "FAIL", result="FINISHED" if note else "FAILED",
+        event.update(sm_id="M" if stamp < 500 else "N", outcome="DONE" if note else "FAIL", result="FINISHED" if note else "FAILED",
                      duration_s=1.0, message=None, userdata={})
         if state != "C":  # a finished event may name no state
             event["state"] = state
@@ -42,15 +42,15 @@ def event_line(kind, seq, run_id, state, target, note, stamp):
     return json.dumps(event)
 
 
-lines = st.one_of(
-    st.builds(event_line, st.sampled_from(["started", "transition", "transition", "finished", "feedback"]),
-              st.integers(0, 7), st.one_of(st.none(), st.sampled_from(RUNS)), st.sampled_from(STATES),
-              st.one_of(st.none(), st.sampled_from(STATES)), st.booleans(),
-              st.floats(0, 1000, allow_nan=False, allow_infinity=False)),
-    st.sampled_from(["{", "[1]", '{"event": "x"}', "", "   "]),
-)
-batches = st.lists(st.tuples(st.sampled_from(["bot", "other"]), st.lists(lines, max_size=10)), min_size=1,
-                   max_size=5)
+events = st.builds(event_line, st.sampled_from(["started", "transition", "transition", "transition", "finished",
+                                                "feedback"]),
+                   st.integers(0, 7), st.sampled_from(["a", "a", "b", None]), st.sampled_from(STATES),
+                   st.sampled_from([*STATES, None]), st.booleans(),
+                   st.floats(0, 1000, allow_nan=False, allow_infinity=False))
+junk = st.sampled_from(["{", "[1]", '{"event": "x"}', "", "   "])
+lines = st.one_of(events, events, events, junk)
+batches = st.lists(st.tuples(st.sampled_from(["bot", "bot", "bot", "other"]), st.lists(lines, max_size=10)),
+                   min_size=1, max_size=8)
 
 
 def picture(store):
@@ -65,8 +65,14 @@ def picture(store):
             "gaps": {run_id: store.gaps(run_id) for run_id in RUNS}}
 
 
+LATE_STEP = [("bot", [event_line("started", 0, "a", "A", None, True, 1.0), event_line("transition", 5, "a", "A", "B",
+                                                                                    True, 2.0)]),
+             ("bot", [event_line("transition", 3, "a", "B", "C", True, 3.0)])]  # behind a later step: no move
+
+
 @settings(max_examples=examples(200), deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(batches)
+@example(LATE_STEP)
 def test_sqlite_and_postgresql_stores_agree_on_every_batch(tmp_path_factory, postgres_url, sent):
     folder = tmp_path_factory.mktemp("differential")
     with open_store(str(folder / "runs.db")) as sqlite, open_store(postgres_url) as postgres:
