@@ -1,7 +1,8 @@
 """``--monitor URL``: send a run's events to ``smdl monitor``, never at the run's expense.
 
-The run's thread only appends each event to a bounded queue (the JSON line when the events
-file wrote one already, else the event, encoded later by the sending thread). A daemon thread
+The run's thread only appends each event's JSON line to a bounded queue (the line the events
+file wrote, else encoded as the events file would: the sending thread, which shares the
+interpreter with the run, has only lines to join). A daemon thread
 POSTs what is queued to ``URL/api/events`` in batches (JSON lines, ``X-Smdl-Robot``,
 ``X-Smdl-Run``, ``Authorization: Bearer`` with a token) over one kept-alive connection.
 
@@ -10,16 +11,15 @@ POSTs what is queued to ``URL/api/events`` in batches (JSON lines, ``X-Smdl-Robo
   which new events are dropped (counted).
 - A monitor that refuses the token (401, 403) or the request (another 4xx but 413): nothing
   more is sent. A batch over the body cap (413) is halved; one event alone over it is dropped.
-- At the end of the run, what is queued gets :data:`SEND_CLOSE_S` seconds at most; a
-  monitor that is failing then gets none.
+- At the end of the run, what is queued gets a tenth of the run's time (at least 0.5 s, at
+  most :data:`SEND_CLOSE_S`); a monitor that is failing then gets none.
 
 What could not be sent is said once on stderr at the end, with how to upload it later
 (``smdl runs import`` of the ``--events`` file, which is always whole). The exit code is
-never changed. Standard library only (``http.client``, as ``urllib`` uses it): generated
-executors embed this module.
+never changed. Standard library only (``http.client``, as ``urllib`` uses it, imported only
+when a run sends): generated executors embed this module.
 """
 
-import http.client
 import json
 import os
 import socket
@@ -27,16 +27,18 @@ import threading
 import time
 from collections import deque
 from typing import Any
-from urllib.parse import urlsplit
 
 from smdl.runtime.events import event_json
 
 SEND_QUEUE = 200_000  # events waiting to be sent; beyond: dropped (the events file keeps them)
-SEND_BATCH = 2_000  # events per POST at most
-SEND_BATCH_BYTES = 1024 * 1024  # bytes per POST at most (the monitor takes 8 MiB by default)
-SEND_WAIT_S = 0.05  # how long a batch that did not fill waits for more events
+SEND_BATCH = 20_000  # events per POST at most
+SEND_BATCH_BYTES = 4 * 1024 * 1024  # bytes per POST at most (the monitor takes 8 MiB by default)
+SEND_WAIT_S = 0.05  # how often an idle sender looks for new events
+SEND_PAUSE_S = 0.05  # the pause after each batch sent, while the run goes on (a batch fills meanwhile)
 SEND_TIMEOUT_S = 5.0  # one POST's timeout
-SEND_CLOSE_S = 5.0  # at the end of a run, how long what is queued may take to go
+SEND_CLOSE_S = 5.0  # at the end of a run, how long what is queued may take to go at most ...
+SEND_CLOSE_SHARE = 0.1  # ... and at most this share of the run's time (a run never waits long for its watchers)
+SEND_CLOSE_MIN_S = 0.5  # ... but at least this long
 SEND_BACKOFF_S = (0.1, 5.0)  # first and longest wait before a failed batch is sent again
 
 
@@ -46,6 +48,9 @@ class MonitorProblem(ValueError):
 
 def monitor_target(url: str) -> tuple[str, str, int, str]:
     """``(scheme, host, port, path of /api/events)`` of a monitor URL; MonitorProblem when it is not one."""
+    # here, not at the top: `smdl run` without --monitor never loads it
+    from urllib.parse import urlsplit
+
     parts = urlsplit(url.strip())
     if parts.scheme not in ("http", "https") or not parts.hostname:
         raise MonitorProblem(f"--monitor {url!r}: expected the monitor's address, as http://HOST:8765")
@@ -96,7 +101,9 @@ class MonitorSender:
         self.failing = False
         self.done = threading.Event()
         self.more = threading.Event()
-        self.connection: http.client.HTTPConnection | None = None
+        self.connection: Any = None  # an http.client connection, kept alive between batches
+        self.began = time.monotonic()
+        self.close_s = SEND_CLOSE_S
         self.thread = threading.Thread(target=self._loop, name="smdl-monitor-sender", daemon=True)
         self.thread.start()
 
@@ -113,15 +120,17 @@ class MonitorSender:
         if self.given_up is not None or len(self.queue) >= self.queue_max:
             self.dropped += 1
             return
-        self.queue.append(line if line is not None else event)
-        if len(self.queue) >= SEND_BATCH:
+        # encoded here, as the events file would: the sending thread takes no turn of the run to do it
+        self.queue.append(line if line is not None else event_json(event))
+        if len(self.queue) >= SEND_BATCH and not self.more.is_set():  # wake the sender once, not per event
             self.more.set()
 
     def close(self) -> str | None:
         """Send what is queued (within SEND_CLOSE_S), stop, and return the one warning to print, if any."""
+        self.close_s = min(SEND_CLOSE_S, max(SEND_CLOSE_MIN_S, SEND_CLOSE_SHARE * (time.monotonic() - self.began)))
         self.done.set()
         self.more.set()
-        self.thread.join(SEND_CLOSE_S + SEND_TIMEOUT_S + 1.0)
+        self.thread.join(self.close_s)  # a POST still on its way then is not waited for (a daemon thread)
         unsent = self.offered - self.sent
         if self.connection is not None and not self.thread.is_alive():
             self.connection.close()
@@ -146,7 +155,7 @@ class MonitorSender:
         deadline: float | None = None
         while True:
             if self.done.is_set() and deadline is None:
-                deadline = time.monotonic() + SEND_CLOSE_S
+                deadline = time.monotonic() + self.close_s
                 if self.failing:
                     return
             if not batch:
@@ -155,17 +164,17 @@ class MonitorSender:
                         return
                     self.more.wait(SEND_WAIT_S)
                     self.more.clear()
-                    if not self.queue:
-                        continue
-                    if len(self.queue) < SEND_BATCH and not self.done.is_set():
-                        self.more.wait(SEND_WAIT_S)  # let a few more come
-                        self.more.clear()
+                    continue
                 batch = self._take()
             if not batch:
                 continue
             outcome = self._post(batch)
             if outcome == "sent":
                 batch, backoff, self.failing = [], SEND_BACKOFF_S[0], False
+                if deadline is None:
+                    # The thread shares the interpreter with the run: between batches it leaves it to the
+                    # run, so that a backlog costs the run a few turns per batch, not every other turn.
+                    self.done.wait(SEND_PAUSE_S)
             elif outcome == "split":
                 if len(batch) == 1:
                     self.dropped += 1
@@ -190,17 +199,21 @@ class MonitorSender:
                 return
 
     def _take(self) -> list[str]:
-        batch: list[str] = []
-        size = 0
         queue = self.queue
-        while queue and len(batch) < SEND_BATCH and size < SEND_BATCH_BYTES:
-            item = queue.popleft()
-            line = item if isinstance(item, str) else event_json(item)
-            batch.append(line)
+        take = queue.popleft
+        batch = [take() for _ in range(min(len(queue), SEND_BATCH))]
+        size = 0
+        for index, line in enumerate(batch):
             size += len(line) + 1
+            if size > SEND_BATCH_BYTES and index:  # over the byte cap: the rest goes back, in order
+                queue.extendleft(reversed(batch[index:]))
+                return batch[:index]
         return batch
 
-    def _connect(self) -> http.client.HTTPConnection:
+    def _connect(self) -> Any:
+        # here, not at the top: loading it costs `smdl run` a tenth of a second
+        import http.client
+
         if self.connection is None:
             if self.scheme == "https":
                 self.connection = http.client.HTTPSConnection(self.host, self.port, timeout=SEND_TIMEOUT_S)
@@ -216,6 +229,8 @@ class MonitorSender:
             headers["X-Smdl-Run"] = self.run_id
         if self.token:
             headers["Authorization"] = f"Bearer {self.token}"
+        import http.client
+
         try:
             connection = self._connect()
             connection.request("POST", self.path, body=data, headers=headers)

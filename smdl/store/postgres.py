@@ -327,6 +327,7 @@ class PostgresStore(Store):
             if key in inserted:
                 inserted.discard(key)  # a second line with the same seq in this batch is seen again
                 stored.append((run_id, event, body))
+                report.keys.setdefault(run_id, []).append(event["seq"])
             else:
                 again.append((run_id, event["seq"], body))
         for equal in self._same(cur, again):
