@@ -80,4 +80,6 @@ def test_sqlite_and_postgresql_stores_agree_on_every_batch(tmp_path_factory, pos
         for robot, batch in sent:
             one, other = sqlite.ingest(batch, robot), postgres.ingest(batch, robot)
             assert one.as_json() == other.as_json(), batch
+            assert {run: sorted(seqs) for run, seqs in one.keys.items()} == {
+                run: sorted(seqs) for run, seqs in other.keys.items()}, batch
         assert picture(sqlite) == picture(postgres)
