@@ -178,6 +178,7 @@ class PostgresStore(Store):
                              "pip install 'smdl-robot[postgres]'")
         self.url = url
         self.where = shown(url)
+        self.connect_timeout_s = connect_timeout_s
         self.conn = self._connect()
         self.pid = self.conn.info.backend_pid  # this store's own NOTIFYs carry it: subscribe() skips them
         try:
@@ -191,7 +192,7 @@ class PostgresStore(Store):
 
     def _connect(self) -> Any:
         try:
-            return psycopg.connect(self.url, autocommit=True, connect_timeout=10)
+            return psycopg.connect(self.url, autocommit=True, connect_timeout=self.connect_timeout_s)
         except (psycopg.Error, ValueError) as exc:  # ValueError: psycopg's own check of the URL
             raise StoreError(f"cannot connect to the PostgreSQL store {self.where}: {_message(exc)}") from None
 
