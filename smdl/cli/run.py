@@ -43,7 +43,7 @@ from smdl.cli import CONTEXT
 @click.option("--parent", metavar="FILE", help="Run SPEC merged over this parent spec (legacy YAML children).")
 @click.option("--store", metavar="URL",
               help="Also write the run into a run store, with a checkpoint per step: sqlite: (the default file "
-                   "in the user's data folder), sqlite:///path/runs.db or a file name.")
+                   "in the user's data folder), sqlite:///path/runs.db, a file name, or postgresql://user@host/db.")
 @click.option("--robot", metavar="NAME", help="The robot the run is stored and monitored under (default: the host "
                                              "name).")
 @click.option("--monitor", metavar="URL", envvar="SMDL_MONITOR",
