@@ -49,3 +49,23 @@ def test_validating_a_clean_file_imports_no_schema_library():
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=False)
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip().splitlines()[-1] == "[]"
+
+
+def test_entry_names_are_f_strings_not_a_format_of_every_local():
+    # fastjsonschema writes `"...{key}".format(**locals())` per table entry: a dict of every
+    # local for each state and transition validated; the shipped code names them directly
+    shipped = schema_compile.MODULE.read_text(encoding="utf-8")
+    assert "**locals()" not in shipped
+    assert 'f".state_descriptions.{data__statedescriptions_key}"' in shipped
+
+
+def test_the_rewrite_keeps_the_entry_names_of_the_findings():
+    from smdl.language import schema
+
+    document = {"sm_id": "x", "states": ["A"], "outcomes": ["DONE"],
+                "state_descriptions": {"A": {"state_module_name": "m", "state_class_name": "C",
+                                             "transitions": {"done": 7}}}}
+    with pytest.raises(_schema_validator.JsonSchemaValueException) as caught:
+        _schema_validator.validate(document)
+    assert caught.value.message.startswith("data.state_descriptions.A.transitions.done ")
+    assert any(d.key == ("state_descriptions", "A", "transitions", "done") for d in schema.check(document))

@@ -148,7 +148,7 @@ def validate_urn_smdl_schema_spec_1(data, custom_formats={}, name_prefix=None):
                 for data__statedescriptions_key in data__statedescriptions_keys:
                     if data__statedescriptions_key not in []:
                         data__statedescriptions_value = data__statedescriptions.get(data__statedescriptions_key)
-                        validate___definitions_statekeys(data__statedescriptions_value, custom_formats, (name_prefix or "data") + ".state_descriptions.{data__statedescriptions_key}".format(**locals()))
+                        validate___definitions_statekeys(data__statedescriptions_value, custom_formats, (name_prefix or "data") + f".state_descriptions.{data__statedescriptions_key}")
                 data__statedescriptions_len = len(data__statedescriptions)
                 if data__statedescriptions_len != 0:
                     data__statedescriptions_property_names = True
@@ -202,7 +202,7 @@ def validate_urn_smdl_schema_spec_1(data, custom_formats={}, name_prefix=None):
                 for data__machines_key in data__machines_keys:
                     if data__machines_key not in []:
                         data__machines_value = data__machines.get(data__machines_key)
-                        validate___definitions_machinebody(data__machines_value, custom_formats, (name_prefix or "data") + ".machines.{data__machines_key}".format(**locals()))
+                        validate___definitions_machinebody(data__machines_value, custom_formats, (name_prefix or "data") + f".machines.{data__machines_key}")
                 data__machines_len = len(data__machines)
                 if data__machines_len != 0:
                     data__machines_property_names = True
@@ -286,7 +286,7 @@ def validate___definitions_machinebody(data, custom_formats={}, name_prefix=None
                 for data__statedescriptions_key in data__statedescriptions_keys:
                     if data__statedescriptions_key not in []:
                         data__statedescriptions_value = data__statedescriptions.get(data__statedescriptions_key)
-                        validate___definitions_statekeys(data__statedescriptions_value, custom_formats, (name_prefix or "data") + ".state_descriptions.{data__statedescriptions_key}".format(**locals()))
+                        validate___definitions_statekeys(data__statedescriptions_value, custom_formats, (name_prefix or "data") + f".state_descriptions.{data__statedescriptions_key}")
                 data__statedescriptions_len = len(data__statedescriptions)
                 if data__statedescriptions_len != 0:
                     data__statedescriptions_property_names = True
@@ -366,11 +366,11 @@ def validate___definitions_statekeys(data, custom_formats={}, name_prefix=None):
                     if data__transitions_key not in []:
                         data__transitions_value = data__transitions.get(data__transitions_key)
                         if not isinstance(data__transitions_value, (str)):
-                            raise JsonSchemaValueException("" + (name_prefix or "data") + ".transitions.{data__transitions_key}".format(**locals()) + " must be string")
+                            raise JsonSchemaValueException("" + (name_prefix or "data") + f".transitions.{data__transitions_key}" + " must be string")
                         if isinstance(data__transitions_value, str):
                             data__transitions_value_len = len(data__transitions_value)
                             if data__transitions_value_len < 1:
-                                raise JsonSchemaValueException("" + (name_prefix or "data") + ".transitions.{data__transitions_key}".format(**locals()) + " must be longer than or equal to 1 characters")
+                                raise JsonSchemaValueException("" + (name_prefix or "data") + f".transitions.{data__transitions_key}" + " must be longer than or equal to 1 characters")
                 data__transitions_len = len(data__transitions)
                 if data__transitions_len != 0:
                     data__transitions_property_names = True
@@ -423,7 +423,7 @@ def validate___definitions_names(data, custom_formats={}, name_prefix=None):
     if data_is_list:
         data_len = len(data)
         for data_x, data_item in enumerate(data):
-            validate___definitions_name(data_item, custom_formats, (name_prefix or "data") + "[{data_x}]".format(**locals()))
+            validate___definitions_name(data_item, custom_formats, (name_prefix or "data") + f"[{data_x}]")
     return data
 
 def validate___definitions_name(data, custom_formats={}, name_prefix=None):
@@ -457,7 +457,7 @@ def validate___definitions_inheritedstates(data, custom_formats={}, name_prefix=
                 for data__statedescriptions_key in data__statedescriptions_keys:
                     if data__statedescriptions_key not in []:
                         data__statedescriptions_value = data__statedescriptions.get(data__statedescriptions_key)
-                        validate___definitions_inheritedstate(data__statedescriptions_value, custom_formats, (name_prefix or "data") + ".state_descriptions.{data__statedescriptions_key}".format(**locals()))
+                        validate___definitions_inheritedstate(data__statedescriptions_value, custom_formats, (name_prefix or "data") + f".state_descriptions.{data__statedescriptions_key}")
                 data__statedescriptions_len = len(data__statedescriptions)
                 if data__statedescriptions_len != 0:
                     data__statedescriptions_property_names = True
@@ -512,11 +512,11 @@ def validate___definitions_inheritedstate(data, custom_formats={}, name_prefix=N
                     if data__transitions_key not in []:
                         data__transitions_value = data__transitions.get(data__transitions_key)
                         if not isinstance(data__transitions_value, (str)):
-                            raise JsonSchemaValueException("" + (name_prefix or "data") + ".transitions.{data__transitions_key}".format(**locals()) + " must be string")
+                            raise JsonSchemaValueException("" + (name_prefix or "data") + f".transitions.{data__transitions_key}" + " must be string")
                         if isinstance(data__transitions_value, str):
                             data__transitions_value_len = len(data__transitions_value)
                             if data__transitions_value_len < 1:
-                                raise JsonSchemaValueException("" + (name_prefix or "data") + ".transitions.{data__transitions_key}".format(**locals()) + " must be longer than or equal to 1 characters")
+                                raise JsonSchemaValueException("" + (name_prefix or "data") + f".transitions.{data__transitions_key}" + " must be longer than or equal to 1 characters")
                 data__transitions_len = len(data__transitions)
                 if data__transitions_len != 0:
                     data__transitions_property_names = True
@@ -590,7 +590,7 @@ def validate___definitions_concurrence(data, custom_formats={}, name_prefix=None
                 for data__branches_key in data__branches_keys:
                     if data__branches_key not in []:
                         data__branches_value = data__branches.get(data__branches_key)
-                        validate___definitions_branch(data__branches_value, custom_formats, (name_prefix or "data") + ".branches.{data__branches_key}".format(**locals()))
+                        validate___definitions_branch(data__branches_value, custom_formats, (name_prefix or "data") + f".branches.{data__branches_key}")
                 data__branches_len = len(data__branches)
                 if data__branches_len != 0:
                     data__branches_property_names = True
@@ -616,7 +616,7 @@ def validate___definitions_concurrence(data, custom_formats={}, name_prefix=None
                     if data__outcomemap_key not in []:
                         data__outcomemap_value = data__outcomemap.get(data__outcomemap_key)
                         if not isinstance(data__outcomemap_value, (dict)):
-                            raise JsonSchemaValueException("" + (name_prefix or "data") + ".outcome_map.{data__outcomemap_key}".format(**locals()) + " must be object")
+                            raise JsonSchemaValueException("" + (name_prefix or "data") + f".outcome_map.{data__outcomemap_key}" + " must be object")
                         data__outcomemap_value_is_dict = isinstance(data__outcomemap_value, dict)
                         if data__outcomemap_value_is_dict:
                             data__outcomemap_value_keys = set(data__outcomemap_value.keys())
@@ -625,17 +625,17 @@ def validate___definitions_concurrence(data, custom_formats={}, name_prefix=None
                                     data__outcomemap_value_value = data__outcomemap_value.get(data__outcomemap_value_key)
                                     try:
                                         if not isinstance(data__outcomemap_value_value, (str)):
-                                            raise JsonSchemaValueException("" + (name_prefix or "data") + ".outcome_map.{data__outcomemap_key}.{data__outcomemap_value_key}".format(**locals()) + " must be string")
+                                            raise JsonSchemaValueException("" + (name_prefix or "data") + f".outcome_map.{data__outcomemap_key}.{data__outcomemap_value_key}" + " must be string")
                                     except (JsonSchemaValueException, JsonSchemaValuesException):
                                         if not isinstance(data__outcomemap_value_value, (list, tuple)):
-                                            raise JsonSchemaValueException("" + (name_prefix or "data") + ".outcome_map.{data__outcomemap_key}.{data__outcomemap_value_key}".format(**locals()) + " must be array")
+                                            raise JsonSchemaValueException("" + (name_prefix or "data") + f".outcome_map.{data__outcomemap_key}.{data__outcomemap_value_key}" + " must be array")
                                         data__outcomemap_value_value_is_list = isinstance(data__outcomemap_value_value, (list, tuple))
                                         if data__outcomemap_value_value_is_list:
                                             data__outcomemap_value_value_len = len(data__outcomemap_value_value)
                                             for data__outcomemap_value_value_x, data__outcomemap_value_value_item in enumerate(data__outcomemap_value_value):
-                                                validate___definitions_name(data__outcomemap_value_value_item, custom_formats, (name_prefix or "data") + ".outcome_map.{data__outcomemap_key}.{data__outcomemap_value_key}[{data__outcomemap_value_value_x}]".format(**locals()))
+                                                validate___definitions_name(data__outcomemap_value_value_item, custom_formats, (name_prefix or "data") + f".outcome_map.{data__outcomemap_key}.{data__outcomemap_value_key}[{data__outcomemap_value_value_x}]")
                                     else:
-                                        validate___definitions_name(data__outcomemap_value_value, custom_formats, (name_prefix or "data") + ".outcome_map.{data__outcomemap_key}.{data__outcomemap_value_key}".format(**locals()))
+                                        validate___definitions_name(data__outcomemap_value_value, custom_formats, (name_prefix or "data") + f".outcome_map.{data__outcomemap_key}.{data__outcomemap_value_key}")
                 data__outcomemap_len = len(data__outcomemap)
                 if data__outcomemap_len != 0:
                     data__outcomemap_property_names = True
@@ -723,7 +723,7 @@ def validate___definitions_completestates(data, custom_formats={}, name_prefix=N
                 for data__statedescriptions_key in data__statedescriptions_keys:
                     if data__statedescriptions_key not in []:
                         data__statedescriptions_value = data__statedescriptions.get(data__statedescriptions_key)
-                        validate___definitions_state(data__statedescriptions_value, custom_formats, (name_prefix or "data") + ".state_descriptions.{data__statedescriptions_key}".format(**locals()))
+                        validate___definitions_state(data__statedescriptions_value, custom_formats, (name_prefix or "data") + f".state_descriptions.{data__statedescriptions_key}")
                 data__statedescriptions_len = len(data__statedescriptions)
                 if data__statedescriptions_len != 0:
                     data__statedescriptions_property_names = True
@@ -778,11 +778,11 @@ def validate___definitions_state(data, custom_formats={}, name_prefix=None):
                     if data__transitions_key not in []:
                         data__transitions_value = data__transitions.get(data__transitions_key)
                         if not isinstance(data__transitions_value, (str)):
-                            raise JsonSchemaValueException("" + (name_prefix or "data") + ".transitions.{data__transitions_key}".format(**locals()) + " must be string")
+                            raise JsonSchemaValueException("" + (name_prefix or "data") + f".transitions.{data__transitions_key}" + " must be string")
                         if isinstance(data__transitions_value, str):
                             data__transitions_value_len = len(data__transitions_value)
                             if data__transitions_value_len < 1:
-                                raise JsonSchemaValueException("" + (name_prefix or "data") + ".transitions.{data__transitions_key}".format(**locals()) + " must be longer than or equal to 1 characters")
+                                raise JsonSchemaValueException("" + (name_prefix or "data") + f".transitions.{data__transitions_key}" + " must be longer than or equal to 1 characters")
                 data__transitions_len = len(data__transitions)
                 if data__transitions_len != 0:
                     data__transitions_property_names = True

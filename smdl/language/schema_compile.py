@@ -13,6 +13,7 @@ fastjsonschema version that wrote it; tests/test_schema_compiled.py keeps them i
 from __future__ import annotations
 
 import hashlib
+import re
 import sys
 from pathlib import Path
 
@@ -37,6 +38,12 @@ JsonSchemaValuesException = JsonSchemaValueException
 '''
 
 
+# fastjsonschema names each table entry with `"...{key}".format(**locals())`, which builds a
+# dict of every local per state and transition; the same text as an f-string reads the names
+# directly (a tenth of a large composed run went there).
+_LOCALS_FORMAT = re.compile(r'"([^"\\]*)"\.format\(\*\*locals\(\)\)')
+
+
 def schema_bytes() -> bytes:
     from smdl.resources import schema_path
 
@@ -59,7 +66,7 @@ def generate() -> str:
         elif line == "from decimal import Decimal" and code.count("Decimal") == 1:
             continue  # unused: importing decimal costs start-up time
         else:
-            out.append(line)
+            out.append(_LOCALS_FORMAT.sub(r'f"\1"', line))
     main = next(line[4:].split("(")[0] for line in lines if line.startswith("def "))
     digest = hashlib.sha256(data).hexdigest()
     header = [
