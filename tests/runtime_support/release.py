@@ -159,6 +159,7 @@ class Fake:
 
     def execute(self, userdata):
         release = self.release
+        asks_the_run = False
         with release.cond:
             self.preempted = False
             for conc_path, branch in self.chain:
@@ -182,7 +183,7 @@ class Fake:
             if release.case.preempt_at == (self.path, self.calls) and release.request_run_preempt is not None:
                 release.run_requested = True
                 release.counts["run-level requests"] = release.counts.get("run-level requests", 0) + 1
-                release.request_run_preempt()
+                asks_the_run = True
             if release.run_requested and not release.case.follow:
                 outcome = self.escape
             userdata[f"calls {self.key}"] = self.calls
@@ -190,6 +191,11 @@ class Fake:
                 ended = outcome if isinstance(outcome, str) else FAILED
                 release.entries[self.path[:-1]].ended[self.path[-1]] = ended
             release.cond.notify_all()
+        if asks_the_run:
+            # Still during the call, but with the lock let go: the engine asks each running leaf to
+            # stop (request_preempt(), which takes this lock) from a helper thread that it waits
+            # for up to a second; asked with the lock held, every such run waited that second out.
+            release.request_run_preempt()
         if outcome is None:
             raise RuntimeError(f"scripted failure of `{self.key}`")
         return outcome
