@@ -87,6 +87,7 @@ def test_missing_file_and_empty_directory_are_usage_errors(tmp_path):
     assert b"no spec files found" in result.stderr
 
 
+@pytest.mark.slow  # a file of several megabytes through the command
 def test_large_file(tmp_path):
     """About 50 MB: validates without error, within memory, no traceback."""
     lines = ['sm_id = "big"', 'outcomes = ["DONE"]']

@@ -153,7 +153,12 @@ PARAMETERISED = [ROOT / "examples" / "composition" / "pick.toml",
                  *(ROOT / "tests" / "runtime_support" / "params" / name for name in ("flat.toml", "deliver.toml"))]
 
 
-@pytest.mark.parametrize("path", POSTER + COMPOSED + PARAMETERISED, ids=lambda p: f"{p.parent.name}/{p.stem}")
+# ruff and mypy take about 2 s a file: a flat, a composed and a parameterised one by default, the rest slow
+LINTED_BY_DEFAULT = {POSTER[0], COMPOSED[0], PARAMETERISED[-1]}
+
+
+@pytest.mark.parametrize("path", [p if p in LINTED_BY_DEFAULT else pytest.param(p, marks=pytest.mark.slow)
+                                  for p in POSTER + COMPOSED + PARAMETERISED], ids=lambda p: f"{p.parent.name}/{p.stem}")
 def test_generated_file_passes_py_compile_ruff_and_mypy(path, tmp_path):
     target = tmp_path / f"{path.stem}_executor.py"
     target.write_text(generate_executor(spec_of(path), path.name), encoding="utf-8")
@@ -366,6 +371,7 @@ def test_python_literal_of_deep_values_compiles_and_round_trips(value):
     assert needs_datetime(value) == ("datetime." in source)
 
 
+@pytest.mark.slow  # 300 levels generated, compiled and run
 def test_executor_with_arguments_nested_300_deep_compiles_and_runs(tmp_path):
     text = spec_text("deep", [("ONLY", "runtime_support.faults", "Returns", {"done": "DONE"}, {})], ["DONE"])
     text += "[state_descriptions.ONLY.arguments]\n"

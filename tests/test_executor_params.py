@@ -212,6 +212,7 @@ TOML_VALUES = st.recursive(
 
 @settings(max_examples=examples(60), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(target=TOML_VALUES, pose=TOML_VALUES)
+@pytest.mark.slow  # a property run of whole executors
 def test_any_toml_value_arrives_whole_at_every_leaf_that_uses_it(deliver, target, pose):
     result = deliver.execute(params={"target": target, "pose": pose})
     assert result.result == "FINISHED", result.message

@@ -120,6 +120,7 @@ async def test_a_typo_is_one_finding_at_its_range_and_the_fix_clears_it(tmp_path
 
 
 @pytest.mark.asyncio
+@pytest.mark.slow  # every invalid example through the server; a smoke test of diagnostics stays in the default run
 async def test_diagnostics_equal_smdl_validate_on_every_invalid_example():
     examples = sorted(p for p in (EXAMPLES / "invalid").iterdir() if p.suffix in (".toml", ".yaml"))
     examples = [p for p in examples if p.read_bytes().isascii()]
@@ -180,7 +181,8 @@ EMOJI = (
 )
 
 
-@pytest.mark.parametrize("offered, chosen, extra", [(None, "utf-16", 1), (["utf-32"], "utf-32", 0), (["utf-8", "utf-16"], "utf-8", 3)])
+@pytest.mark.parametrize("offered, chosen, extra", [(None, "utf-16", 1), pytest.param(["utf-32"], "utf-32", 0, marks=pytest.mark.slow),
+                                                    pytest.param(["utf-8", "utf-16"], "utf-8", 3, marks=pytest.mark.slow)])
 @pytest.mark.asyncio
 async def test_columns_are_in_the_negotiated_units_after_an_emoji(tmp_path, offered, chosen, extra):
     capabilities = client_capabilities("neovim")

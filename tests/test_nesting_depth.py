@@ -70,7 +70,7 @@ def commands(spec, folder):
     ]
 
 
-@pytest.mark.parametrize("shape", ["machines", "concurrences"])
+@pytest.mark.parametrize("shape", ["machines", pytest.param("concurrences", marks=pytest.mark.slow)])
 def test_every_command_handles_the_limit(tmp_path, shape):
     spec = tmp_path / "deep.toml"
     spec.write_text(nested(MAX_DEPTH, shape), encoding="utf-8")
@@ -89,7 +89,7 @@ def test_every_command_handles_the_limit(tmp_path, shape):
 
 
 @pytest.mark.parametrize(("shape", "levels"), [("machines", MAX_DEPTH + 1), ("concurrences", MAX_DEPTH + 1),
-                                               ("machines", 1000)])
+                                               pytest.param("machines", 1000, marks=pytest.mark.slow)])
 def test_every_command_refuses_past_the_limit(tmp_path, shape, levels):
     spec = tmp_path / "deep.toml"
     spec.write_text(nested(levels, shape), encoding="utf-8")

@@ -39,6 +39,7 @@ def installed(tmp_path_factory):
     return python, work, wheel
 
 
+@pytest.mark.slow  # builds and installs a wheel (about 30 s)
 def test_distribution_is_smdl_robot_and_installs_the_smdl_package(installed):
     python, work, wheel = installed
     assert wheel.name.startswith("smdl_robot-"), wheel.name
@@ -59,6 +60,7 @@ def test_pyproject_names_the_distribution_the_docs_install():
     assert f'pip install "{DISTRIBUTION} @ git+' in readme
 
 
+@pytest.mark.slow  # builds and installs a wheel (about 30 s)
 def test_wheel_contains_schema_and_templates(installed):
     python, work, _ = installed
     code = "from smdl.resources import data_dir; import sys; print(data_dir('schemas')); print(data_dir('templates'))"
@@ -66,6 +68,7 @@ def test_wheel_contains_schema_and_templates(installed):
     assert all("site-packages" in line for line in out)
 
 
+@pytest.mark.slow  # builds and installs a wheel (about 30 s)
 def test_installed_smdl_validates_from_outside_the_source_tree(installed):
     python, work, _ = installed
     smdl = python.parent / "smdl"

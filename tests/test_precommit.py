@@ -159,6 +159,7 @@ def smdl_repo(tmp_path_factory):
     return snapshot_of_this_tree(tmp_path_factory.mktemp("smdl") / "smdl")
 
 
+@pytest.mark.slow  # a pre-commit environment is built; the hook entry's own tests stay in the default run
 def test_hook_with_pre_commit_try_repo(smdl_repo, tmp_path):
     # One run (pre-commit builds a fresh environment each time, ~20 s): three good specs (one
     # YAML), a truncated one, and other projects' TOML and YAML files. Only the truncated spec
@@ -217,6 +218,7 @@ def pre_commit_run(project, home):
     return subprocess.run(command, cwd=project, env=env, capture_output=True, text=True, timeout=900)
 
 
+@pytest.mark.slow  # a pre-commit environment is built from a clean cache
 def test_the_readme_config_runs_from_a_clean_pre_commit(smdl_repo, tmp_path):
     assert shutil.which("smdl", path=without_smdl_on_path()) is None
     rev = git(smdl_repo, "rev-parse", "HEAD").strip()

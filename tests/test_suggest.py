@@ -5,6 +5,7 @@ from __future__ import annotations
 import difflib
 import random
 
+import pytest
 from conftest import examples
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -70,6 +71,7 @@ def _misspell(word, rng):
     return word[:i] + "Y" + word[i:]
 
 
+@pytest.mark.slow  # difflib over many thousand names, as the reference
 def test_one_edit_typos_among_many_similar_names_get_difflibs_answer():
     rng = random.Random(11)
     names = [f"STEP_{i:04d}_MOVE" for i in range(3_000)] + [f"GO_TO_{c}{i}" for c in "AB" for i in range(300)]

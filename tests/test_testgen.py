@@ -116,6 +116,7 @@ def _graph(spec):
     return graph
 
 
+@pytest.mark.slow  # a generated suite per example and corpus spec; pick_and_place's runs by default
 def test_generated_suites_of_examples_and_corpus_pass(tmp_path):
     expected = 0
     for i, path in enumerate(valid_specs()):
@@ -312,7 +313,7 @@ PARTLY_TRAPPED = PARTLY_TRAPPED.replace('[state_descriptions."T1"]', '[state_des
 )
 
 
-@pytest.mark.parametrize("text", [ENDLESS, PARTLY_TRAPPED], ids=["endless", "partly-trapped"])
+@pytest.mark.parametrize("text", [ENDLESS, pytest.param(PARTLY_TRAPPED, marks=pytest.mark.slow)], ids=["endless", "partly-trapped"])
 def test_cover_of_machines_without_a_way_out(text):
     result = validate_text(text)
     assert result.errors == 0, result.diagnostics
@@ -332,7 +333,7 @@ def test_endless_run_scripts_preemption_after_its_last_transition():
 
 
 @pytest.mark.parametrize("target", ["runtime", pytest.param("executor", marks=pytest.mark.slow)])
-@pytest.mark.parametrize("text", [ENDLESS, PARTLY_TRAPPED], ids=["endless", "partly-trapped"])
+@pytest.mark.parametrize("text", [ENDLESS, pytest.param(PARTLY_TRAPPED, marks=pytest.mark.slow)], ids=["endless", "partly-trapped"])
 def test_generated_suite_of_machine_without_a_way_out_passes_and_catches_a_change(tmp_path, text, target):
     spec_path = tmp_path / "spec.toml"
     spec_path.write_text(text)

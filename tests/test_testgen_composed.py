@@ -65,7 +65,7 @@ def test_every_composite_example_is_covered():
                                           "in_file_extends.toml", "nested_concurrence.toml"}
 
 
-@pytest.mark.parametrize("target", ["runtime", "executor"])
+@pytest.mark.parametrize("target", ["runtime", pytest.param("executor", marks=pytest.mark.slow)])
 def test_generated_suites_of_composed_examples_pass(tmp_path, target):
     expected = 0
     for path in COMPOSED:

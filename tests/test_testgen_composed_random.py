@@ -332,6 +332,7 @@ transitions = { go = "OK", back = "NO" }
 """
 
 
+@pytest.mark.slow  # generates and runs two suites
 def test_a_changed_second_copy_of_a_machine_fails_the_suite(tmp_path):
     """Two inline machines written alike (one `sm_id`) are one definition, run at its first use only;
     a mutant of the second copy, off every path the parent's tests take, survived until the

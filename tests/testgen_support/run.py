@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.util
+import os
 import re
 import subprocess
 import sys
@@ -11,7 +12,10 @@ import sys
 def pytest_in(folder, *args, timeout=300):
     """Run pytest on ``folder`` in a subprocess: ``(exit code, output)``."""
     command = [sys.executable, "-m", "pytest", "-q", "-rfE", "-p", "no:cacheprovider", "--import-mode=importlib", *args, str(folder)]
-    done = subprocess.run(command, capture_output=True, text=True, timeout=timeout, cwd=folder, check=False)
+    # A generated suite needs pytest alone, as in a user's project: the plugins of the test extras
+    # (hypothesis, pytest-asyncio, pytest-lsp, playwright) took about 3 s of each run to load.
+    env = {**os.environ, "PYTEST_DISABLE_PLUGIN_AUTOLOAD": "1"}
+    done = subprocess.run(command, capture_output=True, text=True, timeout=timeout, cwd=folder, check=False, env=env)
     return done.returncode, done.stdout + done.stderr
 
 
