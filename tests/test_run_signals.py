@@ -108,8 +108,11 @@ def test_ctrl_c_before_the_run_starts_exits_130(tmp_path):
         "from smdl.entry import main\n"
         "main(sys.argv[1:])\n"
     )
+    # the child acts on SIGINT as in a terminal even when this suite was started with it ignored
+    # (in the background by a shell without job control), which every child would inherit
     proc = subprocess.run([sys.executable, "-c", script, "run", str(spec), "--path", str(TESTS)],
-                          capture_output=True, text=True, env=ENV, timeout=60)
+                          capture_output=True, text=True, env=ENV, timeout=60,
+                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     assert proc.returncode == 130, proc.stderr
     assert "Aborted!" not in proc.stderr and "Traceback" not in proc.stderr
     assert "interrupted" in proc.stderr

@@ -334,6 +334,13 @@ def blocked_reading_stdin(pid: int) -> bool:
     return len(fields) > 1 and fields[0] == READ_SYSCALL and fields[1] == "0x0"
 
 
+def default_sigint():
+    """In the child before it runs Python: Ctrl-C acts as it does in a terminal. A suite started in the
+    background by a shell without job control (`pytest &` in a script, nohup) ignores SIGINT, every
+    child inherits that, and Python then never raises KeyboardInterrupt (as a background job should)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @pytest.mark.skipif(not os.path.isdir("/proc/self") or READ_SYSCALL is None,
                     reason="needs Linux's /proc to know when the child waits on its standard input")
 @pytest.mark.parametrize("args", [["validate", "-"], ["validate", "--format", "json", "-"]])
@@ -342,7 +349,7 @@ def test_ctrl_c_on_a_real_process(args):
     the child is seen blocked in that read (never after a guessed start-up time)."""
     process = subprocess.Popen(
         [sys.executable, "-m", "smdl", *args], stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-        text=True, cwd=ROOT,
+        text=True, cwd=ROOT, preexec_fn=default_sigint,
     )
     try:
         deadline = time.monotonic() + 120
