@@ -16,7 +16,7 @@ from conftest import EXAMPLES, examples
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from smdl.lsp import features
+from smdl.lsp import complete, features
 from smdl.lsp.positions import UTF8, UTF16, UTF32, from_client, to_client
 
 POSTER = EXAMPLES / "pick_and_place.toml"
@@ -154,7 +154,7 @@ def test_symbols_nest_inline_machines_and_list_named_machines_and_parameters():
 def context_at_end(text, marker):
     lines = text.split("\n")
     line = next(i for i, row in enumerate(lines) if row.endswith(marker))
-    return features.completion_context(text, line, len(lines[line]))
+    return complete.context(text, line, len(lines[line]))
 
 
 @pytest.mark.parametrize("typed_line, typed, quoted", [
@@ -165,37 +165,37 @@ def context_at_end(text, marker):
 def test_a_transition_table_value_is_a_completion_place(typed_line, typed, quoted):
     text = TEXT.replace('        succeeded = "DONE"', typed_line, 1)
     context = context_at_end(text, typed_line)
-    assert (context.machine, context.typed, context.quoted) == ((), typed, quoted)
+    assert (context.kind, context.machine, context.typed, context.quoted) == ("target", (), typed, quoted)
 
 
 def test_a_half_typed_inline_table_is_a_completion_place_of_its_machine():
     text = TEXT + '\n[machines.m.state_descriptions.X]\ntransitions = { ok = "DONE", bad = "F'
     context = context_at_end(text, 'bad = "F')
     assert (context.machine, context.typed) == (("machines", "m"), "F")
-    assert features.completion_context(text, 1, 5) is None  # `states = [` is not a transition value
-    assert features.completion_context(text, 5, 8) is None  # a state's header
+    assert complete.context(text, 1, 5) is None  # `states = [` is not a transition value
+    assert complete.context(text, 5, 8) is None  # a state's header
 
 
 def test_targets_are_the_states_then_the_outcomes_ranked_by_what_is_typed():
     document = features.findings(str(POSTER), TEXT).document
-    names = features.targets(document, ())
+    names = complete.targets(document, ())
     assert names == [("GO_TO_TABLE", "state"), ("SCAN_TABLE", "state"), ("PICK", "state"), ("PLACE", "state"),
                      ("DONE", "outcome"), ("FAILED", "outcome")]
-    assert [n for n, _ in features.ranked(names, "PL")][:2] == ["PLACE", "PICK"]
-    assert [n for n, _ in features.ranked(names, "fa")][0] == "FAILED"
-    assert features.ranked(names, "") == names
-    assert features.targets(document, ("machines", "none")) == []
-    assert features.ranked(names, "P", 2) == [("PICK", "state"), ("PLACE", "state")]
-    assert [n for n, _ in features.ranked(names, "xx", 3)] == [n for n, _ in features.ranked(names, "xx")][:3]
+    assert [n for n, _ in complete.ranked(names, "PL")][:2] == ["PLACE", "PICK"]
+    assert [n for n, _ in complete.ranked(names, "fa")][0] == "FAILED"
+    assert complete.ranked(names, "") == names
+    assert complete.targets(document, ("machines", "none")) == []
+    assert complete.ranked(names, "P", 2) == [("PICK", "state"), ("PLACE", "state")]
+    assert [n for n, _ in complete.ranked(names, "xx", 3)] == [n for n, _ in complete.ranked(names, "xx")][:3]
 
 
 @settings(max_examples=examples(100))
 @given(st.lists(st.text("ABCab_", min_size=1, max_size=6), unique=True), st.text("ABCab_", max_size=3), st.integers(1, 8))
 def test_a_limited_ranking_is_the_head_of_the_whole_one(names, typed, limit):
     candidates = [(name, "state") for name in names]
-    whole = features.ranked(candidates, typed)
+    whole = complete.ranked(candidates, typed)
     assert sorted(whole) == sorted(candidates)
-    assert features.ranked(candidates, typed, limit) == whole[:limit]
+    assert complete.ranked(candidates, typed, limit) == whole[:limit]
 
 
 def test_definition_goes_from_a_target_a_states_entry_and_an_outcome_target():
@@ -238,10 +238,10 @@ def test_random_edits_never_make_a_feature_raise(edits, data):
     lines = text.split("\n")
     line = data.draw(st.integers(0, len(lines) - 1))
     column = data.draw(st.integers(0, len(lines[line])))
-    features.completion_context(text, line, column)
+    complete.context(text, line, column)
     if document is not None:
         features.symbols(str(POSTER), text, document)
         features.definition(str(POSTER), text, document, line, column)
-    context = features.completion_context(text, line, column)
+    context = complete.context(text, line, column)
     if context is not None:
-        features.ranked(features.targets(good, context.machine), context.typed)
+        complete.ranked(complete.targets(good, context.machine), context.typed)

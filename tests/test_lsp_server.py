@@ -33,12 +33,24 @@ POSTER = EXAMPLES / "pick_and_place.toml"
 @contextlib.asynccontextmanager
 async def session(capabilities=None):
     client = await CONFIG.start()
+    ended = False
     try:
         await client.initialize_session(types.InitializeParams(capabilities=capabilities or client_capabilities("neovim")))
         yield client
         await client.shutdown_session()
+        ended = True
     finally:
+        if not ended:
+            kill(client)
         await client.stop()
+
+
+def kill(client) -> None:
+    """End the server of a session that failed before its shutdown: `stop()` waits for the
+    process to exit, which a server never told to exit does not."""
+    process = getattr(client, "_server", None)
+    if process is not None and process.returncode is None:
+        process.kill()
 
 
 def uri_of(path) -> str:

@@ -34,6 +34,15 @@ _SYMBOL_KIND = {
     "named-machine": types.SymbolKind.Namespace,
     "parameter": types.SymbolKind.Variable,
 }
+_COMPLETION_KIND = {
+    "state": types.CompletionItemKind.Class,
+    "outcome": types.CompletionItemKind.EnumMember,
+    "param": types.CompletionItemKind.Variable,
+    "argument": types.CompletionItemKind.Property,
+    "class": types.CompletionItemKind.Class,
+    "machine": types.CompletionItemKind.Module,
+    "file": types.CompletionItemKind.File,
+}
 
 
 def rules_href() -> str | None:
@@ -246,31 +255,33 @@ def document_symbol(ls: SmdlServer, params: types.DocumentSymbolParams):
         return []
 
 
-@server.feature(types.TEXT_DOCUMENT_COMPLETION, types.CompletionOptions(trigger_characters=['"']))
+@server.feature(types.TEXT_DOCUMENT_COMPLETION, types.CompletionOptions(trigger_characters=['"', "#", "/"]))
 def completion(ls: SmdlServer, params: types.CompletionParams):
     uri = params.text_document.uri
     try:
         text = ls.workspace.get_text_document(uri).source
         line, column = ls.cursor(text, params.position)
-        context = features.completion_context(text, line, column)
         good = ls.good.get(uri)
-        if context is None or good is None:
+        if good is None:
             return None
-        lines = text.split("\n")
-        start = types.Position(line=line, character=to_client(lines[line], context.start, ls.encoding))
+        from smdl.lsp import complete
+
+        answer = complete.complete(to_fs_path(uri) or uri, text, line, column, good[1], good[2], COMPLETIONS)
+        if answer is None:
+            return None
+        where, found, total = answer
+        start = types.Position(line=line, character=to_client(text.split("\n")[line], where.start, ls.encoding))
         items = []
-        candidates = features.targets(good[1], context.machine)
-        for rank, (name, kind) in enumerate(features.ranked(candidates, context.typed, COMPLETIONS)):
-            new_text = name if context.quoted else f'"{name}"'
+        for rank, item in enumerate(found):
             items.append(types.CompletionItem(
-                label=name,
-                kind=types.CompletionItemKind.Class if kind == "state" else types.CompletionItemKind.EnumMember,
-                detail=kind,
+                label=item.label,
+                kind=_COMPLETION_KIND.get(item.kind, types.CompletionItemKind.Text),
+                detail=item.detail,
                 sort_text=f"{rank:05d}",
-                filter_text=name if context.quoted else new_text,
-                text_edit=types.TextEdit(range=types.Range(start=start, end=params.position), new_text=new_text),
+                filter_text=item.label if where.quoted else item.text,
+                text_edit=types.TextEdit(range=types.Range(start=start, end=params.position), new_text=item.text),
             ))
-        return types.CompletionList(is_incomplete=len(candidates) > len(items), items=items)
+        return types.CompletionList(is_incomplete=total > len(items), items=items)
     except Exception as exc:
         ls.failed("answering completion", exc)
         return None
