@@ -1,12 +1,15 @@
-"""Completion of every kind through a real `smdl lsp` process (pytest-lsp), on buffers that do not parse.
+"""Completion of every kind, and re-validation of the specs using a changed file, through a real `smdl lsp` (pytest-lsp).
 
 One session opens a project (examples/source with `[tool.smdl] source`, and the composed
 examples), lets each file parse once, then breaks it at the cursor and asks: the answer comes
-from the last good parse, in the client's units, replacing just what is typed.
+from the last good parse, in the client's units, replacing just what is typed. A file that a
+spec references, changed on disk (`workspace/didChangeWatchedFiles`) or in its open buffer,
+gets the spec validated again. Every wait is for a notification, never for a time.
 """
 
 from __future__ import annotations
 
+import asyncio
 import shutil
 
 import pytest
@@ -15,7 +18,7 @@ from conftest import EXAMPLES
 pytest.importorskip("pygls")
 pytest.importorskip("pytest_lsp")
 from lsprotocol import types  # noqa: E402
-from test_lsp_server import open_doc, published, record_versions, replace_all, session  # noqa: E402
+from test_lsp_server import WAIT, open_doc, published, record_versions, replace_all, session, uri_of, validate_json  # noqa: E402
 
 CURSOR = "\u2038"
 
@@ -90,4 +93,70 @@ async def test_every_kind_of_completion_answers_from_the_last_good_parse(folder)
             replace_all(client, uri, original, version + 1)  # back to the good text for the next case
             opened[name][1] = version + 1
             assert await published(client, uri, version + 1) == []
+        assert [m.message for m in client.log_messages if m.type == types.MessageType.Error] == []
+
+
+# --- a referenced file changed: the specs that use it are validated again -------------------
+
+LIB = ('sm_id = "lib"\nstates = ["GRASP"]\noutcomes = ["PICKED"]\n\n[state_descriptions.GRASP]\n'
+       'state_module_name = "m"\nstate_class_name = "C"\ninitial_state = true\n'
+       'transitions = { succeeded = "PICKED" }\n')
+MAIN = ('sm_id = "main"\nstates = ["PICK"]\noutcomes = ["DONE"]\n\n[state_descriptions.PICK]\n'
+        'machine = "{ref}"\ninitial_state = true\ntransitions = {{ PICKED = "DONE" }}\n')
+MIDDLE = 'extends = "lib.toml"\nsm_id = "middle"\n'
+
+
+def watch(client):
+    """Keep the last diagnostics published on each URI in `client.seen`, and set `client.changed`
+    once they are kept (pytest-lsp's own `diagnostics` may be updated after the notification's
+    future resolves, so a loop on `wait_for_notification` can miss the last one)."""
+    client.seen = {}
+    client.changed = asyncio.Event()
+    original = client.protocol.fm.features[types.TEXT_DOCUMENT_PUBLISH_DIAGNOSTICS]
+
+    async def keep(params):
+        result = original(params)
+        if asyncio.iscoroutine(result):
+            await result
+        client.seen[params.uri] = [d.code for d in params.diagnostics]
+        client.changed.set()
+
+    client.protocol.fm.features[types.TEXT_DOCUMENT_PUBLISH_DIAGNOSTICS] = keep
+
+
+async def codes_of(client, uri, want):
+    """Wait (for publications, no time) until the codes published last on ``uri`` are ``want``."""
+    while client.seen.get(uri) is None or sorted(client.seen[uri]) != want:
+        client.changed.clear()
+        await asyncio.wait_for(client.changed.wait(), WAIT)
+
+
+@pytest.mark.parametrize("ref", ["lib.toml", "middle.toml"])  # directly, and through an `extends` chain
+@pytest.mark.asyncio
+async def test_a_referenced_file_changed_on_disk_or_in_its_buffer_revalidates_the_specs_using_it(tmp_path, ref):
+    (tmp_path / "lib.toml").write_text(LIB, encoding="utf-8")
+    (tmp_path / "middle.toml").write_text(MIDDLE, encoding="utf-8")
+    main = tmp_path / "main.toml"
+    main.write_text(MAIN.format(ref=ref), encoding="utf-8")
+    renamed = LIB.replace("PICKED", "GOT")
+    async with session() as client:
+        watch(client)
+        uri = open_doc(client, main, main.read_text(encoding="utf-8"))
+        await codes_of(client, uri, [])
+        # on disk: the client says the file changed
+        (tmp_path / "lib.toml").write_text(renamed, encoding="utf-8")
+        client.workspace_did_change_watched_files(types.DidChangeWatchedFilesParams(changes=[
+            types.FileEvent(uri=uri_of(tmp_path / "lib.toml"), type=types.FileChangeType.Changed)]))
+        expected = sorted(d["code"] for d in validate_json(main)[str(main.resolve())])
+        assert expected  # what smdl validate says of it now: the outcome PICKED is gone, GOT is unmapped
+        await codes_of(client, uri, expected)
+        # in a buffer: the edited, unsaved text of lib.toml is what main reads
+        lib = open_doc(client, tmp_path / "lib.toml", renamed)
+        await codes_of(client, lib, [])
+        replace_all(client, lib, LIB, 2)
+        await codes_of(client, uri, [])
+        assert (tmp_path / "lib.toml").read_text(encoding="utf-8") == renamed  # unsaved: only the buffer changed
+        # closed unsaved: main reads the disk again
+        client.text_document_did_close(types.DidCloseTextDocumentParams(text_document=types.TextDocumentIdentifier(uri=lib)))
+        await codes_of(client, uri, expected)
         assert [m.message for m in client.log_messages if m.type == types.MessageType.Error] == []

@@ -27,20 +27,23 @@ class Published:
     """The findings of one validated buffer: ``files`` maps a path to ``(text, diagnostics)``;
     ``document`` is the parsed document (None: the text did not parse, or is not a spec)."""
 
-    __slots__ = ("files", "document", "is_spec", "dialect")
+    __slots__ = ("files", "document", "is_spec", "dialect", "inputs")
 
-    def __init__(self, files, document=None, is_spec=True, dialect=None):
+    def __init__(self, files, document=None, is_spec=True, dialect=None, inputs=()):
         self.files = files
         self.document = document
         self.is_spec = is_spec
         self.dialect = dialect
+        self.inputs = list(inputs)  # every file the machine was read from, the buffer's own first
 
 
-def findings(path: str, text: str) -> Published:
+def findings(path: str, text: str, buffers=None) -> Published:
     """Validate the buffer ``text`` of the file ``path`` as ``smdl validate --specs-only`` would.
 
     A file that is not a spec gives no findings (``is_spec`` False). The source roots are
     those of ``[tool.smdl] source`` above ``path``; a bad root leaves the source checks out.
+    ``buffers`` maps other files to the text an editor holds of them: a reference to one of
+    them reads that text instead of the file on disk.
     """
     from smdl.validate import Session, Source
     from smdl.validate.config import ConfigError, source_roots
@@ -49,7 +52,11 @@ def findings(path: str, text: str) -> Published:
         roots = source_roots((), [path])
     except ConfigError:
         roots = []
-    checked = Session(roots).validate(Source(path, text=text), only_specs=True)
+    session = Session(roots)
+    for other, other_text in (buffers or {}).items():
+        if other != path:
+            session.compose.run.files.remember(other, other_text)
+    checked = session.validate(Source(path, text=text), only_specs=True)
     if checked is None:
         return Published({}, is_spec=False)
     files: dict = {}
@@ -57,7 +64,7 @@ def findings(path: str, text: str) -> Published:
         where = path if result is checked.result else result.path
         known = files.setdefault(where, (result.text, []))
         known[1].extend(result.diagnostics)
-    return Published(files, checked.result.document, True, checked.result.dialect)
+    return Published(files, checked.result.document, True, checked.result.dialect, checked.inputs)
 
 
 def rule_text(code: str) -> str | None:

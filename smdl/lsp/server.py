@@ -60,6 +60,7 @@ class SmdlServer(LanguageServer):
         self.good: dict = {}  # uri -> (text, document, dialect) of the last text that parsed
         self.last: dict = {}  # uri -> loop time of its last validation
         self.pending: dict = {}  # uri -> asyncio.TimerHandle of a validation to come
+        self.inputs: dict = {}  # uri -> real paths of the other files its last validation read
         self.href = rules_href()
 
     @property
@@ -104,7 +105,9 @@ class SmdlServer(LanguageServer):
         else:
             self.pending[uri] = loop.call_later(delay, self.validate, uri)
 
-    def validate(self, uri: str) -> None:
+    def validate(self, uri: str, cascade: bool = True) -> None:
+        """Validate the open document ``uri`` and publish; with ``cascade``, then the open
+        documents that read it (:meth:`dependents`), each in a callback of its own."""
         self.pending.pop(uri, None)
         try:
             self.last[uri] = asyncio.get_running_loop().time()
@@ -113,10 +116,13 @@ class SmdlServer(LanguageServer):
         try:
             document = self.workspace.get_text_document(uri)
             path = to_fs_path(uri) or uri
-            found = features.findings(path, document.source)
+            found = features.findings(path, document.source, self.buffers(uri))
         except Exception as exc:  # a bug in smdl: say so, keep serving
             self.failed(f"checking {uri}", exc)
             return
+        self.inputs[uri] = {_real(p) for p in found.inputs[1:]}
+        if cascade:
+            self.dependents(path, uri)
         if found.document is not None:
             self.good[uri] = (document.source, found.document, found.dialect)
         elif not found.is_spec:
@@ -131,6 +137,33 @@ class SmdlServer(LanguageServer):
         if uri not in by_uri:
             self.findings[uri] = []
         self.publish_from(uri, by_uri, document.version)
+
+    def buffers(self, uri: str) -> dict:
+        """The texts of the open documents that the last validation of ``uri`` read from disk."""
+        wanted = self.inputs.get(uri)
+        if not wanted:
+            return {}
+        out = {}
+        for other in self.opened():
+            path = to_fs_path(other)
+            if other != uri and path and _real(path) in wanted:
+                out[path] = self.workspace.get_text_document(other).source
+        return out
+
+    def opened(self) -> list:
+        return list(self.workspace.text_documents) if self._workspace_ready() else []
+
+    def dependents(self, path: str, origin: str | None = None) -> None:
+        """Validate again, in the background, the open documents whose machine reads ``path``
+        (directly or through `extends` / `machine` chains: their inputs are transitive)."""
+        real = _real(path)
+        loop = asyncio.get_running_loop()
+        for uri, inputs in list(self.inputs.items()):
+            if uri != origin and real in inputs and uri in self.workspace.text_documents:
+                waiting = self.pending.pop(uri, None)
+                if waiting is not None:
+                    waiting.cancel()
+                self.pending[uri] = loop.call_soon(self.validate, uri, False)
 
     def failed(self, what: str, exc: Exception) -> None:
         """Tell the client (its log) about a bug in smdl; the request is answered with nothing."""
@@ -185,9 +218,12 @@ class SmdlServer(LanguageServer):
         waiting = self.pending.pop(uri, None)
         if waiting is not None:
             waiting.cancel()
-        for table in (self.findings, self.good, self.last):
+        for table in (self.findings, self.good, self.last, self.inputs):
             table.pop(uri, None)
         self.publish_from(uri, {})
+        path = to_fs_path(uri)
+        if path:
+            self.dependents(path, uri)  # they read it from disk again
 
     # --- requests --------------------------------------------------------------------
 
@@ -207,6 +243,13 @@ class SmdlServer(LanguageServer):
             detail=symbol.detail,
             children=[self.symbol(lines, child) for child in symbol.children] or None,
         )
+
+
+def _real(path: str) -> str:
+    try:
+        return os.path.realpath(path)
+    except (OSError, ValueError):
+        return os.path.abspath(path)
 
 
 def _lines_of_file(path: str) -> list:
@@ -238,6 +281,28 @@ async def did_save(ls: SmdlServer, params: types.DidSaveTextDocumentParams):
 @server.feature(types.TEXT_DOCUMENT_DID_CLOSE)
 async def did_close(ls: SmdlServer, params: types.DidCloseTextDocumentParams):
     ls.close(params.text_document.uri)
+
+
+@server.feature(types.WORKSPACE_DID_CHANGE_WATCHED_FILES)
+def did_change_watched_files(ls: SmdlServer, params: types.DidChangeWatchedFilesParams):
+    for change in params.changes:
+        path = to_fs_path(change.uri)
+        if path:
+            ls.dependents(path, change.uri)
+
+
+@server.feature(types.INITIALIZED)
+def initialized(ls: SmdlServer, params: types.InitializedParams):
+    watched = getattr(getattr(ls.client_capabilities, "workspace", None), "did_change_watched_files", None)
+    if watched is None or not watched.dynamic_registration:
+        return
+    try:  # ask the client to tell of spec files changed on disk
+        ls.client_register_capability(types.RegistrationParams(registrations=[types.Registration(
+            id="smdl-watched-files", method=types.WORKSPACE_DID_CHANGE_WATCHED_FILES,
+            register_options=types.DidChangeWatchedFilesRegistrationOptions(watchers=[
+                types.FileSystemWatcher(glob_pattern="**/*.toml"), types.FileSystemWatcher(glob_pattern="**/*.{yaml,yml}")]))]))
+    except Exception as exc:
+        ls.failed("registering for file changes", exc)
 
 
 @server.feature(types.TEXT_DOCUMENT_DOCUMENT_SYMBOL)
