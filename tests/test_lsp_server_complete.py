@@ -160,3 +160,36 @@ async def test_a_referenced_file_changed_on_disk_or_in_its_buffer_revalidates_th
         client.text_document_did_close(types.DidCloseTextDocumentParams(text_document=types.TextDocumentIdentifier(uri=lib)))
         await codes_of(client, uri, expected)
         assert [m.message for m in client.log_messages if m.type == types.MessageType.Error] == []
+
+
+# --- legacy YAML specs ------------------------------------------------------------------------
+
+
+@pytest.mark.asyncio
+async def test_a_yaml_spec_has_document_symbols_and_target_completion_while_it_does_not_parse():
+    path = EXAMPLES / "yaml" / "pick_bottle.yaml"
+    text = path.read_text(encoding="utf-8")
+    lines = text.split("\n")
+    async with session() as client:
+        watch(client)
+        uri = open_doc(client, path, text, language="yaml")
+        await codes_of(client, uri, [])
+        got = await client.text_document_document_symbol_async(types.DocumentSymbolParams(
+            text_document=types.TextDocumentIdentifier(uri=uri)))
+        assert [s.name for s in got] == ["GO_TO_TABLE", "FIND_OBJECT", "GRASP_OBJECT"]
+        assert all(s.kind == types.SymbolKind.Class for s in got)
+        assert got[0].detail == "mdr_navigation_behaviours.move_base.MoveBase"
+        for symbol in got:  # each at its `- state:` entry, before its `name:`
+            here = lines[symbol.range.start.line:symbol.range.end.line + 1]
+            assert any(f"name: {symbol.name}" in row for row in here), (symbol.name, here)
+        target = next(i for i, row in enumerate(lines) if row.strip() == "state: FIND_OBJECT")
+        broken = lines[:target] + [lines[target].replace("FIND_OBJECT", "FI"), "  : [unclosed"] + lines[target + 1:]
+        replace_all(client, uri, "\n".join(broken), 2)
+        await codes_of(client, uri, ["SM002"])
+        answer = await client.text_document_completion_async(types.CompletionParams(
+            text_document=types.TextDocumentIdentifier(uri=uri),
+            position=types.Position(line=target, character=len(broken[target]))))
+        assert [i.label for i in answer.items][0] == "FIND_OBJECT"
+        assert {i.label for i in answer.items} == {"GO_TO_TABLE", "FIND_OBJECT", "GRASP_OBJECT", "DONE", "FAILED"}
+        assert answer.items[0].text_edit.new_text == "FIND_OBJECT"  # a plain scalar, no quotes
+        assert answer.items[0].text_edit.range.start.character == len(broken[target]) - 2
