@@ -5,7 +5,8 @@ CI run most, on every commit: that form goes straight to :func:`smdl.lint.execut
 skipping the import of click (which alone costs three times Python's own start-up).
 It builds its options with the click command's own :func:`smdl.lint.options_for`
 (``[tool.smdl] source`` included), so it is the same code with fewer imports; a bad
-source root goes on to click, which says so as for any other form. Every other
+source root goes on to click, which says so as for any other form. ``smdl lsp`` (and
+``smdl lsp --stdio``) start the language server without importing click either. Every other
 command line, including ``--help`` and every other option, is parsed by click. Ctrl-C before a command has its own handling ends with one line, exit 130.
 """
 
@@ -24,6 +25,8 @@ def main(argv=None):
             from smdl.lint import execute
 
             sys.exit(execute(options))
+        if args in (["lsp"], ["lsp", "--stdio"]) and _serve():
+            return
         from smdl.cli import cli
 
         cli.main(args=args, prog_name="smdl")
@@ -32,6 +35,18 @@ def main(argv=None):
 
         sys.stderr.write("smdl: interrupted\n")
         sys.exit(INTERRUPTED)
+
+
+def _serve() -> bool:
+    """``smdl lsp``: the language server, without click (its import is a fifth of the time an
+    editor waits for the server's first answer); False when pygls is missing, for click's
+    command to say so."""
+    try:
+        from smdl.lsp.server import main as serve
+    except ImportError:
+        return False
+    serve()
+    return True
 
 
 def _fast_options(args):

@@ -193,3 +193,18 @@ async def test_a_yaml_spec_has_document_symbols_and_target_completion_while_it_d
         assert {i.label for i in answer.items} == {"GO_TO_TABLE", "FIND_OBJECT", "GRASP_OBJECT", "DONE", "FAILED"}
         assert answer.items[0].text_edit.new_text == "FIND_OBJECT"  # a plain scalar, no quotes
         assert answer.items[0].text_edit.range.start.character == len(broken[target]) - 2
+
+
+# --- start-up -------------------------------------------------------------------------------
+
+
+def test_smdl_lsp_starts_without_importing_click():
+    import subprocess
+    import sys
+
+    for args in (["lsp"], ["lsp", "--stdio"]):
+        done = subprocess.run([sys.executable, "-X", "importtime", "-m", "smdl", *args], input="",
+                              capture_output=True, text=True, timeout=120)
+        imported = {line.rsplit("|", 1)[-1].strip() for line in done.stderr.splitlines() if line.startswith("import time:")}
+        assert "smdl.lsp.server" in imported, done.stderr[-2000:]
+        assert "click" not in imported and "smdl.cli" not in imported
