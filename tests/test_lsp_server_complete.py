@@ -18,7 +18,7 @@ from conftest import EXAMPLES
 pytest.importorskip("pygls")
 pytest.importorskip("pytest_lsp")
 from lsprotocol import types  # noqa: E402
-from test_lsp_server import WAIT, open_doc, published, record_versions, replace_all, session, uri_of, validate_json  # noqa: E402
+from test_lsp_server import WAIT, open_doc, replace_all, session, uri_of, validate_json  # noqa: E402
 
 CURSOR = "\u2038"
 
@@ -44,6 +44,43 @@ CASES = [
 ]
 
 
+def watch(client):
+    """Keep the last diagnostics published on each URI in `client.seen`, and set `client.changed`
+    once they are kept (pytest-lsp's own `diagnostics` may be updated after the notification's
+    future resolves, so a loop on `wait_for_notification` can miss the last one)."""
+    client.seen = {}
+    client.versions_seen = {}  # (uri, version) -> codes, of each publication that names a version
+    client.changed = asyncio.Event()
+    original = client.protocol.fm.features[types.TEXT_DOCUMENT_PUBLISH_DIAGNOSTICS]
+
+    async def keep(params):
+        result = original(params)
+        if asyncio.iscoroutine(result):
+            await result
+        client.seen[params.uri] = [d.code for d in params.diagnostics]
+        if params.version is not None:
+            client.versions_seen[(params.uri, params.version)] = client.seen[params.uri]
+        client.changed.set()
+
+    client.protocol.fm.features[types.TEXT_DOCUMENT_PUBLISH_DIAGNOSTICS] = keep
+
+
+async def codes_of(client, uri, want):
+    """Wait (for publications, no time) until the codes published last on ``uri`` are ``want``."""
+    while client.seen.get(uri) is None or sorted(client.seen[uri]) != want:
+        client.changed.clear()
+        await asyncio.wait_for(client.changed.wait(), WAIT)
+
+
+async def version_of(client, uri, version):
+    """The codes published on ``uri`` for its ``version``, once they are (other files' validations
+    publish on it too, with no version: those do not count)."""
+    while (uri, version) not in client.versions_seen:
+        client.changed.clear()
+        await asyncio.wait_for(client.changed.wait(), WAIT)
+    return client.versions_seen[(uri, version)]
+
+
 @pytest.fixture
 def folder(tmp_path):
     """The composed examples, and beside them `project/`: fetch.toml under `[tool.smdl] source`."""
@@ -60,14 +97,14 @@ def folder(tmp_path):
 @pytest.mark.asyncio
 async def test_every_kind_of_completion_answers_from_the_last_good_parse(folder):
     async with session() as client:
-        record_versions(client)
+        watch(client)
         opened: dict = {}
         for name, old, new, first, text in CASES:
             path = folder / name
             original = path.read_text(encoding="utf-8")
             if name not in opened:
                 opened[name] = [open_doc(client, path, original), 1]
-                assert await published(client, opened[name][0], 1) == []
+                assert await version_of(client, opened[name][0], 1) == []
             uri, version = opened[name]
             version += 1
             opened[name][1] = version
@@ -78,7 +115,7 @@ async def test_every_kind_of_completion_answers_from_the_last_good_parse(folder)
             line = edited.count("\n", 0, index)
             character = index - (edited.rfind("\n", 0, index) + 1)  # ASCII: code points are UTF-16 units
             replace_all(client, uri, edited, version)
-            await published(client, uri, version)
+            await version_of(client, uri, version)
             answer = await client.text_document_completion_async(types.CompletionParams(
                 text_document=types.TextDocumentIdentifier(uri=uri),
                 position=types.Position(line=line, character=character)))
@@ -92,7 +129,7 @@ async def test_every_kind_of_completion_answers_from_the_last_good_parse(folder)
             assert text.strip('"').startswith(typed.strip('"')), (new, typed)
             replace_all(client, uri, original, version + 1)  # back to the good text for the next case
             opened[name][1] = version + 1
-            assert await published(client, uri, version + 1) == []
+            assert await version_of(client, uri, version + 1) == []
         assert [m.message for m in client.log_messages if m.type == types.MessageType.Error] == []
 
 
@@ -104,31 +141,6 @@ LIB = ('sm_id = "lib"\nstates = ["GRASP"]\noutcomes = ["PICKED"]\n\n[state_descr
 MAIN = ('sm_id = "main"\nstates = ["PICK"]\noutcomes = ["DONE"]\n\n[state_descriptions.PICK]\n'
         'machine = "{ref}"\ninitial_state = true\ntransitions = {{ PICKED = "DONE" }}\n')
 MIDDLE = 'extends = "lib.toml"\nsm_id = "middle"\n'
-
-
-def watch(client):
-    """Keep the last diagnostics published on each URI in `client.seen`, and set `client.changed`
-    once they are kept (pytest-lsp's own `diagnostics` may be updated after the notification's
-    future resolves, so a loop on `wait_for_notification` can miss the last one)."""
-    client.seen = {}
-    client.changed = asyncio.Event()
-    original = client.protocol.fm.features[types.TEXT_DOCUMENT_PUBLISH_DIAGNOSTICS]
-
-    async def keep(params):
-        result = original(params)
-        if asyncio.iscoroutine(result):
-            await result
-        client.seen[params.uri] = [d.code for d in params.diagnostics]
-        client.changed.set()
-
-    client.protocol.fm.features[types.TEXT_DOCUMENT_PUBLISH_DIAGNOSTICS] = keep
-
-
-async def codes_of(client, uri, want):
-    """Wait (for publications, no time) until the codes published last on ``uri`` are ``want``."""
-    while client.seen.get(uri) is None or sorted(client.seen[uri]) != want:
-        client.changed.clear()
-        await asyncio.wait_for(client.changed.wait(), WAIT)
 
 
 @pytest.mark.parametrize("ref", ["lib.toml", "middle.toml"])  # directly, and through an `extends` chain

@@ -194,7 +194,12 @@ class SmdlServer(LanguageServer):
                         seen.add(key)
                         merged.append(diagnostic)
             self.text_document_publish_diagnostics(types.PublishDiagnosticsParams(
-                uri=target, diagnostics=merged, version=version if target == origin else None))
+                uri=target, diagnostics=merged, version=version if target == origin else self.version_of(target)))
+
+    def version_of(self, uri: str):
+        """The version of the open document ``uri`` (what another spec read of it), else None."""
+        document = self.workspace.text_documents.get(uri) if self._workspace_ready() else None
+        return getattr(document, "version", None)
 
     def diagnostic(self, lines, d) -> types.Diagnostic:
         related = []
