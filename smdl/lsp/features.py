@@ -7,8 +7,7 @@ and from the client's units (:mod:`smdl.lsp.positions`).
 - :func:`findings` validates a buffer through :class:`smdl.validate.Session` (the one pipeline
   ``smdl validate`` runs) and groups the findings by the file they land in.
 - :func:`symbols` lists the states (leaf, machine, concurrence), named machines and parameters.
-- :func:`completion_context` / :func:`targets` find what a transition value may name, from
-  the text before the cursor and the last document that parsed.
+- completion is :mod:`smdl.lsp.complete`, on the helpers of this module (where the cursor is).
 - :func:`definition` goes from a transition target or a ``states`` entry to the state's table.
 - :func:`rule_text` is what ``smdl rules CODE`` prints, for a hover on a finding.
 """
@@ -28,20 +27,23 @@ class Published:
     """The findings of one validated buffer: ``files`` maps a path to ``(text, diagnostics)``;
     ``document`` is the parsed document (None: the text did not parse, or is not a spec)."""
 
-    __slots__ = ("files", "document", "is_spec", "dialect")
+    __slots__ = ("files", "document", "is_spec", "dialect", "inputs")
 
-    def __init__(self, files, document=None, is_spec=True, dialect=None):
+    def __init__(self, files, document=None, is_spec=True, dialect=None, inputs=()):
         self.files = files
         self.document = document
         self.is_spec = is_spec
         self.dialect = dialect
+        self.inputs = list(inputs)  # every file the machine was read from, the buffer's own first
 
 
-def findings(path: str, text: str) -> Published:
+def findings(path: str, text: str, buffers=None) -> Published:
     """Validate the buffer ``text`` of the file ``path`` as ``smdl validate --specs-only`` would.
 
     A file that is not a spec gives no findings (``is_spec`` False). The source roots are
     those of ``[tool.smdl] source`` above ``path``; a bad root leaves the source checks out.
+    ``buffers`` maps other files to the text an editor holds of them: a reference to one of
+    them reads that text instead of the file on disk.
     """
     from smdl.validate import Session, Source
     from smdl.validate.config import ConfigError, source_roots
@@ -50,7 +52,11 @@ def findings(path: str, text: str) -> Published:
         roots = source_roots((), [path])
     except ConfigError:
         roots = []
-    checked = Session(roots).validate(Source(path, text=text), only_specs=True)
+    session = Session(roots)
+    for other, other_text in (buffers or {}).items():
+        if other != path:
+            session.compose.run.files.remember(other, other_text)
+    checked = session.validate(Source(path, text=text), only_specs=True)
     if checked is None:
         return Published({}, is_spec=False)
     files: dict = {}
@@ -58,7 +64,7 @@ def findings(path: str, text: str) -> Published:
         where = path if result is checked.result else result.path
         known = files.setdefault(where, (result.text, []))
         known[1].extend(result.diagnostics)
-    return Published(files, checked.result.document, True, checked.result.dialect)
+    return Published(files, checked.result.document, True, checked.result.dialect, checked.inputs)
 
 
 def rule_text(code: str) -> str | None:
@@ -197,100 +203,6 @@ def machine_prefix(path: tuple) -> tuple:
         if path[index] == "state_descriptions":
             return path[:index]
     return ()
-
-
-class Context:
-    """A place in a transition value: ``machine`` is its machine's key path, ``typed`` the part
-    of the name before the cursor, ``start`` the column it starts at, ``quoted`` whether its
-    opening quote is there."""
-
-    __slots__ = ("machine", "typed", "start", "quoted")
-
-    def __init__(self, machine, typed, start, quoted):
-        self.machine = machine
-        self.typed = typed
-        self.start = start
-        self.quoted = quoted
-
-
-def completion_context(text: str, line: int, column: int) -> Context | None:
-    """The transition value at ``line`` / ``column`` (0-based, code points), or None.
-
-    Read from the text alone, so it works while the buffer does not parse: a half-typed
-    inline table (``transitions = { done = "PI``) or a line of a ``[... .transitions]`` table.
-    """
-    lines = text.split("\n")
-    if line >= len(lines):
-        return None
-    before = lines[line][:column]
-    match = _INLINE_VALUE.search(before)
-    if match:
-        return _context(header_path(lines, line), match, column)
-    path = header_path(lines, line)
-    if path and path[-1] == "transitions":
-        match = _TABLE_VALUE.match(before)
-        if match:
-            return _context(path[:-1], match, column)
-    return None
-
-
-def _context(path, match, column):
-    typed = match.group(2)
-    return Context(machine_prefix(path), typed, column - len(typed), bool(match.group(1)))
-
-
-def targets(document, machine) -> list:
-    """What a transition of the machine at key path ``machine`` may name: its states (listed,
-    then described), then its outcomes, each once, as ``(name, "state" | "outcome")``."""
-    table = machine_at(document, machine) if isinstance(document, dict) else None
-    if table is None:
-        return []
-    out: list = []
-    seen: set = set()
-    listed = table.get("states")
-    described = table.get("state_descriptions")
-    names = [*(listed if isinstance(listed, list) else ()), *(described if isinstance(described, dict) else ())]
-    for name in names:
-        if isinstance(name, str) and name not in seen:
-            seen.add(name)
-            out.append((name, "state"))
-    outcomes = table.get("outcomes")
-    for name in outcomes if isinstance(outcomes, list) else ():
-        if isinstance(name, str) and name not in seen:
-            seen.add(name)
-            out.append((name, "outcome"))
-    return out
-
-
-def ranked(candidates, typed: str, limit: int | None = None) -> list:
-    """``candidates`` (``(name, kind)``) in did-you-mean order for ``typed``, the first ``limit``:
-    names that start with it (case aside) first, shortest first; then the others, closest
-    first by difflib's ratio (computed only when the first group leaves room); all of them,
-    in their order, when nothing is typed."""
-    candidates = list(candidates)
-    if not typed:
-        return candidates[:limit]
-    lowered = typed.lower()
-    starts: list = []
-    rest: list = []
-    for item in candidates:
-        (starts if item[0].lower().startswith(lowered) else rest).append(item)
-    starts.sort(key=lambda item: (len(item[0]), item[0]))
-    if limit is not None and len(starts) >= limit:
-        return starts[:limit]
-    import difflib
-    import heapq
-
-    matcher = difflib.SequenceMatcher()
-    matcher.set_seq2(lowered)
-
-    def closeness(item):
-        matcher.set_seq1(item[0].lower())
-        return (-matcher.ratio(), item[0])
-
-    room = None if limit is None else limit - len(starts)
-    rest = sorted(rest, key=closeness) if room is None else heapq.nsmallest(room, rest, key=closeness)
-    return starts + rest
 
 
 # --- definition -------------------------------------------------------------------------

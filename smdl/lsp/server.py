@@ -35,6 +35,15 @@ _SYMBOL_KIND = {
     "named-machine": types.SymbolKind.Namespace,
     "parameter": types.SymbolKind.Variable,
 }
+_COMPLETION_KIND = {
+    "state": types.CompletionItemKind.Class,
+    "outcome": types.CompletionItemKind.EnumMember,
+    "param": types.CompletionItemKind.Variable,
+    "argument": types.CompletionItemKind.Property,
+    "class": types.CompletionItemKind.Class,
+    "machine": types.CompletionItemKind.Module,
+    "file": types.CompletionItemKind.File,
+}
 
 
 def rules_href() -> str | None:
@@ -52,6 +61,7 @@ class SmdlServer(LanguageServer):
         self.good: dict = {}  # uri -> (text, document, dialect) of the last text that parsed
         self.last: dict = {}  # uri -> loop time of its last validation
         self.pending: dict = {}  # uri -> asyncio.TimerHandle of a validation to come
+        self.inputs: dict = {}  # uri -> real paths of the other files its last validation read
         self.href = rules_href()
         self.uris: dict = {}  # real path -> uri of each open document (navigation answers name them so)
 
@@ -97,7 +107,9 @@ class SmdlServer(LanguageServer):
         else:
             self.pending[uri] = loop.call_later(delay, self.validate, uri)
 
-    def validate(self, uri: str) -> None:
+    def validate(self, uri: str, cascade: bool = True) -> None:
+        """Validate the open document ``uri`` and publish; with ``cascade``, then the open
+        documents that read it (:meth:`dependents`), each in a callback of its own."""
         self.pending.pop(uri, None)
         try:
             self.last[uri] = asyncio.get_running_loop().time()
@@ -106,10 +118,13 @@ class SmdlServer(LanguageServer):
         try:
             document = self.workspace.get_text_document(uri)
             path = to_fs_path(uri) or uri
-            found = features.findings(path, document.source)
+            found = features.findings(path, document.source, self.buffers(uri))
         except Exception as exc:  # a bug in smdl: say so, keep serving
             self.failed(f"checking {uri}", exc)
             return
+        self.inputs[uri] = {_real(p) for p in found.inputs[1:]}
+        if cascade:
+            self.dependents(path, uri)
         if found.document is not None:
             self.good[uri] = (document.source, found.document, found.dialect)
         elif not found.is_spec:
@@ -124,6 +139,33 @@ class SmdlServer(LanguageServer):
         if uri not in by_uri:
             self.findings[uri] = []
         self.publish_from(uri, by_uri, document.version)
+
+    def buffers(self, uri: str) -> dict:
+        """The texts of the open documents that the last validation of ``uri`` read from disk."""
+        wanted = self.inputs.get(uri)
+        if not wanted:
+            return {}
+        out = {}
+        for other in self.opened():
+            path = to_fs_path(other)
+            if other != uri and path and _real(path) in wanted:
+                out[path] = self.workspace.get_text_document(other).source
+        return out
+
+    def opened(self) -> list:
+        return list(self.workspace.text_documents) if self._workspace_ready() else []
+
+    def dependents(self, path: str, origin: str | None = None) -> None:
+        """Validate again, in the background, the open documents whose machine reads ``path``
+        (directly or through `extends` / `machine` chains: their inputs are transitive)."""
+        real = _real(path)
+        loop = asyncio.get_running_loop()
+        for uri, inputs in list(self.inputs.items()):
+            if uri != origin and real in inputs and uri in self.workspace.text_documents:
+                waiting = self.pending.pop(uri, None)
+                if waiting is not None:
+                    waiting.cancel()
+                self.pending[uri] = loop.call_soon(self.validate, uri, False)
 
     def failed(self, what: str, exc: Exception) -> None:
         """Tell the client (its log) about a bug in smdl; the request is answered with nothing."""
@@ -154,7 +196,12 @@ class SmdlServer(LanguageServer):
                         seen.add(key)
                         merged.append(diagnostic)
             self.text_document_publish_diagnostics(types.PublishDiagnosticsParams(
-                uri=target, diagnostics=merged, version=version if target == origin else None))
+                uri=target, diagnostics=merged, version=version if target == origin else self.version_of(target)))
+
+    def version_of(self, uri: str):
+        """The version of the open document ``uri`` (what another spec read of it), else None."""
+        document = self.workspace.text_documents.get(uri) if self._workspace_ready() else None
+        return getattr(document, "version", None)
 
     def diagnostic(self, lines, d) -> types.Diagnostic:
         related = []
@@ -178,9 +225,12 @@ class SmdlServer(LanguageServer):
         waiting = self.pending.pop(uri, None)
         if waiting is not None:
             waiting.cancel()
-        for table in (self.findings, self.good, self.last):
+        for table in (self.findings, self.good, self.last, self.inputs):
             table.pop(uri, None)
         self.publish_from(uri, {})
+        path = to_fs_path(uri)
+        if path:
+            self.dependents(path, uri)  # they read it from disk again
 
     # --- requests --------------------------------------------------------------------
 
@@ -222,6 +272,13 @@ class SmdlServer(LanguageServer):
         return types.Location(uri=uri, range=self.span_range(lines, span))
 
 
+def _real(path: str) -> str:
+    try:
+        return os.path.realpath(path)
+    except (OSError, ValueError):
+        return os.path.abspath(path)
+
+
 def _lines_of_file(path: str) -> list:
     try:
         with open(path, encoding="utf-8", errors="replace") as handle:
@@ -253,6 +310,28 @@ async def did_close(ls: SmdlServer, params: types.DidCloseTextDocumentParams):
     ls.close(params.text_document.uri)
 
 
+@server.feature(types.WORKSPACE_DID_CHANGE_WATCHED_FILES)
+def did_change_watched_files(ls: SmdlServer, params: types.DidChangeWatchedFilesParams):
+    for change in params.changes:
+        path = to_fs_path(change.uri)
+        if path:
+            ls.dependents(path, change.uri)
+
+
+@server.feature(types.INITIALIZED)
+def initialized(ls: SmdlServer, params: types.InitializedParams):
+    watched = getattr(getattr(ls.client_capabilities, "workspace", None), "did_change_watched_files", None)
+    if watched is None or not watched.dynamic_registration:
+        return
+    try:  # ask the client to tell of spec files changed on disk
+        ls.client_register_capability(types.RegistrationParams(registrations=[types.Registration(
+            id="smdl-watched-files", method=types.WORKSPACE_DID_CHANGE_WATCHED_FILES,
+            register_options=types.DidChangeWatchedFilesRegistrationOptions(watchers=[
+                types.FileSystemWatcher(glob_pattern="**/*.toml"), types.FileSystemWatcher(glob_pattern="**/*.{yaml,yml}")]))]))
+    except Exception as exc:
+        ls.failed("registering for file changes", exc)
+
+
 @server.feature(types.TEXT_DOCUMENT_DOCUMENT_SYMBOL)
 def document_symbol(ls: SmdlServer, params: types.DocumentSymbolParams):
     uri = params.text_document.uri
@@ -268,31 +347,33 @@ def document_symbol(ls: SmdlServer, params: types.DocumentSymbolParams):
         return []
 
 
-@server.feature(types.TEXT_DOCUMENT_COMPLETION, types.CompletionOptions(trigger_characters=['"']))
+@server.feature(types.TEXT_DOCUMENT_COMPLETION, types.CompletionOptions(trigger_characters=['"', "#", "/"]))
 def completion(ls: SmdlServer, params: types.CompletionParams):
     uri = params.text_document.uri
     try:
         text = ls.workspace.get_text_document(uri).source
         line, column = ls.cursor(text, params.position)
-        context = features.completion_context(text, line, column)
         good = ls.good.get(uri)
-        if context is None or good is None:
+        if good is None:
             return None
-        lines = text.split("\n")
-        start = types.Position(line=line, character=to_client(lines[line], context.start, ls.encoding))
+        from smdl.lsp import complete
+
+        answer = complete.complete(to_fs_path(uri) or uri, text, line, column, good[1], good[2], COMPLETIONS)
+        if answer is None:
+            return None
+        where, found, total = answer
+        start = types.Position(line=line, character=to_client(text.split("\n")[line], where.start, ls.encoding))
         items = []
-        candidates = features.targets(good[1], context.machine)
-        for rank, (name, kind) in enumerate(features.ranked(candidates, context.typed, COMPLETIONS)):
-            new_text = name if context.quoted else f'"{name}"'
+        for rank, item in enumerate(found):
             items.append(types.CompletionItem(
-                label=name,
-                kind=types.CompletionItemKind.Class if kind == "state" else types.CompletionItemKind.EnumMember,
-                detail=kind,
+                label=item.label,
+                kind=_COMPLETION_KIND.get(item.kind, types.CompletionItemKind.Text),
+                detail=item.detail,
                 sort_text=f"{rank:05d}",
-                filter_text=name if context.quoted else new_text,
-                text_edit=types.TextEdit(range=types.Range(start=start, end=params.position), new_text=new_text),
+                filter_text=item.label if where.quoted else item.text,
+                text_edit=types.TextEdit(range=types.Range(start=start, end=params.position), new_text=item.text),
             ))
-        return types.CompletionList(is_incomplete=len(candidates) > len(items), items=items)
+        return types.CompletionList(is_incomplete=total > len(items), items=items)
     except Exception as exc:
         ls.failed("answering completion", exc)
         return None
