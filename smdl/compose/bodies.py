@@ -33,7 +33,7 @@ class Body:
 
     __slots__ = (
         "file", "prefix", "raw", "kind", "name", "refs", "extends", "sites",
-        "done", "failed", "resolution", "spec", "facts", "reachable_outcomes", "owners", "own_findings",
+        "done", "failed", "resolution", "spec", "facts", "reachable_outcomes", "owners", "own_findings", "graph",
     )
 
     def __init__(self, file, prefix, raw, kind, name):
@@ -53,6 +53,7 @@ class Body:
         self.reachable_outcomes: frozenset = frozenset()
         self.owners: dict = {}  # state -> Body whose `machine`/`concurrence` value the state has
         self.own_findings: set = set()  # (code, key relative to the body) of its findings
+        self.graph = None  # (graph key, findings of the graph checks by code): reused by a child of the same graph
 
     @property
     def label(self) -> str:

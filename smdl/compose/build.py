@@ -42,7 +42,7 @@ def resolve_body(body) -> list:
     spec.source_path = body.file.path
     body.spec = spec
     _link(body, spec, parent)
-    found.extend(_check(body, spec))
+    found.extend(_check(body, spec, parent))
     found = [d for d in found if not (d.code == "SM101" and d.key in resolution.dangling)]
     return found
 
@@ -186,20 +186,43 @@ def concurrence_outcomes(concurrence):
 # -- checks --------------------------------------------------------------------------------
 
 
-def _check(body, spec) -> list:
+# The checks that read only a machine's graph: its names, each state's name, initial mark,
+# transitions and possible outcomes, and which parts are sound (what `_graph_key` holds).
+_GRAPH_MODULES = frozenset(("smdl.checks.transitions", "smdl.checks.initial", "smdl.checks.names", "smdl.checks.reachability"))
+
+
+def _graph_key(spec) -> tuple:
+    """All a graph check reads of ``spec``: equal keys, equal findings (same run, same shown codes)."""
+    states = tuple((n, s.initial, tuple(s.transitions.items()), s.possible) for n, s in spec.descriptions.items())
+    return (spec.states, spec.outcomes, spec.success_outcomes, spec.unsound, states)
+
+
+def _check(body, spec, parent=None) -> list:
     from smdl.checks.graph import GraphFacts
     from smdl.compose.causes import explain
     from smdl.rules import RULES
 
-    facts = GraphFacts(spec)
+    key = _graph_key(spec)
+    inherited = parent.graph if parent is not None and parent.graph is not None and parent.graph[0] == key else None
+    if inherited is not None:  # a child that changed no part of the graph (only arguments, say): the parent's results
+        _, facts, graph_found, reachable = inherited
+    else:
+        facts, graph_found, reachable = GraphFacts(spec), {}, None
     body.facts = facts
     found = []
     for code in sorted(RULES):
         rule = RULES[code]
         if rule.check is None or not spec.sound(*rule.needs):
             continue
-        found.extend(rule.check(spec, facts))
-    body.reachable_outcomes = _reachable_outcomes(spec, facts)
+        if rule.check.__module__ not in _GRAPH_MODULES:
+            found.extend(rule.check(spec, facts))
+        elif inherited is not None:
+            found.extend(graph_found.get(code, ()))
+        else:
+            graph_found[code] = list(rule.check(spec, facts))
+            found.extend(graph_found[code])
+    body.reachable_outcomes = reachable if reachable is not None else _reachable_outcomes(spec, facts)
+    body.graph = (key, facts, graph_found, body.reachable_outcomes)
     return explain(found, body, spec, facts)
 
 

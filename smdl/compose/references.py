@@ -110,16 +110,24 @@ class Files:
     def __init__(self):
         self.by_real: dict = {}
         self.texts: dict = {}  # real path -> text already read in this run (by the flat pipeline)
+        self.reals: dict = {}  # path as written -> its real path, resolved once in this run
+
+    def real(self, path: str) -> str:
+        """``_real(path)``, once per path in this run (100 files naming one parent resolve it once)."""
+        found = self.reals.get(path)
+        if found is None:
+            found = self.reals[path] = _real(path)
+        return found
 
     def remember(self, path: str, text: str) -> None:
         """A file this run has read already: a reference to it uses this text, not a second read."""
-        real = _real(path)
+        real = self.real(path)
         if real not in self.by_real:
             self.texts[real] = text
 
     def load(self, path: str, text: str | None = None) -> Loaded:
         """The file at ``path`` (read unless ``text`` is given); never raises for bad input."""
-        real = _real(path)
+        real = self.real(path)
         found = self.by_real.get(real)
         if found is not None:
             return found
@@ -132,7 +140,7 @@ class Files:
         return loaded
 
     def known(self, path: str):
-        return self.by_real.get(_real(path))
+        return self.by_real.get(self.real(path))
 
 
 _MARKERS = (".git", "pyproject.toml")
@@ -145,14 +153,15 @@ class Within:
     ``pyproject.toml``), else its own folder. A reference elsewhere is never read: a spec
     could otherwise make smdl read any file and quote it in a public CI log."""
 
-    def __init__(self, folder: str | None = None):
-        self.folder = _real(folder) if folder else None
+    def __init__(self, folder: str | None = None, real=None):
+        self._real = real or _real  # a run's cached resolution (Files.real)
+        self.folder = self._real(folder) if folder else None
         self._roots: dict = {}  # real folder of a referring file -> its default root
 
     def refuses(self, referrer: str, target: str) -> str | None:
         """None when ``target`` may be read from ``referrer``; else the limit, for the message."""
-        root = self.folder or self._default(os.path.dirname(_real(referrer)))
-        real = _real(target)
+        root = self.folder or self._default(os.path.dirname(self._real(referrer)))
+        real = self._real(target)
         try:
             inside = os.path.commonpath([root, real]) == root
         except ValueError:  # another drive (Windows)

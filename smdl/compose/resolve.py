@@ -25,7 +25,7 @@ class Run:
 
     def __init__(self, within: str | None = None):
         self.files = references.Files()
-        self.within = references.Within(within)
+        self.within = references.Within(within, self.files.real)
         self.pending: list = []  # bodies not resolved yet
         self.first_use: dict = {}  # real path -> (referring Loaded, key path) of its first use from another file
         self.prepared: set = set()  # real paths whose bodies are known
