@@ -62,6 +62,10 @@ VARIANTS = {
     "schema error": 'extends = "base.toml"\n[state_descriptions.A]\ntransitions = { ok = 3 }\n',
     "new outcome": 'extends = "base.toml"\noutcomes = ["FAILD"]\n',
     "uses speed": 'extends = "base.toml"\n[state_descriptions.A]\narguments = { v = { param = "speed" } }\n',
+    "arguments not a table": 'extends = "base.toml"\n[state_descriptions.A]\narguments = 3\n',
+    "a body kind": 'extends = "base.toml"\n[state_descriptions.B]\nmachine = "#m"\n[machines.m]\nstates = ["X"]\noutcomes = ["ok"]\n'
+                   '[machines.m.state_descriptions.X]\nstate_module_name = "m.x"\nstate_class_name = "X"\ninitial_state = true\n'
+                   'transitions = { done = "ok" }\n',
     "success outcomes": 'extends = "base.toml"\nsuccess_outcomes = ["DONE", "NOPE"]\n',
 }
 
@@ -90,6 +94,13 @@ def _findings(results) -> list:
             for r in results for d in r.diagnostics]
 
 
+def _tree(results) -> list:
+    """The bound tree of the root: every state of every machine use, as the runtime reads it."""
+    spec = results[0].spec
+    return [] if spec is None else [(m.path, n, s.kind, s.module, s.class_name, s.initial, s.transitions, s.arguments, s.sound, s.named)
+                                    for m in spec.walk() for n, s in m.descriptions.items()]
+
+
 def test_a_finding_of_the_shared_parent_is_reported_once_in_its_file(tmp_path):
     children = {f"part_{i}.toml": ARGUMENTS_ONLY.format(i=i) for i in range(30)}
     results = validate(_write(tmp_path, children))
@@ -104,6 +115,7 @@ def test_a_finding_of_the_shared_parent_is_reported_once_in_its_file(tmp_path):
 def _no_reuse(monkeypatch):
     keys = iter(range(10**9))
     monkeypatch.setattr(build, "_graph_key", lambda spec: next(keys))  # no two keys equal: every body checked anew
+    monkeypatch.setattr(build, "_inherited_leaves", lambda raw, parent: {})  # every state built from its table
 
 
 @pytest.mark.parametrize("variant", sorted(VARIANTS))
@@ -111,9 +123,12 @@ def test_a_child_gets_the_findings_it_would_get_if_checked_anew(tmp_path, monkey
     children = {"part_0.toml": ARGUMENTS_ONLY.format(i=0), "part_v.toml": VARIANTS[variant].replace("{i}", "1").replace("{{", "{").replace("}}", "}"),
                 "part_2.toml": ARGUMENTS_ONLY.format(i=2)}
     root = _write(tmp_path, children)
-    reused = _findings(validate(root))
+    results = validate(root)
+    reused, tree = _findings(results), _tree(results)
     _no_reuse(monkeypatch)
-    assert _findings(validate(root)) == reused
+    results = validate(root)
+    assert _findings(results) == reused
+    assert _tree(results) == tree
 
 
 def test_the_parent_graph_is_reused_by_a_child_that_changes_only_arguments(tmp_path, monkeypatch):
@@ -125,6 +140,19 @@ def test_the_parent_graph_is_reused_by_a_child_that_changes_only_arguments(tmp_p
     children["part_v.toml"] = VARIANTS["reaches U"]
     validate(_write(tmp_path, children))
     assert sorted(made) == ["", "base", "root"]  # part_v (no sm_id), not part_0 .. part_4: their graph is the parent's
+
+
+def test_a_parent_with_a_broken_state_gives_the_findings_it_would_if_checked_anew(tmp_path, monkeypatch):
+    broken = BASE.replace('state_class_name = "B"', "state_class_name = 5").replace('transitions = { ok = "C", fail = "FAILED" }', 'transitions = "C"')
+    children = {f"part_{i}.toml": ARGUMENTS_ONLY.format(i=i) for i in range(3)}
+    root = _write(tmp_path, children)
+    (tmp_path / "base.toml").write_text(broken, encoding="utf-8")
+    results = validate(root)
+    reused, tree = _findings(results), _tree(results)
+    assert {f[1] for f in reused} >= {"SM004"}
+    _no_reuse(monkeypatch)
+    results = validate(root)
+    assert (_findings(results), _tree(results)) == (reused, tree)
 
 
 def test_an_edited_parent_is_read_again(tmp_path):

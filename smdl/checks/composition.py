@@ -225,12 +225,14 @@ def _references(spec) -> tuple:
             found.append((key + ("param",), parameter))
             continue
         for name_, value in table.items():
-            if isinstance(value, (dict, list)):
-                parameter = reference(value)
-                if parameter is not None:
+            if isinstance(value, dict):
+                parameter = value.get("param") if len(value) == 1 else None  # `reference(value)`, inline: once per argument
+                if isinstance(parameter, str):
                     found.append((key + (name_, "param"), parameter))
                 else:
                     found.extend(_in_value(key + (name_,), value))
+            elif isinstance(value, list):
+                found.extend(_in_value(key + (name_,), value))
     _REFERENCES.clear()  # only the machine being checked is kept
     _REFERENCES[id(spec)] = (spec, (whole, found))
     return whole, found

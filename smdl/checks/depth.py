@@ -39,6 +39,9 @@ def depth(item, known: dict | None = None) -> int:
         if node.kind == LEAF:
             known[id(node)] = 0
             continue
+        if node.kind == MACHINE and node.machine is not None and not node.machine.is_composite:
+            known[id(node)] = 1  # a machine of leaves only: its states need no walk
+            continue
         inner = _inside(node)
         if inside_done:
             known[id(node)] = 1 + max((known.get(id(child), 0) for child in inner), default=0)

@@ -37,13 +37,29 @@ def resolve_body(body) -> list:
     body.resolution = resolution
     incomplete = _incomplete(body.raw, parent.resolution.document) if parent is not None else []
     # SM115-SM117 leave the rest of the machine sound: they do not make checks skip it
-    spec = model.build(document, [*_schema_share(body), *incomplete])
+    spec = model.build(document, [*_schema_share(body), *incomplete], _inherited_leaves(body.raw, parent) if parent is not None else None)
     found = [*resolution.diagnostics, *incomplete]
     spec.source_path = body.file.path
     body.spec = spec
     _link(body, spec, parent)
     found.extend(_check(body, spec, parent))
     found = [d for d in found if not (d.code == "SM101" and d.key in resolution.dangling)]
+    return found
+
+
+def _inherited_leaves(raw, parent) -> dict:
+    """The parent's leaf states whose merged table is the parent's but for `arguments` (see model.build)."""
+    written = raw.get("state_descriptions")
+    written = written if isinstance(written, dict) else {}
+    tables = parent.resolution.document.get("state_descriptions")
+    tables = tables if isinstance(tables, dict) else {}
+    found = {}
+    for state_name, state in parent.spec.descriptions.items():
+        if state.kind != LEAF or not isinstance(tables.get(state_name), dict):
+            continue
+        own = written.get(state_name)
+        if own is None or (isinstance(own, dict) and all(key == "arguments" for key in own)):
+            found[state_name] = state
     return found
 
 

@@ -69,7 +69,7 @@ def _nested(copy, state, path):
 def _copy(spec: MachineSpec, path, values) -> MachineSpec:
     bind = spec.parameters is not None
     descriptions = {n: _state(s, values, bind) for n, s in spec.descriptions.items()}
-    arguments = _table(spec.arguments, values, f"machine `{spec.sm_id}`") if bind else spec.arguments
+    arguments = _table(spec.arguments, values, "machine", spec.sm_id) if bind else spec.arguments
     copy = MachineSpec(spec.sm_id, spec.states, spec.outcomes, descriptions, arguments, spec.success_outcomes, spec.unsound, values if bind else spec.parameters)
     copy.path = path
     copy.source_path = spec.source_path
@@ -77,7 +77,7 @@ def _copy(spec: MachineSpec, path, values) -> MachineSpec:
 
 
 def _state(state: StateSpec, values, bind) -> StateSpec:
-    arguments = _table(state.arguments, values, f"state `{state.name}`") if bind else dict(state.arguments)
+    arguments = _table(state.arguments, values, "state", state.name) if bind else dict(state.arguments)
     copy = StateSpec(state.name, state.module, state.class_name, state.initial, state.transitions, arguments, state.sound, state.kind)
     copy.reference, copy.bodies, copy.possible, copy.named = state.reference, state.bodies, state.possible, state.named
     copy.machine = state.machine  # replaced by the bound copy for machine states
@@ -89,11 +89,11 @@ def _state(state: StateSpec, values, bind) -> StateSpec:
     return copy
 
 
-def _table(arguments, values, where: str) -> dict:
-    """``arguments`` (a state's or machine's) with its references replaced; it must stay a table."""
+def _table(arguments, values, what: str, name: str) -> dict:
+    """``arguments`` (of the state or machine ``name``) with its references replaced; it must stay a table."""
     bound = substitute(arguments, values)
     if not isinstance(bound, dict):
-        raise NotATable(reference(arguments) or "?", where, bound)
+        raise NotATable(reference(arguments) or "?", f"{what} `{name}`", bound)
     return bound
 
 
@@ -103,8 +103,10 @@ def substitute(value, values):
     Tables and arrays are copied; other values are shared (they are immutable).
     """
     if isinstance(value, dict):
-        if reference(value) in values:
-            return values[value["param"]]
+        if len(value) == 1:  # `reference(value) in values`, inline: this runs for every table of the tree
+            parameter = value.get("param")
+            if isinstance(parameter, str) and parameter in values:
+                return values[parameter]
         return {k: substitute(v, values) if isinstance(v, (dict, list)) else v for k, v in value.items()}
     if isinstance(value, list):
         return [substitute(v, values) if isinstance(v, (dict, list)) else v for v in value]

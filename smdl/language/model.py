@@ -181,8 +181,13 @@ def _nested(state) -> list:
     return []
 
 
-def build(document, diagnostics=()) -> MachineSpec:
-    """Build the model of ``document``; ``diagnostics`` are the schema's findings for it."""
+def build(document, diagnostics=(), inherited=None) -> MachineSpec:
+    """Build the model of ``document``; ``diagnostics`` are the schema's findings for it.
+
+    ``inherited``: state name -> the parent's leaf :class:`StateSpec` of a state whose table
+    here is the parent's but for ``arguments`` (:mod:`smdl.compose.build`); it is copied with
+    this document's arguments instead of being read again (its soundness is judged here).
+    """
     problems = [d.key for d in diagnostics if d.severity in (ERROR, WARNING)]
     broken = _Broken(problems)
     unsound = set()
@@ -204,9 +209,16 @@ def build(document, diagnostics=()) -> MachineSpec:
     if not isinstance(table, dict) or broken.at(("state_descriptions",)):
         unsound.update((DESCRIPTIONS, INITIAL, GRAPH))
         table = table if isinstance(table, dict) else {}
+    inherited = inherited or {}
     for state_name, raw in table.items():
         where = ("state_descriptions", state_name)
-        state = _state(state_name, raw, broken.under(where))
+        known = inherited.get(state_name)
+        if known is not None and (raw.get("initial_state") is True) == known.initial:
+            arguments = raw.get("arguments")
+            state = StateSpec(state_name, known.module, known.class_name, known.initial, known.transitions,
+                              arguments if isinstance(arguments, dict) else {}, sound=not broken.under(where))
+        else:
+            state = _state(state_name, raw, broken.under(where))
         # a schema error elsewhere in the table (an argument, a transition) leaves the class it names
         # known: the --source checks can still say the module or class is missing (SM201, SM202)
         state.named = state.sound or not (

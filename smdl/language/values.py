@@ -13,8 +13,10 @@ def reference(value):
     The one definition of a reference: the binding below replaces exactly these
     (when N is bound), and the checks SM122/SM123 count exactly these.
     """
-    if isinstance(value, dict) and len(value) == 1 and isinstance(value.get("param"), str):
-        return value["param"]
+    if isinstance(value, dict) and len(value) == 1:
+        parameter = value.get("param")
+        if isinstance(parameter, str):
+            return parameter
     return None
 
 
