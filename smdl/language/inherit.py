@@ -175,16 +175,18 @@ def _descriptions(parent, child, out: Resolution, initial: str) -> dict:
             body = _replace(state, body, states, out)
             if body is None:
                 continue
-        out.from_child.add(path)
-        for key in body:
-            out.from_child.add(path + (key,))
-            if key in ("transitions", "arguments") and isinstance(body[key], dict):
-                out.from_child.update(path + (key, k) for k in body[key])
-        if state not in states or not isinstance(states[state], dict):
+        written = out.from_child
+        written.add(path)
+        for key, value in body.items():
+            written.add(path + (key,))
+            if (key == "transitions" or key == "arguments") and isinstance(value, dict):
+                written.update([path + (key, k) for k in value])
+        merged = states.get(state)
+        if not isinstance(merged, dict):
             states[state] = dict(body)
             continue
-        merged = states[state]
-        _drop_other_body(merged, body)
+        if "state_module_name" in body or "state_class_name" in body or "machine" in body or "concurrence" in body:
+            _drop_other_body(merged, body)  # a body of another kind drops the parent's (none given: nothing to drop)
         for key, value in body.items():
             if key in ("transitions", "arguments") and isinstance(value, dict) and isinstance(merged.get(key), dict):
                 merged[key] = {**merged[key], **value}
