@@ -77,7 +77,13 @@ def _copy(spec: MachineSpec, path, values) -> MachineSpec:
 
 
 def _state(state: StateSpec, values, bind) -> StateSpec:
-    arguments = _table(state.arguments, values, "state", state.name) if bind else dict(state.arguments)
+    arguments = state.arguments
+    if not bind:
+        arguments = dict(arguments)
+    elif arguments and not (len(arguments) == 1 and "param" in arguments):  # `_table`, inline: it is a table
+        arguments = {k: substitute(v, values) if isinstance(v, (dict, list)) else v for k, v in arguments.items()}
+    else:
+        arguments = _table(arguments, values, "state", state.name)
     copy = StateSpec(state.name, state.module, state.class_name, state.initial, state.transitions, arguments, state.sound, state.kind)
     copy.reference, copy.bodies, copy.possible, copy.named = state.reference, state.bodies, state.possible, state.named
     copy.machine = state.machine  # replaced by the bound copy for machine states
