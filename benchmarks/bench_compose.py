@@ -12,6 +12,10 @@
    arguments of every state (102 files; less text for as many resolved states).
    Floor and validation are timed in turn and alike (`timing.py`: the garbage collector
    emptied, then paused for each call, as smdl pauses it itself).
+   Then each composed case again, with this checkout and with REF (below) in turn, each in
+   its own process, by CPU time (`time.process_time`: another job's load on the shared
+   cores moves the wall clock of both sides by a different amount), each ratio against
+   `tomli.loads` timed alike in the same process.
 2. A flat spec of 10,000 states is validated by this checkout and by REF (default
    `main`, exported with `git archive` into a temporary folder and run in a
    subprocess), each timed the same way. Target: this checkout <= 1.05x REF.
@@ -116,6 +120,39 @@ print(min(times))
 """
 
 
+_COMPOSED_TIMER = """
+import gc, sys, time
+from pathlib import Path
+sys.path.insert(0, sys.argv[1])
+import tomli
+from smdl.compose import validate
+folder = Path(sys.argv[2])
+texts = [p.read_text(encoding="utf-8") for p in sorted(folder.rglob("*.toml"))]
+
+def cpu(fn):
+    gc.collect()
+    gc.disable()
+    try:
+        start = time.process_time()
+        fn()
+        return time.process_time() - start
+    finally:
+        gc.enable()
+
+floors, times = [], []
+for _ in range(int(sys.argv[3])):
+    floors.append(cpu(lambda: [tomli.loads(t) for t in texts]))
+    times.append(cpu(lambda: validate(str(folder / "root.toml"))))
+print(min(times) / min(floors))
+"""
+
+
+def composed_ratio(tree: Path, folder: Path, repeat: int) -> float:
+    """Validation of ``folder/root.toml`` by the smdl of ``tree`` over `tomli.loads` of its files, by CPU time."""
+    done = subprocess.run([sys.executable, "-c", _COMPOSED_TIMER, str(tree), str(folder), str(repeat)], capture_output=True, text=True, check=True)
+    return float(done.stdout.strip())
+
+
 def flat_time(tree: Path, spec: Path, repeat: int) -> float:
     done = subprocess.run([sys.executable, "-c", _FLAT_TIMER, str(tree), str(spec), str(repeat)], capture_output=True, text=True, check=True)
     return float(done.stdout.strip())
@@ -151,10 +188,19 @@ def main(argv=None) -> int:
             print(f"{label}: {leaves} leaf states in {len(texts)} files: validate {composed * 1000:.1f} ms, "
                   f"tomli.loads {floor * 1000:.1f} ms, ratio {composed / floor:.2f}x (target <= 2.5x)")
 
-        spec = folder / "flat.toml"
-        spec.write_text(make_spec(10_000), encoding="utf-8")
         base = export(ref, folder / "baseline")
         rounds = 2 if quick else 3
+        for label, _, _ in cases:
+            where = folder / label.replace(" ", "_")
+            ours, theirs = [], []
+            for _ in range(rounds):
+                theirs.append(composed_ratio(base, where, repeat + 4))
+                ours.append(composed_ratio(ROOT, where, repeat + 4))
+            print(f"{label}, CPU time: this checkout {min(ours):.2f}x-{max(ours):.2f}x, {ref} {min(theirs):.2f}x-{max(theirs):.2f}x "
+                  f"(of tomli.loads; {rounds} rounds)")
+
+        spec = folder / "flat.toml"
+        spec.write_text(make_spec(10_000), encoding="utf-8")
         ours, theirs = [], []
         for _ in range(rounds):  # interleaved, so drift of the machine's load hits both alike
             theirs.append(flat_time(base, spec, repeat))
