@@ -9,14 +9,19 @@
    steps to the page's ``body.dataset.state`` showing it (p50, p99; goal p99 <= 250 ms), and
    how many of its steps the page never showed.
 
+Each robot POSTs over one kept-alive connection, as ``smdl run --monitor`` does
+(``--new-connections``: a new one per POST); the figure says which steps/s the robots reached.
+
 Usage: python benchmarks/bench_monitor_page.py [--states 300] [--repeat 3] [--robots 20]
-[--rate 10] [--seconds 15]
+[--rate 10] [--seconds 15] [--new-connections] [--no-load]
 """
 
 from __future__ import annotations
 
 import argparse
+import http.client
 import json
+import os
 import re
 import shutil
 import statistics
@@ -25,6 +30,7 @@ import sys
 import tempfile
 import threading
 import time
+import urllib.parse
 import urllib.request
 from pathlib import Path
 
@@ -56,9 +62,18 @@ def structure(count: int) -> list[dict]:
     return edges
 
 
-def post(url: str, events: list[dict], robot: str, run_id: str) -> None:
+def post(url: str, events: list[dict], robot: str, run_id: str, connection=None) -> None:
+    """POST ``events`` as JSON lines; over ``connection`` (kept alive, as ``smdl run --monitor`` does) when given."""
     body = "\n".join(json.dumps(event) for event in events).encode()
-    request = urllib.request.Request(url + "api/events", data=body, headers={"X-Smdl-Robot": robot, "X-Smdl-Run": run_id})
+    headers = {"X-Smdl-Robot": robot, "X-Smdl-Run": run_id}
+    if connection is not None:
+        connection.request("POST", "/api/events", body=body, headers={**headers, "Content-Type": "application/x-ndjson"})
+        answer = connection.getresponse()
+        answer.read()
+        if answer.status != 200:
+            raise SystemExit(f"POST answered {answer.status}")
+        return
+    request = urllib.request.Request(url + "api/events", data=body, headers=headers)
     with urllib.request.urlopen(request, timeout=60) as answer:
         answer.read()
 
@@ -116,7 +131,17 @@ def first_lit(browser, url: str, sizes: dict, repeat: int) -> None:
               f"{floor:.3f} s (ratio {value / floor:.2f}x; goal <= 2 s)")
 
 
-def post_to_dom(browser, url: str, robots: int, rate: float, seconds: float) -> None:
+def cpu_seconds(pid: int) -> float:
+    """User and system CPU time of process ``pid`` so far (Linux; 0 elsewhere)."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return 0.0
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def post_to_dom(browser, url: str, robots: int, rate: float, seconds: float, new_connections: bool = False,
+                monitor_pid: int = 0) -> None:
     count = int(rate * seconds) + 2
     for number in range(robots):
         run_id = f"load-{number}"
@@ -132,24 +157,33 @@ def post_to_dom(browser, url: str, robots: int, rate: float, seconds: float) -> 
     page.goto(url + "runs/load-0")
     page.wait_for_selector(".smdl-active.node", timeout=120_000)
     posted: dict = {}
+    sent: dict = {}
     stop = time.monotonic() + seconds
 
     def robot(number: int) -> None:
         seq = 1
+        address = urllib.parse.urlsplit(url)
+        connection = None if new_connections else http.client.HTTPConnection(address.hostname, address.port, timeout=60)
         while time.monotonic() < stop and seq < count - 1:
             state, target = f"S{seq - 1:03d}", f"S{seq:03d}"
             now = time.time()
-            post(url, [step(seq, state, target)], f"robot-{number}", f"load-{number}")
+            post(url, [step(seq, state, target)], f"robot-{number}", f"load-{number}", connection)
             if number == 0:
                 posted[target] = now
             seq += 1
             time.sleep(max(0.0, 1 / rate - (time.time() - now)))
+        if connection is not None:
+            connection.close()
+        sent[number] = seq - 1
 
     threads = [threading.Thread(target=robot, args=(number,)) for number in range(robots)]
+    cpu_before, own_before, wall_before = cpu_seconds(monitor_pid), cpu_seconds(os.getpid()), time.monotonic()
     for thread in threads:
         thread.start()
     for thread in threads:
         thread.join()
+    cpu, own = cpu_seconds(monitor_pid) - cpu_before, cpu_seconds(os.getpid()) - own_before
+    wall = time.monotonic() - wall_before
     time.sleep(2)
     seen: dict = {}
     for stamp, state in page.evaluate("() => window.__seen"):
@@ -161,8 +195,12 @@ def post_to_dom(browser, url: str, robots: int, rate: float, seconds: float) -> 
         print("POST to DOM: the page showed none of the steps")
         return
     p99 = delays[min(len(delays) - 1, int(0.99 * len(delays)))]
-    print(f"POST to DOM, {robots} robots x {rate:g} steps/s for {seconds:g} s: p50 {statistics.median(delays) * 1000:.0f} ms, "
-          f"p99 {p99 * 1000:.0f} ms over {len(delays)} steps (goal p99 <= 250 ms); not shown: {lost}")
+    reached = sum(sent.values()) / robots / seconds  # below --rate when the monitor (or this machine) cannot keep up
+    how = "a new connection per POST" if new_connections else "one kept-alive connection per robot"
+    print(f"POST to DOM, {robots} robots x {rate:g} steps/s for {seconds:g} s ({how}; reached {reached:.1f} steps/s "
+          f"per robot): p50 {statistics.median(delays) * 1000:.0f} ms, p99 {p99 * 1000:.0f} ms over {len(delays)} steps "
+          f"(goal p99 <= 250 ms); not shown: {lost}; the monitor's CPU per POST {cpu * 1000 / max(1, sum(sent.values())):.2f} ms "
+          f"(busy {cpu / wall:.0%} of a core; the robots' process {own / wall:.0%}; load average {os.getloadavg()[0]:.1f})")
 
 
 def main() -> None:
@@ -172,6 +210,9 @@ def main() -> None:
     parser.add_argument("--robots", type=int, default=20)
     parser.add_argument("--rate", type=float, default=10.0)
     parser.add_argument("--seconds", type=float, default=15.0)
+    parser.add_argument("--new-connections", action="store_true",
+                        help="open a connection per POST (as urllib does) instead of keeping one per robot")
+    parser.add_argument("--no-load", action="store_true", help="skip the load to first lit state")
     args = parser.parse_args()
     from playwright.sync_api import sync_playwright
 
@@ -186,9 +227,10 @@ def main() -> None:
             with sync_playwright() as playwright:
                 browser = playwright.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
                 try:
-                    first_lit(browser, url, sizes, args.repeat)
+                    if not args.no_load:
+                        first_lit(browser, url, sizes, args.repeat)
                     if args.robots:
-                        post_to_dom(browser, url, args.robots, args.rate, args.seconds)
+                        post_to_dom(browser, url, args.robots, args.rate, args.seconds, args.new_connections, process.pid)
                 finally:
                     browser.close()
         finally:

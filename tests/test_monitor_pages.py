@@ -171,3 +171,74 @@ def test_drawings_are_kept_per_machine_and_drawn_again_when_the_spec_changes(tmp
                     json.dumps({"initial": "A", "transitions": STRUCTURE}))
     assert draw_run(events, index, (), cache).source == "events"
     assert len(cache.kept) == 2  # the oldest dropped
+
+
+@needs_dot
+def test_a_diagram_loaded_again_is_answered_not_modified(client):
+    post(client, run_lines("r1", [("A", "again", "A", 1.0)]))
+    first = client.get("/api/runs/r1/diagram.svg")
+    tag = first.headers["etag"]
+    assert first.status_code == 200 and tag.startswith('"') and tag.endswith('"')
+    again = client.get("/api/runs/r1/diagram.svg", headers={"If-None-Match": tag})
+    assert again.status_code == 304 and again.content == b"" and again.headers["etag"] == tag
+    assert client.get("/api/runs/r1/diagram.svg", headers={"If-None-Match": '"other"'}).text == first.text
+    opened = client.get("/api/runs/r1/diagram.svg?open=A")  # another drawing, another tag
+    assert opened.status_code == 200
+
+
+@pytest.mark.parametrize("run_id, quoted", [("r1", "r1"), ("a b/c?d", "a%20b%2Fc%3Fd"), ("x!*'()~é", "x!*'()~%C3%A9")])
+def test_the_run_page_tells_the_browser_to_fetch_its_diagram_at_once(client, run_id, quoted):
+    # the URL monitor.js asks for: "/api/runs/" + encodeURIComponent(runId) + "/diagram.svg"
+    answer = client.get("/runs/" + quoted)
+    assert answer.status_code == 200
+    assert answer.headers["link"] == f"</api/runs/{quoted}/diagram.svg>; rel=preload; as=fetch; crossorigin=anonymous"
+    assert "link" not in client.get("/").headers
+
+
+@needs_dot
+def test_the_spec_dir_machines_are_drawn_at_start_before_any_page(tmp_path, specs):
+    from smdl.monitor.pages import drawings
+
+    store = open_store(str(tmp_path / "runs.db"))
+    with TestClient(create_app(store, MonitorOptions(spec_dirs=(str(specs),)))) as client:
+        client.app.state.warming.join(timeout=120)
+        kept = drawings(client.app).kept
+        assert [key[1] for key in kept] == [str(specs / "nested.toml")]  # the broken spec is not drawn
+        drawing = next(iter(kept.values()))
+        checked = Session().validate(Source(str(specs / "nested.toml")))
+        post(client, [json.dumps({"event": "started", "seq": 0, "stamp": 1.0, "run_id": "w1",
+                                  "sm_id": checked.spec.sm_id, "initial": "X", "transitions": []})])
+        answer = client.get("/api/runs/w1/diagram.svg")
+        assert answer.text == drawing.svg and answer.headers["etag"] == drawing.etag  # the one drawn at start
+    store.close()
+
+
+def test_a_drawing_asked_for_at_once_by_many_is_drawn_once(monkeypatch):
+    import threading
+
+    from smdl.monitor import diagram as d
+    from smdl.store.base import RunRow
+
+    calls = []
+    release = threading.Event()
+
+    def slow(row, known, opened):
+        calls.append(row.run_id)
+        release.wait(10)
+        return d.Drawing("<svg/>", "events")
+
+    monkeypatch.setattr(d, "_draw", slow)
+    cache = d.Drawings()
+    rows = [RunRow(f"r{n}", "bot", "m", None, None, 1.0, None, None, None, None, None, 0, "{}") for n in range(4)]
+    answers: list = []
+    threads = [threading.Thread(target=lambda row=row: answers.append(d.draw_run(row, None, (), cache))) for row in rows]
+    for thread in threads:
+        thread.start()
+    while not calls:
+        threading.Event().wait(0.01)
+    threading.Event().wait(0.3)  # the others asking meanwhile (were they late, they would find it kept: a pass too)
+    release.set()
+    for thread in threads:
+        thread.join(10)
+    assert len(calls) == 1 and len(answers) == 4 and len({id(answer) for answer in answers}) == 1
+    assert answers[0].etag and not cache.drawing  # no lock left behind

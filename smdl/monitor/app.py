@@ -454,7 +454,7 @@ async def _retention(store: Any, options: MonitorOptions) -> None:
 
 def create_app(store: Any, options: MonitorOptions | None = None) -> Starlette:
     """The monitor over ``store`` (any :class:`~smdl.store.Store`), with ``options``."""
-    from smdl.monitor.pages import page_routes
+    from smdl.monitor.pages import page_routes, warm_drawings
 
     options = options if options is not None else MonitorOptions()
     shared = store if isinstance(store, Locked) else Locked(store)
@@ -463,6 +463,7 @@ def create_app(store: Any, options: MonitorOptions | None = None) -> Starlette:
     @contextlib.asynccontextmanager
     async def lifespan(app: Starlette) -> AsyncIterator[None]:
         hub.bind(asyncio.get_running_loop())
+        app.state.warming = warm_drawings(app)  # the --spec-dir machines drawn before a page asks
         tasks = []
         if options.retention_days is not None or options.keep_runs is not None:
             tasks.append(asyncio.create_task(_retention(shared, options)))

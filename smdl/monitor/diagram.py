@@ -17,8 +17,10 @@ whose inside is shown, its enclosing composites open too).
 
 from __future__ import annotations
 
+import hashlib
 import html
 import json
+import logging
 import os
 import re
 import threading
@@ -28,6 +30,8 @@ from typing import Any, NamedTuple
 from smdl.generate.diagram import compose as c
 from smdl.generate.diagram import graph as g
 from smdl.store.stats import load, structure
+
+log = logging.getLogger("smdl.monitor")
 
 SPEC_SUFFIXES = (".toml",)
 MAX_SPEC_FILES = 2000  # files looked at per folder: a spec folder, not a disk
@@ -41,6 +45,7 @@ class Drawing(NamedTuple):
     source: str  # "spec", "events", or "" when nothing could be drawn
     problem: str = ""
     diagnostics: tuple = ()
+    etag: str = ""  # of the SVG: a page loaded again is answered 304 (If-None-Match)
 
 
 class Known(NamedTuple):
@@ -125,12 +130,23 @@ def parse_opened(text: str | None) -> tuple[str, ...]:
 
 class Drawings:
     """The newest drawings, keyed by what they are drawn from (a spec file as it is now, or a
-    ``started`` structure) and the machine opened: runs of one machine share them."""
+    ``started`` structure) and the machine opened: runs of one machine share them. A drawing
+    is made once however many ask for it at the same time (the others wait for it)."""
 
     def __init__(self, size: int = CACHED_DRAWINGS) -> None:
         self.size = size
         self.kept: dict[tuple, Drawing] = {}
         self.lock = threading.Lock()
+        self.drawing: dict[tuple, threading.Lock] = {}  # the keys being drawn now
+
+    def making(self, key: tuple) -> threading.Lock:
+        """The lock of drawing ``key``: held by whoever draws it."""
+        with self.lock:
+            return self.drawing.setdefault(key, threading.Lock())
+
+    def made(self, key: tuple) -> None:
+        with self.lock:
+            self.drawing.pop(key, None)
 
     def get(self, key: tuple) -> Drawing | None:
         with self.lock:
@@ -151,12 +167,52 @@ def draw_run(row: Any, index: SpecIndex | None, opened: tuple[str, ...] = (), ca
     known = index.find(row.spec_sha256, row.sm_id) if index is not None else None
     key = ("spec", known.path, known.stamp, opened) if known is not None else ("events", row.sm_id, row.started_event,
                                                                                opened)
-    drawing = cache.get(key) if cache is not None else None
-    if drawing is None:
-        drawing = _draw(row, known, opened)
-        if cache is not None and (drawing.svg is not None or drawing.diagnostics):
-            cache.put(key, drawing)
+    return _cached(key, cache, lambda: _draw(row, known, opened))
+
+
+def _cached(key: tuple, cache: Drawings | None, draw: Any) -> Drawing:
+    if cache is None:
+        return _tagged(draw())
+    drawing = cache.get(key)
+    if drawing is not None:
+        return drawing
+    making = cache.making(key)
+    with making:  # one drawer per key: the others wait here, then find it kept
+        drawing = cache.get(key)
+        if drawing is None:
+            drawing = _tagged(draw())
+            if drawing.svg is not None or drawing.diagnostics:
+                cache.put(key, drawing)
+    cache.made(key)
     return drawing
+
+
+def _tagged(drawing: Drawing) -> Drawing:
+    if drawing.svg is None:
+        return drawing
+    return drawing._replace(etag='"' + hashlib.sha256(drawing.svg.encode("utf-8")).hexdigest()[:32] + '"')
+
+
+def warm(index: SpecIndex, cache: Drawings) -> int:
+    """Draw the machine of each error-free spec of ``--spec-dir`` (closed, as a run page opens
+    it) into ``cache`` ahead of any page, as many as it keeps: a 300-state machine takes Graphviz
+    about a second, which the first page of its runs then does not wait for. How many it drew."""
+    drawn = 0
+    for known in index.entries():
+        if drawn >= cache.size:
+            break
+        if not known.checked.usable or not known.sm_id:
+            continue
+        _cached(("spec", known.path, known.stamp, ()), cache,
+                lambda known=known: _draw(_Row(known.digest, known.sm_id), known, ()))
+        drawn += 1
+    return drawn
+
+
+class _Row(NamedTuple):
+    spec_sha256: str
+    sm_id: str
+    started_event: str = "{}"
 
 
 def _draw(row: Any, known: Known | None, opened: tuple[str, ...]) -> Drawing:

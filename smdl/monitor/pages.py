@@ -9,8 +9,11 @@ into HTML.
 
 from __future__ import annotations
 
+import logging
 import os
+import threading
 from typing import Any
+from urllib.parse import quote
 
 from starlette.concurrency import run_in_threadpool
 from starlette.requests import Request
@@ -19,6 +22,8 @@ from starlette.routing import Mount, Route
 from starlette.staticfiles import StaticFiles
 
 from smdl.store.base import StoreError
+
+log = logging.getLogger("smdl.monitor")
 
 STATIC = os.path.join(os.path.dirname(os.path.abspath(__file__)), "static")
 
@@ -34,7 +39,7 @@ def page_routes() -> list:
     """The routes of the pages, their files and the diagram and statistics API."""
     return [
         Route("/", page("fleet.html"), methods=["GET"]),
-        Route("/runs/{run_id:path}", page("run.html"), methods=["GET"]),
+        Route("/runs/{run_id:path}", page("run.html", preload=diagram_url), methods=["GET"]),
         Route("/machines/{sm_id:path}", page("machine.html"), methods=["GET"]),
         Mount("/static", app=Static(directory=STATIC), name="static"),
         Route("/api/runs/{run_id}/diagram.svg", diagram, methods=["GET"]),
@@ -51,13 +56,23 @@ class Static(StaticFiles):
         return response
 
 
-def page(name: str):
+def page(name: str, preload: Any = None):
+    """The route of a page; ``preload(request)``: a URL the page's script will fetch, which the
+    browser is told of with the page (``Link: rel=preload``) so it asks for it at once."""
     path = os.path.join(STATIC, name)
 
     async def endpoint(request: Request) -> Response:
-        return FileResponse(path, media_type="text/html; charset=utf-8", headers=HEADERS)
+        headers = HEADERS
+        if preload is not None:
+            headers = {**HEADERS, "Link": f"<{preload(request)}>; rel=preload; as=fetch; crossorigin=anonymous"}
+        return FileResponse(path, media_type="text/html; charset=utf-8", headers=headers)
 
     return endpoint
+
+
+def diagram_url(request: Request) -> str:
+    """The URL the run page's script asks for its diagram: the run id quoted as ``encodeURIComponent`` does."""
+    return "/api/runs/" + quote(request.path_params["run_id"], safe="!'()*~") + "/diagram.svg"
 
 
 def _error(status: int, message: str, **more: Any) -> JSONResponse:
@@ -101,8 +116,30 @@ async def diagram(request: Request) -> Response:
     drawing = await run_in_threadpool(draw_run, row, spec_index(request.app), opened, drawings(request.app))
     if drawing.svg is None:
         return _error(422, drawing.problem, diagnostics=list(drawing.diagnostics))
-    return Response(drawing.svg, media_type="image/svg+xml",
-                    headers={**HEADERS, "X-Smdl-Drawn-From": drawing.source})
+    headers = {**HEADERS, "X-Smdl-Drawn-From": drawing.source, "ETag": drawing.etag}
+    if drawing.etag and drawing.etag in request.headers.get("if-none-match", ""):
+        return Response(status_code=304, headers=headers)
+    return Response(drawing.svg, media_type="image/svg+xml", headers=headers)
+
+
+def warm_drawings(app: Any) -> threading.Thread | None:
+    """Draw the ``--spec-dir`` machines in a background thread at start (None without folders)."""
+    index = spec_index(app)
+    if index is None:
+        return None
+    cache = drawings(app)  # made here, in the loop's thread, so the pages share it
+
+    def work() -> None:
+        from smdl.monitor.diagram import warm
+
+        try:
+            log.debug("drew %d machine(s) of --spec-dir ahead of their pages", warm(index, cache))
+        except Exception as exc:  # noqa: BLE001 - a page draws what this could not, and says why
+            log.debug("drawing the --spec-dir machines ahead failed: %s", exc)
+
+    thread = threading.Thread(target=work, name="smdl-monitor-warm", daemon=True)
+    thread.start()
+    return thread
 
 
 async def stats(request: Request) -> Response:

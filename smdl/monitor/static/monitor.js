@@ -193,6 +193,7 @@
     this.full = null;
     this.onOpen = onOpen;
     this.composites = new Map(); // node id -> path of a composite state
+    this.nodes = new Map();
     this.lit = [];
     let drag = null;
     box.addEventListener("wheel", (e) => { if (!this.svg) return; e.preventDefault(); this.zoom(e.deltaY < 0 ? 0.8 : 1.25, e); }, { passive: false });
@@ -221,7 +222,7 @@
     const root = parsed.documentElement;
     if (!root || root.nodeName !== "svg" || parsed.getElementsByTagName("parsererror").length) throw new Error("the diagram is not SVG");
     for (const bad of root.querySelectorAll("script, foreignObject")) bad.remove();
-    const svg = document.importNode(root, true);
+    const svg = document.adoptNode(root); // moved, not copied: a 300-state drawing is some 6000 elements
     svg.removeAttribute("width");
     svg.removeAttribute("height");
     svg.setAttribute("preserveAspectRatio", "xMidYMid meet");
@@ -231,6 +232,8 @@
     this.full = box.length === 4 && box.every(isFinite) ? box : [0, 0, 100, 100];
     this.view = this.full.slice();
     this.edges = [];
+    this.nodes = new Map(); // id -> node or cluster group, read once: each event looks up its states here
+    for (const item of svg.querySelectorAll("[id]")) if (!this.nodes.has(item.id)) this.nodes.set(item.id, item);
     for (const group of svg.querySelectorAll("g.edge")) {
       let keys = [];
       try { keys = JSON.parse(group.getAttribute("data-keys") || "[]"); } catch (e) { keys = []; }
@@ -247,7 +250,7 @@
     this.composites = new Map();
     if (!this.svg) return;
     for (const path of paths) {
-      const found = this.svg.querySelector("#" + CSS.escape(nodeId(path)));
+      const found = this.nodes.get(nodeId(path));
       if (found && found.classList.contains("node")) { this.composites.set(found.id, path); found.classList.add("smdl-composite"); }
     }
   };
@@ -277,23 +280,36 @@
     let first = null;
     for (const path of active) {
       for (let size = 1; size <= path.length; size++) {
-        const node = this.svg.querySelector("#" + CSS.escape(nodeId(path.slice(0, size))));
+        const node = this.nodes.get(nodeId(path.slice(0, size)));
         if (node) { node.classList.add("smdl-active"); this.lit.push(node); if (node.classList.contains("node")) first = first || node; }
       }
     }
+    // the labels that get their first count are measured first, all of them, then written: one
+    // layout, not one per label (a late join onto a long run has hundreds)
+    const changed = [];
     for (const edge of this.edges) {
       let count = 0;
       for (const k of edge.keys) count += taken.get(k) || 0;
       if (count === edge.shown) continue;
       edge.shown = count;
+      changed.push(edge);
+    }
+    const right = new Map();
+    for (const edge of changed) {
+      if (edge.shown > 0 && edge.label && !edge.count) {
+        let x = Number(edge.label.getAttribute("x"));
+        try { const b = edge.label.getBBox(); x = b.x + b.width; } catch (e) { /* not laid out */ }
+        right.set(edge, x);
+      }
+    }
+    for (const edge of changed) {
+      const count = edge.shown;
       edge.group.classList.toggle("smdl-taken", count > 0);
       if (count > 0 && edge.label) {
         if (!edge.count) {
           edge.count = document.createElementNS("http://www.w3.org/2000/svg", "text");
           edge.count.setAttribute("class", "smdl-count");
-          let right = Number(edge.label.getAttribute("x"));
-          try { const b = edge.label.getBBox(); right = b.x + b.width; } catch (e) { /* not laid out */ }
-          edge.count.setAttribute("x", String(right + 3));
+          edge.count.setAttribute("x", String(right.get(edge) + 3));
           edge.count.setAttribute("y", edge.label.getAttribute("y"));
           edge.group.appendChild(edge.count);
         }
@@ -340,6 +356,7 @@
     try { body = await answer.json(); } catch (e) { body = { error: answer.status + " " + answer.statusText }; }
     diagram.box.replaceChildren();
     diagram.svg = null;
+    diagram.nodes = new Map();
     problems.hidden = false;
     setText($("problem-text"), (body.error || "the diagram cannot be drawn") + (body.diagnostics && body.diagnostics.length ? ":" : ""), MAX_TEXT);
     const list = $("diagnostics");
