@@ -89,6 +89,7 @@ def test_diagram_from_the_started_events_structure(client):
     assert answer.headers["x-smdl-drawn-from"] == "events"
     svg = answer.text
     assert svg.startswith("<svg")
+    assert "<title>" not in svg and "<!--" not in svg  # Graphviz's DOT ids, which the page would parse for nothing
     for node in ("state&#45;A", "state&#45;B", "outcome&#45;DONE", "outcome&#45;FAILED"):
         assert f'id="{node}"' in svg
     keys = sorted(json.loads(k.replace("&quot;", '"')) for k in re.findall(r'data-keys="([^"]*)"', svg))

@@ -7,7 +7,8 @@ with its lint marks; otherwise the structure the run's ``started`` event carries
 machine's transitions), one machine at a time. A spec found that has errors is not drawn:
 its diagnostics are answered instead, so the page shows them rather than a blank diagram.
 
-Node ids are those ``render`` writes (``state-<path>``, see
+The SVG is ``render``'s without Graphviz's comments and ``<title>`` elements (DOT ids, not
+names: a fifth of a big drawing's elements). Node ids are those ``render`` writes (``state-<path>``, see
 :func:`smdl.generate.diagram.graph.stable_id`). Each edge's group gets ``data-keys``: the
 transitions it draws as a JSON list of ``[state path, outcome]`` (``"PICK/GRASP"``), so the
 page marks taken edges (``smdl-taken``) and never taken ones without reading label text.
@@ -292,6 +293,9 @@ def edge_keys(graph) -> list[list[list[str]]]:
 
 _EDGE = re.compile(r'<g id="edge(\d+)" class="edge">')
 _HEAD = re.compile(r"^.*?(?=<svg)", re.S)  # the XML declaration, doctype and comments before <svg>
+# Graphviz's comments and <title>s (DOT ids such as `s0`, `s0->s1`: nothing a reader wants as a
+# tooltip): a fifth of a big drawing's elements, which the page would parse and lay out for nothing
+_CHAFF = re.compile(r"<!--.*?-->\n?|<title>[^<]*</title>\n?", re.S)
 
 
 def svg_of(graph) -> str:
@@ -308,4 +312,4 @@ def svg_of(graph) -> str:
         listed = keys[number] if 0 <= number < len(keys) else []
         return f'<g id="edge{match[1]}" class="edge" data-keys="{html.escape(json.dumps(listed), quote=True)}">'
 
-    return _HEAD.sub("", _EDGE.sub(annotate, svg), count=1)
+    return _CHAFF.sub("", _HEAD.sub("", _EDGE.sub(annotate, svg), count=1))
