@@ -1,9 +1,10 @@
 """The monitor's run page in a real browser (Chromium, Playwright) against a real ``smdl monitor``.
 
 1. **Load to first lit state** of a 300-state machine (goal: <= 2 s), the diagram drawn from its
-   spec in ``--spec-dir``: the time from ``page.goto`` until a node has ``smdl-active``, the
-   first load of the run (the diagram laid out) and the loads after it; the same for a 3-state
-   machine, measured in the same rounds, as the floor the ratio is taken over.
+   spec in ``--spec-dir``: the time from ``page.goto`` until a node has ``smdl-active``: the
+   machine's first page since the monitor started, a page in a new browser (nothing cached in
+   it), the same page loaded again; the same for a 3-state machine, measured in the same rounds,
+   as the floor the ratio is taken over.
 2. **POST to DOM**: ``--robots`` robots each POST one step every ``1/--rate`` s for
    ``--seconds`` s while a page follows one of them; the delay from the POST of each of its
    steps to the page's ``body.dataset.state`` showing it (p50, p99; goal p99 <= 250 ms), and
@@ -125,9 +126,14 @@ def first_lit(browser, url: str, sizes: dict, repeat: int) -> None:
             figures[sm_id]["again"].append(load_time(page, address))
             context.close()
     small, big = list(sizes)
-    for kind in ("first", "again"):
-        floor, value = min(figures[small][kind]), min(figures[big][kind])
-        print(f"load to first lit state, {kind:5} load: {sizes[big]} states {value:.3f} s, {sizes[small]} states "
+    # the first round's first load is the machine's first page since the monitor started; the
+    # rounds after it open a new browser context (nothing cached in the browser) onto the same monitor
+    kinds = {"first page since start": lambda kind: kind["first"][0],
+             "a new browser": lambda kind: min(kind["first"][1:] or kind["first"]),
+             "loaded again": lambda kind: min(kind["again"])}
+    for name, pick in kinds.items():
+        floor, value = pick(figures[small]), pick(figures[big])
+        print(f"load to first lit state, {name:22}: {sizes[big]} states {value:.3f} s, {sizes[small]} states "
               f"{floor:.3f} s (ratio {value / floor:.2f}x; goal <= 2 s)")
 
 
