@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -58,24 +59,50 @@ class Countdown:
 """
 
 
-def timed_run(folder: Path, steps: int, *options: str) -> float:
+def child_cpu() -> float:
+    """CPU seconds (user + system) of the waited-for children so far."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def timed_run(folder: Path, steps: int, *options: str) -> tuple[float, float]:
+    """Wall and CPU seconds (user + system, every thread) of one ``smdl run`` process."""
     command = [sys.executable, "-m", "smdl", "run", str(folder / "spec.toml"), "-q",
                "--userdata", '{"robot": "bench", "goal": [1.5, 2.5, 0.0]}', *options]
     env = {**os.environ, "BENCH_STEPS": str(steps)}
+    cpu = child_cpu()
     start = time.perf_counter()
     done = subprocess.run(command, env=env, capture_output=True, text=True, check=False)
     took = time.perf_counter() - start
+    cpu = child_cpu() - cpu
     if done.returncode != 0:
         raise SystemExit(f"{' '.join(options) or 'events off'}: exit {done.returncode}\n{done.stderr}")
     if "stopped recording" in done.stderr:  # a store that gave up is cheap: its time would be no figure
         raise SystemExit(f"{' '.join(options)}: the store did not keep up with the run\n{done.stderr}")
-    return took
+    return took, cpu
+
+
+def check_stored(db: Path, steps: int) -> None:
+    """Fail unless the last run stored every event (``steps + 2``: started, the transitions, finished)
+    with no gap, and its newest checkpoint is its last step's."""
+    import sqlite3
+
+    with sqlite3.connect(db) as con:
+        (count, low, high), = con.execute("SELECT COUNT(*), MIN(seq), MAX(seq) FROM events").fetchall()
+        (checkpoint,) = con.execute("SELECT MAX(seq) FROM checkpoints").fetchone()
+    con.close()
+    if (count, low, high) != (steps + 2, 0, steps + 1):
+        raise SystemExit(f"the store holds {count:,} events, seq {low}..{high}; expected {steps + 2:,}, 0..{steps + 1}")
+    if checkpoint != steps - 1:  # the transition into the last step (its target is an outcome after it)
+        raise SystemExit(f"the newest checkpoint is at seq {checkpoint}, expected {steps - 1}")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=200_000)
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--no-check-store", dest="check_store", action="store_false",
+                        help="do not read the store back after each round")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
@@ -83,11 +110,11 @@ def main() -> None:
         (folder / "bench_store_states.py").write_text(STATES)
         events, db = folder / "run.jsonl", folder / "runs.db"
 
-        def store_only() -> float:
+        def store_only() -> tuple[float, float]:
             db.unlink(missing_ok=True)
             return timed_run(folder, args.steps, "--store", f"sqlite:///{db}")
 
-        def both() -> float:
+        def both() -> tuple[float, float]:
             db.unlink(missing_ok=True)
             return timed_run(folder, args.steps, "--store", f"sqlite:///{db}", "--events", str(events))
 
@@ -97,17 +124,24 @@ def main() -> None:
             "--store sqlite": store_only,
             "--store sqlite --events FILE": both,
         }
-        series: dict[str, list[float]] = {name: [] for name in variants}
+        walls: dict[str, list[float]] = {name: [] for name in variants}
+        cpus: dict[str, list[float]] = {name: [] for name in variants}
         for _ in range(args.repeat):
             for name, variant in variants.items():
-                series[name].append(variant())
-    best = {name: min(times) for name, times in series.items()}
-    base = best["--events FILE"]
-    print(f"smdl run, {args.steps:,} steps, whole processes, best of {args.repeat}:")
-    for name, seconds in best.items():
-        print(f"  {name:30s} {seconds:8.3f} s  {seconds / base:5.2f}x --events FILE")
-    ratio = best["--store sqlite"] / base
-    print(f"--store sqlite / --events FILE: {ratio:.2f}x (goal <= 1.5x)")
+                wall, cpu = variant()
+                walls[name].append(wall)
+                cpus[name].append(cpu)
+            if args.check_store:
+                check_stored(db, args.steps)
+    best = {name: min(times) for name, times in walls.items()}
+    best_cpu = {name: min(times) for name, times in cpus.items()}
+    base, base_cpu = best["--events FILE"], best_cpu["--events FILE"]
+    print(f"smdl run, {args.steps:,} steps, whole processes, best of {args.repeat} (wall; CPU = user + system):")
+    for name in variants:
+        print(f"  {name:30s} wall {best[name]:7.3f} s {best[name] / base:5.2f}x   "
+              f"CPU {best_cpu[name]:7.3f} s {best_cpu[name] / base_cpu:5.2f}x --events FILE")
+    print(f"--store sqlite / --events FILE: wall {best['--store sqlite'] / base:.2f}x, "
+          f"CPU {best_cpu['--store sqlite'] / base_cpu:.2f}x (goal <= 1.5x)")
 
 
 if __name__ == "__main__":

@@ -1,11 +1,15 @@
 """Writing a live run into a store: its events as they come, and a checkpoint per step.
 
 :class:`Recorder` is an event sink beside the events file. The run's thread takes a copy
-of the userdata at each step as JSON (the checkpoint: the state about to run, and the
-userdata it is entered with) and queues it with the step's events and their lines (the
-events file's own lines when there is one); a writer thread, which gets only part of the
-interpreter, just inserts what is queued, whole steps at a time, each batch in one transaction, so a checkpoint never points
-past the events the store holds, and a run never waits for its store. When the run waits in
+of the userdata at each step (the checkpoint: the state about to run, and the userdata it
+is entered with) and queues it with the step's events and their lines (the events file's
+own lines when there is one); a writer thread, which gets only part of the interpreter,
+just inserts what is queued, whole steps at a time, each batch in one transaction, so a
+checkpoint never points past the events the store holds, and a run never waits for its
+store. The copy is ``marshal``'s (plain values only: a third to a twentieth of the time of
+JSON text, which is written only for the one checkpoint of a batch that is stored); a
+userdata that marshal cannot copy is taken as JSON at once, as is every later one of a run
+whose copies JSON could not hold. When the run waits in
 a state, the queue is empty and everything so far is committed. A store that fails (locked,
 full, unwritable) or falls behind by more than the queue holds stops the recording, is said
 once on stderr, and changes nothing else: the run goes on, its exit code and its events file
@@ -15,6 +19,7 @@ are its own.
 from __future__ import annotations
 
 import json
+import marshal
 import threading
 import time
 from collections import deque
@@ -24,6 +29,7 @@ from smdl.runtime.events import event_json, one_shot
 from smdl.store.base import Store, StoreError
 
 _STRICT = one_shot(json.JSONEncoder(ensure_ascii=False, allow_nan=False))
+MARSHAL_VERSION = 2  # no shared references: faster, and a container inside itself fails (JSON cannot hold it)
 QUEUE_STEPS = 100_000  # steps the writer may fall behind before the recording stops
 BATCH = 5_000  # at most this many queued items per transaction
 IDLE_S = 0.02  # how long the writer waits between batches: larger batches, fewer turns taken from the run
@@ -90,11 +96,12 @@ class Recorder:
         self.lines = lines  # the run's events file writer (its `last` line is each event's body), or None
         self.run_id: str | None = None
         self.seq = 0  # the last event's
-        self.where: list[list[str]] | None = None  # the newest checkpoint's path(s)
+        self.where: list[list[str]] | str | None = None  # the newest checkpoint's path(s) (a flat machine's: its state)
         self.problem: str | None = None
         self.queue: deque = deque()  # appending is atomic: the run's thread takes no lock
         self.ended = threading.Event()
         self.stopped = False
+        self.copies = True  # userdata copied by marshal, made JSON by the writer (off once JSON could not hold one)
         self.thread = threading.Thread(target=self._write, name="smdl-store-writer", daemon=True)
         self.thread.start()
 
@@ -109,14 +116,31 @@ class Recorder:
             written = self.lines.last if self.lines is not None else None
             line = written[1] if written is not None and written[0] is event else event_json(event)
             queue = self.queue
-            queue.append((event, self._checkpoint(event), line))
+            if event["event"] == "transition" and self.places is None and self.copies:
+                # a flat machine's step, the common case, inline: this runs at every step. The checkpoint
+                # is the marshal copy alone; its seq and state (the event's, where the transition leads)
+                # are taken from the event by the writer, for the one checkpoint of a batch it stores.
+                self.seq = event["seq"]
+                target = event["target"]
+                if target is None or target in self.ends:
+                    queue.append((event, None, line))
+                else:
+                    self.where = target
+                    try:
+                        copied: Any = marshal.dumps(self.entries, MARSHAL_VERSION)
+                    except Exception:  # noqa: BLE001 -- not plain data (an object, a cycle): JSON names it
+                        self.copies = False
+                        copied = self._userdata(event["seq"], [[target]])
+                    queue.append((event, copied, line))
+            else:
+                queue.append((event, self._checkpoint(event), line))
             if len(queue) > QUEUE_STEPS:
                 self.fail(f"it fell more than {QUEUE_STEPS:,} events behind the run")
                 queue.clear()
         except Exception as exc:  # noqa: BLE001 -- never let the store stop a run
             self.fail(str(exc) or type(exc).__name__)
 
-    def _checkpoint(self, event: dict[str, Any]) -> tuple[int, list[list[str]], str, list[str]] | None:
+    def _checkpoint(self, event: dict[str, Any]) -> tuple | None:
         kind = event["event"]
         self.seq = event["seq"]
         if kind == "transition":
@@ -129,11 +153,13 @@ class Recorder:
                 where = self.places.after(event.get("path"), target)  # type: ignore[assignment]
                 if where is None:
                     return None
-            self.where = [where]
-            try:
-                return event["seq"], self.where, _STRICT(self.entries), []
-            except Exception:  # noqa: BLE001 -- a value JSON cannot hold: the slow way names it
-                return (event["seq"], self.where, *snapshot(self.entries))
+            self.where = paths = [where]
+            if self.copies:
+                try:
+                    return event["seq"], paths, marshal.dumps(self.entries, MARSHAL_VERSION)
+                except Exception:  # noqa: BLE001 -- a value that is not plain data (an object, a cycle): JSON names it
+                    self.copies = False
+            return self._userdata(event["seq"], paths)
         if kind == "started" and self.run_id is None:
             self.run_id = event["run_id"]
             initial = event.get("initial")
@@ -146,6 +172,15 @@ class Recorder:
             return (event["seq"], self.where, *snapshot(self.entries))
         return None
 
+    def _userdata(self, seq: int, where: list[list[str]]) -> tuple:
+        """A checkpoint of the userdata as it is now, as JSON: ``(seq, paths, JSON, unsaved keys)``.
+        (The common cases, in :meth:`__call__` and :meth:`_checkpoint`, are ``marshal`` bytes alone and
+        ``(seq, paths, marshal bytes)``, which the writer makes JSON of if it stores that one.)"""
+        try:
+            return seq, where, _STRICT(self.entries), []
+        except Exception:  # noqa: BLE001 -- a value JSON cannot hold: the slow way names it
+            return (seq, where, *snapshot(self.entries))
+
     def save_now(self) -> None:
         """The mas bridge (a state's ``save_current_state()``): a checkpoint now, of the state running
         and the userdata as it is at this moment. Inside a concurrence it does nothing: a concurrence
@@ -153,6 +188,8 @@ class Recorder:
         where = self.where
         if self.stopped or where is None or self.run_id is None:
             return
+        if isinstance(where, str):  # a flat machine's state, as the step's fast path keeps it
+            where = [[where]]
         if self.places is not None and tuple(where[0]) in self.places.concurrences:
             return
         try:
@@ -191,9 +228,8 @@ class Recorder:
         pending = self.queue
         while True:
             done = self.ended.is_set()  # read before draining: nothing is queued after the run ended
-            items: list = []
-            while pending and len(items) < BATCH:
-                items.append(pending.popleft())
+            take = pending.popleft
+            items = [take() for _ in range(min(len(pending), BATCH))]  # only the writer takes from the queue
             if not items and not done:
                 time.sleep(IDLE_S)
                 continue
@@ -216,9 +252,33 @@ class Recorder:
             store.begin_run(first, line or event_json(first), self.robot, *self.meta)
             items = items[1:]
             if checkpoint is not None:
-                store.record(first["run_id"], [], [checkpoint])
+                store.record(first["run_id"], [], [self._json(first, checkpoint)])
         if items and self.run_id is not None:
-            store.record(self.run_id, [(event, line or event_json(event)) for event, _, line in items
-                                       if event is not None],
-                         [checkpoint for _, checkpoint, _ in items if checkpoint is not None])
+            events: list[tuple[dict[str, Any], str]] = []
+            add = events.append
+            newest = None  # only the newest checkpoint is stored: no reader sees the ones before it
+            for item in items:
+                event, checkpoint, line = item
+                if event is not None:
+                    add((event, line or event_json(event)))
+                if checkpoint is not None:
+                    newest = item
+            store.record(self.run_id, events, [] if newest is None else [self._json(*newest[:2])])
         return True
+
+    def _json(self, event: dict[str, Any] | None, checkpoint: Any) -> tuple[int, list[list[str]], str, list[str]]:
+        """A queued checkpoint as the store takes it, ``(seq, paths, userdata JSON, the keys JSON cannot
+        hold)``; ``event``: the step's event (a flat machine's checkpoint is its marshal copy alone)."""
+        if isinstance(checkpoint, bytes):
+            assert event is not None
+            seq, where, copied = event["seq"], [[event["target"]]], checkpoint
+        elif len(checkpoint) == 4:
+            return checkpoint  # type: ignore[no-any-return]
+        else:
+            seq, where, copied = checkpoint
+        data = marshal.loads(copied)
+        try:
+            return seq, where, _STRICT(data), []
+        except Exception:  # noqa: BLE001 -- not JSON (bytes, a set, NaN): named, and later steps take JSON at once
+            self.copies = False
+            return (seq, where, *snapshot(data))
