@@ -208,7 +208,12 @@ def run_ratios(folder: Path, steps: int, repeat: int) -> None:
         print(f"  {name:37s} {seconds:8.3f} s  {seconds / base:5.2f}x --events FILE{live}")
     for name in ("--monitor URL", "--monitor URL --events FILE", "--monitor (null sink) --events FILE",
                  "--monitor (down) --events FILE"):
-        print(f"{name} / --events FILE: {best[name] / base:.2f}x (goal <= 1.2x)")
+        short = ""
+        if name in delivered and min(delivered[name]) < steps + 2:
+            # a sender that gave up (the monitor fell behind) costs the run less: that ratio is no figure
+            short = (f"; NOT A FIGURE: only {min(delivered[name]) / (steps + 2):.1%} of the events reached the "
+                     "monitor in some round")
+        print(f"{name} / --events FILE: {best[name] / base:.2f}x (goal <= 1.2x){short}")
 
 
 def event_lines(run_id: str, count: int) -> list[bytes]:

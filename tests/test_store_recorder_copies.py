@@ -143,3 +143,28 @@ def test_the_stored_checkpoint_is_the_newest_steps_and_a_stop_has_none(tmp_path)
     recorder.close()
     stored = checkpoints(tmp_path / "runs.db")
     assert stored[0] == (0, [["A"]], {"n": 0}, None) and stored[-1] == (5, [["B"]], {"n": 5}, None)
+
+
+@pytest.mark.parametrize("text", ['{"a": 1}', '{"a": [1, 2.5, null, true]}', "[1]", "NaN", '"x"', '{"é": "\\u2028"}',
+                                  '{"a": 1} {"b": 2}', '{"a": 1}x', '{"a": }', '{"a": "\x01"}', "", "\ufeff{}",
+                                  '{"a": 1', "01", '{"a": "\\ud800"}'])
+def test_ingest_reads_a_line_as_json_loads_does_errors_included(text):
+    from smdl.store.ingest import loads
+
+    try:
+        wanted: object = json.loads(text)
+    except ValueError as exc:
+        wanted = ("error", str(exc))
+    try:
+        got: object = loads(text)
+    except ValueError as exc:
+        got = ("error", str(exc))
+    assert repr(got) == repr(wanted)  # repr: NaN is not equal to itself
+
+
+def test_ingest_reads_a_line_nested_too_deeply_as_a_recursion_error():
+    from smdl.store.ingest import loads, parse
+
+    with pytest.raises(RecursionError):
+        loads("[" * 100_000 + "]" * 100_000)
+    assert parse("[" * 100_000 + "]" * 100_000) == "JSON nested too deeply"

@@ -11,6 +11,34 @@ MAX_SEQ = 2**62
 MAX_PATH = 4096  # a state's path as the `events.state` column keeps it (the body keeps it whole)
 
 
+def _scanner() -> Any:
+    """The standard library's C scanner of a JSON value (what ``json.loads`` calls, without its two
+    Python layers around it), or None where this Python has none."""
+    try:
+        from json.scanner import c_make_scanner  # type: ignore[attr-defined]
+    except ImportError:
+        return None
+    return c_make_scanner(json.JSONDecoder()) if c_make_scanner is not None else None
+
+
+_SCAN = _scanner()
+
+
+def loads(text: str) -> Any:
+    """``json.loads(text)`` for a text without surrounding white space: the C scanner when the whole
+    text is one value, else ``json.loads`` itself (so a bad line gets json's own error message)."""
+    if _SCAN is not None:
+        try:
+            value, end = _SCAN(text, 0)
+        except RecursionError:
+            raise
+        except (StopIteration, ValueError):
+            end = -1
+        if end == len(text):
+            return value
+    return json.loads(text)
+
+
 def _name(value: Any) -> bool:
     return isinstance(value, str) and 0 < len(value) <= MAX_NAME
 
@@ -25,7 +53,7 @@ def parse(raw: str | bytes) -> tuple[dict[str, Any], str] | str:
             return f"not UTF-8 (byte {exc.start})"
     body = raw.strip()
     try:
-        event = json.loads(body)
+        event = loads(body)
     except RecursionError:
         return "JSON nested too deeply"
     except ValueError as exc:
