@@ -99,7 +99,10 @@ def check_stored(db: Path, steps: int) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=200_000)
+    # 90,000: within the recorder's queue (100,000 steps). On a quiet machine a run of no-op states
+    # makes steps faster than SQLite stores them, and a store that falls more than the queue behind
+    # stops recording (the run never waits for its store), which this benchmark reports as a failure.
+    parser.add_argument("--steps", type=int, default=90_000)
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--no-check-store", dest="check_store", action="store_false",
                         help="do not read the store back after each round")

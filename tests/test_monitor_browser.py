@@ -196,6 +196,22 @@ def test_lit_node_follows_a_live_run_joined_late(monitor, page):
     assert page.errors == []
 
 
+def test_a_change_taken_before_the_fleet_stream_opened_is_shown(monitor, page):
+    """The fleet stream has no replay: a step the monitor takes after the page read the runs and
+    before its stream is subscribed must still reach the card (the page reads the runs again once
+    the stream is open). The stream's request is held until that step is stored."""
+    run = Run(monitor, "gap-1", robot="gap-bot").step("A", "next", "B").send()
+
+    def hold(route):
+        run.step("B", "next", "C").send()  # stored while the page has read the runs but has no stream
+        route.continue_()
+
+    page.route("**/api/stream", hold)
+    page.goto(monitor.url + "?robot=gap-bot")
+    wait_for(page, "() => (document.querySelector(\".card[data-robot='gap-bot']\") || {dataset: {}}).dataset.state === 'C'")
+    assert page.errors == []
+
+
 @pytest.mark.slow
 def test_replay_steps_through_a_finished_run(monitor, page):
     Run(monitor, "replay-1").step("A", "again", "A").step("A", "next", "B").step("B", "next", "C") \

@@ -706,13 +706,16 @@
       return "good";
     }
 
-    let rows = [];
-    try { rows = await getJSON("/api/runs?limit=500"); } catch (e) { notice("The runs cannot be read: " + e.message); }
-    if (!Array.isArray(rows)) rows = rows.runs || [];
-    const newest = new Map();
-    for (const row of rows) if (!newest.has(row.robot)) newest.set(row.robot, row);
-    for (const row of Array.from(newest.values()).sort((a, b) => String(a.robot).localeCompare(String(b.robot)))) card(row);
-    $("empty").hidden = cards.size > 0;
+    async function readRuns() {
+      let rows = [];
+      try { rows = await getJSON("/api/runs?limit=500"); } catch (e) { notice("The runs cannot be read: " + e.message); }
+      if (!Array.isArray(rows)) rows = rows.runs || [];
+      const newest = new Map();
+      for (const row of rows) if (!newest.has(row.robot)) newest.set(row.robot, row);
+      for (const row of Array.from(newest.values()).sort((a, b) => String(a.robot).localeCompare(String(b.robot)))) card(row);
+      $("empty").hidden = cards.size > 0;
+    }
+    await readRuns();
     if (params.get("robot")) { option(robotFilter, params.get("robot"), known.robots); robotFilter.value = params.get("robot"); }
     if (params.get("sm_id")) { option(machineFilter, params.get("sm_id"), known.machines); machineFilter.value = params.get("sm_id"); }
     filtered();
@@ -725,7 +728,12 @@
       if (typeof runId !== "string" || waiting.has(runId)) return;
       waiting.set(runId, true);
       try { card(await getJSON("/api/runs/" + encodeURIComponent(runId)), true); } catch (e) { /* gone */ } finally { waiting.delete(runId); }
-    }, liveBadge);
+    }, (open) => {
+      liveBadge(open);
+      // The fleet stream has no replay: a change the monitor took after the runs were read and
+      // before the stream was subscribed (or while it reconnected) is read now, once it is open.
+      if (open) readRuns();
+    });
     setInterval(() => { for (const item of cards.values()) paint(item); }, 1000);
   }
 
