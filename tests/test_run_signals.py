@@ -119,7 +119,8 @@ def test_ctrl_c_before_the_run_starts_exits_130(tmp_path):
     assert "interrupted" in proc.stderr
 
 
-@pytest.mark.parametrize("kind", ["smdl run", pytest.param("executor", marks=pytest.mark.slow)])
+@pytest.mark.slow  # waits out the 5 s a process gives the threads its states left running
+@pytest.mark.parametrize("kind", ["smdl run", "executor"])
 def test_a_thread_left_running_does_not_keep_the_process_alive(tmp_path, kind):
     spec, _ = spec_for(tmp_path, "LeavesThread")
     events = tmp_path / "e.jsonl"

@@ -103,6 +103,7 @@ def test_a_store_that_cannot_be_opened_does_not_stop_the_run(spec, tmp_path):
     assert events.read_text().count("\n") == 9
 
 
+@pytest.mark.slow  # waits out SQLite's 5 s busy timeout
 def test_a_store_that_fails_mid_run_is_said_once_and_changes_nothing(spec, tmp_path):
     db, events = tmp_path / "runs.db", tmp_path / "run.jsonl"
     open_store(str(db)).close()
