@@ -182,8 +182,10 @@ def test_ctrl_c_in_any_other_command_exits_130_with_one_line(tmp_path, argv):
         "from smdl.entry import main\n"
         "main(sys.argv[1:])\n"
     )
+    # as above: Ctrl-C acts as in a terminal even when this suite runs with SIGINT ignored
     proc = subprocess.run([sys.executable, "-c", script, *argv, str(spec)],
-                          capture_output=True, text=True, env=ENV, timeout=60)
+                          capture_output=True, text=True, env=ENV, timeout=60,
+                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     assert proc.returncode == 130, proc.stderr
     assert "Aborted!" not in proc.stderr and "Traceback" not in proc.stderr
     assert re.fullmatch(r"smdl( [a-z]+)?: interrupted", proc.stderr.strip().splitlines()[-1]), proc.stderr
