@@ -351,7 +351,11 @@ def test_a_long_runs_card_reads_only_its_recent_events(monitor, page):
     page.goto(monitor.url + "?robot=long-robot")
     wait_for(page, "() => (document.querySelector(\".card[data-robot='long-robot']\") || {dataset: {}}).dataset.state === 'B'")
     reads = [url for url in asked if "/api/runs/long-1/events" in url]
-    assert reads and all("after=-1&limit=1" in url or "after=1901" in url for url in reads), reads
+    # the started event, then the recent past from seq 1901 on; once the stream is open the page
+    # reads the runs again, and the card then asks only for what came after what it has
+    assert reads and "after=1901" in reads[1], reads
+    after = [int(re.search(r"after=(-?\d+)", url)[1]) for url in reads]
+    assert all(url.endswith("after=-1&limit=1") or seq >= 1901 for url, seq in zip(reads, after)), reads
     assert page.locator(".card[data-robot='long-robot'] .strip .block").count() == 24
     assert page.errors == []
 
