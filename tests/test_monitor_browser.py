@@ -355,7 +355,7 @@ def test_a_long_runs_card_reads_only_its_recent_events(monitor, page):
     # reads the runs again, and the card then asks only for what came after what it has
     assert reads and "after=1901" in reads[1], reads
     after = [int(re.search(r"after=(-?\d+)", url)[1]) for url in reads]
-    assert all(url.endswith("after=-1&limit=1") or seq >= 1901 for url, seq in zip(reads, after)), reads
+    assert all(url.endswith("after=-1&limit=1") or seq >= 1901 for url, seq in zip(reads, after, strict=True)), reads
     assert page.locator(".card[data-robot='long-robot'] .strip .block").count() == 24
     assert page.errors == []
 
