@@ -31,40 +31,7 @@ import time
 import urllib.request
 from pathlib import Path
 
-SPEC = """
-sm_id = "long_ping_pong"
-states = ["A", "B"]
-outcomes = ["DONE"]
-[state_descriptions.A]
-state_module_name = "bench_monitor_states"
-state_class_name = "Countdown"
-initial_state = true
-[state_descriptions.A.transitions]
-go = "B"
-stop = "DONE"
-[state_descriptions.B]
-state_module_name = "bench_monitor_states"
-state_class_name = "Countdown"
-[state_descriptions.B.transitions]
-go = "A"
-stop = "DONE"
-"""
-
-STATES = """
-import os
-
-LEFT = [int(os.environ["BENCH_STEPS"])]
-
-
-class Countdown:
-    def __init__(self, **kwargs):
-        pass
-
-    def execute(self, userdata):
-        LEFT[0] -= 1
-        userdata["left"] = LEFT[0]
-        return "go" if LEFT[0] > 0 else "stop"
-"""
+from bench_store import SPEC, STATES  # the machine and its no-op states: the run store's benchmark's
 
 SERVING = re.compile(r"serving (http://127\.0\.0\.1:\d+)/")
 
@@ -161,7 +128,7 @@ def timed_run(folder: Path, steps: int, *options: str) -> float:
 
 def run_ratios(folder: Path, steps: int, repeat: int) -> None:
     (folder / "spec.toml").write_text(SPEC)
-    (folder / "bench_monitor_states.py").write_text(STATES)
+    (folder / "bench_store_states.py").write_text(STATES)
     events = folder / "run.jsonl"
     monitor = Monitor(folder / "runs.db")
     sink = NullSink()

@@ -62,6 +62,16 @@ class Suggester:
         self._index: _Index | None = None
         self._by_word: dict[str, list[str]] | None = None
 
+    def _pool(self, word) -> list:
+        """The names :meth:`best` compares ``word`` with: all those of a near length when they are
+        few, else the ones the index finds likely."""
+        window = self._window(len(word))
+        if sum(len(bucket) for bucket in window) <= _EXACT:
+            return [item for bucket in window for item in bucket]
+        if self._index is None:
+            self._index = _Index(self.names, self._lengths)
+        return self._index.likely(word)
+
     def best(self, word, context=None):
         """The name ``word`` most probably meant, or None when none is close enough.
 
@@ -71,13 +81,7 @@ class Suggester:
         """
         if not isinstance(word, str) or not self.names or len(word) > _LONGEST:
             return None
-        window = self._window(len(word))
-        if sum(len(bucket) for bucket in window) <= _EXACT:
-            pool = [item for bucket in window for item in bucket]
-        else:
-            if self._index is None:
-                self._index = _Index(self.names, self._lengths)
-            pool = self._index.likely(word)
+        pool = self._pool(word)
         found = _closest(word, pool)
         typed = words(word)
         if len(typed) < 2:
@@ -136,13 +140,7 @@ class Suggester:
         the cutoff (a fix that picks it is then safe)."""
         if not isinstance(word, str) or not isinstance(match, str) or len(word) > _LONGEST:
             return False
-        window = self._window(len(word))
-        if sum(len(bucket) for bucket in window) <= _EXACT:
-            pool = [item for bucket in window for item in bucket]
-        else:
-            if self._index is None:
-                self._index = _Index(self.names, self._lengths)
-            pool = self._index.likely(word)
+        pool = self._pool(word)
         import difflib  # only when a name is misspelt
 
         matcher = difflib.SequenceMatcher()

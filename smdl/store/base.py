@@ -149,3 +149,26 @@ class Store(ABC):
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def runs_query(columns: str, mark: str, order: str, robot: str | None, sm_id: str | None, result: str | None,
+               since: float | None, limit: int | None) -> tuple[str, list[Any]]:
+    """The SELECT of :meth:`Store.runs` and its arguments, for a backend whose placeholder is
+    ``mark`` (``?`` or ``%s``) and whose newest-first order is ``order``."""
+    where: list[str] = []
+    args: list[Any] = []
+    for column, value in (("robot", robot), ("sm_id", sm_id), ("result", result)):
+        if value is not None:
+            where.append(f"{column} = {mark}")
+            args.append(value)
+    if since is not None:
+        where.append(f"started >= {mark}")
+        args.append(since)
+    sql = f"SELECT {columns} FROM runs"
+    if where:
+        sql += " WHERE " + " AND ".join(where)
+    sql += f" ORDER BY {order}"
+    if limit is not None:
+        sql += f" LIMIT {mark}"
+        args.append(limit)
+    return sql, args

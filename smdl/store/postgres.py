@@ -23,7 +23,7 @@ from collections import OrderedDict
 from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
-from smdl.store.base import Checkpoint, IngestReport, RunRow, Store, StoreError, Subscription
+from smdl.store.base import Checkpoint, IngestReport, RunRow, Store, StoreError, Subscription, runs_query
 from smdl.store.ingest import parse, state_of, target_of
 
 try:
@@ -442,22 +442,7 @@ class PostgresStore(Store):
 
     def runs(self, robot: str | None = None, sm_id: str | None = None, result: str | None = None,
              since: float | None = None, limit: int | None = None) -> list[RunRow]:
-        where: list[str] = []
-        args: list[Any] = []
-        for column, value in (("robot", robot), ("sm_id", sm_id), ("result", result)):
-            if value is not None:
-                where.append(f"{column} = %s")
-                args.append(value)
-        if since is not None:
-            where.append("started >= %s")
-            args.append(since)
-        sql = f"SELECT {RUN_COLUMNS} FROM runs"
-        if where:
-            sql += " WHERE " + " AND ".join(where)
-        sql += " ORDER BY started DESC, run_id COLLATE \"C\""
-        if limit is not None:
-            sql += " LIMIT %s"
-            args.append(limit)
+        sql, args = runs_query(RUN_COLUMNS, "%s", 'started DESC, run_id COLLATE "C"', robot, sm_id, result, since, limit)
         return [_run_row(row) for row in self._query(sql, args)]
 
     def run(self, run_id: str) -> RunRow | None:

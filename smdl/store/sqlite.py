@@ -9,7 +9,7 @@ import time
 from collections.abc import Iterable, Sequence
 from typing import Any
 
-from smdl.store.base import Checkpoint, IngestReport, RunRow, Store, StoreError
+from smdl.store.base import Checkpoint, IngestReport, RunRow, Store, StoreError, runs_query
 from smdl.store.ingest import parse, state_of, target_of
 
 SCHEMA_VERSION = 2
@@ -360,22 +360,7 @@ class SQLiteStore(Store):
 
     def runs(self, robot: str | None = None, sm_id: str | None = None, result: str | None = None,
              since: float | None = None, limit: int | None = None) -> list[RunRow]:
-        where: list[str] = []
-        args: list[Any] = []
-        for column, value in (("robot", robot), ("sm_id", sm_id), ("result", result)):
-            if value is not None:
-                where.append(f"{column} = ?")
-                args.append(value)
-        if since is not None:
-            where.append("started >= ?")
-            args.append(since)
-        sql = f"SELECT {RUN_COLUMNS} FROM runs"
-        if where:
-            sql += " WHERE " + " AND ".join(where)
-        sql += " ORDER BY started DESC, run_id"
-        if limit is not None:
-            sql += " LIMIT ?"
-            args.append(limit)
+        sql, args = runs_query(RUN_COLUMNS, "?", "started DESC, run_id", robot, sm_id, result, since, limit)
         return [_run_row(self.path, row) for row in self._query(sql, args)]
 
     def run(self, run_id: str) -> RunRow | None:
