@@ -107,7 +107,7 @@ def test_readme_test_command_is_the_one_ci_runs():
     marker = ci.index("# The README's test command:")
     ci_command = ci[marker + 1].strip()
     commands = [line.strip() for b in _readme_blocks("sh") for line in b.text.splitlines()]
-    tests = [c for c in commands if c.endswith("pytest")]
+    tests = [c for c in commands if re.search(r"\bpytest( -n auto)?$", c)]
     assert tests, "the README shows no command that runs the tests"
     assert any(c.endswith(ci_command) and ci_command.startswith("pip install -e '.[test]'") for c in tests), (
         f"the README's test command {tests} does not end with what .ci/run runs: {ci_command!r}"
