@@ -23,16 +23,21 @@ import marshal
 import threading
 import time
 from collections import deque
+from operator import itemgetter
 from typing import Any
 
 from smdl.runtime.events import event_json, one_shot
 from smdl.store.base import Store, StoreError
+from smdl.store.ingest import state_of
 
 _STRICT = one_shot(json.JSONEncoder(ensure_ascii=False, allow_nan=False))
 MARSHAL_VERSION = 2  # no shared references: faster, and a container inside itself fails (JSON cannot hold it)
 QUEUE_STEPS = 100_000  # steps the writer may fall behind before the recording stops
 BATCH = 5_000  # at most this many queued items per transaction
 IDLE_S = 0.02  # how long the writer waits between batches: larger batches, fewer turns taken from the run
+# A queued item: (run_id, seq, stamp, event, state, body, extra, checkpoint), the first six the step's
+# `events` row (run_id None: a checkpoint alone); extra: a flat step's target, else the event itself
+RUN_ID, KIND = itemgetter(0), itemgetter(3)
 CLOSE_WAIT_S = 60.0  # how long the end of a run waits for the writer to store what is queued
 
 
@@ -102,6 +107,7 @@ class Recorder:
         self.ended = threading.Event()
         self.stopped = False
         self.copies = True  # userdata copied by marshal, made JSON by the writer (off once JSON could not hold one)
+        self.fast = False  # a flat machine's steps take the inline way (from its `started` on, while copies last)
         self.thread = threading.Thread(target=self._write, name="smdl-store-writer", daemon=True)
         self.thread.start()
 
@@ -116,24 +122,28 @@ class Recorder:
             written = self.lines.last if self.lines is not None else None
             line = written[1] if written is not None and written[0] is event else event_json(event)
             queue = self.queue
-            if event["event"] == "transition" and self.places is None and self.copies:
-                # a flat machine's step, the common case, inline: this runs at every step. The checkpoint
-                # is the marshal copy alone; its seq and state (the event's, where the transition leads)
-                # are taken from the event by the writer, for the one checkpoint of a batch it stores.
-                self.seq = event["seq"]
+            state = event.get("state")
+            if event["event"] == "transition" and self.fast and type(state) is str and "path" not in event:
+                # a flat machine's step, the common case, inline: this runs at every step. The item is
+                # the step's events row and where it leads, plain values only (no dict, no list: the
+                # cyclic garbage collector, which a queue of steps it must walk made cost up to a fifth
+                # of the run, leaves such tuples alone), and the checkpoint is the marshal copy alone.
+                seq = self.seq = event["seq"]
                 target = event["target"]
                 if target is None or target in self.ends:
-                    queue.append((event, None, line))
+                    queue.append((self.run_id, seq, event["stamp"], "transition", state, line, target, None))
                 else:
                     self.where = target
                     try:
                         copied: Any = marshal.dumps(self.entries, MARSHAL_VERSION)
                     except Exception:  # noqa: BLE001 -- not plain data (an object, a cycle): JSON names it
-                        self.copies = False
-                        copied = self._userdata(event["seq"], [[target]])
-                    queue.append((event, copied, line))
+                        self.copies = self.fast = False
+                        copied = self._userdata(seq, [[target]])
+                    queue.append((self.run_id, seq, event["stamp"], "transition", state, line, target, copied))
             else:
-                queue.append((event, self._checkpoint(event), line))
+                checkpoint = self._checkpoint(event)
+                queue.append((self.run_id, event["seq"], event["stamp"], event["event"], state_of(event), line,
+                              event, checkpoint))
             if len(queue) > QUEUE_STEPS:
                 self.fail(f"it fell more than {QUEUE_STEPS:,} events behind the run")
                 queue.clear()
@@ -158,10 +168,11 @@ class Recorder:
                 try:
                     return event["seq"], paths, marshal.dumps(self.entries, MARSHAL_VERSION)
                 except Exception:  # noqa: BLE001 -- a value that is not plain data (an object, a cycle): JSON names it
-                    self.copies = False
+                    self.copies = self.fast = False
             return self._userdata(event["seq"], paths)
         if kind == "started" and self.run_id is None:
             self.run_id = event["run_id"]
+            self.fast = self.places is None and self.copies
             initial = event.get("initial")
             if self.places is not None and self.places.start:
                 self.where = [list(self.places.start)]
@@ -193,7 +204,7 @@ class Recorder:
         if self.places is not None and tuple(where[0]) in self.places.concurrences:
             return
         try:
-            self.queue.append((None, (self.seq, where, *snapshot(self.entries)), None))
+            self.queue.append((None, self.seq, None, None, None, None, None, (self.seq, where, *snapshot(self.entries))))
         except Exception as exc:  # noqa: BLE001 -- never let the store stop a run
             self.fail(str(exc) or type(exc).__name__)
 
@@ -246,32 +257,39 @@ class Recorder:
     def _store(self, items: list, started: bool) -> bool:
         store = self.store
         if not started:
-            first, checkpoint, line = items[0]
-            if first.get("event") != "started":
+            first = items[0]
+            if first[3] != "started":
                 return False
-            store.begin_run(first, line or event_json(first), self.robot, *self.meta)
+            event, checkpoint = first[6], first[7]
+            store.begin_run(event, first[5], self.robot, *self.meta)
             items = items[1:]
             if checkpoint is not None:
-                store.record(first["run_id"], [], [self._json(first, checkpoint)])
+                store.record(event["run_id"], [], [self._json(first)])
         if items and self.run_id is not None:
-            events: list[tuple[dict[str, Any], str]] = []
-            add = events.append
+            # the items are the rows (their first six values), but for a mas bridge's checkpoint (no event; rare)
+            rows = items if None not in map(RUN_ID, items) else [item for item in items if item[0] is not None]
             newest = None  # only the newest checkpoint is stored: no reader sees the ones before it
-            for item in items:
-                event, checkpoint, line = item
-                if event is not None:
-                    add((event, line or event_json(event)))
-                if checkpoint is not None:
+            moves: list[tuple[dict[str, Any], str]] = []  # what the runs row follows: the newest step ...
+            for item in reversed(items):
+                if newest is None and item[7] is not None:
                     newest = item
-            store.record(self.run_id, events, [] if newest is None else [self._json(*newest[:2])])
+                if not moves and item[3] == "transition":
+                    extra = item[6]
+                    moves.append((extra if type(extra) is dict else
+                                  {"event": "transition", "seq": item[1], "state": item[4], "target": extra}, item[5]))
+                if newest is not None and moves:
+                    break
+            if "finished" in map(KIND, items):  # ... and the end (a run's last event, or a nested machine's)
+                moves += [(item[6], item[5]) for item in items if item[3] == "finished"]
+            store.record_rows(self.run_id, rows, moves, [] if newest is None else [self._json(newest)])
         return True
 
-    def _json(self, event: dict[str, Any] | None, checkpoint: Any) -> tuple[int, list[list[str]], str, list[str]]:
-        """A queued checkpoint as the store takes it, ``(seq, paths, userdata JSON, the keys JSON cannot
-        hold)``; ``event``: the step's event (a flat machine's checkpoint is its marshal copy alone)."""
+    def _json(self, item: tuple) -> tuple[int, list[list[str]], str, list[str]]:
+        """A queued item's checkpoint as the store takes it, ``(seq, paths, userdata JSON, the keys JSON
+        cannot hold)`` (a flat machine's step's is its marshal copy alone: its seq and target are the item's)."""
+        checkpoint = item[7]
         if isinstance(checkpoint, bytes):
-            assert event is not None
-            seq, where, copied = event["seq"], [[event["target"]]], checkpoint
+            seq, where, copied = item[1], [[item[6]]], checkpoint
         elif len(checkpoint) == 4:
             return checkpoint  # type: ignore[no-any-return]
         else:
@@ -280,5 +298,5 @@ class Recorder:
         try:
             return seq, where, _STRICT(data), []
         except Exception:  # noqa: BLE001 -- not JSON (bytes, a set, NaN): named, and later steps take JSON at once
-            self.copies = False
+            self.copies = self.fast = False
             return (seq, where, *snapshot(data))

@@ -7,6 +7,8 @@ import os
 import sqlite3
 import time
 from collections.abc import Iterable, Sequence
+from itertools import chain
+from operator import itemgetter
 from typing import Any
 
 from smdl.store.base import Checkpoint, IngestReport, RunRow, Store, StoreError, runs_query
@@ -41,7 +43,26 @@ MIGRATIONS = {  # version -> the statements that take a store from the version b
 }
 
 INSERT_EVENTS = "INSERT OR IGNORE INTO events(run_id, seq, stamp, event, state, body) VALUES "
-ROWS_PER_STATEMENT = 128  # 768 variables: under the 999 that SQLite before 3.32 allows in a statement
+
+
+def _variables() -> int:
+    """How many ``?`` a statement may hold: 999 in SQLite before 3.32, 32766 since (a build may set fewer;
+    Python 3.11's ``getlimit`` tells)."""
+    try:
+        probe = sqlite3.connect(":memory:")
+        try:
+            return int(probe.getlimit(sqlite3.SQLITE_LIMIT_VARIABLE_NUMBER))  # type: ignore[attr-defined]
+        finally:
+            probe.close()
+    except (AttributeError, sqlite3.Error):
+        return 32766 if sqlite3.sqlite_version_info >= (3, 32, 0) else 999
+
+
+# Rows per statement: the largest power of two whose six values a row fit, at most 4,096 (24,576 values).
+# Each statement is one step of SQLite with the interpreter lock released; the writer thread of a live
+# run waits for the lock again after every one (up to a switch interval, 5 ms, while the run's thread
+# holds it), so fewer, larger statements let it keep up: 128 rows a statement left it far behind.
+ROWS_PER_STATEMENT = 1 << min(12, (_variables() // 6).bit_length() - 1)
 # One statement per size (a power of two), each prepared once and kept by sqlite3's statement cache
 _INSERTS = {size: INSERT_EVENTS + ", ".join(["(?, ?, ?, ?, ?, ?)"] * size)
             for size in (1 << power for power in range(ROWS_PER_STATEMENT.bit_length()))}
@@ -60,6 +81,7 @@ def insert_events(db: sqlite3.Connection, values: list[Any]) -> None:
         first += size
 
 
+_ROW, _SEQ = itemgetter(slice(0, 6)), itemgetter(1)  # a live run's row: its first six values
 RUN_COLUMNS = ("run_id, robot, sm_id, spec_sha256, spec_path, started, finished, result, outcome, state, "
                "resumed_from, last_seq, started_event")
 
@@ -333,15 +355,45 @@ class SQLiteStore(Store):
                 db.execute("UPDATE runs SET last_seq = MAX(last_seq, ?) WHERE run_id = ?", (top, run_id))
             for event, body in newest + ends:  # the runs row follows the newest step only: events come in order
                 self._update_run(run_id, event, body, ordered=True)
-            # only the newest step's checkpoint: the ones before it in this transaction are never seen by a reader
-            db.executemany("INSERT OR REPLACE INTO checkpoints(run_id, seq, path, userdata, unsaved) "
-                           "VALUES (?, ?, ?, ?, ?)",
-                           [(run_id, seq, json.dumps(paths), userdata, json.dumps(unsaved) if unsaved else None)
-                            for seq, paths, userdata, unsaved in checkpoints[-1:]])
+            self._checkpoint(run_id, checkpoints)
             db.execute("COMMIT")
         except sqlite3.Error as exc:
             self._rollback()
             raise _problem(self.path, exc) from None
+
+    def record_rows(self, run_id: str, rows: Sequence[tuple[Any, ...]],
+                    moves: Sequence[tuple[dict[str, Any], str]],
+                    checkpoints: Sequence[tuple[int, list[list[str]], str, list[str]]] = ()) -> None:
+        """:meth:`record` of a live run's rows as its recorder queues them (see :meth:`Store.record_rows`):
+        no work per event in Python, and a batch of steps is four statements and its inserts, each
+        of which hands the interpreter lock to the run's thread and waits to get it back."""
+        db = self.db
+        try:
+            db.execute("BEGIN")
+            if rows:
+                insert_events(db, list(chain.from_iterable(map(_ROW, rows))))
+                top = max(map(_SEQ, rows))
+                event, body = moves[0] if len(moves) == 1 else (None, "")
+                if event is not None and event["event"] == "transition":  # the common case: one statement
+                    db.execute("UPDATE runs SET last_seq = MAX(last_seq, ?), state = CASE WHEN finished IS NULL "
+                               "THEN COALESCE(?, state) ELSE state END WHERE run_id = ?",
+                               (top, target_of(event) or state_of(event), run_id))
+                else:
+                    db.execute("UPDATE runs SET last_seq = MAX(last_seq, ?) WHERE run_id = ?", (top, run_id))
+                    for event, body in moves:
+                        self._update_run(run_id, event, body, ordered=True)
+            self._checkpoint(run_id, checkpoints)
+            db.execute("COMMIT")
+        except sqlite3.Error as exc:
+            self._rollback()
+            raise _problem(self.path, exc) from None
+
+    def _checkpoint(self, run_id: str, checkpoints: Sequence[tuple[int, list[list[str]], str, list[str]]]) -> None:
+        """Only the newest step's checkpoint: the ones before it in this transaction are never seen by a reader."""
+        for seq, paths, userdata, unsaved in checkpoints[-1:]:
+            self.db.execute("INSERT OR REPLACE INTO checkpoints(run_id, seq, path, userdata, unsaved) "
+                            "VALUES (?, ?, ?, ?, ?)",
+                            (run_id, seq, json.dumps(paths), userdata, json.dumps(unsaved) if unsaved else None))
 
     def _rollback(self) -> None:
         try:
