@@ -106,16 +106,16 @@ class Store(ABC):
         """Steps of a live run, in order: their events and checkpoints ``(seq, paths, userdata
         JSON, unsaved keys)`` in one transaction, so a checkpoint never points past the events."""
 
-    def record_rows(self, run_id: str, rows: Sequence[tuple[Any, ...]],
-                    moves: Sequence[tuple[dict[str, Any], str]],
+    def record_rows(self, run_id: str, columns: Sequence[Sequence[Any]], moves: Sequence[tuple[dict[str, Any], str]],
                     checkpoints: Sequence[tuple[int, list[list[str]], str, list[str]]] = ()) -> None:
-        """:meth:`record` with the events as their ``events`` rows ``(run_id, seq, stamp, event, state,
-        body)``, in order, as a live run's recorder queues them (values after the sixth are not the row's): ``moves`` are the ``(event, body)`` of
-        the rows the ``runs`` row follows (the newest transition, then any ``finished``), the only ones
-        whose event it keeps. This default gives :meth:`record` the other events as their row's fields."""
+        """:meth:`record` with the events given as the columns of their ``events`` rows, ``(seqs,
+        stamps, events, states, bodies)``, in order, as a live run's recorder queues them: ``moves``
+        are the ``(event, body)`` of the rows the ``runs`` row follows (the newest transition, then any
+        ``finished``), the only ones whose event it keeps. This default gives :meth:`record` the other
+        events as their row's fields."""
         given = {event["seq"]: (event, body) for event, body in moves}
         self.record(run_id, [given.get(seq) or ({"event": kind, "seq": seq, "stamp": stamp, "state": state}, body)
-                             for _, seq, stamp, kind, state, body, *_ in rows], checkpoints)
+                             for seq, stamp, kind, state, body in zip(*columns, strict=True)], checkpoints)
 
     @abstractmethod
     def runs(self, robot: str | None = None, sm_id: str | None = None, result: str | None = None,

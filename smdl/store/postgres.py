@@ -427,14 +427,13 @@ class PostgresStore(Store):
 
         self._transact(work)
 
-    def record_rows(self, run_id: str, rows: Sequence[tuple[Any, ...]],
-                    moves: Sequence[tuple[dict[str, Any], str]],
+    def record_rows(self, run_id: str, columns: Sequence[Sequence[Any]], moves: Sequence[tuple[dict[str, Any], str]],
                     checkpoints: Sequence[tuple[int, list[list[str]], str, list[str]]] = ()) -> None:
-        """:meth:`record` of the rows; a body that may hold what PostgreSQL refuses (a NUL, a lone
+        """:meth:`record` of the columns; a body that may hold what PostgreSQL refuses (a NUL, a lone
         surrogate, NaN) is read back into its event, so it is refused as :meth:`record` refuses it."""
         given = {event["seq"]: (event, body) for event, body in moves}
         events = []
-        for _, seq, stamp, kind, state, body, *_ in rows:
+        for seq, stamp, kind, state, body in zip(*columns, strict=True):
             pair = given.get(seq)
             if pair is None:
                 suspect = "\\u" in body or "\x00" in body or "NaN" in body or "Infinity" in body

@@ -9,8 +9,12 @@ checkpoint never points past the events the store holds, and a run never waits f
 store. The copy is ``marshal``'s (plain values only: a third to a twentieth of the time of
 JSON text, which is written only for the one checkpoint of a batch that is stored); a
 userdata that marshal cannot copy is taken as JSON at once, as is every later one of a run
-whose copies JSON could not hold. When the run waits in
-a state, the queue is empty and everything so far is committed. A store that fails (locked,
+whose copies JSON could not hold. What the run's thread queues per step is plain values (the
+step's ``events`` row, where it leads, the copy), never a container the garbage collector
+would count and walk; the writer hands the store a batch as the columns of its rows
+(:meth:`Store.record_rows`), which SQLite inserts with a few large statements and no work per
+event in Python. When the run waits in a state, the queue is empty and everything so far is
+committed. A store that fails (locked,
 full, unwritable) or falls behind by more than the queue holds stops the recording, is said
 once on stderr, and changes nothing else: the run goes on, its exit code and its events file
 are its own.
@@ -23,7 +27,6 @@ import marshal
 import threading
 import time
 from collections import deque
-from operator import itemgetter
 from typing import Any
 
 from smdl.runtime.events import event_json, one_shot
@@ -36,8 +39,11 @@ QUEUE_STEPS = 100_000  # steps the writer may fall behind before the recording s
 BATCH = 5_000  # at most this many queued items per transaction
 IDLE_S = 0.02  # how long the writer waits between batches: larger batches, fewer turns taken from the run
 # A queued item: (run_id, seq, stamp, event, state, body, extra, checkpoint), the first six the step's
-# `events` row (run_id None: a checkpoint alone); extra: a flat step's target, else the event itself
-RUN_ID, KIND = itemgetter(0), itemgetter(3)
+# `events` row (run_id None: a checkpoint alone); extra: a flat step's target, else the event itself.
+# Its values go into the queue one by one (one `extend`, which no other thread interrupts), not as a
+# tuple: a tuple kept per step, with the garbage collector counting it, made the collector run every
+# 700 steps and cost the run's thread a fifth more; values that are no container it never counts.
+WIDTH = 8
 CLOSE_WAIT_S = 60.0  # how long the end of a run waits for the writer to store what is queued
 
 
@@ -125,13 +131,11 @@ class Recorder:
             state = event.get("state")
             if event["event"] == "transition" and self.fast and type(state) is str and "path" not in event:
                 # a flat machine's step, the common case, inline: this runs at every step. The item is
-                # the step's events row and where it leads, plain values only (no dict, no list: the
-                # cyclic garbage collector, which a queue of steps it must walk made cost up to a fifth
-                # of the run, leaves such tuples alone), and the checkpoint is the marshal copy alone.
+                # the step's events row and where it leads, and the checkpoint is the marshal copy alone.
                 seq = self.seq = event["seq"]
                 target = event["target"]
                 if target is None or target in self.ends:
-                    queue.append((self.run_id, seq, event["stamp"], "transition", state, line, target, None))
+                    queue.extend((self.run_id, seq, event["stamp"], "transition", state, line, target, None))
                 else:
                     self.where = target
                     try:
@@ -139,12 +143,12 @@ class Recorder:
                     except Exception:  # noqa: BLE001 -- not plain data (an object, a cycle): JSON names it
                         self.copies = self.fast = False
                         copied = self._userdata(seq, [[target]])
-                    queue.append((self.run_id, seq, event["stamp"], "transition", state, line, target, copied))
+                    queue.extend((self.run_id, seq, event["stamp"], "transition", state, line, target, copied))
             else:
                 checkpoint = self._checkpoint(event)
-                queue.append((self.run_id, event["seq"], event["stamp"], event["event"], state_of(event), line,
+                queue.extend((self.run_id, event["seq"], event["stamp"], event["event"], state_of(event), line,
                               event, checkpoint))
-            if len(queue) > QUEUE_STEPS:
+            if len(queue) > WIDTH * QUEUE_STEPS:
                 self.fail(f"it fell more than {QUEUE_STEPS:,} events behind the run")
                 queue.clear()
         except Exception as exc:  # noqa: BLE001 -- never let the store stop a run
@@ -204,7 +208,7 @@ class Recorder:
         if self.places is not None and tuple(where[0]) in self.places.concurrences:
             return
         try:
-            self.queue.append((None, self.seq, None, None, None, None, None, (self.seq, where, *snapshot(self.entries))))
+            self.queue.extend((None, self.seq, None, None, None, None, None, (self.seq, where, *snapshot(self.entries))))
         except Exception as exc:  # noqa: BLE001 -- never let the store stop a run
             self.fail(str(exc) or type(exc).__name__)
 
@@ -240,48 +244,56 @@ class Recorder:
         while True:
             done = self.ended.is_set()  # read before draining: nothing is queued after the run ended
             take = pending.popleft
-            items = [take() for _ in range(min(len(pending), BATCH))]  # only the writer takes from the queue
-            if not items and not done:
+            # only the writer takes from the queue; whole items, as each was put in at once
+            values = [take() for _ in range(min(len(pending) // WIDTH, BATCH) * WIDTH)]
+            if not values and not done:
                 time.sleep(IDLE_S)
                 continue
-            if not self.stopped and items:
+            if not self.stopped and values:
                 try:
-                    started = self._store(items, started)
+                    started = self._store(values, started)
                 except (StoreError, OSError, ValueError, TypeError, KeyError) as exc:  # a backend's own errors are StoreError
                     self.fail(str(exc) or type(exc).__name__)
             if done and not pending:
                 return
-            if len(items) < BATCH and not done:
+            if len(values) < BATCH * WIDTH and not done:
                 time.sleep(IDLE_S)  # a batch that did not fill: let the run go on a while
 
-    def _store(self, items: list, started: bool) -> bool:
+    def _store(self, values: list, started: bool) -> bool:
+        """Store the queued items ``values`` (:data:`WIDTH` values each, one after the other)."""
         store = self.store
         if not started:
-            first = items[0]
+            first = tuple(values[:WIDTH])
             if first[3] != "started":
                 return False
             event, checkpoint = first[6], first[7]
             store.begin_run(event, first[5], self.robot, *self.meta)
-            items = items[1:]
+            del values[:WIDTH]
             if checkpoint is not None:
                 store.record(event["run_id"], [], [self._json(first)])
-        if items and self.run_id is not None:
-            # the items are the rows (their first six values), but for a mas bridge's checkpoint (no event; rare)
-            rows = items if None not in map(RUN_ID, items) else [item for item in items if item[0] is not None]
+        if values and self.run_id is not None:
+            if None in values[0::WIDTH]:  # a mas bridge's checkpoint, which has no event (rare): not a row
+                items = [values[at:at + WIDTH] for at in range(0, len(values), WIDTH)]
+                rows = [value for item in items if item[0] is not None for value in item]
+            else:
+                rows = values
+            kinds, extras, checkpoints = values[3::WIDTH], values[6::WIDTH], values[7::WIDTH]
             newest = None  # only the newest checkpoint is stored: no reader sees the ones before it
-            moves: list[tuple[dict[str, Any], str]] = []  # what the runs row follows: the newest step ...
-            for item in reversed(items):
-                if newest is None and item[7] is not None:
-                    newest = item
-                if not moves and item[3] == "transition":
-                    extra = item[6]
-                    moves.append((extra if type(extra) is dict else
-                                  {"event": "transition", "seq": item[1], "state": item[4], "target": extra}, item[5]))
-                if newest is not None and moves:
+            for at in range(len(checkpoints) - 1, -1, -1):
+                if checkpoints[at] is not None:
+                    newest = tuple(values[at * WIDTH:(at + 1) * WIDTH])
                     break
-            if "finished" in map(KIND, items):  # ... and the end (a run's last event, or a nested machine's)
-                moves += [(item[6], item[5]) for item in items if item[3] == "finished"]
-            store.record_rows(self.run_id, rows, moves, [] if newest is None else [self._json(newest)])
+            moves: list[tuple[dict[str, Any], str]] = []  # what the runs row follows: the newest step ...
+            for at in range(len(kinds) - 1, -1, -1):
+                if kinds[at] == "transition":
+                    seq, state, body, extra = values[at * WIDTH + 1], *values[at * WIDTH + 4:at * WIDTH + 7]
+                    moves.append((extra if type(extra) is dict else
+                                  {"event": "transition", "seq": seq, "state": state, "target": extra}, body))
+                    break
+            if "finished" in kinds:  # ... and the end (a run's last event, or a nested machine's)
+                moves += [(extras[at], values[at * WIDTH + 5]) for at, kind in enumerate(kinds) if kind == "finished"]
+            columns = (rows[1::WIDTH], rows[2::WIDTH], rows[3::WIDTH], rows[4::WIDTH], rows[5::WIDTH])
+            store.record_rows(self.run_id, columns, moves, [] if newest is None else [self._json(newest)])
         return True
 
     def _json(self, item: tuple) -> tuple[int, list[list[str]], str, list[str]]:

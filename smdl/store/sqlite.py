@@ -7,8 +7,6 @@ import os
 import sqlite3
 import time
 from collections.abc import Iterable, Sequence
-from itertools import chain
-from operator import itemgetter
 from typing import Any
 
 from smdl.store.base import Checkpoint, IngestReport, RunRow, Store, StoreError, runs_query
@@ -58,14 +56,41 @@ def _variables() -> int:
         return 32766 if sqlite3.sqlite_version_info >= (3, 32, 0) else 999
 
 
-# Rows per statement: the largest power of two whose six values a row fit, at most 4,096 (24,576 values).
-# Each statement is one step of SQLite with the interpreter lock released; the writer thread of a live
-# run waits for the lock again after every one (up to a switch interval, 5 ms, while the run's thread
-# holds it), so fewer, larger statements let it keep up: 128 rows a statement left it far behind.
-ROWS_PER_STATEMENT = 1 << min(12, (_variables() // 6).bit_length() - 1)
+VARIABLES = _variables()
+ROWS_PER_STATEMENT = 128  # 768 variables: under the 999 that SQLite before 3.32 allows in a statement
 # One statement per size (a power of two), each prepared once and kept by sqlite3's statement cache
 _INSERTS = {size: INSERT_EVENTS + ", ".join(["(?, ?, ?, ?, ?, ?)"] * size)
             for size in (1 << power for power in range(ROWS_PER_STATEMENT.bit_length()))}
+
+# A live run's rows: the run once (?1), then five values a row, in statements of up to LIVE_ROWS rows
+# whose sizes are powers of two, the last one filled up with copies of its last row (which OR IGNORE
+# leaves out: the row is stored just before them). Each statement is one step of SQLite with the
+# interpreter lock released, after which the writer thread waits to get it back from the run's thread
+# (up to a switch interval, 5 ms, while the run holds it, more on a busy machine): fewer, larger
+# statements let the writer keep up without taking turns from the run. (A larger size costs more to
+# prepare, once: 1,024 rows about 4 ms; and a NULL costs sqlite3 a search for an adapter, so the
+# padding is not rows of NULLs.)
+LIVE_ROWS = 1024 if VARIABLES >= 5 * 1024 + 1 else 128
+_LIVE_INSERTS = {size: INSERT_EVENTS + ", ".join(["(?1, ?, ?, ?, ?, ?)"] * size)
+                 for size in (1 << power for power in range(LIVE_ROWS.bit_length()))}
+
+
+def insert_rows(db: sqlite3.Connection, run_id: str, columns: Sequence[Sequence[Any]]) -> None:
+    """Insert a live run's ``events`` rows given as their columns ``(seqs, stamps, events, states, bodies)``
+    (its run is ``run_id``) in as few statements as the sizes of :data:`_LIVE_INSERTS` allow."""
+    count = len(columns[0])
+    first = 0
+    while first < count:
+        left = count - first
+        size = LIVE_ROWS if left >= LIVE_ROWS else 1 << (left - 1).bit_length()
+        end = first + min(size, left)
+        values: list[Any] = [run_id] * (5 * size + 1)
+        for at, column in enumerate(columns, 1):  # a row's five values after the run, column by column
+            values[at:5 * (end - first) + 1:5] = column[first:end]
+            if size > left:  # filled up with the last row again
+                values[at + 5 * left::5] = [column[-1]] * (size - left)
+        db.execute(_LIVE_INSERTS[size], values)
+        first = end
 
 
 def insert_events(db: sqlite3.Connection, values: list[Any]) -> None:
@@ -81,7 +106,6 @@ def insert_events(db: sqlite3.Connection, values: list[Any]) -> None:
         first += size
 
 
-_ROW, _SEQ = itemgetter(slice(0, 6)), itemgetter(1)  # a live run's row: its first six values
 RUN_COLUMNS = ("run_id, robot, sm_id, spec_sha256, spec_path, started, finished, result, outcome, state, "
                "resumed_from, last_seq, started_event")
 
@@ -361,18 +385,17 @@ class SQLiteStore(Store):
             self._rollback()
             raise _problem(self.path, exc) from None
 
-    def record_rows(self, run_id: str, rows: Sequence[tuple[Any, ...]],
-                    moves: Sequence[tuple[dict[str, Any], str]],
+    def record_rows(self, run_id: str, columns: Sequence[Sequence[Any]], moves: Sequence[tuple[dict[str, Any], str]],
                     checkpoints: Sequence[tuple[int, list[list[str]], str, list[str]]] = ()) -> None:
-        """:meth:`record` of a live run's rows as its recorder queues them (see :meth:`Store.record_rows`):
+        """:meth:`record` of a live run's rows, as columns, as its recorder queues them (see :meth:`Store.record_rows`):
         no work per event in Python, and a batch of steps is four statements and its inserts, each
         of which hands the interpreter lock to the run's thread and waits to get it back."""
         db = self.db
         try:
             db.execute("BEGIN")
-            if rows:
-                insert_events(db, list(chain.from_iterable(map(_ROW, rows))))
-                top = max(map(_SEQ, rows))
+            if columns[0]:
+                insert_rows(db, run_id, columns)
+                top = max(columns[0])
                 event, body = moves[0] if len(moves) == 1 else (None, "")
                 if event is not None and event["event"] == "transition":  # the common case: one statement
                     db.execute("UPDATE runs SET last_seq = MAX(last_seq, ?), state = CASE WHEN finished IS NULL "
