@@ -166,3 +166,31 @@ def test_sqlites_record_rows_leaves_the_store_as_the_interfaces_record_rows_does
     assert fast.run("r1").state == "B" and fast.run("r1").result == "FINISHED"
     fast.close()
     plain.close()
+
+
+class PlainRows(SQLiteStore):
+    """SQLite with the interface's ``record_rows`` (each event given to ``record``, as PostgreSQL's is)."""
+
+    record_rows = Store.record_rows
+
+
+def test_a_recorder_leaves_the_same_store_through_either_record_rows(tmp_path):
+    found = []
+    for name, kind in (("fast", SQLiteStore), ("plain", PlainRows)):
+        board = Userdata({"n": 0})
+        recorder = Recorder(kind(str(tmp_path / f"{name}.db")), board, "bot", frozenset({"DONE"}))
+        recorder(started())
+        for seq in range(1, 50):
+            board["n"] = seq
+            recorder(step(seq, "A" if seq % 2 else "B", "B" if seq % 2 else "A"))
+        recorder(step(50, "B", "DONE"))
+        recorder({"event": "finished", "seq": 51, "stamp": 60.0, "sm_id": "sm", "result": "FINISHED",
+                  "outcome": "DONE", "state": "B"})
+        recorder.close()
+        assert recorder.problem is None
+        with sqlite3.connect(tmp_path / f"{name}.db") as db:
+            found.append([db.execute(query).fetchall() for query in
+                          ("SELECT * FROM events ORDER BY seq", "SELECT * FROM runs",
+                           "SELECT seq, path, userdata FROM checkpoints ORDER BY seq DESC LIMIT 1")])
+        db.close()
+    assert found[0] == found[1]

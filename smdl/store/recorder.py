@@ -286,9 +286,9 @@ class Recorder:
             moves: list[tuple[dict[str, Any], str]] = []  # what the runs row follows: the newest step ...
             for at in range(len(kinds) - 1, -1, -1):
                 if kinds[at] == "transition":
-                    seq, state, body, extra = values[at * WIDTH + 1], *values[at * WIDTH + 4:at * WIDTH + 7]
-                    moves.append((extra if type(extra) is dict else
-                                  {"event": "transition", "seq": seq, "state": state, "target": extra}, body))
+                    seq, stamp, _, state, body, extra = values[at * WIDTH + 1:at * WIDTH + 7]
+                    moves.append((extra if type(extra) is dict else {"event": "transition", "seq": seq, "stamp": stamp,
+                                                                     "state": state, "target": extra}, body))
                     break
             if "finished" in kinds:  # ... and the end (a run's last event, or a nested machine's)
                 moves += [(extras[at], values[at * WIDTH + 5]) for at, kind in enumerate(kinds) if kind == "finished"]
