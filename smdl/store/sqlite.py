@@ -41,10 +41,56 @@ MIGRATIONS = {  # version -> the statements that take a store from the version b
 }
 
 INSERT_EVENTS = "INSERT OR IGNORE INTO events(run_id, seq, stamp, event, state, body) VALUES "
+
+
+def _variables() -> int:
+    """How many ``?`` a statement may hold: 999 in SQLite before 3.32, 32766 since (a build may set fewer;
+    Python 3.11's ``getlimit`` tells)."""
+    try:
+        probe = sqlite3.connect(":memory:")
+        try:
+            return int(probe.getlimit(sqlite3.SQLITE_LIMIT_VARIABLE_NUMBER))  # type: ignore[attr-defined]
+        finally:
+            probe.close()
+    except (AttributeError, sqlite3.Error):
+        return 32766 if sqlite3.sqlite_version_info >= (3, 32, 0) else 999
+
+
+VARIABLES = _variables()
 ROWS_PER_STATEMENT = 128  # 768 variables: under the 999 that SQLite before 3.32 allows in a statement
 # One statement per size (a power of two), each prepared once and kept by sqlite3's statement cache
 _INSERTS = {size: INSERT_EVENTS + ", ".join(["(?, ?, ?, ?, ?, ?)"] * size)
             for size in (1 << power for power in range(ROWS_PER_STATEMENT.bit_length()))}
+
+# A live run's rows: the run once (?1), then five values a row, in statements of up to LIVE_ROWS rows
+# whose sizes are powers of two, the last one filled up with copies of its last row (which OR IGNORE
+# leaves out: the row is stored just before them). Each statement is one step of SQLite with the
+# interpreter lock released, after which the writer thread waits to get it back from the run's thread
+# (up to a switch interval, 5 ms, while the run holds it, more on a busy machine): fewer, larger
+# statements let the writer keep up without taking turns from the run. (A larger size costs more to
+# prepare, once: 1,024 rows about 4 ms; and a NULL costs sqlite3 a search for an adapter, so the
+# padding is not rows of NULLs.)
+LIVE_ROWS = 1024 if VARIABLES >= 5 * 1024 + 1 else 128
+_LIVE_INSERTS = {size: INSERT_EVENTS + ", ".join(["(?1, ?, ?, ?, ?, ?)"] * size)
+                 for size in (1 << power for power in range(LIVE_ROWS.bit_length()))}
+
+
+def insert_rows(db: sqlite3.Connection, run_id: str, columns: Sequence[Sequence[Any]]) -> None:
+    """Insert a live run's ``events`` rows given as their columns ``(seqs, stamps, events, states, bodies)``
+    (its run is ``run_id``) in as few statements as the sizes of :data:`_LIVE_INSERTS` allow."""
+    count = len(columns[0])
+    first = 0
+    while first < count:
+        left = count - first
+        size = LIVE_ROWS if left >= LIVE_ROWS else 1 << (left - 1).bit_length()
+        end = first + min(size, left)
+        values: list[Any] = [run_id] * (5 * size + 1)
+        for at, column in enumerate(columns, 1):  # a row's five values after the run, column by column
+            values[at:5 * (end - first) + 1:5] = column[first:end]
+            if size > left:  # filled up with the last row again
+                values[at + 5 * left::5] = [column[-1]] * (size - left)
+        db.execute(_LIVE_INSERTS[size], values)
+        first = end
 
 
 def insert_events(db: sqlite3.Connection, values: list[Any]) -> None:
@@ -333,15 +379,44 @@ class SQLiteStore(Store):
                 db.execute("UPDATE runs SET last_seq = MAX(last_seq, ?) WHERE run_id = ?", (top, run_id))
             for event, body in newest + ends:  # the runs row follows the newest step only: events come in order
                 self._update_run(run_id, event, body, ordered=True)
-            # only the newest step's checkpoint: the ones before it in this transaction are never seen by a reader
-            db.executemany("INSERT OR REPLACE INTO checkpoints(run_id, seq, path, userdata, unsaved) "
-                           "VALUES (?, ?, ?, ?, ?)",
-                           [(run_id, seq, json.dumps(paths), userdata, json.dumps(unsaved) if unsaved else None)
-                            for seq, paths, userdata, unsaved in checkpoints[-1:]])
+            self._checkpoint(run_id, checkpoints)
             db.execute("COMMIT")
         except sqlite3.Error as exc:
             self._rollback()
             raise _problem(self.path, exc) from None
+
+    def record_rows(self, run_id: str, columns: Sequence[Sequence[Any]], moves: Sequence[tuple[dict[str, Any], str]],
+                    checkpoints: Sequence[tuple[int, list[list[str]], str, list[str]]] = ()) -> None:
+        """:meth:`record` of a live run's rows, as columns, as its recorder queues them (see :meth:`Store.record_rows`):
+        no work per event in Python, and a batch of steps is four statements and its inserts, each
+        of which hands the interpreter lock to the run's thread and waits to get it back."""
+        db = self.db
+        try:
+            db.execute("BEGIN")
+            if columns[0]:
+                insert_rows(db, run_id, columns)
+                top = max(columns[0])
+                event, body = moves[0] if len(moves) == 1 else (None, "")
+                if event is not None and event["event"] == "transition":  # the common case: one statement
+                    db.execute("UPDATE runs SET last_seq = MAX(last_seq, ?), state = CASE WHEN finished IS NULL "
+                               "THEN COALESCE(?, state) ELSE state END WHERE run_id = ?",
+                               (top, target_of(event) or state_of(event), run_id))
+                else:
+                    db.execute("UPDATE runs SET last_seq = MAX(last_seq, ?) WHERE run_id = ?", (top, run_id))
+                    for event, body in moves:
+                        self._update_run(run_id, event, body, ordered=True)
+            self._checkpoint(run_id, checkpoints)
+            db.execute("COMMIT")
+        except sqlite3.Error as exc:
+            self._rollback()
+            raise _problem(self.path, exc) from None
+
+    def _checkpoint(self, run_id: str, checkpoints: Sequence[tuple[int, list[list[str]], str, list[str]]]) -> None:
+        """Only the newest step's checkpoint: the ones before it in this transaction are never seen by a reader."""
+        for seq, paths, userdata, unsaved in checkpoints[-1:]:
+            self.db.execute("INSERT OR REPLACE INTO checkpoints(run_id, seq, path, userdata, unsaved) "
+                            "VALUES (?, ?, ?, ?, ?)",
+                            (run_id, seq, json.dumps(paths), userdata, json.dumps(unsaved) if unsaved else None))
 
     def _rollback(self) -> None:
         try:
