@@ -8,29 +8,55 @@ unknown rather than guessed.
 from __future__ import annotations
 
 import ast
+from ast import AST
 
 _NESTED = (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda, ast.ClassDef)
+# Fields whose nodes no reader looks at: a name's load/store context and the operators, each
+# a node of its own (shared ones, in CPython) below nearly every expression.
+_UNREAD = frozenset({"ctx", "op", "ops"})
+_FIELDS: dict = {}  # node class -> the fields walked
 
 
 def walk(node, skip_nested=True):
     """Every node below ``node`` as ``(node, parent)``; nested functions and classes are skipped.
 
     One traversal per node, kept on it: the readers walk the same methods many times
-    (each state class of a run walks its base classes too).
+    (each state class of a run walks its base classes too). The order is that of a
+    depth-first walk taking the last child first; each pair is one tuple, shared by both
+    lists (the parsed modules are most of what a cold ``--source`` run allocates).
+    Contexts and operators (``ast.Load``, ``ast.Add``...) are not walked: no reader
+    looks for them, they are read through their parent (``node.ctx``, ``node.ops``).
     """
-    cached = getattr(node, "_smdl_walk", None)
-    if cached is None:
-        cached = []
-        stack = [(child, node, False) for child in ast.iter_child_nodes(node)]
-        while stack:
-            child, parent, nested = stack.pop()
-            cached.append((child, parent, nested))
-            inner = nested or isinstance(child, _NESTED)
-            stack.extend((grandchild, child, inner) for grandchild in ast.iter_child_nodes(child))
-        node._smdl_walk = cached
-        node._smdl_walk_outer = [(c, p) for c, p, n in cached if not n]
-        node._smdl_walk_all = [(c, p) for c, p, _ in cached]
-    return node._smdl_walk_outer if skip_nested else node._smdl_walk_all
+    found = getattr(node, "_smdl_walk_all", None)
+    if found is None:
+        found = []
+        outer = []
+        stack: list = []
+        pop, push, keep, keep_outer = stack.pop, stack.append, found.append, outer.append
+        child, nested = node, False
+        while True:
+            fields = _FIELDS.get(child.__class__)
+            if fields is None:
+                fields = _FIELDS[child.__class__] = tuple(f for f in child._fields if f not in _UNREAD)
+            for field in fields:  # ast.iter_child_nodes, without its two generators
+                value = getattr(child, field, None)
+                if isinstance(value, list):
+                    for item in value:
+                        if isinstance(item, AST):
+                            push((item, child, nested))
+                elif isinstance(value, AST):
+                    push((value, child, nested))
+            if not stack:
+                break
+            child, parent, nested = pop()
+            pair = (child, parent)
+            keep(pair)
+            if not nested:
+                keep_outer(pair)
+                nested = isinstance(child, _NESTED)
+        node._smdl_walk_all = found
+        node._smdl_walk_outer = outer
+    return node._smdl_walk_outer if skip_nested else found
 
 
 def parents(fn):
