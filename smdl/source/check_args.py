@@ -72,9 +72,15 @@ def _key_fix(key, accepted, given):
     if not reads:
         return ()
     first = _order(key, reads, tuple(sorted(set(given) & set(reads))))[0]
-    if first in given or closest(key, [first]) != first:
+    if first in given or not _close(key, first):
         return ()
     return rename(key, first, safe=False)
+
+
+@functools.lru_cache(maxsize=1024)
+def _close(key, meant) -> bool:
+    """Whether ``meant`` is close enough to ``key`` for a did-you-mean (cached, as :func:`_ranked`)."""
+    return closest(key, [meant]) == meant
 
 
 def _reads_hint(key, accepted, found, given) -> str:

@@ -13,7 +13,7 @@ import ast
 from smdl.source import values
 from smdl.source.project import MISSING, SMACH, SMDL, UNKNOWN, ClassRef, Known
 from smdl.source.userdata import UserdataFacts, userdata_facts
-from smdl.source.uses import alias_uses, mapping_uses, parents, self_attribute, self_name, text, walk
+from smdl.source.uses import alias_uses, mapping_uses, parents, self_name, text, walk
 
 _DEPTH = 20
 _UNSET = values.UNKNOWN.__class__("UNSET")  # no outcomes passed along the constructor chain
@@ -297,18 +297,46 @@ def _outcomes(classes, end, from_init):
         if outcomes is None:
             return None
     for cls in classes:
-        for fn in _methods(cls):
-            me = self_name(fn)
-            for node, parent in walk(fn, skip_nested=False):
-                attr = self_attribute(node, me)
-                if attr in ("_outcomes", "outcomes") and isinstance(node.ctx, (ast.Store, ast.Del)):
-                    return None  # outcomes set by hand: not followed
-                if attr == "register_outcomes" and isinstance(parent, ast.Call) and parent.func is node:
-                    extra = values.strings(values.evaluate(parent.args[0], {})) if len(parent.args) == 1 else None
-                    if extra is None:
-                        return None
-                    outcomes = outcomes | extra
+        extra = _registered(cls.node)
+        if extra is None:
+            return None
+        outcomes = outcomes | extra
     return frozenset(outcomes)
+
+
+_OUTCOME_ATTRIBUTES = frozenset({"_outcomes", "outcomes", "register_outcomes"})
+
+
+def _registered(node: ast.ClassDef):
+    """The outcomes the methods of a class add with ``self.register_outcomes([...])``; None when
+    they set ``self.outcomes`` by hand or register what cannot be known. Kept on the class: each
+    state class of a run reads the same base classes."""
+    found = getattr(node, "_smdl_registered", _UNSET)
+    if found is _UNSET:
+        found = node._smdl_registered = _registered_by(node)
+    return found
+
+
+def _registered_by(cls: ast.ClassDef):
+    outcomes: frozenset = frozenset()
+    for fn in cls.body:
+        if not isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            continue
+        me = self_name(fn)
+        for node, parent in walk(fn, skip_nested=False):
+            if not (isinstance(node, ast.Attribute) and node.attr in _OUTCOME_ATTRIBUTES):
+                continue
+            if not (isinstance(node.value, ast.Name) and node.value.id == me):
+                continue
+            if node.attr != "register_outcomes":
+                if isinstance(node.ctx, (ast.Store, ast.Del)):
+                    return None  # outcomes set by hand: not followed
+            elif isinstance(parent, ast.Call) and parent.func is node:
+                extra = values.strings(values.evaluate(parent.args[0], {})) if len(parent.args) == 1 else None
+                if extra is None:
+                    return None
+                outcomes = outcomes | extra
+    return outcomes
 
 
 def _class_attribute(classes, end):

@@ -14,6 +14,7 @@ that could be a value) and after a few lookups, the whole text is indexed once.
 
 from __future__ import annotations
 
+import functools
 import re
 
 from smdl.language.index import PositionIndex, file_start
@@ -174,7 +175,10 @@ def _component(name: str) -> str:
     return "(?:" + "|".join(forms) + ")" if forms else "(?!)"  # (?!): it cannot be written
 
 
+@functools.lru_cache(maxsize=4096)
 def _header_pattern(prefix, below: bool):
+    """The compiled regex of a header of ``prefix`` (``below``: or of a table under it), kept: the
+    findings of a run name the same few tables in every spec (``[state_descriptions.X]``)."""
     body = (_WS + r"\." + _WS).join(_component(part) for part in prefix)
     if below:
         return re.compile(r"\[\[?" + _WS + body + _WS + r"[.\]]")
