@@ -307,7 +307,7 @@ def _outcomes(classes, end, from_init):
 _OUTCOME_ATTRIBUTES = frozenset({"_outcomes", "outcomes", "register_outcomes"})
 
 
-def _registered(node: ast.ClassDef):
+def _registered(node):
     """The outcomes the methods of a class add with ``self.register_outcomes([...])``; None when
     they set ``self.outcomes`` by hand or register what cannot be known. Kept on the class: each
     state class of a run reads the same base classes."""
