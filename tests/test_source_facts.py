@@ -122,6 +122,68 @@ CASES = {
         {"a", "b"},
         set(),
     ),
+    "register-outcomes-in-a-base-method": (
+        """
+        import smach
+        class Base(smach.State):
+            def __init__(self):
+                smach.State.__init__(self, outcomes=['a'])
+
+            @staticmethod
+            def ready():
+                pass
+
+            def setup(self):
+                self.register_outcomes(['b'])
+        class S(Base):
+            def execute(self, ud):
+                return 'a'
+        """,
+        {"a", "b"},
+        set(),
+    ),
+    "outcomes-set-by-hand-in-a-method": (
+        """
+        import smach
+        class S(smach.State):
+            def __init__(self):
+                smach.State.__init__(self, outcomes=['a'])
+
+            def reset(self):
+                self._outcomes = set()
+        """,
+        None,
+        set(),
+    ),
+    # a line the parser counts as one and splitlines as two (a form feed): the method is still read
+    "register-outcomes-after-a-form-feed": (
+        """
+        import smach
+        X = 1  \f# a form feed
+        class S(smach.State):
+            def __init__(self):
+                smach.State.__init__(self, outcomes=['a'])
+
+            def setup(self):
+                self.register_outcomes(['b'])
+        """,
+        {"a", "b"},
+        set(),
+    ),
+    # a name spelt with a character that NFKC folds to ASCII: the method is still read
+    "register-outcomes-spelt-in-full-width": (
+        """
+        import smach
+        class S(smach.State):
+            def __init__(self):
+                smach.State.__init__(self, outcomes=['a'])
+
+            def setup(self):
+                self.register_\uff4futcomes(['b'])
+        """,
+        {"a", "b"},
+        set(),
+    ),
     "smdl-class-attribute": (
         """
         import smdl

@@ -297,7 +297,7 @@ def _outcomes(classes, end, from_init):
         if outcomes is None:
             return None
     for cls in classes:
-        extra = _registered(cls.node)
+        extra = _registered(cls)
         if extra is None:
             return None
         outcomes = outcomes | extra
@@ -307,21 +307,24 @@ def _outcomes(classes, end, from_init):
 _OUTCOME_ATTRIBUTES = frozenset({"_outcomes", "outcomes", "register_outcomes"})
 
 
-def _registered(node):
+def _registered(cls: ClassRef):
     """The outcomes the methods of a class add with ``self.register_outcomes([...])``; None when
     they set ``self.outcomes`` by hand or register what cannot be known. Kept on the class: each
     state class of a run reads the same base classes."""
+    node = cls.node
     found = getattr(node, "_smdl_registered", _UNSET)
     if found is _UNSET:
-        found = node._smdl_registered = _registered_by(node)
+        found = node._smdl_registered = _registered_by(cls)  # type: ignore[attr-defined]
     return found
 
 
-def _registered_by(cls: ast.ClassDef):
+def _registered_by(cls: ClassRef):
     outcomes: frozenset = frozenset()
-    for fn in cls.body:
+    for fn in cls.node.body:
         if not isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)):
             continue
+        if not cls.module.mentions(fn, "outcomes"):
+            continue  # every name that matters here ends in `outcomes`
         me = self_name(fn)
         for node, parent in walk(fn, skip_nested=False):
             if not (isinstance(node, ast.Attribute) and node.attr in _OUTCOME_ATTRIBUTES):

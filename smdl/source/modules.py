@@ -8,14 +8,17 @@ with the reason, so the check can say so once instead of guessing.
 from __future__ import annotations
 
 import ast
+import re
 
 from smdl.source.roots import ModuleFile
+
+_OTHER_BREAKS = re.compile("[\x0b\x0c\x1c-\x1e]")
 
 
 class Module:
     """The names a module defines at top level, as far as they can be known statically."""
 
-    __slots__ = ("file", "tree", "error", "error_line", "classes", "imports", "stars", "bound", "exports", "dynamic", "lines")
+    __slots__ = ("file", "tree", "error", "error_line", "classes", "imports", "stars", "bound", "exports", "dynamic", "lines", "literal")
 
     def __init__(self, file: ModuleFile):
         self.file = file
@@ -29,6 +32,16 @@ class Module:
         self.exports: list[str] | None = None  # a literal `__all__`
         self.dynamic = False  # a module `__getattr__`, or `globals()` written: any name may exist
         self.lines: list[str] = []
+        self.literal = False  # ASCII text whose `lines` are the parser's lines: a name appears in it as it is spelt
+
+    def mentions(self, node: ast.stmt, word: str) -> bool:
+        """Whether ``word`` may occur in the source of ``node`` (its decorators included); False
+        only when it certainly does not, so what it does not mention needs no walk."""
+        if not self.literal:
+            return True
+        start = min([node.lineno, *(d.lineno for d in getattr(node, "decorator_list", ()))])
+        end = node.end_lineno or len(self.lines)
+        return any(word in line for line in self.lines[start - 1 : end])
 
     @property
     def name(self) -> str:
@@ -60,7 +73,10 @@ def read_module(file: ModuleFile) -> Module:
         module.error = f"cannot be parsed ({exc.__class__.__name__})"
         return module
     module.tree = tree
-    module.lines = data.decode("utf-8", "replace").splitlines()
+    text = data.decode("utf-8", "replace")
+    module.lines = text.splitlines()
+    # splitlines also breaks at \v, \f and \x1c-\x1e, which end no line for the parser
+    module.literal = text.isascii() and not _OTHER_BREAKS.search(text)
     _collect(module, tree.body)
     return module
 
