@@ -286,14 +286,13 @@ def add_findings(result, project, session=None) -> None:
     if result.spec is None:
         return
     from smdl import rules
-    from smdl.source.check_place import Reports, merge
-
-    rules.load_catalogue()  # every source check registers itself (those of smdl.source.check_args too)
     from smdl.language.result import no_gc
+    from smdl.source.check_place import Reports, merge
     from smdl.source.check_tree import scopes
 
     reports = project.reports
-    if reports is None:
+    if reports is None:  # the first spec of a run
+        rules.load_catalogue()  # every source check registers itself (those of smdl.source.check_args too)
         reports = project.reports = Reports()
     reports.register(result)
     with no_gc():  # the parsed modules are many small objects, as a parsed spec is

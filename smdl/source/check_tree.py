@@ -121,11 +121,12 @@ def body_index(session) -> dict:
 
 
 class _Lookups:
-    """Class lookups of one run, by (module, class): a machine used many times looks its classes up once."""
+    """Class lookups of one run, by (module, class): every spec and machine use of a run that names
+    a class looks it up once (kept by the project, as its class facts are)."""
 
     def __init__(self, project):
         self.project = project
-        self.cache: dict = {}
+        self.cache: dict = project._lookups
 
     def get(self, state) -> Lookup:
         key = (state.sound, state.named, state.module, state.class_name)

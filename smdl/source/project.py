@@ -109,6 +109,7 @@ class Project:
         self._read: dict[str, tuple | None] = {}  # module file -> its (mtime, size) when read
         self._modules: dict[str, Module | None] = {}
         self._facts: dict = {}  # (module, class) -> ClassFacts, filled by smdl.source.facts
+        self._lookups: dict = {}  # (sound, named, module, class) of a state -> its Lookup (smdl.source.check_tree)
         self.reports = None  # what the --source checks said in this run (smdl.source.check_place.Reports)
         self._suggester = None  # did-you-mean over every module name under the roots (built on first use)
 
