@@ -172,25 +172,31 @@ def _walk(top: str, order: int, roots: SourceRoots) -> None:
         folders[folder] = _mtime(folder)
         if "__init__.py" in files:
             packages.add(parts)
-        # the first index from which every folder name is an identifier
-        first = len(parts)
-        while first > 0 and parts[first - 1].isidentifier():
-            first -= 1
-        # the folders this one's modules can be imported from: not inside a package, but a
-        # folder named `src` always can be (a stray `ros/src/__init__.py` of a catkin package)
-        starts = frozenset(
-            start for start in range(first, len(parts) + 1)
-            if not (start > 0 and parts[:start] in packages and parts[start - 1] != "src")
-        )
         modules = sorted(f for f in files if f.endswith(".py") and f[:-3].isidentifier())
-        if modules and starts:
-            record = _Folder(folder, top, order, parts, starts, modules)
-            roots._listing.append(record)
-            for filename in modules:
-                if filename != "__init__.py":
-                    by_stem.setdefault(filename[:-3], []).append(record)
-                elif parts:
-                    by_name.setdefault(parts[-1], []).append(record)
+        if modules:
+            starts = _starts(parts, packages)
+            if starts:
+                record = _Folder(folder, top, order, parts, starts, modules)
+                roots._listing.append(record)
+                for filename in modules:
+                    if filename != "__init__.py":
+                        by_stem.setdefault(filename[:-3], []).append(record)
+                    elif parts:
+                        by_name.setdefault(parts[-1], []).append(record)
         for name, followed in sorted(dirs, reverse=True):
             if followed:
                 pending.append((os.path.join(folder, name), (*parts, name)))
+
+
+def _starts(parts: tuple, packages: set) -> frozenset:
+    """Each ``start`` from which the folder ``parts`` can be imported: ``parts[:start]`` a possible path entry."""
+    # the first index from which every folder name is an identifier
+    first = len(parts)
+    while first > 0 and parts[first - 1].isidentifier():
+        first -= 1
+    # not inside a package, but a folder named `src` always can be (a stray `ros/src/__init__.py`
+    # of a catkin package)
+    return frozenset(
+        start for start in range(first, len(parts) + 1)
+        if not (start > 0 and parts[:start] in packages and parts[start - 1] != "src")
+    )
