@@ -24,7 +24,7 @@ from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
 from smdl.store.base import Checkpoint, IngestReport, RunRow, Store, StoreError, Subscription, runs_query
-from smdl.store.ingest import parse, state_of, target_of
+from smdl.store.ingest import parse_lines, state_of, target_of
 
 try:
     import psycopg
@@ -249,14 +249,8 @@ class PostgresStore(Store):
         accepted: list[tuple[int, str, dict[str, Any], str]] = []  # (line number, run_id, event, body)
         robot_problem = _bad_text(robot) or (_bad_text(run_id) if run_id is not None else None)
         current: str | None = run_id  # the run of the last `started` line (before any: the given run)
-        for number, raw in enumerate(lines, 1):
-            if not (raw.strip() if isinstance(raw, (str, bytes)) else True):
-                continue
-            parsed = parse(raw) if isinstance(raw, (str, bytes)) else "not a line of text"
-            if isinstance(parsed, str):
-                report.rejected.append((number, parsed))
-                continue
-            event, body = parsed
+        taken, report.rejected = parse_lines(lines)
+        for number, event, body in taken:
             owner = event.get("run_id") or current
             if event["event"] == "started":
                 current = owner

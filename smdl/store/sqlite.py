@@ -10,7 +10,7 @@ from collections.abc import Iterable, Sequence
 from typing import Any
 
 from smdl.store.base import Checkpoint, IngestReport, RunRow, Store, StoreError, runs_query
-from smdl.store.ingest import parse, state_of, target_of
+from smdl.store.ingest import one_run, parse_lines, state_of, target_of
 
 SCHEMA_VERSION = 2
 
@@ -153,21 +153,24 @@ class SQLiteStore(Store):
         report = IngestReport()
         current: str | None = run_id  # the run of the last `started` line (before any: the given run)
         runs: dict[str, list[tuple[int, dict[str, Any], str]]] = {}  # each run's lines, in the order they came
-        for number, raw in enumerate(lines, 1):
-            if not (raw.strip() if isinstance(raw, (str, bytes)) else True):
-                continue
-            parsed = parse(raw) if isinstance(raw, (str, bytes)) else "not a line of text"
-            if isinstance(parsed, str):
-                report.rejected.append((number, parsed))
-                continue
-            event, body = parsed
+        taken, report.rejected = parse_lines(lines)
+        owner = one_run(taken, run_id)
+        if owner is not None:  # the common batch, a sender's: the lines of one run
+            runs[owner] = taken
+            taken = []
+        for item in taken:
+            event = item[1]
             owner = event.get("run_id") or current
             if event["event"] == "started":
                 current = owner
             if owner is None:
-                report.rejected.append((number, "no `run_id` and no `started` event before it"))
+                report.rejected.append((item[0], "no `run_id` and no `started` event before it"))
                 continue
-            runs.setdefault(owner, []).append((number, event, body))
+            items = runs.get(owner)
+            if items is None:
+                runs[owner] = [item]
+            else:
+                items.append(item)
         db = self.db
         try:
             db.execute("BEGIN IMMEDIATE")
@@ -181,13 +184,14 @@ class SQLiteStore(Store):
         report.rejected.sort()
         return report
 
-    def _stored_bodies(self, run_id: str, seqs: list[int]) -> dict[int, Any]:
-        """The stored bodies of ``seqs`` (sorted) of a run; none looked up past its newest stored seq."""
+    def _stored_bodies(self, run_id: str, items: list[tuple[int, dict[str, Any], str]]) -> dict[int, Any]:
+        """The stored bodies of the seqs of ``items`` of a run; none looked up past its newest stored seq."""
         found: dict[int, Any] = {}
         newest = self.db.execute("SELECT MAX(seq) FROM events WHERE run_id = ?", (run_id,)).fetchone()[0]
         if newest is None:
             return found
-        seqs = [seq for seq in seqs if seq <= newest]  # a batch that goes on from the stored events asks nothing
+        # a batch that goes on from the stored events asks nothing
+        seqs = sorted({seq for seq in (item[1]["seq"] for item in items) if seq <= newest})
         for first in range(0, len(seqs), 500):
             chunk = seqs[first:first + 500]
             marks = ", ".join("?" * len(chunk))
@@ -203,7 +207,7 @@ class SQLiteStore(Store):
         first body."""
         db = self.db
         row = db.execute("SELECT robot FROM runs WHERE run_id = ?", (run_id,)).fetchone()
-        stored = self._stored_bodies(run_id, sorted({event["seq"] for _, event, _ in items})) if row else {}
+        stored = self._stored_bodies(run_id, items) if row else {}
         if row is None:
             _, first, first_body = items[0]
             self._new_run(run_id, first, first_body, robot)
@@ -215,6 +219,12 @@ class SQLiteStore(Store):
                     report.rejected.append((number, f"run {run_id} belongs to robot {row[0]!r}, not {robot!r}"))
             return
         new: list[tuple[dict[str, Any], str]] = []
+        keep = new.append
+        if not stored:  # nothing of these lines is stored: the new ones are all but a seq seen again in them
+            given = [event["seq"] for _, event, _ in items]
+            if len(set(given)) == len(given):
+                new = [(event, body) for _, event, body in items]
+                items = []
         for _, event, body in items:
             seq = event["seq"]
             if seq in stored:
@@ -224,35 +234,50 @@ class SQLiteStore(Store):
                     report.conflicts += 1
                 continue
             stored[seq] = body
-            new.append((event, body))
+            keep((event, body))
         if not new:
             return
-        top = db.execute("SELECT MAX(seq) FROM events WHERE run_id = ? AND event = 'transition'", (run_id,)).fetchone()[0]
+        # the newest stored transition: the index read backwards from the run's newest seq, not the whole run
+        row = db.execute("SELECT seq FROM events WHERE run_id = ? AND event = 'transition' ORDER BY seq DESC LIMIT 1",
+                         (run_id,)).fetchone()
+        top = row[0] if row is not None else None
         values: list[Any] = []
         add = values.extend
-        for e, body in new:
-            add((run_id, e["seq"], e["stamp"], e["event"], state_of(e), body))
+        seqs: list[int] = []
+        mark = seqs.append
+        for pair in new:
+            e = pair[0]
+            seq, state = e["seq"], e.get("state")
+            if "path" in e or not (state is None or type(state) is str):
+                state = state_of(e)
+            add((run_id, seq, e["stamp"], e["event"], state, pair[1]))
+            mark(seq)
         insert_events(db, values)
         report.stored += len(new)
-        report.keys.setdefault(run_id, []).extend(e["seq"] for e, _ in new)
-        db.execute("UPDATE runs SET last_seq = MAX(last_seq, ?) WHERE run_id = ?",
-                   (max(e["seq"] for e, _ in new), run_id))
+        report.keys.setdefault(run_id, []).extend(seqs)
+        db.execute("UPDATE runs SET last_seq = MAX(last_seq, ?) WHERE run_id = ?", (max(seqs), run_id))
         # The runs row as line after line would leave it: a transition newer than every one stored before it
         # moves `state` (of the consecutive ones only the last counts), `started` and `finished` in turn.
-        state: str | None = None
+        moves: list[dict[str, Any]] = []  # the transitions that moved `state` since the last started/finished
         for event, body in new:
             kind = event["event"]
             if kind == "transition":
                 if top is None or event["seq"] > top:
                     top = event["seq"]
-                    state = target_of(event) or state_of(event) or state
+                    moves.append(event)
             elif kind in ("started", "finished"):
-                if state is not None:
-                    self._set_state(run_id, state)
-                    state = None
+                self._move(run_id, moves)
+                moves = []
                 self._update_run(run_id, event, body, ordered=True)
-        if state is not None:
-            self._set_state(run_id, state)
+        self._move(run_id, moves)
+
+    def _move(self, run_id: str, moves: list[dict[str, Any]]) -> None:
+        """``state`` after these transitions in turn: where the last that names a state leads."""
+        for event in reversed(moves):
+            state = target_of(event) or state_of(event)
+            if state is not None:
+                self._set_state(run_id, state)
+                return
 
     def _set_state(self, run_id: str, state: str) -> None:
         self.db.execute("UPDATE runs SET state = ? WHERE run_id = ? AND finished IS NULL", (state, run_id))
