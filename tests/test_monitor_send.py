@@ -98,6 +98,21 @@ def test_batches_are_capped(server, monkeypatch):
     assert server.stored == list(range(30)) and max(len(lines) for _, _, lines in server.seen) <= 7
 
 
+def test_a_backlog_goes_on_without_the_pause_and_a_robot_that_keeps_up_pauses(server, monkeypatch):
+    monkeypatch.setattr(send, "SEND_BATCH", 10)
+    monkeypatch.setattr(send, "SEND_PAUSE_S", 30.0)  # a pause would outlast the test
+    sender = MonitorSender(url(server), "rosie")
+    for event in events(45):  # four whole batches and a part, queued faster than they go
+        sender(event)
+    deadline = time.monotonic() + 20
+    while len(server.stored) < 40 and time.monotonic() < deadline:  # the run goes on: close() is not called
+        time.sleep(0.01)
+    assert server.stored[:40] == list(range(40))  # batch after batch, no pause while a whole batch waits
+    time.sleep(0.3)
+    assert len(server.seen) <= 5  # the part left is less than a batch: the sender pauses before it
+    assert sender.close() is None and server.stored == list(range(45))
+
+
 def test_a_monitor_answering_503_gets_the_batch_again(server):
     server.answers = [503, 502, 500]
     sender = MonitorSender(url(server), "rosie")

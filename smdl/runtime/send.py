@@ -35,7 +35,8 @@ SEND_BATCH = 20_000  # events per POST at most
 SEND_BATCH_BYTES = 4 * 1024 * 1024  # bytes per POST at most (the monitor takes 8 MiB by default)
 SEND_WAIT_S = 0.1  # how often an idle sender looks for new events
 SEND_PAUSE_S = 0.2  # the pause after each batch sent, while the run goes on (a batch fills meanwhile):
-# a robot sends at most about 4 POSTs a second, however many events it has, and leaves the run the interpreter
+# a robot that keeps up sends at most about 4 POSTs a second and leaves the run the interpreter; a backlog of
+# a whole batch or more is sent without it
 SEND_TIMEOUT_S = 5.0  # one POST's timeout
 SEND_CLOSE_S = 5.0  # at the end of a run, how long what is queued may take to go at most ...
 SEND_CLOSE_SHARE = 0.1  # ... and at most this share of the run's time (a run never waits long for its watchers)
@@ -172,9 +173,11 @@ class MonitorSender:
             outcome = self._post(batch)
             if outcome == "sent":
                 batch, backoff, self.failing = [], SEND_BACKOFF_S[0], False
-                if deadline is None:
+                if deadline is None and len(self.queue) < SEND_BATCH:
                     # The thread shares the interpreter with the run: between batches it leaves it to the
-                    # run, so that a backlog costs the run a few turns per batch, not every other turn.
+                    # run, so that a robot that keeps up sends a few POSTs a second, not one per event.
+                    # A backlog of a whole batch or more goes on at once: a POST waits on the monitor
+                    # with the interpreter released, and a backlog left at the end of the run is lost.
                     self.done.wait(SEND_PAUSE_S)
             elif outcome == "split":
                 if len(batch) == 1:
