@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Iterable
+from itertools import compress, count
 from typing import Any
 
 MAX_NAME = 256  # run ids, machine and state names, event kinds: longer ones are refused
@@ -158,8 +159,7 @@ def parse_lines(lines: Iterable[Any]) -> tuple[list[tuple[int, dict[str, Any], s
             and (kind != "started" and kind != "finished"
                  or type(sm_id := e.get("sm_id")) is str and 0 < len(sm_id) <= MAX_NAME)
             for e in events]
-    taken: list[tuple[int, dict[str, Any], str]] = [(number, e, text) for number, e, text, ok in zip(range(1, len(lines) + 1), events, texts, good,
-                                                              strict=True) if ok]
+    taken: list[tuple[int, dict[str, Any], str]] = list(compress(zip(count(1), events, texts), good))
     refused: list[tuple[int, str]] = []
     if len(taken) == len(lines):
         return taken, refused

@@ -218,40 +218,37 @@ class SQLiteStore(Store):
                 else:
                     report.rejected.append((number, f"run {run_id} belongs to robot {row[0]!r}, not {robot!r}"))
             return
-        new: list[tuple[dict[str, Any], str]] = []
-        keep = new.append
+        new: list[tuple[int, dict[str, Any], str]] = []  # the lines to store, as they came
         if not stored:  # nothing of these lines is stored: the new ones are all but a seq seen again in them
-            given = [event["seq"] for _, event, _ in items]
-            if len(set(given)) == len(given):
-                new = [(event, body) for _, event, body in items]
-                items = []
-        for _, event, body in items:
-            seq = event["seq"]
+            seqs = [item[1]["seq"] for item in items]
+            if len(set(seqs)) == len(seqs):
+                new, items = items, []
+        keep = new.append
+        for item in items:
+            seq = item[1]["seq"]
             if seq in stored:
-                if _same(stored[seq], body):
+                if _same(stored[seq], item[2]):
                     report.duplicates += 1
                 else:
                     report.conflicts += 1
                 continue
-            stored[seq] = body
-            keep((event, body))
+            stored[seq] = item[2]
+            keep(item)
         if not new:
             return
+        if items:
+            seqs = [item[1]["seq"] for item in new]
         # the newest stored transition: the index read backwards from the run's newest seq, not the whole run
         row = db.execute("SELECT seq FROM events WHERE run_id = ? AND event = 'transition' ORDER BY seq DESC LIMIT 1",
                          (run_id,)).fetchone()
         top = row[0] if row is not None else None
         values: list[Any] = []
         add = values.extend
-        seqs: list[int] = []
-        mark = seqs.append
-        for pair in new:
-            e = pair[0]
-            seq, state = e["seq"], e.get("state")
+        for _, e, body in new:
+            state = e.get("state")
             if "path" in e or not (state is None or type(state) is str):
                 state = state_of(e)
-            add((run_id, seq, e["stamp"], e["event"], state, pair[1]))
-            mark(seq)
+            add((run_id, e["seq"], e["stamp"], e["event"], state, body))
         insert_events(db, values)
         report.stored += len(new)
         report.keys.setdefault(run_id, []).extend(seqs)
@@ -259,7 +256,7 @@ class SQLiteStore(Store):
         # The runs row as line after line would leave it: a transition newer than every one stored before it
         # moves `state` (of the consecutive ones only the last counts), `started` and `finished` in turn.
         moves: list[dict[str, Any]] = []  # the transitions that moved `state` since the last started/finished
-        for event, body in new:
+        for _, event, body in new:
             kind = event["event"]
             if kind == "transition":
                 if top is None or event["seq"] > top:
