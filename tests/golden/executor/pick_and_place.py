@@ -6,7 +6,7 @@ Run it with ``python THIS_FILE.py`` (``--help`` for the options), or import it a
 ``run()``. It runs the same loop and emits the same monitoring events as ``smdl run``.
 """
 
-# [embedded runtime: 2129 lines, sha256 1daf725da136aebcea1a90acdb0c3ec54d9e012d916481712a80facef494fbcb]
+# [embedded runtime: 2132 lines, sha256 f96d23db5bf64916f2d9f3278f10cba9bd104e96b3232b87406197179c7bbe9a]
 
 
 SMDL_VERSION = '0.1.0'
