@@ -113,8 +113,7 @@ def test_a_finding_of_the_shared_parent_is_reported_once_in_its_file(tmp_path):
 
 
 def _no_reuse(monkeypatch):
-    keys = iter(range(10**9))
-    monkeypatch.setattr(build, "_graph_key", lambda spec: next(keys))  # no two keys equal: every body checked anew
+    monkeypatch.setattr(build, "_same_graph", lambda spec, other: False)  # every body checked anew
     monkeypatch.setattr(build, "_inherited_leaves", lambda raw, parent: {})  # every state built from its table
 
 

@@ -53,7 +53,7 @@ class Body:
         self.reachable_outcomes: frozenset = frozenset()
         self.owners: dict = {}  # state -> Body whose `machine`/`concurrence` value the state has
         self.own_findings: set = set()  # (code, key relative to the body) of its findings
-        self.graph = None  # (graph key, findings of the graph checks by code): reused by a child of the same graph
+        self.graph = None  # (spec checked, graph facts, findings of the graph checks by code, reachable outcomes): reused by a child of the same graph
 
     @property
     def label(self) -> str:
@@ -102,7 +102,11 @@ def _references(body) -> list:
     table = raw.get("state_descriptions")
     if not isinstance(table, dict):
         return inline
-    stack: list = [((state,), body.prefix + ("state_descriptions", state), value) for state, value in table.items()]
+    # Breadth first, as a queue: every state in order, then the branches found, in order. A state
+    # without `machine` or `concurrence` (nearly all of them) writes no reference and is passed over
+    # without building its key paths.
+    stack: list = [((state,), body.prefix + ("state_descriptions", state), value) for state, value in table.items()
+                   if isinstance(value, dict) and ("machine" in value or "concurrence" in value)]
     while stack:
         site, key, value = stack.pop(0)
         if not isinstance(value, dict):

@@ -58,9 +58,14 @@ def _inherited_leaves(raw, parent) -> dict:
         if state.kind != LEAF or not isinstance(tables.get(state_name), dict):
             continue
         own = written.get(state_name)
-        if own is None or (isinstance(own, dict) and all(key == "arguments" for key in own)):
+        if own is None or (isinstance(own, dict) and own.keys() <= _ARGUMENTS_ONLY):
             found[state_name] = state
     return found
+
+
+_ARGUMENTS_ONLY = frozenset(("arguments",))
+# The keys that can make a state the child writes need keys of its own (see `_incomplete`).
+_WHOLE_KEYS = frozenset(("state_module_name", "state_class_name", "machine", "concurrence", "remove", "replace"))
 
 
 def _value_is_true(raw, key) -> bool:
@@ -93,6 +98,8 @@ def _incomplete(raw, parent_document) -> list:
     inherited = inherited if isinstance(inherited, dict) else {}
     found = []
     for state, table in (own.items() if isinstance(own, dict) else ()):
+        if isinstance(table, dict) and isinstance(inherited.get(state), dict) and table.keys().isdisjoint(_WHOLE_KEYS):
+            continue  # an inherited state the child only changes (arguments, transitions): merged, complete
         if not isinstance(table, dict) or "remove" in table or (table.get("replace") is True and not isinstance(inherited.get(state), dict)):
             continue
         before = inherited.get(state)
@@ -203,14 +210,25 @@ def concurrence_outcomes(concurrence):
 
 
 # The checks that read only a machine's graph: its names, each state's name, initial mark,
-# transitions and possible outcomes, and which parts are sound (what `_graph_key` holds).
+# transitions and possible outcomes, and which parts are sound (what `_same_graph` compares).
 _GRAPH_MODULES = frozenset(("smdl.checks.transitions", "smdl.checks.initial", "smdl.checks.names", "smdl.checks.reachability"))
 
 
-def _graph_key(spec) -> tuple:
-    """All a graph check reads of ``spec``: equal keys, equal findings (same run, same shown codes)."""
-    states = tuple((n, s.initial, tuple(s.transitions.items()), s.possible) for n, s in spec.descriptions.items())
-    return (spec.states, spec.outcomes, spec.success_outcomes, spec.unsound, states)
+def _same_graph(spec, other) -> bool:
+    """Whether a graph check reads the same of ``spec`` as of ``other``: names, soundness, and per state
+    (in order) its name, initial mark, transitions (in order) and possible outcomes. Then the findings
+    are equal (same run, same shown codes). Compared in place: a child's inherited states share the
+    parent's transitions tables, so most compare by identity."""
+    if (spec.states != other.states or spec.outcomes != other.outcomes or spec.success_outcomes != other.success_outcomes
+            or spec.unsound != other.unsound or len(spec.descriptions) != len(other.descriptions)):
+        return False
+    for (name_, state), (other_name, other_state) in zip(spec.descriptions.items(), other.descriptions.items(), strict=True):
+        if name_ != other_name or state.initial != other_state.initial or state.possible != other_state.possible:
+            return False
+        mine, theirs = state.transitions, other_state.transitions
+        if mine is not theirs and (mine != theirs or list(mine) != list(theirs)):
+            return False
+    return True
 
 
 def _check(body, spec, parent=None) -> list:
@@ -218,8 +236,7 @@ def _check(body, spec, parent=None) -> list:
     from smdl.compose.causes import explain
     from smdl.rules import RULES
 
-    key = _graph_key(spec)
-    inherited = parent.graph if parent is not None and parent.graph is not None and parent.graph[0] == key else None
+    inherited = parent.graph if parent is not None and parent.graph is not None and _same_graph(spec, parent.graph[0]) else None
     if inherited is not None:  # a child that changed no part of the graph (only arguments, say): the parent's results
         _, facts, graph_found, reachable = inherited
     else:
@@ -238,7 +255,7 @@ def _check(body, spec, parent=None) -> list:
             graph_found[code] = list(rule.check(spec, facts))
             found.extend(graph_found[code])
     body.reachable_outcomes = reachable if reachable is not None else _reachable_outcomes(spec, facts)
-    body.graph = (key, facts, graph_found, body.reachable_outcomes)
+    body.graph = (spec, facts, graph_found, body.reachable_outcomes)
     return explain(found, body, spec, facts)
 
 

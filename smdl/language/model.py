@@ -210,20 +210,24 @@ def build(document, diagnostics=(), inherited=None) -> MachineSpec:
         unsound.update((DESCRIPTIONS, INITIAL, GRAPH))
         table = table if isinstance(table, dict) else {}
     inherited = inherited or {}
+    clean = not problems  # no finding anywhere: every state is sound and named (no key paths to build)
     for state_name, raw in table.items():
-        where = ("state_descriptions", state_name)
+        where = None if clean else ("state_descriptions", state_name)
         known = inherited.get(state_name)
         if known is not None and (raw.get("initial_state") is True) == known.initial:
             arguments = raw.get("arguments")
             state = StateSpec(state_name, known.module, known.class_name, known.initial, known.transitions,
-                              arguments if isinstance(arguments, dict) else {}, sound=not broken.under(where))
+                              arguments if isinstance(arguments, dict) else {}, sound=clean or not broken.under(where))
         else:
-            state = _state(state_name, raw, broken.under(where))
+            state = _state(state_name, raw, not clean and broken.under(where))
         # a schema error elsewhere in the table (an argument, a transition) leaves the class it names
         # known: the --source checks can still say the module or class is missing (SM201, SM202)
-        state.named = state.sound or not (
-            broken.at(where) or broken.under((*where, "state_module_name")) or broken.under((*where, "state_class_name"))
-        )
+        if not clean:
+            state.named = state.sound or not (
+                broken.at(where) or broken.under((*where, "state_module_name")) or broken.under((*where, "state_class_name"))
+            )
+        elif not state.sound:  # not a table: nothing below it can be broken
+            state.named = True
         if not state.sound:
             unsound.update((INITIAL, GRAPH))
         if state_name:  # an empty name is no state (SM004); names checks must not see it
