@@ -188,8 +188,6 @@ def parameter_references(spec):
     return _references(spec)[1]
 
 
-_REFERENCES: dict = {}
-
 
 def argument_tables(spec):
     """``(key path, table)`` of every arguments table of the machine: global, states', branches'."""
@@ -208,14 +206,7 @@ def whole_table_references(spec):
 
 
 def _references(spec) -> tuple:
-    """``(whole-table references, every reference)`` of the machine, found in one walk of its arguments.
-
-    SM122 and SM123 both read them: the machine being checked is kept, so its argument
-    values are walked once.
-    """
-    cached = _REFERENCES.get(id(spec))
-    if cached is not None and cached[0] is spec:
-        return cached[1]
+    """``(whole-table references, every reference)`` of the machine, in document order."""
     whole: list = []
     found: list = []
     for key, table in argument_tables(spec):
@@ -233,9 +224,51 @@ def _references(spec) -> tuple:
                     found.extend(_in_value(key + (name_,), value))
             elif isinstance(value, list):
                 found.extend(_in_value(key + (name_,), value))
-    _REFERENCES.clear()  # only the machine being checked is kept
-    _REFERENCES[id(spec)] = (spec, (whole, found))
     return whole, found
+
+
+_USES: dict = {}
+
+
+def _uses(spec) -> tuple:
+    """``(whole-table references, references to an undeclared parameter, names referenced)``, from
+    one walk of the machine's arguments (SM122 and SM123 both read them).
+
+    A reference to a declared parameter (nearly all of them) is only counted: its key path is built
+    only for a finding. The machine being checked is kept, so its argument values are walked once.
+    """
+    cached = _USES.get(id(spec))
+    if cached is not None and cached[0] is spec:
+        return cached[1]
+    declared = spec.parameters or {}
+    whole: list = []
+    undeclared: list = []
+    used: set = set()
+    for key, table in argument_tables(spec):
+        parameter = reference(table)
+        if parameter is not None:  # the whole table is replaced (its value must be a table)
+            whole.append((key + ("param",), parameter))
+            used.add(parameter)
+            if parameter not in declared:
+                undeclared.append((key + ("param",), parameter))
+            continue
+        for name_, value in table.items():
+            if isinstance(value, dict):
+                parameter = value.get("param") if len(value) == 1 else None  # `reference(value)`, inline: once per argument
+                if isinstance(parameter, str):
+                    used.add(parameter)
+                    if parameter not in declared:
+                        undeclared.append((key + (name_, "param"), parameter))
+                    continue
+            elif not isinstance(value, list):
+                continue
+            for found in _in_value(key + (name_,), value):
+                used.add(found[1])
+                if found[1] not in declared:
+                    undeclared.append(found)
+    _USES.clear()  # only the machine being checked is kept
+    _USES[id(spec)] = (spec, (whole, undeclared, used))
+    return whole, undeclared, used
 
 
 def _in_value(key, value):
@@ -277,7 +310,8 @@ def undeclared_parameter(spec, facts):
         if "=" in parameter:  # `--param NAME=VALUE` names everything else a spec may declare
             message = f"Parameter name {name(parameter)} holds `=`, so `--param NAME=VALUE` cannot set it: rename it"
             yield WRONG_TYPE(message, ("parameters", parameter), KEY)
-    for key, parameter in whole_table_references(spec):
+    whole, undeclared, _ = _uses(spec)
+    for key, parameter in whole:
         default = spec.parameters.get(parameter)
         if parameter in spec.parameters and not isinstance(default, dict):
             message = (
@@ -285,7 +319,7 @@ def undeclared_parameter(spec, facts):
                 f"of arguments, not {kind_of(default)}"
             )
             yield WRONG_TYPE(message, ("parameters", parameter), VALUE)
-    for key, parameter in parameter_references(spec):
+    for key, parameter in undeclared:  # in document order, as every reference is
         if parameter not in spec.parameters:
             meant = closest(parameter, list(spec.parameters)) if isinstance(parameter, str) else None
             hint = f"; did you mean the parameter {name(meant)}?" if meant is not None else ""
@@ -311,7 +345,7 @@ def unused_parameter(spec, facts):
     """
     if not spec.parameters:
         return
-    used = {parameter for _, parameter in parameter_references(spec)}
+    used = set(_uses(spec)[2])
     misspelt = [parameter for parameter in used if parameter not in spec.parameters]
     if misspelt:  # the parameter an SM122 suggests is that finding's, not unused: one typo, one finding
         from smdl.rules.suggest import Suggester
