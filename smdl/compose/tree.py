@@ -15,6 +15,9 @@ from smdl.language.values import kind_of, reference
 LIMIT = 100_000  # machines in one tree: reuse can grow a tree exponentially
 
 
+_new = object.__new__
+
+
 class TooLarge(Exception):
     """The tree would hold more than :data:`LIMIT` machines."""
 
@@ -84,9 +87,13 @@ def _state(state: StateSpec, values, bind) -> StateSpec:
         arguments = {k: substitute(v, values) if isinstance(v, (dict, list)) else v for k, v in arguments.items()}
     else:
         arguments = _table(arguments, values, "state", state.name)
-    copy = StateSpec(state.name, state.module, state.class_name, state.initial, state.transitions, arguments, state.sound, state.kind)
-    copy.reference, copy.bodies, copy.possible, copy.named = state.reference, state.bodies, state.possible, state.named
+    # every slot copied directly (StateSpec.__init__ would set most of them twice): one per state of the tree
+    copy = _new(StateSpec)
+    copy.name, copy.module, copy.class_name, copy.initial = state.name, state.module, state.class_name, state.initial
+    copy.transitions, copy.arguments, copy.sound, copy.named = state.transitions, arguments, state.sound, state.named
+    copy.kind, copy.reference, copy.bodies, copy.possible = state.kind, state.reference, state.bodies, state.possible
     copy.machine = state.machine  # replaced by the bound copy for machine states
+    copy.concurrence = None
     if state.concurrence is not None:
         source = state.concurrence
         branches = {n: _state(b, values, bind) for n, b in source.branches.items()}

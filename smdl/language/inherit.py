@@ -153,16 +153,18 @@ def _table(value) -> dict:
 
 
 def _descriptions(parent, child, out: Resolution, initial: str) -> dict:
-    inherited = _table(parent.get("state_descriptions"))
-    states = {state: dict(body) if isinstance(body, dict) else body for state, body in inherited.items()}
+    # The parent's state tables are shared, not copied: a table is copied when this child changes it
+    # (copy on write), so the parent's document, and every sibling's, never sees the child's changes.
+    states = _table(parent.get("state_descriptions"))
     own = _table(child.get("state_descriptions"))
     if initial == FIRST:  # a YAML child's first description is not its initial state: the parent's is
         own = {k: {x: y for x, y in b.items() if x != "initial_state"} if isinstance(b, dict) else b for k, b in own.items()}
+        states = {state: dict(body) if isinstance(body, dict) else body for state, body in states.items()}  # marks set below
     child_marks = initial == MARKS and any(isinstance(b, dict) and b.get("initial_state") is True for b in own.values())
     if child_marks:
-        for body in states.values():
-            if isinstance(body, dict):
-                body.pop("initial_state", None)
+        for state, body in states.items():
+            if isinstance(body, dict) and "initial_state" in body:
+                states[state] = {key: value for key, value in body.items() if key != "initial_state"}
     for state, body in own.items():
         path = ("state_descriptions", state)
         if not isinstance(body, dict):
@@ -177,19 +179,23 @@ def _descriptions(parent, child, out: Resolution, initial: str) -> dict:
                 continue
         written = out.from_child
         written.add(path)
-        for key, value in body.items():
-            written.add(path + (key,))
-            if (key == "transitions" or key == "arguments") and isinstance(value, dict):
-                written.update([path + (key, k) for k in value])
         merged = states.get(state)
         if not isinstance(merged, dict):
+            for key, value in body.items():
+                written.add(("state_descriptions", state, key))
+                if (key == "transitions" or key == "arguments") and isinstance(value, dict):
+                    written.update([("state_descriptions", state, key, k) for k in value])
             states[state] = dict(body)
             continue
+        merged = states[state] = dict(merged)  # the parent's table, or a copy already: this child's own now
         if "state_module_name" in body or "state_class_name" in body or "machine" in body or "concurrence" in body:
             _drop_other_body(merged, body)  # a body of another kind drops the parent's (none given: nothing to drop)
-        for key, value in body.items():
-            if key in ("transitions", "arguments") and isinstance(value, dict) and isinstance(merged.get(key), dict):
-                merged[key] = {**merged[key], **value}
+        for key, value in body.items():  # what the child wrote, and its value merged in
+            written.add(("state_descriptions", state, key))
+            if (key == "transitions" or key == "arguments") and isinstance(value, dict):
+                written.update([("state_descriptions", state, key, k) for k in value])
+                before = merged.get(key)
+                merged[key] = {**before, **value} if isinstance(before, dict) else value
             else:
                 merged[key] = value
     if initial == FIRST:
