@@ -12,6 +12,7 @@ from __future__ import annotations
 import copy
 
 import tomli
+from conftest import examples
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -137,7 +138,7 @@ values = st.recursive(
 )
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=examples(200), deadline=None)
 @given(st.dictionaries(st.sampled_from(["A", "B"]), st.dictionaries(st.sampled_from(["x", "y", "param"]), values, max_size=3), max_size=2),
        st.dictionaries(st.sampled_from(["x", "param"]), values, max_size=2), st.sets(st.sampled_from(["p", "q"])))
 def test_the_parameter_checks_see_the_references_every_reference_walk_finds(states, machine_arguments, declared):

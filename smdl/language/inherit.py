@@ -85,6 +85,44 @@ FIRST = "first"  # legacy YAML: the first state in resolved order is initial (SM
 MARKS = "marks"  # TOML: `initial_state` marks, the child's clearing inherited ones (R2)
 
 
+class Written:
+    """The neutral key paths whose value the child wrote, asked ``key in written``.
+
+    A set, but for the states the child merges or adds: for those the child's own table is
+    kept and read when asked (the state, each key it writes, each entry of its `transitions`
+    and `arguments`), instead of a key path being built for each of them up front.
+    """
+
+    __slots__ = ("keys", "states")
+
+    def __init__(self):
+        self.keys: set = set()
+        self.states: dict = {}  # state -> the table the child wrote for it (merged, or new)
+
+    def add(self, key) -> None:
+        self.keys.add(key)
+
+    def update(self, keys) -> None:
+        self.keys.update(keys)
+
+    def __contains__(self, key) -> bool:
+        if key in self.keys:
+            return True
+        if len(key) < 2 or key[0] != "state_descriptions":
+            return False
+        table = self.states.get(key[1])
+        if table is None:
+            return False
+        if len(key) == 2:
+            return True
+        if key[2] not in table:
+            return False
+        if len(key) == 3:
+            return True
+        value = table[key[2]]
+        return len(key) == 4 and key[2] in ("transitions", "arguments") and isinstance(value, dict) and key[3] in value
+
+
 class Resolution:
     """A resolved machine: its neutral document, findings, and where each part came from."""
 
@@ -95,7 +133,7 @@ class Resolution:
         self.diagnostics: list = []
         self.removed: dict = {}  # removed state -> key path of its `remove` in the child
         self.dangling: set = set()  # transition key paths reported as SM117 (no SM101 for them)
-        self.from_child: set = set()  # neutral key paths whose value the child wrote
+        self.from_child = Written()  # neutral key paths whose value the child wrote
         self.removed_names: set = set()  # states dropped because `replace` named no inherited state
 
 
@@ -160,13 +198,17 @@ def _descriptions(parent, child, out: Resolution, initial: str) -> dict:
     if initial == FIRST:  # a YAML child's first description is not its initial state: the parent's is
         own = {k: {x: y for x, y in b.items() if x != "initial_state"} if isinstance(b, dict) else b for k, b in own.items()}
         states = {state: dict(body) if isinstance(body, dict) else body for state, body in states.items()}  # marks set below
-    child_marks = initial == MARKS and any(isinstance(b, dict) and b.get("initial_state") is True for b in own.values())
+    child_marks = False
+    if initial == MARKS:
+        for body in own.values():  # a loop, not any() over a generator: once per state of every child
+            if isinstance(body, dict) and body.get("initial_state") is True:
+                child_marks = True
+                break
     if child_marks:
         for state, body in states.items():
             if isinstance(body, dict) and "initial_state" in body:
                 states[state] = {key: value for key, value in body.items() if key != "initial_state"}
     for state, body in own.items():
-        path = ("state_descriptions", state)
         if not isinstance(body, dict):
             states[state] = body
             continue
@@ -177,23 +219,16 @@ def _descriptions(parent, child, out: Resolution, initial: str) -> dict:
             body = _replace(state, body, states, out)
             if body is None:
                 continue
-        written = out.from_child
-        written.add(path)
+        out.from_child.states[state] = body  # the state, its keys, its transitions' and arguments' entries
         merged = states.get(state)
         if not isinstance(merged, dict):
-            for key, value in body.items():
-                written.add(("state_descriptions", state, key))
-                if (key == "transitions" or key == "arguments") and isinstance(value, dict):
-                    written.update([("state_descriptions", state, key, k) for k in value])
             states[state] = dict(body)
             continue
         merged = states[state] = dict(merged)  # the parent's table, or a copy already: this child's own now
         if "state_module_name" in body or "state_class_name" in body or "machine" in body or "concurrence" in body:
             _drop_other_body(merged, body)  # a body of another kind drops the parent's (none given: nothing to drop)
-        for key, value in body.items():  # what the child wrote, and its value merged in
-            written.add(("state_descriptions", state, key))
+        for key, value in body.items():
             if (key == "transitions" or key == "arguments") and isinstance(value, dict):
-                written.update([("state_descriptions", state, key, k) for k in value])
                 before = merged.get(key)
                 merged[key] = {**before, **value} if isinstance(before, dict) else value
             else:

@@ -212,7 +212,7 @@ def build(document, diagnostics=(), inherited=None) -> MachineSpec:
     inherited = inherited or {}
     clean = not problems  # no finding anywhere: every state is sound and named (no key paths to build)
     for state_name, raw in table.items():
-        where = None if clean else ("state_descriptions", state_name)
+        where: tuple = () if clean else ("state_descriptions", state_name)
         known = inherited.get(state_name)
         if known is not None and (raw.get("initial_state") is True) == known.initial:
             arguments = raw.get("arguments")
