@@ -192,7 +192,7 @@ def parameter_references(spec):
 def argument_tables(spec):
     """``(key path, table)`` of every arguments table of the machine: global, states', branches'."""
     tables = [(("arguments",), spec.arguments)]
-    tables.extend((("state_descriptions", n, "arguments"), s.arguments) for n, s in spec.descriptions.items() if s.arguments)
+    tables.extend([(("state_descriptions", n, "arguments"), s.arguments) for n, s in spec.descriptions.items() if s.arguments])
     if spec.is_composite:
         tables.extend((key + ("arguments",), s.arguments) for key, s, is_branch in composites(spec) if is_branch and s.arguments)
     return tables
@@ -245,22 +245,22 @@ def _uses(spec) -> tuple:
     undeclared: list = []
     used: set = set()
     for key, table in argument_tables(spec):
-        parameter = reference(table)
-        if parameter is not None:  # the whole table is replaced (its value must be a table)
+        parameter = table.get("param") if len(table) == 1 else None  # `reference(table)`: every table is a dict
+        if isinstance(parameter, str):  # the whole table is replaced (its value must be a table)
             whole.append((key + ("param",), parameter))
             used.add(parameter)
             if parameter not in declared:
                 undeclared.append((key + ("param",), parameter))
             continue
         for name_, value in table.items():
-            if isinstance(value, dict):
-                parameter = value.get("param") if len(value) == 1 else None  # `reference(value)`, inline: once per argument
-                if isinstance(parameter, str):
+            if type(value) is dict and len(value) == 1:  # `reference(value)`, inline: once per argument
+                parameter = value.get("param")
+                if type(parameter) is str:
                     used.add(parameter)
                     if parameter not in declared:
                         undeclared.append((key + (name_, "param"), parameter))
                     continue
-            elif not isinstance(value, list):
+            if not isinstance(value, (dict, list)):
                 continue
             for found in _in_value(key + (name_,), value):
                 used.add(found[1])

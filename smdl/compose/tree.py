@@ -9,7 +9,7 @@ arrays and tables. A ``machine`` state's ``arguments`` are that binding.
 
 from __future__ import annotations
 
-from smdl.language.model import CONCURRENCE, MACHINE, ConcurrenceSpec, MachineSpec, StateSpec
+from smdl.language.model import CONCURRENCE, LEAF, MACHINE, ConcurrenceSpec, MachineSpec, StateSpec
 from smdl.language.values import kind_of, reference
 
 LIMIT = 100_000  # machines in one tree: reuse can grow a tree exponentially
@@ -44,6 +44,8 @@ def instantiate(spec: MachineSpec, binding: dict | None = None) -> MachineSpec:
     while work:
         bound, source, values = work.pop()
         for state_name, state in source.descriptions.items():
+            if state.kind == LEAF:
+                continue  # nothing nested in it: the commonest state, passed over without a generator
             copy = bound.descriptions[state_name]
             for nested_copy, nested, path in _nested(copy, state, bound.path + (state_name,)):
                 made += 1
@@ -84,7 +86,7 @@ def _state(state: StateSpec, values, bind) -> StateSpec:
     if not bind:
         arguments = dict(arguments)
     elif arguments and not (len(arguments) == 1 and "param" in arguments):  # `_table`, inline: it is a table
-        arguments = {k: substitute(v, values) if isinstance(v, (dict, list)) else v for k, v in arguments.items()}
+        arguments = _bind(arguments, values)
     else:
         arguments = _table(arguments, values, "state", state.name)
     # every slot copied directly (StateSpec.__init__ would set most of them twice): one per state of the tree
@@ -100,6 +102,20 @@ def _state(state: StateSpec, values, bind) -> StateSpec:
         copy.concurrence = ConcurrenceSpec(branches, source.outcome_map, source.default_outcome, source.preempt)
         copy.concurrence.singles = source.singles
     return copy
+
+
+def _bind(arguments: dict, values) -> dict:
+    """``substitute(arguments, values)`` of a table that is no reference itself, with the commonest
+    value, ``{ param = "N" }`` with N bound, replaced in place of a call (once per argument of the tree)."""
+    bound = {}
+    for key, value in arguments.items():
+        if type(value) is dict and len(value) == 1:
+            parameter = value.get("param")
+            if type(parameter) is str and parameter in values:
+                bound[key] = values[parameter]
+                continue
+        bound[key] = substitute(value, values) if isinstance(value, (dict, list)) else value
+    return bound
 
 
 def _table(arguments, values, what: str, name: str) -> dict:
