@@ -264,4 +264,8 @@ def _reachable_outcomes(spec, facts) -> frozenset:
     if seen is None:
         return frozenset(spec.outcomes)  # unknown: assume every declared outcome (no cascades)
     targets = facts.outcome_targets
-    return frozenset(t for s in seen for t in targets.get(s, ()))
+    found: set = set()
+    for state in seen:  # only states with a transition to an outcome are in `targets`
+        if state in targets:
+            found.update(targets[state])
+    return frozenset(found)
