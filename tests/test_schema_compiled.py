@@ -69,3 +69,33 @@ def test_the_rewrite_keeps_the_entry_names_of_the_findings():
         _schema_validator.validate(document)
     assert caught.value.message.startswith("data.state_descriptions.A.transitions.done ")
     assert any(d.key == ("state_descriptions", "A", "transitions", "done") for d in schema.check(document))
+
+
+def test_state_keys_never_decide_validity_so_the_compiled_check_leaves_them_out():
+    """`stateKeys` adds no rule: `state` and `inheritedState` hold each of its constraints, and one
+    of them is applied to every state it is applied to. The compiled validator skips its pass."""
+    import json
+
+    from smdl.resources import schema_path
+
+    schema = json.loads(schema_path().read_text(encoding="utf-8"))
+    definitions = schema["definitions"]
+    words = ("title", "description", "$comment", "x-taplo", "x-tombi", "markdownDescription", "examples", "default")
+    keys = definitions["stateKeys"]
+    assert keys["type"] == "object" and set(keys) - set(words) == {"type", "properties"}
+    for name in ("state", "inheritedState"):
+        full = definitions[name]
+        assert full["type"] == "object"
+        for key, rule in keys["properties"].items():
+            for constraint, value in rule.items():
+                if constraint in words or (constraint == "additionalProperties" and value is True):
+                    continue
+                assert full["properties"][key][constraint] == value, (name, key, constraint)
+    either = {"if": {"required": ["extends"]}, "then": {"$ref": "#/definitions/inheritedStates"}, "else": {"$ref": "#/definitions/completeStates"}}
+    for holder in (schema, definitions["machineBody"]):
+        assert holder["properties"]["state_descriptions"]["additionalProperties"] == {"$ref": "#/definitions/stateKeys"}
+        assert either in holder["allOf"]
+    for name, state in (("inheritedStates", "inheritedState"), ("completeStates", "state")):
+        assert definitions[name]["properties"]["state_descriptions"]["additionalProperties"] == {"$ref": f"#/definitions/{state}"}
+    shipped = schema_compile.MODULE.read_text(encoding="utf-8")
+    assert "validate___definitions_statekeys(data__statedescriptions_value" not in shipped

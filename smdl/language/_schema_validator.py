@@ -144,11 +144,6 @@ def validate_urn_smdl_schema_spec_1(data, custom_formats={}, name_prefix=None):
                 raise JsonSchemaValueException("" + (name_prefix or "data") + ".state_descriptions must be object")
             data__statedescriptions_is_dict = isinstance(data__statedescriptions, dict)
             if data__statedescriptions_is_dict:
-                data__statedescriptions_keys = set(data__statedescriptions.keys())
-                for data__statedescriptions_key in data__statedescriptions_keys:
-                    if data__statedescriptions_key not in []:
-                        data__statedescriptions_value = data__statedescriptions.get(data__statedescriptions_key)
-                        validate___definitions_statekeys(data__statedescriptions_value, custom_formats, (name_prefix or "data") + f".state_descriptions.{data__statedescriptions_key}")
                 data__statedescriptions_len = len(data__statedescriptions)
                 if data__statedescriptions_len != 0:
                     data__statedescriptions_property_names = True
@@ -282,11 +277,6 @@ def validate___definitions_machinebody(data, custom_formats={}, name_prefix=None
                 raise JsonSchemaValueException("" + (name_prefix or "data") + ".state_descriptions must be object")
             data__statedescriptions_is_dict = isinstance(data__statedescriptions, dict)
             if data__statedescriptions_is_dict:
-                data__statedescriptions_keys = set(data__statedescriptions.keys())
-                for data__statedescriptions_key in data__statedescriptions_keys:
-                    if data__statedescriptions_key not in []:
-                        data__statedescriptions_value = data__statedescriptions.get(data__statedescriptions_key)
-                        validate___definitions_statekeys(data__statedescriptions_value, custom_formats, (name_prefix or "data") + f".state_descriptions.{data__statedescriptions_key}")
                 data__statedescriptions_len = len(data__statedescriptions)
                 if data__statedescriptions_len != 0:
                     data__statedescriptions_property_names = True

@@ -44,6 +44,32 @@ JsonSchemaValuesException = JsonSchemaValueException
 _LOCALS_FORMAT = re.compile(r'"([^"\\]*)"\.format\(\*\*locals\(\)\)')
 
 
+# `stateKeys` (what editors complete for a state) names each key of a state with a type that
+# `state` and `inheritedState` give too, or a stricter one; one of those two is applied to every
+# state the schema applies `stateKeys` to (`allOf` of the top level and of `machineBody`). So
+# `stateKeys` never decides whether a document is valid, which is all the compiled validator
+# says (findings come from jsonschema): its pass over the states, a third of the compiled
+# check, is left out. tests/test_schema_compiled.py holds both facts.
+_STATE_KEYS_LOOP = (
+    "data__statedescriptions_keys = set(data__statedescriptions.keys())",
+    "for data__statedescriptions_key in data__statedescriptions_keys:",
+    "if data__statedescriptions_key not in []:",
+    "data__statedescriptions_value = data__statedescriptions.get(data__statedescriptions_key)",
+    "validate___definitions_statekeys(data__statedescriptions_value, custom_formats, ",
+)
+
+
+def _without_state_keys(lines: list) -> list:
+    """``lines`` without the loops that apply `stateKeys` to each state (see _STATE_KEYS_LOOP)."""
+    out: list = []
+    for line in lines:
+        out.append(line)
+        tail = [kept.strip() for kept in out[-len(_STATE_KEYS_LOOP):]]
+        if len(tail) == len(_STATE_KEYS_LOOP) and all(kept.startswith(want) for kept, want in zip(tail, _STATE_KEYS_LOOP, strict=True)):
+            del out[-len(_STATE_KEYS_LOOP):]
+    return out
+
+
 def schema_bytes() -> bytes:
     from smdl.resources import schema_path
 
@@ -67,6 +93,7 @@ def generate() -> str:
             continue  # unused: importing decimal costs start-up time
         else:
             out.append(_LOCALS_FORMAT.sub(r'f"\1"', line))
+    out = _without_state_keys(out)
     main = next(line[4:].split("(")[0] for line in lines if line.startswith("def "))
     digest = hashlib.sha256(data).hexdigest()
     header = [
