@@ -10,7 +10,9 @@
    pages' benchmark).
 
 Every run variant is a whole ``smdl run`` process, timed from start to exit, in turns with the others
-so drift of the machine's load hits each alike; the best of ``--repeat`` rounds is kept. Usage:
+so drift of the machine's load hits each alike, each once the monitor process is idle (what it still
+stores of the round before would take the cores of the next variant); the best of ``--repeat`` rounds
+is kept. Usage:
 
     python benchmarks/bench_monitor.py [--steps N] [--repeat R] [--events-per-batch B] [--load]
 """
@@ -104,6 +106,23 @@ class Monitor:
                     return int(line.split()[1])
         return 0
 
+    def cpu_ticks(self) -> int:
+        with open(f"/proc/{self.proc.pid}/stat") as stat:
+            fields = stat.read().rsplit(")", 1)[1].split()
+        return int(fields[11]) + int(fields[12])  # utime + stime
+
+    def settle(self, timeout: float = 30.0) -> None:
+        """Wait until the monitor uses no CPU for 0.5 s: what it still stores of the round before
+        (and its WAL checkpoints) must not take the cores of the next variant, whichever it is."""
+        end = time.monotonic() + timeout
+        ticks = self.cpu_ticks()
+        while time.monotonic() < end:
+            time.sleep(0.5)
+            now = self.cpu_ticks()
+            if now == ticks:
+                return
+            ticks = now
+
     def stop(self) -> None:
         self.proc.terminate()
         try:
@@ -161,6 +180,7 @@ def run_ratios(folder: Path, steps: int, repeat: int) -> None:
         series: dict[str, list[float]] = {name: [] for name in variants}
         for _ in range(repeat):
             for name, variant in variants.items():
+                monitor.settle()  # every variant starts with the monitor idle
                 series[name].append(variant())
     finally:
         monitor.stop()
