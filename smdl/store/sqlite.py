@@ -6,7 +6,8 @@ import json
 import os
 import sqlite3
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
+from contextlib import contextmanager
 from typing import Any
 
 from smdl.store.base import Checkpoint, IngestReport, RunRow, Store, StoreError, runs_query
@@ -360,23 +361,16 @@ class SQLiteStore(Store):
     def begin_run(self, event: dict[str, Any], body: str, robot: str, spec_sha256: str | None,
                   spec_path: str | None, resumed_from: str | None) -> None:
         """Store a run's ``started`` event with what only the run knows (its spec, where it resumes)."""
-        try:
-            self.db.execute("BEGIN IMMEDIATE")
+        with self._transaction("BEGIN IMMEDIATE") as db:
             self._new_run(event["run_id"], event, body, robot, spec_sha256, spec_path, resumed_from)
-            self.db.execute("INSERT INTO events(run_id, seq, stamp, event, state, body) VALUES (?, ?, ?, ?, ?, ?)",
-                            (event["run_id"], event["seq"], event["stamp"], "started", None, body))
-            self.db.execute("COMMIT")
-        except sqlite3.Error as exc:
-            self._rollback()
-            raise _problem(self.path, exc) from None
+            db.execute("INSERT INTO events(run_id, seq, stamp, event, state, body) VALUES (?, ?, ?, ?, ?, ?)",
+                       (event["run_id"], event["seq"], event["stamp"], "started", None, body))
 
     def record(self, run_id: str, events: Sequence[tuple[dict[str, Any], str]],
                checkpoints: Sequence[tuple[int, list[list[str]], str, list[str]]] = ()) -> None:
         """Steps of a live run, in order: their events and checkpoints ``(seq, paths, userdata
         JSON, unsaved keys)`` in one transaction, so a checkpoint never points past the events."""
-        db = self.db
-        try:
-            db.execute("BEGIN")
+        with self._transaction() as db:
             # one pass over the events (this runs for every event of a live run): their rows, the newest
             # transition and the `finished` events (the runs row follows those only), the highest seq
             values: list[Any] = []
@@ -402,19 +396,13 @@ class SQLiteStore(Store):
             for event, body in newest + ends:  # the runs row follows the newest step only: events come in order
                 self._update_run(run_id, event, body, ordered=True)
             self._checkpoint(run_id, checkpoints)
-            db.execute("COMMIT")
-        except sqlite3.Error as exc:
-            self._rollback()
-            raise _problem(self.path, exc) from None
 
     def record_rows(self, run_id: str, columns: Sequence[Sequence[Any]], moves: Sequence[tuple[dict[str, Any], str]],
                     checkpoints: Sequence[tuple[int, list[list[str]], str, list[str]]] = ()) -> None:
         """:meth:`record` of a live run's rows, as columns, as its recorder queues them (see :meth:`Store.record_rows`):
         no work per event in Python, and a batch of steps is four statements and its inserts, each
         of which hands the interpreter lock to the run's thread and waits to get it back."""
-        db = self.db
-        try:
-            db.execute("BEGIN")
+        with self._transaction() as db:
             if columns[0]:
                 insert_rows(db, run_id, columns)
                 top = max(columns[0])
@@ -428,10 +416,6 @@ class SQLiteStore(Store):
                     for event, body in moves:
                         self._update_run(run_id, event, body, ordered=True)
             self._checkpoint(run_id, checkpoints)
-            db.execute("COMMIT")
-        except sqlite3.Error as exc:
-            self._rollback()
-            raise _problem(self.path, exc) from None
 
     def _checkpoint(self, run_id: str, checkpoints: Sequence[tuple[int, list[list[str]], str, list[str]]]) -> None:
         """Only the newest step's checkpoint: the ones before it in this transaction are never seen by a reader."""
@@ -439,6 +423,17 @@ class SQLiteStore(Store):
             self.db.execute("INSERT OR REPLACE INTO checkpoints(run_id, seq, path, userdata, unsaved) "
                             "VALUES (?, ?, ?, ?, ?)",
                             (run_id, seq, json.dumps(paths), userdata, json.dumps(unsaved) if unsaved else None))
+
+    @contextmanager
+    def _transaction(self, begin: str = "BEGIN") -> Iterator[sqlite3.Connection]:
+        """One transaction: committed when the block ends, rolled back (a StoreError) when SQLite fails."""
+        try:
+            self.db.execute(begin)
+            yield self.db
+            self.db.execute("COMMIT")
+        except sqlite3.Error as exc:
+            self._rollback()
+            raise _problem(self.path, exc) from None
 
     def _rollback(self) -> None:
         try:
@@ -515,15 +510,10 @@ class SQLiteStore(Store):
                                                     and started < now - older_than_days * 86400):
                 continue
             doomed.append(run_id)
-        try:
-            self.db.execute("BEGIN IMMEDIATE")
-            self.db.executemany("UPDATE runs SET resumed_from = NULL WHERE resumed_from = ?",
-                                [(r,) for r in doomed])
-            self.db.executemany("DELETE FROM runs WHERE run_id = ?", [(r,) for r in doomed])
-            self.db.execute("COMMIT")
-        except sqlite3.Error as exc:
-            self._rollback()
-            raise _problem(self.path, exc) from None
+        with self._transaction("BEGIN IMMEDIATE") as db:
+            db.executemany("UPDATE runs SET resumed_from = NULL WHERE resumed_from = ?",
+                           [(r,) for r in doomed])
+            db.executemany("DELETE FROM runs WHERE run_id = ?", [(r,) for r in doomed])
         return len(doomed)
 
     def close(self) -> None:
