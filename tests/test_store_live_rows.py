@@ -14,19 +14,14 @@ from __future__ import annotations
 import gc
 import json
 import sqlite3
-import threading
 
 import pytest
+from store_support.recording import Gated, rows, started, step
 
 from smdl.runtime.table import Userdata
 from smdl.store.base import Store
 from smdl.store.recorder import WIDTH, Recorder
 from smdl.store.sqlite import LIVE_ROWS, SQLiteStore, insert_rows
-
-
-def rows(run_id: str, count: int, first: int = 1) -> list[tuple]:
-    return [(run_id, seq, 1.0 + seq, "transition", "A" if seq % 2 else None, json.dumps({"seq": seq, "é": "\u2028"}))
-            for seq in range(first, first + count)]
 
 
 def columns(found: list[tuple]) -> list[list]:
@@ -51,26 +46,7 @@ def test_live_inserts_store_what_one_row_at_a_time_stores(tmp_path, count):
     live.close()
 
 
-def started(run_id: str = "r1") -> dict:
-    return {"event": "started", "seq": 0, "stamp": 1.0, "run_id": run_id, "sm_id": "sm", "initial": "A",
-            "transitions": []}
 
-
-def step(seq: int, source: str, target: str | None) -> dict:
-    return {"event": "transition", "seq": seq, "stamp": 1.0 + seq, "state": source, "outcome": "next",
-            "target": target, "duration_s": 0.5}
-
-
-class Gated(SQLiteStore):
-    """A store whose writer waits at the run's first write until the test opens the gate."""
-
-    def __init__(self, path: str) -> None:
-        super().__init__(path)
-        self.gate = threading.Event()
-
-    def begin_run(self, *args, **kwargs) -> None:
-        assert self.gate.wait(60)
-        super().begin_run(*args, **kwargs)
 
 
 def test_a_queued_step_is_plain_values_the_garbage_collector_never_counts(tmp_path):

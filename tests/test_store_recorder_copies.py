@@ -11,18 +11,13 @@ from __future__ import annotations
 
 import json
 import sqlite3
-import threading
 
 import pytest
+from store_support.recording import Gated, rows, started, step
 
 from smdl.runtime.table import Userdata
 from smdl.store.recorder import Recorder
 from smdl.store.sqlite import ROWS_PER_STATEMENT, SQLiteStore, insert_events
-
-
-def rows(run_id: str, count: int, first: int = 1) -> list[tuple]:
-    return [(run_id, seq, 1.0 + seq, "transition", "A" if seq % 2 else None, json.dumps({"seq": seq, "é": "\u2028"}))
-            for seq in range(first, first + count)]
 
 
 @pytest.mark.parametrize("count", [0, 1, 2, 3, ROWS_PER_STATEMENT - 1, ROWS_PER_STATEMENT, ROWS_PER_STATEMENT + 1,
@@ -52,14 +47,6 @@ def test_a_foreign_key_failure_of_a_multi_row_insert_is_an_error(tmp_path):
     store.close()
 
 
-def started(run_id: str = "r1") -> dict:
-    return {"event": "started", "seq": 0, "stamp": 1.0, "run_id": run_id, "sm_id": "sm", "initial": "A",
-            "transitions": []}
-
-
-def step(seq: int, source: str, target: str) -> dict:
-    return {"event": "transition", "seq": seq, "stamp": 1.0 + seq, "state": source, "outcome": "next",
-            "target": target, "duration_s": 0.5}
 
 
 def checkpoints(path) -> list[tuple]:
@@ -69,17 +56,6 @@ def checkpoints(path) -> list[tuple]:
     return [(seq, json.loads(paths), json.loads(data), json.loads(unsaved) if unsaved else None)
             for seq, paths, data, unsaved in found]
 
-
-class Gated(SQLiteStore):
-    """A store whose writer waits at the run's first write until the test opens the gate."""
-
-    def __init__(self, path: str) -> None:
-        super().__init__(path)
-        self.gate = threading.Event()
-
-    def begin_run(self, *args, **kwargs) -> None:
-        assert self.gate.wait(60)
-        super().begin_run(*args, **kwargs)
 
 
 def test_a_checkpoint_holds_the_userdata_of_its_step_not_what_a_later_state_changed_in_place(tmp_path):
