@@ -9,8 +9,10 @@ runtime, the generators or the composition session: the cold-start budget (<= 3.
 from __future__ import annotations
 
 import json
+import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 from conftest import EXAMPLES
@@ -51,6 +53,24 @@ def test_flat_toml_spec_loads_nothing_heavy(spec):
     modules = loaded("validate", str(EXAMPLES / spec))
     assert "smdl.validate.pipeline" in modules  # it did validate
     assert heavy(modules) == []
+
+
+def test_the_installed_command_as_a_user_types_it_imports_nothing_heavy():
+    """`smdl validate examples/pick_and_place.toml` from the project root, through the installed
+    console script (not the entry called in-process), the modules read from `-X importtime`."""
+    script = Path(sys.executable).parent / "smdl"
+    if not script.is_file():
+        script = Path(shutil.which("smdl") or "")
+    if not script.is_file():
+        pytest.skip("no installed `smdl` console script beside this interpreter or on PATH")
+    root = EXAMPLES.parent
+    done = subprocess.run([sys.executable, "-X", "importtime", str(script), "validate", "examples/pick_and_place.toml"],
+                          capture_output=True, text=True, cwd=root, timeout=120)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "All checks passed: 1 file checked" in done.stdout + done.stderr
+    imported = {line.rsplit("|", 1)[1].strip() for line in done.stderr.splitlines() if line.startswith("import time:")}
+    assert "smdl.validate.pipeline" in imported  # it did validate, and importtime saw it
+    assert heavy(imported) == []
 
 
 def test_the_hook_form_on_several_flat_specs_loads_nothing_heavy():
